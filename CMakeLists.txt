@@ -1,0 +1,42 @@
+cmake_minimum_required(VERSION 3.25)
+project(tdaher VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+option(TDAHER_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(TDAHER_BUILD_BENCH "Build the Google Benchmark programs" ON)
+
+# Every dependency comes from Debian 12's packages (deploy/setup.sh installs them).
+find_package(mujoco 2.2 REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(yaml-cpp REQUIRED)
+
+# Warnings for our own code only; vendor headers are included as system headers.
+add_library(tdaher_warnings INTERFACE)
+target_compile_options(tdaher_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
+                       -Wno-sign-conversion)
+
+add_subdirectory(envs)
+foreach(lib augment replay learner actor dds)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${lib}/CMakeLists.txt)
+    add_subdirectory(${lib})
+  endif()
+endforeach()
+add_subdirectory(app)
+
+if(TDAHER_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(TDAHER_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# Installs, idempotently, every Debian 12 package TDAHER needs to build, test and run.
+# Only packages that are missing are installed; `apt-get update` runs only when something is missing.
+# Usage: deploy/setup.sh            (as root, or as a user with sudo)
+set -euo pipefail
+
+packages=(
+  # toolchain
+  build-essential cmake ninja-build pkg-config git
+  # simulation and maths
+  libmujoco-dev libeigen3-dev
+  # (Debian's mujoco CMake package names qhull's include folder)
+  libqhull-dev
+  # config, command line, JSON
+  libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
+  # tests and benchmarks
+  googletest libgtest-dev libgmock-dev libbenchmark-dev
+  # DDS: Fast DDS 2.9 with its IDL generator, Cyclone DDS 0.10 with idlc and tools
+  libfastrtps-dev fastddsgen cyclonedds-dev cyclonedds-tools
+  # network namespaces for the multi-host tests
+  iproute2
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "setup: all ${#packages[@]} packages are installed"
+  exit 0
+fi
+
+sudo=""
+if [ "$(id -u)" -ne 0 ]; then
+  command -v sudo >/dev/null || { echo "setup: need root (or sudo) to install: ${missing[*]}" >&2; exit 1; }
+  sudo=sudo
+fi
+echo "setup: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+$sudo apt-get update -q
+$sudo apt-get install -y -q --no-install-recommends "${missing[@]}"
+echo "setup: done"

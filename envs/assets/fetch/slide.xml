@@ -1,0 +1,22 @@
+<!-- FetchSlide: strike a puck across a slippery table to a goal out of reach. fetch_envs.md §1.1, §5.2 -->
+<mujoco model="fetch_slide">
+  <include file="shared.xml"/>
+  <worldbody>
+    <light directional="true" pos="0 0 4" dir="0 0 -1" diffuse="0.8 0.8 0.8" castshadow="false"/>
+    <geom name="floor0" type="plane" pos="1 0.75 0" size="1.05 0.7 1" condim="3" material="floor_mat"/>
+    <body name="floor0" pos="1 0.75 0">
+      <site name="target0" pos="0 0 0.5" size="0.02" rgba="1 0 0 1" type="sphere"/>
+    </body>
+    <include file="robot.xml"/>
+    <body name="table0" pos="1.32441906 0.75018422 0.2">
+      <geom name="table0" type="box" size="0.625 0.45 0.2" mass="2000" material="table_mat" condim="3" friction="0.1 0.005 0.0001"/>
+    </body>
+    <body name="object0" pos="0.025 0.025 0.02">
+      <joint name="object0:joint" type="free" damping="0.01"/>
+      <geom name="object0" type="cylinder" size="0.025 0.02" condim="3" mass="2"
+            friction="0.1 0.005 0.0001" material="block_mat"/>
+      <site name="object0" pos="0 0 0" size="0.02" rgba="1 0 0 0" type="sphere"/>
+    </body>
+  </worldbody>
+  <actuator/>
+</mujoco>
