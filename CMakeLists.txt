@@ -12,6 +12,10 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 option(TDAHER_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(TDAHER_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(TDAHER_NATIVE "Optimise for this machine's CPU (-march=native)" ON)
+if(TDAHER_NATIVE)
+  add_compile_options(-march=native)
+endif()
 
 # Every dependency comes from Debian 12's packages (deploy/setup.sh installs them).
 find_package(mujoco 2.2 REQUIRED)

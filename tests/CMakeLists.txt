@@ -1,1 +1,17 @@
+# GoogleTest suites, one folder per library; each test binary is registered with ctest.
+find_package(GTest REQUIRED)
+include(GoogleTest)
 
+# tdaher_add_test(name SOURCES... LIBS...): one gtest binary, tests discovered at build time.
+function(tdaher_add_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest_main tdaher_warnings)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+
+foreach(dir envs augment replay learner actor dds app)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()

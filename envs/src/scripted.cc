@@ -40,13 +40,22 @@ class ObsView {
   int grip_, object_, velp_, grip_velp_;
 };
 
-// Proportional motion toward `target`; the soft weld covers ~60 % of a command per step.
+// Proportional motion toward `target`, scaled as a whole (not clipped per axis) so that the
+// direction is kept; the soft weld covers ~60 % of a command per step.
 Action toward(const Vec3& target, const Vec3& grip, double gain, double gripper) {
   Action a{};
-  for (int i = 0; i < 3; ++i) a[i] = std::clamp(gain * (target[i] - grip[i]) / kActionScale, -1.0, 1.0);
+  double peak = 1.0;
+  for (int i = 0; i < 3; ++i) {
+    a[i] = gain * (target[i] - grip[i]) / kActionScale;
+    peak = std::max(peak, std::abs(a[i]));
+  }
+  for (int i = 0; i < 3; ++i) a[i] /= peak;
   a[3] = gripper;
   return a;
 }
+
+// Fraction of a commanded displacement the gripper achieves in one step (fetch_envs.md §2).
+constexpr double kWeldTracking = 0.6;
 
 double norm_xy(double x, double y) { return std::hypot(x, y); }
 
@@ -119,6 +128,8 @@ class PushPolicy : public BehindObjectPolicy {
 };
 
 class SlidePolicy : public BehindObjectPolicy {
+  static constexpr double kCoastDeceleration = 0.6;  // m/s^2
+
  public:
   explicit SlidePolicy(const TaskSpec& t)
       : BehindObjectPolicy(t, 0.05, 0.01), step_time_(kSubsteps * 0.002) {}
@@ -130,14 +141,22 @@ class SlidePolicy : public BehindObjectPolicy {
     const Geometry g = geometry(o);
     const Vec3 v = view_.object_step_velocity(o);
     const double speed = (v[0] * g.ux + v[1] * g.uy) / step_time_;  // m/s toward the goal
-    // coasting distance on the slippery table: v^2 / (2 mu g), mu = 0.1
-    const double coast = speed > 0 ? speed * speed / (2 * 0.1 * 9.81) : 0.0;
+    // Coasting distance v^2 / (2 a). The nominal a = mu g = 0.98 m/s^2 (mu = 0.1); 0.6 m/s^2 is
+    // what gave the best success over 50 seeds (the soft puck contact creeps at low speed).
+    const double coast = speed > 0 ? speed * speed / (2 * kCoastDeceleration) : 0.0;
     if (released_ || (speed > 0.05 && coast >= g.dist)) {
       released_ = true;  // let it coast: back off and rise so the fingers stay clear
       return toward({g.grip[0] - 0.05 * g.ux, g.grip[1] - 0.05 * g.uy, g.obj[2] + 0.1}, g.grip, 1.0, 0.0);
     }
     if (!in_position(g)) return approach(g);
-    return toward({g.grip[0] + g.ux, g.grip[1] + g.uy, g.behind[2]}, g.grip, 1.0, 0.0);
+    // Speed up in small increments over the puck's own speed: a fast strike launches the puck at
+    // ~1.4x the gripper speed, so gentle repeated pushes let the release above stop at the
+    // right speed. Keep to the object-goal line.
+    const double full_speed = std::sqrt(2 * kCoastDeceleration * g.dist);
+    const double drive_speed = std::min(full_speed, std::max(speed, 0.0) + 0.05);
+    const double step = drive_speed * step_time_ / kWeldTracking;
+    const double ahead = g.along + step;  // gripper's own projection on the line, moved forward
+    return toward({g.obj[0] + ahead * g.ux, g.obj[1] + ahead * g.uy, g.behind[2]}, g.grip, 1.0, 0.0);
   }
 
  private:
