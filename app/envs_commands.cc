@@ -49,12 +49,13 @@ struct RolloutOptions {
   std::string policy = "scripted";
   bool json = false;
   bool dense = false;
+  std::string assets = envs::default_asset_dir();
 };
 
 // Episode i uses reset seed (seed + i), so any episode can be replayed alone.
 void run_rollout(const RolloutOptions& opt) {
   const TaskSpec& task = require_task(opt.task);
-  FetchEnv env(task, opt.dense ? envs::RewardType::kDense : envs::RewardType::kSparse);
+  FetchEnv env(task, opt.dense ? envs::RewardType::kDense : envs::RewardType::kSparse, opt.assets);
   auto scripted = envs::make_scripted_policy(task);
   std::mt19937_64 action_rng(opt.seed ^ 0x9e3779b97f4a7c15ULL);
   std::uniform_real_distribution<double> uniform(-1.0, 1.0);
@@ -124,6 +125,8 @@ void add_envs_commands(CLI::App& app) {
       ->capture_default_str();
   rollout->add_flag("--dense", opt->dense, "Dense reward (-distance) instead of sparse");
   rollout->add_flag("--json", opt->json, "Print one JSON object");
+  rollout->add_option("--assets", opt->assets, "Folder of the task MJCF files (default: $TDAHER_ASSETS or the source tree)")
+      ->capture_default_str();
   rollout->callback([opt] { run_rollout(*opt); });
 }
 

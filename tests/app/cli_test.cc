@@ -1,0 +1,82 @@
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <string>
+
+#include <nlohmann/json.hpp>
+#include <sys/wait.h>
+
+namespace {
+
+struct Result {
+  int exit_code;
+  std::string output;  // stdout and stderr together
+};
+
+Result tdaher(const std::string& args) {
+  const std::string cmd = std::string(TDAHER_BINARY) + " " + args + " 2>&1";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  if (!pipe) return {-1, "popen failed"};
+  std::string out;
+  char buf[4096];
+  while (std::size_t n = fread(buf, 1, sizeof(buf), pipe)) out.append(buf, n);
+  const int status = pclose(pipe);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+TEST(CliTest, EnvsJsonListsTheFourTasks) {
+  const Result r = tdaher("envs --json");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto tasks = nlohmann::json::parse(r.output);
+  ASSERT_EQ(tasks.size(), 4u);
+  const char* names[] = {"FetchReach", "FetchPush", "FetchSlide", "FetchPickAndPlace"};
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_EQ(tasks[i]["name"], names[i]);
+    EXPECT_EQ(tasks[i]["obs_dim"], i == 0 ? 10 : 25);
+    EXPECT_EQ(tasks[i]["goal_dim"], 3);
+    EXPECT_EQ(tasks[i]["action_dim"], 4);
+    EXPECT_EQ(tasks[i]["max_episode_steps"], 50);
+  }
+}
+
+TEST(CliTest, RolloutJsonReportsSuccessReturnAndSpeed) {
+  const Result r = tdaher("rollout --task FetchReach --episodes 3 --seed 5 --policy scripted --json");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto j = nlohmann::json::parse(r.output);
+  EXPECT_EQ(j["success_rate"], 1.0);
+  EXPECT_LT(j["mean_return"].get<double>(), 0.0);
+  EXPECT_GT(j["env_steps_per_s"].get<double>(), 0.0);
+  EXPECT_EQ(j["env_steps"], 150);
+}
+
+TEST(CliTest, HelpAndVersion) {
+  const Result help = tdaher("--help");
+  EXPECT_EQ(help.exit_code, 0);
+  EXPECT_NE(help.output.find("rollout"), std::string::npos);
+  const Result version = tdaher("--version");
+  EXPECT_EQ(version.exit_code, 0);
+  EXPECT_NE(version.output.find("tdaher "), std::string::npos);
+}
+
+TEST(CliTest, BadInputIsAClearErrorNotACrash) {
+  const Result task = tdaher("rollout --task FetchPsuh");
+  EXPECT_NE(task.exit_code, 0);
+  EXPECT_NE(task.output.find("unknown task 'FetchPsuh'"), std::string::npos) << task.output;
+  EXPECT_NE(task.output.find("FetchPickAndPlace"), std::string::npos) << task.output;
+
+  const Result policy = tdaher("rollout --policy clever");
+  EXPECT_NE(policy.exit_code, 0);
+  EXPECT_NE(policy.output.find("--policy"), std::string::npos) << policy.output;
+
+  const Result episodes = tdaher("rollout --episodes 0");
+  EXPECT_NE(episodes.exit_code, 0);
+
+  const Result assets = tdaher("rollout --episodes 1 --assets /nonexistent/dir");
+  EXPECT_NE(assets.exit_code, 0);
+  EXPECT_NE(assets.output.find("not found"), std::string::npos) << assets.output;
+
+  const Result none = tdaher("");
+  EXPECT_NE(none.exit_code, 0);
+}
+
+}  // namespace
