@@ -1,0 +1,14 @@
+# learner: the DDPG + HER update of openai baselines (her/ddpg.py) in float32 on Eigen:
+# MLPs with hand-written backprop, Adam, running normalisers, policy broadcast and checkpoints.
+add_library(tdaher_learner
+  src/adam.cc
+  src/ddpg.cc
+  src/ddpg_checkpoint.cc
+  src/mlp.cc
+  src/normalizer.cc
+  src/policy.cc)
+add_library(tdaher::learner ALIAS tdaher_learner)
+target_include_directories(tdaher_learner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(tdaher_learner PUBLIC Eigen3::Eigen PRIVATE tdaher_warnings)
+# The learner is single-threaded by contract: keep Eigen's GEMM serial even if OpenMP is enabled.
+target_compile_definitions(tdaher_learner PUBLIC EIGEN_DONT_PARALLELIZE)
