@@ -7,5 +7,7 @@ namespace tdaher::app {
 
 // `tdaher envs` and `tdaher rollout`.
 void add_envs_commands(CLI::App& app);
+// `tdaher train`, `tdaher eval` and `tdaher config`.
+void add_train_commands(CLI::App& app);
 
 }  // namespace tdaher::app

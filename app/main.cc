@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("tdaher ") + TDAHER_VERSION);
   app.require_subcommand(1);
   tdaher::app::add_envs_commands(app);
+  tdaher::app::add_train_commands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

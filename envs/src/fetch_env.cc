@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <string>
 
+#include "tdaher/envs/random.h"
 #include "tdaher/envs/rotations.h"
 
 namespace tdaher::envs {
@@ -114,12 +115,6 @@ void FetchEnv::one_time_setup() {
   reset_qvel_.assign(data_->qvel, data_->qvel + model_->nv);
 }
 
-double FetchEnv::uniform(double lo, double hi) {
-  // 53 random bits -> [0, 1): exact and identical on every platform, unlike std distributions
-  const double u = static_cast<double>(rng_() >> 11) * 0x1.0p-53;
-  return lo + (hi - lo) * u;
-}
-
 void FetchEnv::reset(std::uint64_t seed, Observation* obs) {
   rng_.seed(seed);
   reset(obs);
@@ -142,8 +137,8 @@ void FetchEnv::sample_object() {
   const double* g = initial_gripper_xpos_;
   double x, y;
   do {
-    x = g[0] + uniform(-spec_.obj_range, spec_.obj_range);
-    y = g[1] + uniform(-spec_.obj_range, spec_.obj_range);
+    x = g[0] + tdaher::uniform(rng_, -spec_.obj_range, spec_.obj_range);
+    y = g[1] + tdaher::uniform(rng_, -spec_.obj_range, spec_.obj_range);
   } while (std::hypot(x - g[0], y - g[1]) < kMinObjectGripperDistance);
   data_->qpos[object_qpos_] = x;
   data_->qpos[object_qpos_ + 1] = y;
@@ -151,12 +146,12 @@ void FetchEnv::sample_object() {
 
 void FetchEnv::sample_goal() {
   for (int i = 0; i < 3; ++i) {
-    goal_[i] = initial_gripper_xpos_[i] + uniform(-spec_.target_range, spec_.target_range) +
+    goal_[i] = initial_gripper_xpos_[i] + tdaher::uniform(rng_, -spec_.target_range, spec_.target_range) +
                spec_.target_offset[i];
   }
   if (!spec_.has_object) return;
   goal_[2] = height_offset_;
-  if (spec_.target_in_the_air && uniform(0, 1) < 0.5) goal_[2] += uniform(0, 0.45);
+  if (spec_.target_in_the_air && uniform01(rng_) < 0.5) goal_[2] += tdaher::uniform(rng_, 0, 0.45);
 }
 
 StepResult FetchEnv::step(std::span<const double> action, Observation* obs) {

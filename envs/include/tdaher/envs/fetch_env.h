@@ -83,7 +83,6 @@ class FetchEnv {
   void sample_object();
   void sample_goal();
   void write_observation(Observation* obs);
-  double uniform(double lo, double hi);
 
   const TaskSpec& spec_;
   RewardType reward_type_;

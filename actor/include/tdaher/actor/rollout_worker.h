@@ -1,0 +1,57 @@
+// A rollout worker: one Fetch env and the latest policy; collects whole episodes with the
+// baselines exploration (her/ddpg.py _random_action / get_actions) or deterministically for tests.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <random>
+#include <span>
+
+#include "tdaher/envs/fetch_env.h"
+#include "tdaher/learner/policy.h"
+#include "tdaher/replay/episode_store.h"
+
+namespace tdaher::actor {
+
+struct Exploration {
+  double random_eps = 0.3;  // probability that an action is replaced by a uniform random one
+  double noise_eps = 0.2;   // Gaussian std, as a fraction of max_u, added before clipping
+};
+
+struct EpisodeResult {
+  replay::Episode episode;
+  bool success = false;  // is_success at the last step
+  double episode_return = 0;
+};
+
+class RolloutWorker {
+ public:
+  // `seed` drives both the env's resets and the exploration noise of this worker.
+  RolloutWorker(const envs::TaskSpec& task, envs::RewardType reward, const learner::DdpgConfig& policy_config,
+                Exploration exploration, std::uint64_t seed);
+
+  // Replaces the policy with a newer broadcast (Ddpg::policy_parameters()).
+  void set_policy(std::span<const float> parameters);
+  bool has_policy() const { return policy_.has_value(); }
+
+  // One full episode (T steps). Explores when `explore`; acts deterministically otherwise.
+  // Without a policy yet, exploring actions are uniform random.
+  EpisodeResult run_episode(bool explore);
+
+  const envs::FetchEnv& env() const { return env_; }
+  std::int64_t env_steps() const { return env_steps_; }
+
+ private:
+  void choose_action(bool explore, const float* o, const float* g, float* u);
+
+  envs::FetchEnv env_;
+  learner::DdpgConfig policy_config_;
+  Exploration exploration_;
+  std::optional<learner::Policy> policy_;
+  std::mt19937_64 env_seeds_, noise_rng_;
+  envs::Observation obs_;
+  std::int64_t env_steps_ = 0;
+};
+
+}  // namespace tdaher::actor

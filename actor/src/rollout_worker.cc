@@ -1,0 +1,80 @@
+#include "tdaher/actor/rollout_worker.h"
+
+#include <algorithm>
+#include <array>
+
+#include "tdaher/envs/random.h"
+
+namespace tdaher::actor {
+
+RolloutWorker::RolloutWorker(const envs::TaskSpec& task, envs::RewardType reward,
+                             const learner::DdpgConfig& policy_config, Exploration exploration, std::uint64_t seed)
+    : env_(task, reward),
+      policy_config_(policy_config),
+      exploration_(exploration),
+      env_seeds_(seed),
+      noise_rng_(seed ^ 0x5deece66dULL),
+      obs_(env_.make_observation()) {}
+
+void RolloutWorker::set_policy(std::span<const float> parameters) {
+  if (policy_) {
+    policy_->set_parameters(parameters);
+  } else {
+    policy_.emplace(policy_config_, parameters);
+  }
+}
+
+// baselines: u = pi + noise_eps * max_u * N(0, 1), clipped; then with probability random_eps
+// u is replaced by a uniform action. Both draws happen every step to keep the streams aligned.
+void RolloutWorker::choose_action(bool explore, const float* o, const float* g, float* u) {
+  const int n = envs::kActionDim;
+  const float max_u = policy_config_.max_u;
+  if (policy_) {
+    policy_->act(o, g, 1, u);
+  } else {
+    std::fill_n(u, n, 0.0f);
+  }
+  if (!explore) return;
+  for (int i = 0; i < n; ++i) {
+    const auto noise = static_cast<float>(exploration_.noise_eps * standard_normal(noise_rng_));
+    u[i] = std::clamp(u[i] + noise * max_u, -max_u, max_u);
+  }
+  const bool random = uniform01(noise_rng_) < exploration_.random_eps || !policy_;
+  for (int i = 0; i < n; ++i) {
+    const float r = max_u * static_cast<float>(uniform(noise_rng_, -1.0, 1.0));
+    if (random) u[i] = r;
+  }
+}
+
+EpisodeResult RolloutWorker::run_episode(bool explore) {
+  const envs::TaskSpec& task = env_.spec();
+  const int T = envs::kMaxEpisodeSteps, od = task.obs_dim(), gd = envs::kGoalDim, ad = envs::kActionDim;
+  EpisodeResult result;
+  replay::Episode& ep = result.episode;
+  ep.o.resize(static_cast<std::size_t>((T + 1) * od));
+  ep.ag.resize(static_cast<std::size_t>((T + 1) * gd));
+  ep.g.resize(static_cast<std::size_t>(T * gd));
+  ep.u.resize(static_cast<std::size_t>(T * ad));
+
+  env_.reset(env_seeds_(), &obs_);
+  std::array<double, envs::kActionDim> action{};
+  for (int t = 0; t <= T; ++t) {
+    float* o = &ep.o[static_cast<std::size_t>(t * od)];
+    std::transform(obs_.observation.begin(), obs_.observation.end(), o, [](double x) { return static_cast<float>(x); });
+    std::transform(obs_.achieved_goal.begin(), obs_.achieved_goal.end(), &ep.ag[static_cast<std::size_t>(t * gd)],
+                   [](double x) { return static_cast<float>(x); });
+    if (t == T) break;
+    float* g = &ep.g[static_cast<std::size_t>(t * gd)];
+    std::transform(obs_.desired_goal.begin(), obs_.desired_goal.end(), g, [](double x) { return static_cast<float>(x); });
+    float* u = &ep.u[static_cast<std::size_t>(t * ad)];
+    choose_action(explore, o, g, u);
+    std::copy_n(u, ad, action.begin());
+    const envs::StepResult r = env_.step(action, &obs_);
+    result.episode_return += r.reward;
+    result.success = r.is_success;
+    ++env_steps_;
+  }
+  return result;
+}
+
+}  // namespace tdaher::actor

@@ -1,0 +1,81 @@
+#include <cstdio>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "commands.h"
+#include "tdaher/config/config.h"
+#include "tdaher/train/lockstep_trainer.h"
+
+namespace tdaher::app {
+namespace {
+
+struct TrainOptions {
+  std::string config_path;
+  std::vector<std::string> overrides;
+  std::string run_dir;
+  bool inproc = false;
+};
+
+void run_train(const TrainOptions& opt) {
+  if (!opt.inproc) {
+    throw CLI::ValidationError("--inproc",
+                               "only the in-process lockstep trainer exists so far; pass --inproc");
+  }
+  const config::RunConfig cfg = config::load(opt.config_path, opt.overrides);
+  const std::string run_dir = opt.run_dir.empty() ? "runs/" + cfg.task + "-seed" + std::to_string(cfg.seed) : opt.run_dir;
+  const auto& t = cfg.train;
+  std::printf("tdaher train (in-process lockstep): %s, seed %llu -> %s\n", cfg.task.c_str(),
+              static_cast<unsigned long long>(cfg.seed), run_dir.c_str());
+  std::printf("  epoch = %d cycles x %d workers x %d episodes = %d env steps; %d updates of batch %d per cycle\n",
+              t.cycles_per_epoch, t.n_actors, t.rollouts_per_actor,
+              t.cycles_per_epoch * t.n_actors * t.rollouts_per_actor * 50, t.batches_per_cycle, t.batch_size);
+  std::printf("%6s %10s %9s %8s %9s %10s %10s %9s\n", "epoch", "env_steps", "updates", "wall_s", "test_succ",
+              "train_succ", "critic", "q_mean");
+  std::fflush(stdout);
+  train::LockstepTrainer trainer(cfg, run_dir);
+  trainer.run([](const train::EpochRow& r) {
+    std::printf("%6d %10lld %9lld %8.1f %9.3f %10.3f %10.4f %9.3f\n", r.epoch, static_cast<long long>(r.env_steps),
+                static_cast<long long>(r.updates), r.wall_s, r.test_success_rate, r.train_success_rate,
+                r.critic_loss, r.q_mean);
+    std::fflush(stdout);
+  });
+  std::printf("done: %s/progress.csv, checkpoint %s/checkpoints/learner.bin\n", run_dir.c_str(), run_dir.c_str());
+}
+
+}  // namespace
+
+void add_train_commands(CLI::App& app) {
+  auto opt = std::make_shared<TrainOptions>();
+  auto* train = app.add_subcommand("train", "Train DDPG + HER on a task from a YAML config");
+  train->add_option("--config", opt->config_path, "YAML run config, e.g. config/fetch_reach.yaml")
+      ->required()
+      ->check(CLI::ExistingFile);
+  train->add_option("--set", opt->overrides, "Override a config key: --set train.epochs=5 (repeatable)");
+  train->add_option("--run-dir", opt->run_dir, "Where config.yaml, progress.csv and checkpoints go (default runs/TASK-seedN)");
+  train->add_flag("--inproc", opt->inproc, "Run the lockstep trainer in this one process (no DDS)");
+  train->callback([opt] { run_train(*opt); });
+
+  auto run_dir = std::make_shared<std::string>();
+  auto episodes = std::make_shared<int>(100);
+  auto json = std::make_shared<bool>(false);
+  auto* eval = app.add_subcommand("eval", "Load a run's last checkpoint and measure its test success rate");
+  eval->add_option("--run-dir", *run_dir, "The run folder written by train")->required();
+  eval->add_option("--episodes", *episodes, "Deterministic test episodes")->check(CLI::PositiveNumber)->capture_default_str();
+  eval->add_flag("--json", *json, "Print one JSON object");
+  eval->callback([run_dir, episodes, json] {
+    const double rate = train::evaluate_run(*run_dir, *episodes);
+    if (*json) {
+      std::cout << nlohmann::json{{"run_dir", *run_dir}, {"episodes", *episodes}, {"success_rate", rate}}.dump(2) << "\n";
+    } else {
+      std::printf("%s: test success rate %.3f over %d episodes\n", run_dir->c_str(), rate, *episodes);
+    }
+  });
+
+  auto* cfg = app.add_subcommand("config", "Print every config key with its type, default and meaning");
+  cfg->callback([] { std::cout << config::reference(); });
+}
+
+}  // namespace tdaher::app

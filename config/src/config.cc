@@ -1,0 +1,295 @@
+#include "tdaher/config/config.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <sstream>
+#include <variant>
+
+namespace tdaher::config {
+namespace {
+
+using Target = std::variant<int*, std::int64_t*, std::uint64_t*, double*, bool*, std::string*>;
+
+struct Field {
+  std::string path;
+  Target target;
+  double lo = -std::numeric_limits<double>::infinity();
+  double hi = std::numeric_limits<double>::infinity();
+  std::vector<std::string> choices;  // for strings; empty = any
+  std::string help;
+};
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// The schema: every configurable value, once.
+std::vector<Field> fields(RunConfig& c) {
+  return {
+      {"task", &c.task, 0, 0, {"FetchReach", "FetchPush", "FetchSlide", "FetchPickAndPlace"}, "Fetch task"},
+      {"seed", &c.seed, 0, kInf, {}, "seed of every random stream in the run"},
+      {"reward", &c.reward, 0, 0, {"sparse", "dense"}, "sparse: -(d > 0.05); dense: -d"},
+      {"train.epochs", &c.train.epochs, 1, 1e6, {}, "epochs (each ends with test rollouts)"},
+      {"train.cycles_per_epoch", &c.train.cycles_per_epoch, 1, 1e6, {}, "rollout/update cycles per epoch"},
+      {"train.n_actors", &c.train.n_actors, 1, 1024, {}, "rollout workers"},
+      {"train.rollouts_per_actor", &c.train.rollouts_per_actor, 1, 1024, {}, "episodes per worker per cycle"},
+      {"train.batches_per_cycle", &c.train.batches_per_cycle, 0, 1e6, {}, "gradient steps per cycle"},
+      {"train.batch_size", &c.train.batch_size, 1, 1 << 20, {}, "transitions per gradient step"},
+      {"train.n_test_rollouts", &c.train.n_test_rollouts, 1, 1e6, {}, "deterministic test episodes per worker per epoch"},
+      {"train.max_env_steps", &c.train.max_env_steps, 0, 1e12, {}, "stop after this many training env steps (0: no cap)"},
+      {"train.checkpoint_every", &c.train.checkpoint_every, 1, 1e6, {}, "epochs between checkpoints"},
+      {"ddpg.hidden", &c.ddpg.hidden, 1, 8192, {}, "units per hidden layer"},
+      {"ddpg.layers", &c.ddpg.layers, 1, 16, {}, "hidden layers in actor and critic"},
+      {"ddpg.actor_lr", &c.ddpg.actor_lr, 0, 1, {}, "actor Adam learning rate"},
+      {"ddpg.critic_lr", &c.ddpg.critic_lr, 0, 1, {}, "critic Adam learning rate"},
+      {"ddpg.polyak", &c.ddpg.polyak, 0, 1, {}, "target <- polyak * target + (1 - polyak) * main"},
+      {"ddpg.gamma", &c.ddpg.gamma, 0, 1, {}, "discount"},
+      {"ddpg.action_l2", &c.ddpg.action_l2, 0, kInf, {}, "weight of the actor's mean squared action"},
+      {"ddpg.clip_return", &c.ddpg.clip_return, 0, kInf, {}, "critic targets clipped to [-clip_return, 0]"},
+      {"ddpg.norm_eps", &c.ddpg.norm_eps, 0, kInf, {}, "normaliser std floor"},
+      {"ddpg.norm_clip", &c.ddpg.norm_clip, 0, kInf, {}, "normalised inputs clipped to +-norm_clip"},
+      {"ddpg.clip_obs", &c.ddpg.clip_obs, 0, kInf, {}, "raw observations and goals clipped to +-clip_obs"},
+      {"explore.random_eps", &c.explore.random_eps, 0, 1, {}, "probability of a uniformly random action"},
+      {"explore.noise_eps", &c.explore.noise_eps, 0, kInf, {}, "Gaussian action noise std (fraction of range)"},
+      {"her.strategy", &c.her.strategy, 0, 0, {"future", "none"}, "hindsight relabelling strategy"},
+      {"her.replay_k", &c.her.replay_k, 0, 1000, {}, "relabel probability 1 - 1/(1 + k)"},
+      {"replay.capacity", &c.replay.capacity, 50, 1e10, {}, "replay buffer size in transitions"},
+  };
+}
+
+std::string type_name(const Target& t) {
+  return std::visit(
+      [](auto* p) -> std::string {
+        using T = std::remove_pointer_t<decltype(p)>;
+        if constexpr (std::is_same_v<T, bool>) return "a boolean";
+        else if constexpr (std::is_same_v<T, std::string>) return "a string";
+        else if constexpr (std::is_same_v<T, double>) return "a number";
+        else return "an integer";
+      },
+      t);
+}
+
+std::string value_string(const Target& t) {
+  return std::visit(
+      [](auto* p) -> std::string {
+        using T = std::remove_pointer_t<decltype(p)>;
+        if constexpr (std::is_same_v<T, bool>) return *p ? "true" : "false";
+        else if constexpr (std::is_same_v<T, std::string>) return *p;
+        else {
+          std::ostringstream s;
+          s << *p;
+          return s.str();
+        }
+      },
+      t);
+}
+
+std::string join(const std::vector<std::string>& v) {
+  std::string out;
+  for (const auto& s : v) out += (out.empty() ? "" : ", ") + s;
+  return out;
+}
+
+std::string expectation(const Field& f) {
+  std::string e = type_name(f.target);
+  if (!f.choices.empty()) return e + ", one of " + join(f.choices);
+  std::ostringstream s;
+  if (std::isfinite(f.lo) && std::isfinite(f.hi)) s << " in [" << f.lo << ", " << f.hi << "]";
+  else if (std::isfinite(f.lo)) s << " >= " << f.lo;
+  return e + s.str();
+}
+
+// A loaded YAML tree plus where each leaf came from (the file or a --set).
+class Loader {
+ public:
+  Loader(RunConfig& c, std::string file) : fields_(fields(c)), file_(std::move(file)) {}
+
+  void parse_file() {
+    try {
+      root_ = YAML::LoadFile(file_);
+    } catch (const YAML::BadFile&) {
+      throw ConfigError(file_ + ": cannot read the config file");
+    } catch (const YAML::Exception& e) {
+      throw ConfigError(file_ + ": not valid YAML: " + e.what());
+    }
+    if (root_.IsNull()) root_ = YAML::Node(YAML::NodeType::Map);
+    if (!root_.IsMap()) throw ConfigError(file_ + ": expected a mapping of keys at the top level");
+  }
+
+  void apply_override(const std::string& assignment) {
+    const auto eq = assignment.find('=');
+    if (eq == std::string::npos || eq == 0) {
+      throw ConfigError("--set '" + assignment + "': expected key.path=value");
+    }
+    const std::string path = assignment.substr(0, eq);
+    if (!find(path)) throw ConfigError("--set " + path + ": " + unknown_key_message(path));
+    YAML::Node value;
+    try {
+      value = YAML::Load(assignment.substr(eq + 1));
+    } catch (const YAML::Exception& e) {
+      throw ConfigError("--set " + path + ": cannot parse the value: " + e.what());
+    }
+    YAML::Node node = root_;
+    std::istringstream parts(path);
+    std::vector<std::string> keys;
+    for (std::string k; std::getline(parts, k, '.');) keys.push_back(k);
+    for (std::size_t i = 0; i + 1 < keys.size(); ++i) {
+      if (!node[keys[i]] || !node[keys[i]].IsMap()) node[keys[i]] = YAML::Node(YAML::NodeType::Map);
+      node.reset(node[keys[i]]);  // rebind: operator= would overwrite the parent's value
+    }
+    node[keys.back()] = value.IsNull() ? YAML::Node("") : value;
+    source_[path] = "--set " + path;
+  }
+
+  void check_keys(const YAML::Node& node, const std::string& prefix) {
+    for (const auto& kv : node) {
+      const std::string path = prefix + kv.first.as<std::string>();
+      if (find(path)) continue;
+      if (has_children(path)) {
+        if (!kv.second.IsMap()) throw ConfigError(file_ + ": key '" + path + "' expects a mapping of keys");
+        check_keys(kv.second, path + ".");
+        continue;
+      }
+      throw ConfigError(file_ + ": " + unknown_key_message(path));
+    }
+  }
+
+  void read_values() {
+    for (const Field& f : fields_) {
+      YAML::Node node = lookup(f.path);
+      if (!node) continue;
+      const std::string where = source_.count(f.path) ? source_[f.path] : file_ + ": key '" + f.path + "'";
+      if (!node.IsScalar()) throw ConfigError(where + " expects " + expectation(f));
+      const std::string text = node.Scalar();
+      const std::string bad = where + " expects " + expectation(f) + ", got '" + text + "'";
+      try {
+        std::visit([&](auto* p) { assign(p, node, f, bad); }, f.target);
+      } catch (const YAML::Exception&) {
+        throw ConfigError(bad);
+      }
+    }
+  }
+
+ private:
+  template <typename T>
+  static void assign(T* out, const YAML::Node& node, const Field& f, const std::string& bad) {
+    if constexpr (std::is_same_v<T, std::string>) {
+      *out = node.as<std::string>();
+      if (!f.choices.empty() && std::find(f.choices.begin(), f.choices.end(), *out) == f.choices.end()) {
+        throw ConfigError(bad);
+      }
+    } else if constexpr (std::is_same_v<T, bool>) {
+      *out = node.as<bool>();
+    } else {
+      // integers must be written as integers: yaml-cpp would truncate "3.5" only for some types
+      if constexpr (!std::is_same_v<T, double>) {
+        if (node.Scalar().find_first_of(".eE") != std::string::npos &&
+            node.Scalar().find_first_not_of("0123456789+-.eE") == std::string::npos) {
+          const double d = node.as<double>();
+          if (d != std::floor(d)) throw ConfigError(bad);
+          *out = static_cast<T>(d);
+        } else {
+          *out = node.as<T>();
+        }
+      } else {
+        *out = node.as<double>();
+        if (!std::isfinite(*out)) throw ConfigError(bad);
+      }
+      const double v = static_cast<double>(*out);
+      if (v < f.lo || v > f.hi) throw ConfigError(bad);
+    }
+  }
+
+  const Field* find(const std::string& path) const {
+    for (const Field& f : fields_) {
+      if (f.path == path) return &f;
+    }
+    return nullptr;
+  }
+  bool has_children(const std::string& path) const {
+    return std::any_of(fields_.begin(), fields_.end(),
+                       [&](const Field& f) { return f.path.rfind(path + ".", 0) == 0; });
+  }
+  std::string unknown_key_message(const std::string& path) const {
+    const auto dot = path.rfind('.');
+    const std::string parent = dot == std::string::npos ? "" : path.substr(0, dot + 1);
+    std::vector<std::string> siblings;
+    for (const Field& f : fields_) {
+      if (f.path.rfind(parent, 0) != 0) continue;
+      std::string rest = f.path.substr(parent.size());
+      rest = rest.substr(0, rest.find('.'));
+      if (std::find(siblings.begin(), siblings.end(), rest) == siblings.end()) siblings.push_back(rest);
+    }
+    return "unknown key '" + path + "' (known keys" + (parent.empty() ? "" : " under " + parent.substr(0, dot)) +
+           ": " + join(siblings) + ")";
+  }
+  YAML::Node lookup(const std::string& path) const {
+    YAML::Node node = root_;
+    std::istringstream parts(path);
+    for (std::string k; std::getline(parts, k, '.');) {
+      if (!node.IsMap() || !node[k]) return YAML::Node(YAML::NodeType::Undefined);
+      node.reset(node[k]);
+    }
+    return node;
+  }
+
+  std::vector<Field> fields_;
+  std::string file_;
+  YAML::Node root_ = YAML::Node(YAML::NodeType::Map);
+  std::map<std::string, std::string> source_;
+
+ public:
+  void load(const std::vector<std::string>& overrides, bool with_file) {
+    if (with_file) parse_file();
+    for (const std::string& o : overrides) apply_override(o);
+    check_keys(root_, "");
+    read_values();
+  }
+};
+
+}  // namespace
+
+RunConfig load(const std::string& path, const std::vector<std::string>& overrides) {
+  RunConfig c;
+  Loader(c, path).load(overrides, true);
+  return c;
+}
+
+RunConfig from_overrides(const std::vector<std::string>& overrides) {
+  RunConfig c;
+  Loader(c, "(defaults)").load(overrides, false);
+  return c;
+}
+
+std::string to_yaml(const RunConfig& config) {
+  RunConfig copy = config;
+  YAML::Node root(YAML::NodeType::Map);
+  for (const Field& f : fields(copy)) {
+    YAML::Node node = root;
+    std::istringstream parts(f.path);
+    std::vector<std::string> keys;
+    for (std::string k; std::getline(parts, k, '.');) keys.push_back(k);
+    for (std::size_t i = 0; i + 1 < keys.size(); ++i) {
+      if (!node[keys[i]]) node[keys[i]] = YAML::Node(YAML::NodeType::Map);
+      node.reset(node[keys[i]]);  // rebind: operator= would overwrite the parent's value
+    }
+    std::visit([&](auto* p) { node[keys.back()] = *p; }, f.target);
+  }
+  YAML::Emitter out;
+  out.SetDoublePrecision(15);  // 0.95 stays 0.95; every shipped value round-trips
+  out << root;
+  return std::string(out.c_str()) + "\n";
+}
+
+std::string reference() {
+  RunConfig defaults;
+  std::string out;
+  for (const Field& f : fields(defaults)) {
+    out += f.path + " (" + expectation(f) + "; default " + value_string(f.target) + "): " + f.help + "\n";
+  }
+  return out;
+}
+
+}  // namespace tdaher::config

@@ -1,0 +1,137 @@
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include <unistd.h>
+
+#include "tdaher/config/config.h"
+
+namespace tdaher::config {
+namespace {
+
+// Writes `yaml` to a temporary file for the duration of a test.
+class TempYaml {
+ public:
+  explicit TempYaml(const std::string& yaml)
+      : path_(std::filesystem::temp_directory_path() /
+              ("tdaher_config_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter_++) + ".yaml")) {
+    std::ofstream(path_) << yaml;
+  }
+  ~TempYaml() { std::filesystem::remove(path_); }
+  std::string path() const { return path_.string(); }
+
+ private:
+  static inline int counter_ = 0;
+  std::filesystem::path path_;
+};
+
+// The message of the ConfigError that loading `yaml` (with overrides) throws.
+std::string error_of(const std::string& yaml, const std::vector<std::string>& overrides = {}) {
+  TempYaml file(yaml);
+  try {
+    load(file.path(), overrides);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+TEST(ConfigTest, ShippedConfigsLoad) {
+  for (const char* name : {"fetch_reach", "fetch_push", "fetch_slide", "fetch_pick_and_place"}) {
+    const RunConfig c = load(std::string(TDAHER_CONFIG_DIR) + "/" + name + ".yaml");
+    EXPECT_EQ(c.her.strategy, "future") << name;
+    EXPECT_EQ(c.her.replay_k, 4) << name;
+    EXPECT_DOUBLE_EQ(c.ddpg.gamma, 0.98) << name;
+  }
+  EXPECT_EQ(load(std::string(TDAHER_CONFIG_DIR) + "/fetch_reach.yaml").train.cycles_per_epoch, 10);
+}
+
+TEST(ConfigTest, DefaultsAreTheBaselinesHerOnes) {
+  const RunConfig c = from_overrides({});
+  EXPECT_EQ(c.ddpg.hidden, 256);
+  EXPECT_EQ(c.ddpg.layers, 3);
+  EXPECT_DOUBLE_EQ(c.ddpg.polyak, 0.95);
+  EXPECT_DOUBLE_EQ(c.ddpg.clip_return, 50.0);
+  EXPECT_DOUBLE_EQ(c.explore.random_eps, 0.3);
+  EXPECT_DOUBLE_EQ(c.explore.noise_eps, 0.2);
+  EXPECT_EQ(c.train.batches_per_cycle, 40);
+  EXPECT_EQ(c.replay.capacity, 1000000);
+}
+
+TEST(ConfigTest, OverridesApplyOnTopOfTheFile) {
+  TempYaml file("task: FetchPush\ntrain:\n  epochs: 7\n");
+  const RunConfig c = load(file.path(), {"train.epochs=3", "ddpg.actor_lr=0.0005", "her.strategy=none", "seed=42"});
+  EXPECT_EQ(c.task, "FetchPush");
+  EXPECT_EQ(c.train.epochs, 3);
+  EXPECT_DOUBLE_EQ(c.ddpg.actor_lr, 0.0005);
+  EXPECT_EQ(c.her.strategy, "none");
+  EXPECT_EQ(c.seed, 42u);
+}
+
+TEST(ConfigTest, UnknownKeysNameTheFileTheKeyAndTheKnownOnes) {
+  const std::string file_error = error_of("ddpg:\n  hiden: 64\n");
+  EXPECT_NE(file_error.find(".yaml"), std::string::npos) << file_error;
+  EXPECT_NE(file_error.find("unknown key 'ddpg.hiden'"), std::string::npos) << file_error;
+  EXPECT_NE(file_error.find("hidden"), std::string::npos) << file_error;  // suggests the known keys
+
+  const std::string top = error_of("tsak: FetchPush\n");
+  EXPECT_NE(top.find("unknown key 'tsak'"), std::string::npos) << top;
+
+  const std::string set_error = error_of("", {"train.epochz=3"});
+  EXPECT_NE(set_error.find("--set train.epochz"), std::string::npos) << set_error;
+  EXPECT_NE(error_of("", {"train.epochs"}).find("key.path=value"), std::string::npos);
+}
+
+TEST(ConfigTest, WrongTypesAndRangesSayWhatWasExpected) {
+  const std::string type = error_of("ddpg:\n  hidden: lots\n");
+  EXPECT_NE(type.find("'ddpg.hidden' expects an integer"), std::string::npos) << type;
+  EXPECT_NE(type.find("got 'lots'"), std::string::npos) << type;
+
+  const std::string fraction = error_of("train:\n  batch_size: 3.5\n");
+  EXPECT_NE(fraction.find("train.batch_size"), std::string::npos) << fraction;
+
+  const std::string range = error_of("", {"explore.random_eps=1.5"});
+  EXPECT_NE(range.find("--set explore.random_eps expects a number in [0, 1], got '1.5'"), std::string::npos) << range;
+
+  const std::string choice = error_of("task: FetchFly\n");
+  EXPECT_NE(choice.find("one of FetchReach, FetchPush, FetchSlide, FetchPickAndPlace"), std::string::npos) << choice;
+
+  const std::string nested = error_of("train: 5\n");
+  EXPECT_NE(nested.find("'train' expects a mapping"), std::string::npos) << nested;
+
+  const std::string broken = error_of("train: [1, 2\n");
+  EXPECT_NE(broken.find("not valid YAML"), std::string::npos) << broken;
+
+  try {
+    load("/nonexistent/run.yaml");
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/run.yaml: cannot read"), std::string::npos) << e.what();
+  }
+}
+
+TEST(ConfigTest, IntegersMayBeWrittenInExponentForm) {
+  TempYaml file("replay:\n  capacity: 1e6\n");
+  EXPECT_EQ(load(file.path()).replay.capacity, 1000000);
+}
+
+TEST(ConfigTest, ResolvedYamlRoundTrips) {
+  const RunConfig c = from_overrides({"task=FetchSlide", "ddpg.critic_lr=0.0003", "train.max_env_steps=12345"});
+  TempYaml file(to_yaml(c));
+  const RunConfig back = load(file.path());
+  EXPECT_EQ(to_yaml(back), to_yaml(c));
+  EXPECT_DOUBLE_EQ(back.ddpg.critic_lr, 0.0003);
+  EXPECT_EQ(back.train.max_env_steps, 12345);
+}
+
+TEST(ConfigTest, ReferenceListsEveryKey) {
+  const std::string ref = reference();
+  for (const char* key : {"task", "seed", "train.batch_size", "ddpg.polyak", "explore.noise_eps", "her.replay_k",
+                          "replay.capacity"}) {
+    EXPECT_NE(ref.find(std::string(key) + " ("), std::string::npos) << key;
+  }
+}
+
+}  // namespace
+}  // namespace tdaher::config

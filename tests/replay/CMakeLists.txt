@@ -1,0 +1,1 @@
+tdaher_add_test(replay_test SOURCES episode_store_test.cc her_sampler_test.cc LIBS tdaher::replay)

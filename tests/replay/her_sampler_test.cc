@@ -1,0 +1,117 @@
+#include <gtest/gtest.h>
+
+#include <set>
+
+#include "replay_test_util.h"
+#include "tdaher/envs/reward.h"
+#include "tdaher/replay/her_sampler.h"
+
+namespace tdaher::replay {
+namespace {
+
+RewardFn sparse_reward() {
+  return [](std::span<const float> ag, std::span<const float> g, std::span<float> r) {
+    envs::compute_reward(ag, g, r);
+  };
+}
+
+struct Sampled {
+  explicit Sampled(int n, const EpisodeShape& s)
+      : o(n * s.obs_dim), g(n * s.goal_dim), u(n * s.action_dim), o2(n * s.obs_dim), ag2(n * s.goal_dim), r(n) {}
+  BatchOut out() { return {o, g, u, o2, ag2, r}; }
+  std::vector<float> o, g, u, o2, ag2, r;
+};
+
+EpisodeStore filled_store(int episodes) {
+  EpisodeStore store(test_shape(), 100000);
+  for (int id = 0; id < episodes; ++id) store.insert(marked_episode(test_shape(), static_cast<float>(id)));
+  return store;
+}
+
+TEST(HerSamplerTest, FuturePIsOneMinusOneOverOnePlusK) {
+  EXPECT_DOUBLE_EQ(HerSampler(4, sparse_reward()).future_p(), 0.8);
+  EXPECT_DOUBLE_EQ(HerSampler(0, sparse_reward()).future_p(), 0.0);
+}
+
+TEST(HerSamplerTest, RelabelsWithStrictlyFutureAchievedGoalsOfTheSameEpisode) {
+  const EpisodeStore store = filled_store(10);
+  const HerSampler sampler(4, sparse_reward());
+  const int n = 20000;
+  Sampled s(n, test_shape());
+  std::mt19937_64 rng(3);
+  sampler.sample(store, n, rng, s.out());
+  int relabelled = 0;
+  std::set<int> offsets_seen;
+  bool saw_final_state = false;
+  for (int i = 0; i < n; ++i) {
+    const float episode = s.o[i * 5], t = s.o[i * 5 + 1];
+    // o2 and ag2 are the next step of the same episode; u is the action at t
+    EXPECT_EQ(s.o2[i * 5], episode);
+    EXPECT_EQ(s.o2[i * 5 + 1], t + 1);
+    EXPECT_EQ(s.ag2[i * 3 + 1], t + 1);
+    EXPECT_EQ(s.u[i * 4 + 1], t);
+    if (s.g[i * 3] == -1.0f) continue;  // the original goal
+    ++relabelled;
+    EXPECT_EQ(s.g[i * 3], episode);
+    const float future_t = s.g[i * 3 + 1];
+    EXPECT_GE(future_t, t + 1) << "not strictly future";
+    EXPECT_LE(future_t, 50.0f);
+    offsets_seen.insert(static_cast<int>(future_t - t));
+    saw_final_state |= future_t == 50.0f;
+  }
+  EXPECT_NEAR(static_cast<double>(relabelled) / n, 0.8, 0.01);
+  EXPECT_TRUE(offsets_seen.count(1));
+  EXPECT_TRUE(saw_final_state);
+}
+
+TEST(HerSamplerTest, RewardsAreRecomputedForTheSampledGoals) {
+  const EpisodeStore store = filled_store(4);
+  const HerSampler sampler(4, sparse_reward());
+  const int n = 5000;
+  Sampled s(n, test_shape());
+  std::mt19937_64 rng(5);
+  sampler.sample(store, n, rng, s.out());
+  int zero_rewards = 0;
+  for (int i = 0; i < n; ++i) {
+    float expected;
+    envs::compute_reward(std::span<const float>(&s.ag2[i * 3], 3), std::span<const float>(&s.g[i * 3], 3),
+                         std::span(&expected, 1));
+    EXPECT_EQ(s.r[i], expected);
+    zero_rewards += s.r[i] == 0.0f;
+  }
+  // goals one step ahead are exactly the next achieved goal's neighbours: some reach reward 0
+  EXPECT_GT(zero_rewards, 0);
+}
+
+TEST(HerSamplerTest, NoneKeepsTheOriginalGoals) {
+  const EpisodeStore store = filled_store(3);
+  const HerSampler sampler(0, sparse_reward());
+  Sampled s(1000, test_shape());
+  std::mt19937_64 rng(1);
+  sampler.sample(store, 1000, rng, s.out());
+  for (float g : s.g) EXPECT_EQ(g, -1.0f);
+}
+
+TEST(HerSamplerTest, TheSameSeedGivesTheSameBatch) {
+  const EpisodeStore store = filled_store(8);
+  const HerSampler sampler(4, sparse_reward());
+  Sampled a(512, test_shape()), b(512, test_shape());
+  std::mt19937_64 ra(11), rb(11);
+  sampler.sample(store, 512, ra, a.out());
+  sampler.sample(store, 512, rb, b.out());
+  EXPECT_EQ(a.o, b.o);
+  EXPECT_EQ(a.g, b.g);
+  EXPECT_EQ(a.r, b.r);
+}
+
+TEST(HerSamplerTest, RejectsMisSizedOutputAndEmptyStores) {
+  const HerSampler sampler(4, sparse_reward());
+  Sampled s(10, test_shape());
+  std::mt19937_64 rng(1);
+  EXPECT_THROW(sampler.sample(filled_store(1), 11, rng, s.out()), std::invalid_argument);
+  EpisodeStore empty(test_shape(), 1000);
+  EXPECT_THROW(sampler.sample(empty, 10, rng, s.out()), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace tdaher::replay

@@ -1,0 +1,93 @@
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <unistd.h>
+
+#include "tdaher/train/lockstep_trainer.h"
+
+namespace tdaher::train {
+namespace {
+
+std::filesystem::path temp_run(const std::string& name) {
+  auto dir = std::filesystem::temp_directory_path() / ("tdaher_train_test_" + std::to_string(::getpid()) + "_" + name);
+  std::filesystem::remove_all(dir);
+  return dir;
+}
+
+// progress.csv without the wall_s column (the only one that depends on the machine).
+std::string progress_without_wall_time(const std::filesystem::path& run) {
+  std::ifstream in(run / "progress.csv");
+  std::string line, out;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cols;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) cols.push_back(c);
+    cols.erase(cols.begin() + 4);  // wall_s
+    for (const auto& c : cols) out += c + ",";
+    out += "\n";
+  }
+  return out;
+}
+
+// The README's claim: FetchReach reaches >= 0.9 test success within 10,000 env steps.
+TEST(LockstepTrainerTest, LearnsFetchReachWithinTenThousandSteps) {
+  const config::RunConfig c = config::load(std::string(TDAHER_CONFIG_DIR) + "/fetch_reach.yaml");
+  LockstepTrainer trainer(c, "");
+  double best = 0;
+  trainer.run([&](const EpochRow& row) {
+    EXPECT_LE(row.env_steps, 10000);
+    best = std::max(best, row.test_success_rate);
+  });
+  EXPECT_GE(trainer.rows().back().test_success_rate, 0.9);
+  EXPECT_EQ(trainer.rows().back().env_steps, 10000);
+  EXPECT_EQ(trainer.rows().back().updates, 10 * 10 * 40);
+}
+
+TEST(LockstepTrainerTest, TheSameSeedReproducesProgressCsv) {
+  const auto overrides = std::vector<std::string>{"task=FetchPush", "train.epochs=2", "train.cycles_per_epoch=2",
+                                                  "train.n_actors=2", "train.batches_per_cycle=5",
+                                                  "train.n_test_rollouts=2", "ddpg.hidden=32", "seed=7"};
+  const auto a = temp_run("repro_a"), b = temp_run("repro_b"), c = temp_run("repro_c");
+  LockstepTrainer(config::from_overrides(overrides), a.string()).run();
+  LockstepTrainer(config::from_overrides(overrides), b.string()).run();
+  auto other_seed = overrides;
+  other_seed.back() = "seed=8";
+  LockstepTrainer(config::from_overrides(other_seed), c.string()).run();
+  const std::string pa = progress_without_wall_time(a);
+  EXPECT_EQ(std::count(pa.begin(), pa.end(), '\n'), 3);  // header + 2 epochs
+  EXPECT_EQ(pa, progress_without_wall_time(b));
+  EXPECT_NE(pa, progress_without_wall_time(c));
+  for (const auto& d : {a, b, c}) std::filesystem::remove_all(d);
+}
+
+TEST(LockstepTrainerTest, WritesTheRunAndEvalLoadsItsCheckpoint) {
+  const auto dir = temp_run("eval");
+  LockstepTrainer trainer(config::from_overrides({"train.epochs=1", "train.cycles_per_epoch=2",
+                                                  "train.batches_per_cycle=2", "ddpg.hidden=16", "train.max_env_steps=100"}),
+                          dir.string());
+  trainer.run();
+  EXPECT_TRUE(std::filesystem::exists(dir / "config.yaml"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "checkpoints" / "learner.bin"));
+  EXPECT_EQ(trainer.rows().back().env_steps, 100);  // the step budget stopped the epoch early
+  const config::RunConfig resolved = config::load((dir / "config.yaml").string());
+  EXPECT_EQ(resolved.ddpg.hidden, 16);
+  const double rate = evaluate_run(dir.string(), 3);
+  EXPECT_GE(rate, 0.0);
+  EXPECT_LE(rate, 1.0);
+  // a checkpoint from another network size is refused, not misread
+  std::ofstream(dir / "config.yaml") << "ddpg:\n  hidden: 32\n";
+  EXPECT_THROW(evaluate_run(dir.string(), 1), std::runtime_error);
+  std::filesystem::remove_all(dir);
+  EXPECT_THROW(evaluate_run(dir.string(), 1), std::runtime_error);
+}
+
+TEST(LockstepTrainerTest, ProgressHasTheDocumentedColumns) {
+  EXPECT_EQ(progress_header(),
+            "epoch,env_steps,episodes,updates,wall_s,test_success_rate,train_success_rate,critic_loss,actor_loss,q_mean");
+}
+
+}  // namespace
+}  // namespace tdaher::train

@@ -1,0 +1,78 @@
+// The baselines HER training loop in one process (her/her.py train): per epoch, cycles of
+// {every worker collects its rollouts -> store -> normaliser update -> gradient steps -> target
+// update}, then deterministic test rollouts. Reproducible: the same config gives the same rows.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "tdaher/actor/rollout_worker.h"
+#include "tdaher/config/config.h"
+#include "tdaher/learner/ddpg.h"
+#include "tdaher/replay/episode_store.h"
+#include "tdaher/replay/her_sampler.h"
+
+namespace tdaher::train {
+
+// One row of progress.csv.
+struct EpochRow {
+  int epoch = 0;
+  std::int64_t env_steps = 0;  // training env steps so far (test rollouts not counted)
+  std::int64_t episodes = 0;
+  std::int64_t updates = 0;
+  double wall_s = 0;
+  double test_success_rate = 0;
+  double train_success_rate = 0;  // of this epoch's exploring episodes
+  double critic_loss = 0, actor_loss = 0, q_mean = 0;  // means over this epoch's updates
+};
+
+// The columns of progress.csv, in order, and one row formatted for it.
+std::string progress_header();
+std::string progress_line(const EpochRow& row);
+
+// The learner's sizes and hyperparameters for a run config.
+learner::DdpgConfig ddpg_config(const config::RunConfig& config);
+
+class LockstepTrainer {
+ public:
+  // `run_dir` empty: nothing is written. Otherwise config.yaml, progress.csv and
+  // checkpoints/learner.bin are written there (the folder is created).
+  LockstepTrainer(const config::RunConfig& config, std::string run_dir);
+
+  // Trains for train.epochs (or until train.max_env_steps); calls on_epoch after each epoch.
+  void run(const std::function<void(const EpochRow&)>& on_epoch = {});
+
+  // Mean test success over n deterministic episodes per worker with the current policy.
+  double evaluate(int episodes_per_worker);
+
+  const learner::Ddpg& ddpg() const { return ddpg_; }
+  const std::vector<EpochRow>& rows() const { return rows_; }
+
+ private:
+  void run_cycle(EpochRow* row, double* train_successes, double* stats_sum);
+  void update_normalizer(const std::vector<replay::Episode>& episodes);
+  void write_checkpoint() const;
+
+  config::RunConfig config_;
+  std::string run_dir_;
+  const envs::TaskSpec& task_;
+  learner::Ddpg ddpg_;
+  replay::EpisodeStore store_;
+  replay::HerSampler sampler_;
+  std::vector<std::unique_ptr<actor::RolloutWorker>> workers_;
+  std::mt19937_64 sample_rng_;
+  learner::TransitionBatch batch_;
+  std::vector<float> ag2_;  // achieved goals of the sampled next states (reward input)
+  std::vector<EpochRow> rows_;
+  std::int64_t env_steps_ = 0, episodes_ = 0;
+};
+
+// Loads DIR/config.yaml and DIR/checkpoints/learner.bin and measures test success over
+// `episodes` deterministic episodes (seeded apart from training). Throws on a missing run.
+double evaluate_run(const std::string& run_dir, int episodes);
+
+}  // namespace tdaher::train

@@ -1,0 +1,226 @@
+#include "tdaher/train/lockstep_trainer.h"
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+namespace tdaher::train {
+namespace {
+
+const envs::TaskSpec& require_task(const std::string& name) {
+  const envs::TaskSpec* t = envs::find_task(name);
+  if (!t) throw std::invalid_argument("unknown task '" + name + "'; choose one of " + envs::task_names());
+  return *t;
+}
+
+envs::RewardType reward_type(const config::RunConfig& c) {
+  return c.reward == "dense" ? envs::RewardType::kDense : envs::RewardType::kSparse;
+}
+
+// Distinct, well-mixed seeds for the streams of one run (splitmix64 of seed and stream).
+std::uint64_t stream_seed(std::uint64_t seed, std::uint64_t stream) {
+  std::uint64_t z = seed * 0x9e3779b97f4a7c15ULL + stream + 1;
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+
+constexpr std::uint64_t kSamplerStream = 1000000;
+constexpr std::uint64_t kEvalStream = 2000000;
+
+replay::RewardFn reward_fn(const envs::TaskSpec& task, envs::RewardType type) {
+  return [&task, type](std::span<const float> ag, std::span<const float> g, std::span<float> r) {
+    envs::compute_reward(ag, g, r, type, static_cast<float>(task.distance_threshold));
+  };
+}
+
+std::vector<std::unique_ptr<actor::RolloutWorker>> make_workers(const config::RunConfig& c, const envs::TaskSpec& task,
+                                                                const learner::DdpgConfig& dc, int n,
+                                                                std::uint64_t first_stream) {
+  std::vector<std::unique_ptr<actor::RolloutWorker>> workers;
+  const actor::Exploration exploration{c.explore.random_eps, c.explore.noise_eps};
+  for (int i = 0; i < n; ++i) {
+    workers.push_back(std::make_unique<actor::RolloutWorker>(task, reward_type(c), dc, exploration,
+                                                             stream_seed(c.seed, first_stream + i)));
+  }
+  return workers;
+}
+
+}  // namespace
+
+std::string progress_header() {
+  return "epoch,env_steps,episodes,updates,wall_s,test_success_rate,train_success_rate,critic_loss,actor_loss,q_mean";
+}
+
+std::string progress_line(const EpochRow& r) {
+  char buf[512];
+  std::snprintf(buf, sizeof(buf), "%d,%lld,%lld,%lld,%.3f,%.6g,%.6g,%.9g,%.9g,%.9g", r.epoch,
+                static_cast<long long>(r.env_steps), static_cast<long long>(r.episodes),
+                static_cast<long long>(r.updates), r.wall_s, r.test_success_rate, r.train_success_rate,
+                r.critic_loss, r.actor_loss, r.q_mean);
+  return buf;
+}
+
+learner::DdpgConfig ddpg_config(const config::RunConfig& c) {
+  const envs::TaskSpec& task = require_task(c.task);
+  learner::DdpgConfig d;
+  d.obs_dim = task.obs_dim();
+  d.goal_dim = envs::kGoalDim;
+  d.action_dim = envs::kActionDim;
+  d.hidden = c.ddpg.hidden;
+  d.layers = c.ddpg.layers;
+  d.actor_lr = static_cast<float>(c.ddpg.actor_lr);
+  d.critic_lr = static_cast<float>(c.ddpg.critic_lr);
+  d.polyak = static_cast<float>(c.ddpg.polyak);
+  d.gamma = static_cast<float>(c.ddpg.gamma);
+  d.action_l2 = static_cast<float>(c.ddpg.action_l2);
+  d.clip_return = static_cast<float>(c.ddpg.clip_return);
+  d.norm_eps = static_cast<float>(c.ddpg.norm_eps);
+  d.norm_clip = static_cast<float>(c.ddpg.norm_clip);
+  d.clip_obs = static_cast<float>(c.ddpg.clip_obs);
+  d.seed = c.seed;
+  return d;
+}
+
+LockstepTrainer::LockstepTrainer(const config::RunConfig& config, std::string run_dir)
+    : config_(config),
+      run_dir_(std::move(run_dir)),
+      task_(require_task(config.task)),
+      ddpg_(ddpg_config(config)),
+      store_({task_.obs_dim(), envs::kGoalDim, envs::kActionDim, envs::kMaxEpisodeSteps}, config.replay.capacity),
+      sampler_(config.her.strategy == "none" ? 0 : config.her.replay_k, reward_fn(task_, reward_type(config))),
+      workers_(make_workers(config, task_, ddpg_config(config), config.train.n_actors, 0)),
+      sample_rng_(stream_seed(config.seed, kSamplerStream)) {
+  if (!run_dir_.empty()) {
+    std::filesystem::create_directories(std::filesystem::path(run_dir_) / "checkpoints");
+    std::ofstream(std::filesystem::path(run_dir_) / "config.yaml") << config::to_yaml(config_);
+    std::ofstream(std::filesystem::path(run_dir_) / "progress.csv") << progress_header() << "\n";
+  }
+}
+
+// baselines her/ddpg.py store_episode: the normaliser sees HER-relabelled transitions of the new
+// episodes only (T per episode), clipped like the learner's inputs.
+void LockstepTrainer::update_normalizer(const std::vector<replay::Episode>& episodes) {
+  replay::EpisodeStore recent(store_.shape(), static_cast<std::int64_t>(episodes.size()) * envs::kMaxEpisodeSteps);
+  for (const replay::Episode& e : episodes) recent.insert(e);
+  const int n = static_cast<int>(episodes.size()) * envs::kMaxEpisodeSteps;
+  const auto N = static_cast<std::size_t>(n);
+  std::vector<float> o(N * task_.obs_dim()), g(N * envs::kGoalDim), u(N * envs::kActionDim),
+      o2(N * task_.obs_dim()), ag2(N * envs::kGoalDim), r(N);
+  sampler_.sample(recent, n, sample_rng_, {o, g, u, o2, ag2, r});
+  ddpg_.update_normalizers(o.data(), g.data(), n);
+}
+
+void LockstepTrainer::run_cycle(EpochRow* row, double* train_successes, double* stats_sum) {
+  const std::vector<float> policy = ddpg_.policy_parameters();
+  std::vector<replay::Episode> collected;
+  for (auto& w : workers_) {
+    w->set_policy(policy);
+    for (int r = 0; r < config_.train.rollouts_per_actor; ++r) {
+      actor::EpisodeResult result = w->run_episode(/*explore=*/true);
+      *train_successes += result.success;
+      collected.push_back(std::move(result.episode));
+    }
+  }
+  for (const replay::Episode& e : collected) store_.insert(e);
+  update_normalizer(collected);
+  env_steps_ += static_cast<std::int64_t>(collected.size()) * envs::kMaxEpisodeSteps;
+  episodes_ += static_cast<std::int64_t>(collected.size());
+
+  const int B = config_.train.batch_size;
+  const auto NB = static_cast<std::size_t>(B);
+  batch_.size = B;
+  batch_.o.resize(NB * task_.obs_dim());
+  batch_.o2.resize(NB * task_.obs_dim());
+  batch_.g.resize(NB * envs::kGoalDim);
+  batch_.u.resize(NB * envs::kActionDim);
+  batch_.r.resize(NB);
+  ag2_.resize(NB * envs::kGoalDim);
+  for (int b = 0; b < config_.train.batches_per_cycle; ++b) {
+    sampler_.sample(store_, B, sample_rng_, {batch_.o, batch_.g, batch_.u, batch_.o2, ag2_, batch_.r});
+    const learner::UpdateStats s = ddpg_.update(batch_);
+    stats_sum[0] += s.critic_loss;
+    stats_sum[1] += s.actor_loss;
+    stats_sum[2] += s.q_mean;
+  }
+  ddpg_.update_target();
+  row->updates = ddpg_.num_updates();
+}
+
+void LockstepTrainer::run(const std::function<void(const EpochRow&)>& on_epoch) {
+  const auto start = std::chrono::steady_clock::now();
+  const auto& t = config_.train;
+  for (int epoch = 0; epoch < t.epochs; ++epoch) {
+    EpochRow row;
+    row.epoch = epoch;
+    double train_successes = 0, stats_sum[3] = {0, 0, 0};
+    const std::int64_t updates_before = ddpg_.num_updates(), episodes_before = episodes_;
+    bool budget_spent = false;
+    for (int c = 0; c < t.cycles_per_epoch && !budget_spent; ++c) {
+      run_cycle(&row, &train_successes, stats_sum);
+      budget_spent = t.max_env_steps > 0 && env_steps_ >= t.max_env_steps;
+    }
+    const auto updates = static_cast<double>(ddpg_.num_updates() - updates_before);
+    row.env_steps = env_steps_;
+    row.episodes = episodes_;
+    row.updates = ddpg_.num_updates();
+    row.train_success_rate = train_successes / static_cast<double>(episodes_ - episodes_before);
+    if (updates > 0) {
+      row.critic_loss = stats_sum[0] / updates;
+      row.actor_loss = stats_sum[1] / updates;
+      row.q_mean = stats_sum[2] / updates;
+    }
+    row.test_success_rate = evaluate(t.n_test_rollouts);
+    row.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    rows_.push_back(row);
+    if (!run_dir_.empty()) {
+      std::ofstream(std::filesystem::path(run_dir_) / "progress.csv", std::ios::app) << progress_line(row) << "\n";
+      if ((epoch + 1) % t.checkpoint_every == 0 || epoch + 1 == t.epochs || budget_spent) write_checkpoint();
+    }
+    if (on_epoch) on_epoch(row);
+    if (budget_spent) break;
+  }
+}
+
+double LockstepTrainer::evaluate(int episodes_per_worker) {
+  const std::vector<float> policy = ddpg_.policy_parameters();
+  double successes = 0;
+  for (auto& w : workers_) {
+    w->set_policy(policy);
+    for (int i = 0; i < episodes_per_worker; ++i) successes += w->run_episode(/*explore=*/false).success;
+  }
+  return successes / static_cast<double>(workers_.size() * static_cast<std::size_t>(episodes_per_worker));
+}
+
+void LockstepTrainer::write_checkpoint() const {
+  const auto dir = std::filesystem::path(run_dir_) / "checkpoints";
+  const auto tmp = dir / "learner.bin.tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    ddpg_.save(out);
+    if (!out) throw std::runtime_error("cannot write checkpoint " + tmp.string());
+  }
+  std::filesystem::rename(tmp, dir / "learner.bin");  // atomic: a crash never leaves half a file
+}
+
+double evaluate_run(const std::string& run_dir, int episodes) {
+  const auto dir = std::filesystem::path(run_dir);
+  const auto config_path = dir / "config.yaml";
+  const auto checkpoint = dir / "checkpoints" / "learner.bin";
+  if (!std::filesystem::exists(config_path)) throw std::runtime_error("no run at '" + run_dir + "': " + config_path.string() + " is missing");
+  if (!std::filesystem::exists(checkpoint)) throw std::runtime_error("run '" + run_dir + "' has no checkpoint yet (" + checkpoint.string() + ")");
+  const config::RunConfig c = config::load(config_path.string());
+  learner::Ddpg ddpg(ddpg_config(c));
+  std::ifstream in(checkpoint, std::ios::binary);
+  ddpg.load(in);
+  auto workers = make_workers(c, require_task(c.task), ddpg_config(c), 1, kEvalStream);
+  workers[0]->set_policy(ddpg.policy_parameters());
+  double successes = 0;
+  for (int i = 0; i < episodes; ++i) successes += workers[0]->run_episode(/*explore=*/false).success;
+  return successes / episodes;
+}
+
+}  // namespace tdaher::train
