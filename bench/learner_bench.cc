@@ -1,0 +1,116 @@
+// DDPG update throughput at FetchPush sizes (obs 25, goal 3, action 4, 3 x 256 hidden) and
+// Eigen's single-threaded float GEMM throughput on the learner's hidden-layer shapes.
+// Compare BM_DdpgUpdate's GFLOP/s with BM_EigenGemm*'s at the same batch to see how close the
+// learner runs to the machine's GEMM limit.
+#include <benchmark/benchmark.h>
+
+#include <random>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "tdaher/learner/ddpg.h"
+
+namespace {
+
+using tdaher::learner::Ddpg;
+using tdaher::learner::DdpgConfig;
+using tdaher::learner::TransitionBatch;
+
+constexpr DdpgConfig kFetchPush{.obs_dim = 25, .goal_dim = 3, .action_dim = 4};
+constexpr int kHidden = kFetchPush.hidden;  // 256
+
+std::vector<float> uniform(std::size_t n, float low, float high, std::mt19937& rng) {
+  std::uniform_real_distribution<float> dist(low, high);
+  std::vector<float> values(n);
+  for (float& v : values) v = dist(rng);
+  return values;
+}
+
+TransitionBatch random_batch(const DdpgConfig& c, int size) {
+  std::mt19937 rng(1);
+  const auto n = static_cast<std::size_t>(size);
+  TransitionBatch batch{size,
+                        uniform(n * static_cast<std::size_t>(c.obs_dim), -1, 1, rng),
+                        uniform(n * static_cast<std::size_t>(c.goal_dim), -1, 1, rng),
+                        uniform(n * static_cast<std::size_t>(c.action_dim), -1, 1, rng),
+                        uniform(n * static_cast<std::size_t>(c.obs_dim), -1, 1, rng),
+                        uniform(n, -1, 0, rng)};
+  return batch;
+}
+
+// Matrix-product FLOPs of one Ddpg::update, elementwise work left out. A net's forward pass
+// costs sum_l 2 B w_l w_(l+1); its weight gradients cost the same; its input gradients cost
+// the same less the first layer unless d loss / d input is wanted. Per update the actor runs
+// 2 forwards and 1 backward, the critic 3 forwards, 1 backward and 1 input-only backward.
+double update_flops(const DdpgConfig& c, int batch) {
+  auto products = [&](int in, int out, double* first_layer) {
+    std::vector<int> widths{in};
+    widths.insert(widths.end(), static_cast<std::size_t>(c.layers), c.hidden);
+    widths.push_back(out);
+    double total = 0;
+    for (std::size_t l = 0; l + 1 < widths.size(); ++l) {
+      total += 2.0 * batch * widths[l] * widths[l + 1];
+    }
+    *first_layer = 2.0 * batch * widths[0] * widths[1];
+    return total;
+  };
+  double actor_first = 0, critic_first = 0;
+  const double actor = products(c.obs_dim + c.goal_dim, c.action_dim, &actor_first);
+  const double critic = products(c.obs_dim + c.goal_dim + c.action_dim, 1, &critic_first);
+  return (4 * actor - actor_first) + (6 * critic - critic_first);
+}
+
+void set_gflops(benchmark::State& state, double flops_per_iteration) {
+  state.counters["GFLOP"] =
+      benchmark::Counter(flops_per_iteration * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
+}
+
+void BM_DdpgUpdate(benchmark::State& state) {
+  const int batch_size = static_cast<int>(state.range(0));
+  Ddpg ddpg(kFetchPush);
+  const TransitionBatch batch = random_batch(kFetchPush, batch_size);
+  ddpg.update_normalizers(batch.o.data(), batch.g.data(), batch_size);
+  ddpg.update(batch);  // sizes the reused buffers
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(ddpg.update(batch));
+  }
+  state.counters["updates"] = benchmark::Counter(1, benchmark::Counter::kIsIterationInvariantRate);
+  set_gflops(state, update_flops(kFetchPush, batch_size));
+}
+BENCHMARK(BM_DdpgUpdate)->Arg(256)->Arg(2048)->Unit(benchmark::kMillisecond);
+
+// Y = W X, 256 x 256 times 256 x batch: a hidden layer's forward pass (its input gradient is the
+// same product with W transposed).
+void BM_EigenGemmLayerForward(benchmark::State& state) {
+  const auto batch = static_cast<Eigen::Index>(state.range(0));
+  const Eigen::MatrixXf w = Eigen::MatrixXf::Random(kHidden, kHidden);
+  const Eigen::MatrixXf x = Eigen::MatrixXf::Random(kHidden, batch);
+  Eigen::MatrixXf y(kHidden, batch);
+  for (auto _ : state) {
+    y.noalias() = w * x;
+    benchmark::DoNotOptimize(y.data());
+    benchmark::ClobberMemory();
+  }
+  set_gflops(state, 2.0 * kHidden * kHidden * static_cast<double>(batch));
+}
+BENCHMARK(BM_EigenGemmLayerForward)->Arg(256)->Arg(2048)->Unit(benchmark::kMicrosecond);
+
+// G += D X^T, 256 x batch times batch x 256: a hidden layer's weight gradient.
+void BM_EigenGemmWeightGradient(benchmark::State& state) {
+  const auto batch = static_cast<Eigen::Index>(state.range(0));
+  const Eigen::MatrixXf d = Eigen::MatrixXf::Random(kHidden, batch);
+  const Eigen::MatrixXf x = Eigen::MatrixXf::Random(kHidden, batch);
+  Eigen::MatrixXf g = Eigen::MatrixXf::Zero(kHidden, kHidden);
+  for (auto _ : state) {
+    g.noalias() += d * x.transpose();
+    benchmark::DoNotOptimize(g.data());
+    benchmark::ClobberMemory();
+  }
+  set_gflops(state, 2.0 * kHidden * kHidden * static_cast<double>(batch));
+}
+BENCHMARK(BM_EigenGemmWeightGradient)->Arg(256)->Arg(2048)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();

@@ -1,0 +1,23 @@
+# learner: the DDPG + HER update of openai baselines (her/ddpg.py) in float32 on Eigen:
+# MLPs with hand-written backprop, Adam, running normalisers, policy broadcast and checkpoints.
+add_library(tdaher_learner
+  src/actor_io.cc
+  src/adam.cc
+  src/ddpg.cc
+  src/ddpg_checkpoint.cc
+  src/mlp.cc
+  src/normalizer.cc
+  src/policy.cc)
+add_library(tdaher::learner ALIAS tdaher_learner)
+target_include_directories(tdaher_learner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(tdaher_learner PUBLIC Eigen3::Eigen PRIVATE tdaher_warnings)
+# The learner is single-threaded by contract: keep Eigen's GEMM serial even if OpenMP is enabled.
+target_compile_definitions(tdaher_learner PUBLIC EIGEN_DONT_PARALLELIZE)
+
+# GCC 12 reports its own self-initialised `__Y` in avx512fintrin.h's _mm512_undefined_*() as
+# -Wmaybe-uninitialized wherever Eigen's AVX-512 packet code is inlined into ours (fixed in
+# GCC 13). Our targets that compile Eigen expressions link this to silence that false positive.
+add_library(tdaher_eigen_gcc12_workaround INTERFACE)
+target_compile_options(tdaher_eigen_gcc12_workaround INTERFACE
+  $<$<AND:$<CXX_COMPILER_ID:GNU>,$<VERSION_LESS:$<CXX_COMPILER_VERSION>,13>>:-Wno-maybe-uninitialized>)
+target_link_libraries(tdaher_learner PRIVATE tdaher_eigen_gcc12_workaround)

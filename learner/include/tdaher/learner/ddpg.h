@@ -1,0 +1,92 @@
+// The DDPG + HER learner of baselines (her/ddpg.py): actor pi(o, g) = max_u * tanh(net),
+// critic Q(o, g, u / max_u), polyak-averaged target nets, inputs clipped to ±clip_obs and then
+// normalised by running statistics. Single-threaded; one instance per learner.
+#pragma once
+
+#include <cstdint>
+#include <istream>
+#include <ostream>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "tdaher/learner/adam.h"
+#include "tdaher/learner/ddpg_config.h"
+#include "tdaher/learner/mlp.h"
+#include "tdaher/learner/normalizer.h"
+
+namespace tdaher::learner {
+
+// Row-major: o and o2 are size x obs_dim, g size x goal_dim, u size x action_dim, r size.
+// Actions are as the policy emits them, in [-max_u, max_u].
+struct TransitionBatch {
+  int size = 0;
+  std::vector<float> o, g, u, o2, r;
+};
+
+struct UpdateStats {
+  float critic_loss;  // mean((y - Q(o, g, u))^2)
+  float actor_loss;   // -mean(Q(o, g, pi)) + action_l2 * mean((pi / max_u)^2)
+  float q_mean;       // mean Q(o, g, u) over the batch, before the step
+};
+
+class Ddpg {
+ public:
+  // Throws std::invalid_argument if the config does not validate().
+  explicit Ddpg(const DdpgConfig& config);
+
+  const DdpgConfig& config() const { return config_; }
+
+  // Deterministic policy: u (n x action_dim) = pi(o, g) for n rows of o and g. It shares the
+  // actor's activation buffers with update(), so alternating batch sizes reallocates them.
+  void act(const float* o, const float* g, int n, float* u);
+
+  // Clips n rows of o and g to ±clip_obs, adds them to the statistics and recomputes mean/std.
+  void update_normalizers(const float* o, const float* g, int n);
+  Normalizer& obs_normalizer() { return obs_normalizer_; }
+  const Normalizer& obs_normalizer() const { return obs_normalizer_; }
+  Normalizer& goal_normalizer() { return goal_normalizer_; }
+  const Normalizer& goal_normalizer() const { return goal_normalizer_; }
+
+  // One critic and one actor Adam step, both from gradients taken at the current parameters
+  // (baselines computes both before applying either):
+  //   y = clip(r + gamma * Q_targ(o2, g, pi_targ(o2, g)), -clip_return, 0)
+  //   critic loss = mean((y - Q(o, g, u))^2)
+  //   actor loss  = -mean(Q(o, g, pi(o, g))) + action_l2 * mean((pi(o, g) / max_u)^2)
+  // Throws std::invalid_argument if the batch's arrays do not match its size and the config.
+  UpdateStats update(const TransitionBatch& batch);
+  // target = polyak * target + (1 - polyak) * main, for actor and critic.
+  void update_target();
+  std::int64_t num_updates() const { return num_updates_; }
+
+  const Mlp& actor() const { return actor_; }
+  const Mlp& critic() const { return critic_; }
+  const Mlp& target_actor() const { return target_actor_; }
+  const Mlp& target_critic() const { return target_critic_; }
+
+  // What actors need to act: see Policy (policy.h) for the layout.
+  std::vector<float> policy_parameters() const;
+
+  // All state: main and target nets, both Adams, both normalisers, the update count. Binary,
+  // host byte order, behind a magic and a version. load() throws std::runtime_error naming the
+  // problem on a truncated, foreign or mismatched stream and then leaves *this unchanged.
+  void save(std::ostream& out) const;
+  void load(std::istream& in);
+
+ private:
+  DdpgConfig config_;
+  Mlp actor_, critic_, target_actor_, target_critic_;
+  Adam actor_adam_, critic_adam_;
+  Normalizer obs_normalizer_, goal_normalizer_;
+  std::int64_t num_updates_ = 0;
+
+  // Buffers reused across calls, so an update allocates nothing once the batch size is steady.
+  Eigen::MatrixXf inputs_;             // (obs + goal + action) x batch: [o_norm; g_norm; u / max_u]
+  Eigen::MatrixXf act_inputs_;         // (obs + goal) x n, for act()
+  Eigen::MatrixXf targets_;            // 1 x batch, y
+  Eigen::MatrixXf q_grad_;             // 1 x batch, d loss / d Q
+  Eigen::MatrixXf critic_input_grad_;  // d actor loss / d critic input
+  Eigen::MatrixXf actor_output_grad_;  // d actor loss / d tanh output
+};
+
+}  // namespace tdaher::learner

@@ -1,0 +1,72 @@
+// A fully connected net with hand-written backprop, the building block of the actor and critic.
+// Batches hold one sample per column (dims x batch), so a layer is one GEMM: W * X.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace tdaher::learner {
+
+enum class OutputActivation { kIdentity, kTanh };
+
+// ReLU hidden layers, then a linear output layer followed by `OutputActivation`.
+// Initialisation follows the TensorFlow dense layers of baselines HER: weights Glorot/Xavier
+// uniform, U(-sqrt(6 / (fan_in + fan_out)), +sqrt(...)), biases zero.
+// All parameters live in ONE flat vector (per layer: W column-major, then b), so the optimiser,
+// polyak averaging, checkpoints and policy broadcast each treat a net as a single array; the
+// gradients share that layout. forward() caches activations for backward(); after the first
+// call with a given batch size neither allocates buffers of its own (Eigen's GEMM still takes
+// packing space from the heap for products above its 128 KiB stack limit).
+class Mlp {
+ public:
+  Mlp(int in, std::vector<int> hidden, int out, OutputActivation activation, std::uint64_t seed);
+
+  int input_dim() const { return layers_.front().in; }
+  int output_dim() const { return layers_.back().out; }
+  int num_parameters() const { return static_cast<int>(parameters_.size()); }
+
+  // x: input_dim x batch. Returns output_dim x batch, valid until the next forward().
+  const Eigen::MatrixXf& forward(const Eigen::Ref<const Eigen::MatrixXf>& x);
+  // grad_out: d loss / d output of the last forward(). Adds d loss / d parameters to
+  // gradients() and, if grad_in is not null, writes d loss / d input into it.
+  void backward(const Eigen::Ref<const Eigen::MatrixXf>& grad_out, Eigen::MatrixXf* grad_in);
+  // As backward() but leaves gradients() untouched, for differentiating through a net that
+  // this loss does not train (the critic inside the actor loss); skips the weight GEMMs.
+  void backward_input(const Eigen::Ref<const Eigen::MatrixXf>& grad_out, Eigen::MatrixXf& grad_in);
+  void zero_grad() { gradients_.setZero(); }
+
+  std::span<float> parameters() { return {parameters_.data(), size()}; }
+  std::span<const float> parameters() const { return {parameters_.data(), size()}; }
+  std::span<const float> gradients() const { return {gradients_.data(), size()}; }
+  // Throws std::invalid_argument unless values.size() == num_parameters().
+  void set_parameters(std::span<const float> values);
+
+ private:
+  struct Layer {
+    int in, out;
+    std::size_t offset;  // of W in the flat vector; b follows W
+  };
+  using MatrixMap = Eigen::Map<Eigen::MatrixXf>;
+  using VectorMap = Eigen::Map<Eigen::VectorXf>;
+
+  std::size_t size() const { return static_cast<std::size_t>(parameters_.size()); }
+  static MatrixMap weights(Eigen::VectorXf& flat, const Layer& layer);
+  static VectorMap bias(Eigen::VectorXf& flat, const Layer& layer);
+  void backpropagate(const Eigen::Ref<const Eigen::MatrixXf>& grad_out, Eigen::MatrixXf* grad_in,
+                     bool accumulate_parameter_gradients);
+
+  std::vector<Layer> layers_;
+  OutputActivation activation_;
+  // Eigen::VectorXf rather than std::vector: its aligned storage gives every copy of a net the
+  // same data alignment in Eigen's kernels, so equal parameters give bit-identical outputs.
+  Eigen::VectorXf parameters_;
+  Eigen::VectorXf gradients_;
+  std::vector<Eigen::MatrixXf> activations_;  // [0] the input, [l + 1] layer l's output
+  std::vector<Eigen::MatrixXf> deltas_;       // [l] d loss / d pre-activation of layer l
+};
+
+}  // namespace tdaher::learner

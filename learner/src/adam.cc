@@ -1,0 +1,41 @@
+#include "tdaher/learner/adam.h"
+
+#include <cmath>
+#include <stdexcept>
+#include <utility>
+
+#include <Eigen/Core>
+
+namespace tdaher::learner {
+
+Adam::Adam(int n, float lr, float beta1, float beta2, float eps)
+    : lr_(lr), beta1_(beta1), beta2_(beta2), eps_(eps) {
+  if (n < 0) throw std::invalid_argument("Adam: negative parameter count");
+  state_.m.assign(static_cast<std::size_t>(n), 0.0f);
+  state_.v.assign(static_cast<std::size_t>(n), 0.0f);
+}
+
+void Adam::step(std::span<float> params, std::span<const float> grads) {
+  if (params.size() != state_.m.size() || grads.size() != state_.m.size()) {
+    throw std::invalid_argument("Adam::step: params and grads must have size() elements");
+  }
+  ++state_.t;
+  const double t = static_cast<double>(state_.t);
+  const auto step_size =
+      static_cast<float>(lr_ * std::sqrt(1.0 - std::pow(beta2_, t)) / (1.0 - std::pow(beta1_, t)));
+  const auto n = static_cast<Eigen::Index>(params.size());
+  Eigen::Map<Eigen::ArrayXf> p(params.data(), n), m(state_.m.data(), n), v(state_.v.data(), n);
+  const Eigen::Map<const Eigen::ArrayXf> g(grads.data(), n);
+  m = beta1_ * m + (1.0f - beta1_) * g;
+  v = beta2_ * v + (1.0f - beta2_) * g.square();
+  p -= step_size * m / (v.sqrt() + eps_);
+}
+
+void Adam::set_state(AdamState state) {
+  if (state.m.size() != state_.m.size() || state.v.size() != state_.v.size() || state.t < 0) {
+    throw std::invalid_argument("Adam::set_state: state does not fit this optimiser");
+  }
+  state_ = std::move(state);
+}
+
+}  // namespace tdaher::learner

@@ -1,0 +1,123 @@
+// Ddpg::save / Ddpg::load. Layout, after the magic and the version: the architecture (5 x i32),
+// actor, critic, target actor, target critic parameters, actor then critic Adam (m, v, t),
+// obs then goal normaliser (sum, sumsq, count, mean, stddev), the update count.
+#include <array>
+#include <string>
+
+#include "binary_io.h"
+#include "tdaher/learner/ddpg.h"
+
+namespace tdaher::learner {
+namespace {
+
+constexpr std::array<char, 8> kMagic{'T', 'D', 'A', 'H', 'D', 'D', 'P', 'G'};
+constexpr std::uint32_t kVersion = 1;
+
+using Architecture = std::array<std::int32_t, 5>;
+
+Architecture architecture(const DdpgConfig& c) {
+  return {c.obs_dim, c.goal_dim, c.action_dim, c.hidden, c.layers};
+}
+
+std::string describe(const Architecture& a) {
+  return "obs " + std::to_string(a[0]) + ", goal " + std::to_string(a[1]) + ", action " +
+         std::to_string(a[2]) + ", " + std::to_string(a[4]) + " x " + std::to_string(a[3]) +
+         " hidden";
+}
+
+void write_adam(detail::BinaryWriter& w, const Adam& adam) {
+  w.array<float>(adam.state().m);
+  w.array<float>(adam.state().v);
+  w.value(adam.state().t);
+}
+
+AdamState read_adam(detail::BinaryReader& r, const Adam& like, const std::string& name) {
+  const auto n = static_cast<std::size_t>(like.size());
+  AdamState state{std::vector<float>(n), std::vector<float>(n), 0};
+  r.array<float>(state.m, name + " m");
+  r.array<float>(state.v, name + " v");
+  state.t = r.value<std::int64_t>(name + " t");
+  if (state.t < 0) r.fail(name + " has a negative step count");
+  return state;
+}
+
+void write_normalizer(detail::BinaryWriter& w, const Normalizer& normalizer) {
+  w.array<double>(normalizer.stats().sum);
+  w.array<double>(normalizer.stats().sumsq);
+  w.value(normalizer.stats().count);
+  w.array(normalizer.mean());
+  w.array(normalizer.stddev());
+}
+
+// Reads into a copy of `like`, so a failure leaves the live normaliser untouched.
+Normalizer read_normalizer(detail::BinaryReader& r, Normalizer like, const std::string& name) {
+  NormalizerStats stats(like.dim());
+  std::vector<float> mean(stats.sum.size()), stddev(stats.sum.size());
+  r.array<double>(stats.sum, name + " sum");
+  r.array<double>(stats.sumsq, name + " sumsq");
+  stats.count = r.value<double>(name + " count");
+  if (!(stats.count >= 0.0)) r.fail(name + " has a negative or NaN count");
+  r.array<float>(mean, name + " mean");
+  r.array<float>(stddev, name + " stddev");
+  like.restore(std::move(stats), std::move(mean), std::move(stddev));
+  return like;
+}
+
+}  // namespace
+
+void Ddpg::save(std::ostream& out) const {
+  detail::BinaryWriter w(out);
+  w.value(kMagic);
+  w.value(kVersion);
+  w.value(architecture(config_));
+  for (const Mlp* net : {&actor_, &critic_, &target_actor_, &target_critic_}) {
+    w.array(net->parameters());
+  }
+  write_adam(w, actor_adam_);
+  write_adam(w, critic_adam_);
+  write_normalizer(w, obs_normalizer_);
+  write_normalizer(w, goal_normalizer_);
+  w.value(num_updates_);
+  if (!out) throw std::runtime_error("Ddpg::save: writing the checkpoint failed");
+}
+
+void Ddpg::load(std::istream& in) {
+  detail::BinaryReader r(in, "Ddpg::load");
+  if (r.value<std::array<char, 8>>("magic") != kMagic) {
+    r.fail("not a TDAHER DDPG checkpoint (bad magic)");
+  }
+  const auto version = r.value<std::uint32_t>("version");
+  if (version != kVersion) {
+    r.fail("checkpoint version " + std::to_string(version) + ", this build reads version " +
+           std::to_string(kVersion));
+  }
+  const auto saved = r.value<Architecture>("architecture");
+  if (saved != architecture(config_)) {
+    r.fail("checkpoint is for " + describe(saved) + ", this Ddpg is " +
+           describe(architecture(config_)));
+  }
+
+  // Everything is read and checked before any of it replaces the live state.
+  Mlp* const nets[] = {&actor_, &critic_, &target_actor_, &target_critic_};
+  const char* const net_names[] = {"actor", "critic", "target actor", "target critic"};
+  std::array<std::vector<float>, 4> parameters;
+  for (std::size_t i = 0; i < parameters.size(); ++i) {
+    parameters[i].resize(static_cast<std::size_t>(nets[i]->num_parameters()));
+    r.array<float>(parameters[i], std::string(net_names[i]) + " parameters");
+  }
+  AdamState actor_adam = read_adam(r, actor_adam_, "actor Adam");
+  AdamState critic_adam = read_adam(r, critic_adam_, "critic Adam");
+  Normalizer obs = read_normalizer(r, obs_normalizer_, "obs normalizer");
+  Normalizer goal = read_normalizer(r, goal_normalizer_, "goal normalizer");
+  const auto updates = r.value<std::int64_t>("update count");
+  if (updates < 0) r.fail("negative update count");
+
+  for (std::size_t i = 0; i < parameters.size(); ++i) nets[i]->set_parameters(parameters[i]);
+  actor_adam_.set_state(std::move(actor_adam));
+  critic_adam_.set_state(std::move(critic_adam));
+  obs_normalizer_ = std::move(obs);
+  goal_normalizer_ = std::move(goal);
+  num_updates_ = updates;
+}
+
+}  // namespace tdaher::learner

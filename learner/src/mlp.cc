@@ -1,0 +1,113 @@
+#include "tdaher/learner/mlp.h"
+
+#include <cmath>
+#include <random>
+#include <stdexcept>
+#include <string>
+
+namespace tdaher::learner {
+
+Mlp::Mlp(int in, std::vector<int> hidden, int out, OutputActivation activation, std::uint64_t seed)
+    : activation_(activation) {
+  std::vector<int> widths{in};
+  widths.insert(widths.end(), hidden.begin(), hidden.end());
+  widths.push_back(out);
+  std::size_t size = 0;
+  for (std::size_t l = 0; l + 1 < widths.size(); ++l) {
+    if (widths[l] <= 0 || widths[l + 1] <= 0) {
+      throw std::invalid_argument("Mlp: every layer width must be positive");
+    }
+    layers_.push_back({widths[l], widths[l + 1], size});
+    size += static_cast<std::size_t>(widths[l] + 1) * static_cast<std::size_t>(widths[l + 1]);
+  }
+  parameters_ = Eigen::VectorXf::Zero(static_cast<Eigen::Index>(size));
+  gradients_ = Eigen::VectorXf::Zero(static_cast<Eigen::Index>(size));
+  activations_.resize(widths.size());
+  deltas_.resize(layers_.size());
+
+  std::mt19937_64 rng(seed);
+  for (const Layer& layer : layers_) {
+    const auto limit = static_cast<float>(std::sqrt(6.0 / (layer.in + layer.out)));
+    std::uniform_real_distribution<float> glorot(-limit, limit);
+    MatrixMap w = weights(parameters_, layer);
+    for (Eigen::Index i = 0; i < w.size(); ++i) w(i) = glorot(rng);
+  }
+}
+
+Mlp::MatrixMap Mlp::weights(Eigen::VectorXf& flat, const Layer& layer) {
+  return {flat.data() + layer.offset, layer.out, layer.in};
+}
+
+Mlp::VectorMap Mlp::bias(Eigen::VectorXf& flat, const Layer& layer) {
+  return {flat.data() + layer.offset + static_cast<std::size_t>(layer.in * layer.out), layer.out};
+}
+
+const Eigen::MatrixXf& Mlp::forward(const Eigen::Ref<const Eigen::MatrixXf>& x) {
+  if (x.rows() != input_dim()) {
+    throw std::invalid_argument("Mlp::forward: input has " + std::to_string(x.rows()) +
+                                " rows, the net takes " + std::to_string(input_dim()));
+  }
+  activations_[0] = x;  // kept for the first layer's weight gradient
+  const std::size_t last = layers_.size() - 1;
+  for (std::size_t l = 0; l <= last; ++l) {
+    Eigen::MatrixXf& z = activations_[l + 1];
+    z.noalias() = weights(parameters_, layers_[l]) * activations_[l];
+    z.colwise() += bias(parameters_, layers_[l]);
+    if (l < last) {
+      z.array() = z.array().max(0.0f);
+    } else if (activation_ == OutputActivation::kTanh) {
+      z.array() = z.array().tanh();
+    }
+  }
+  return activations_.back();
+}
+
+void Mlp::backward(const Eigen::Ref<const Eigen::MatrixXf>& grad_out, Eigen::MatrixXf* grad_in) {
+  backpropagate(grad_out, grad_in, /*accumulate_parameter_gradients=*/true);
+}
+
+void Mlp::backward_input(const Eigen::Ref<const Eigen::MatrixXf>& grad_out,
+                         Eigen::MatrixXf& grad_in) {
+  backpropagate(grad_out, &grad_in, /*accumulate_parameter_gradients=*/false);
+}
+
+void Mlp::backpropagate(const Eigen::Ref<const Eigen::MatrixXf>& grad_out, Eigen::MatrixXf* grad_in,
+                        bool accumulate_parameter_gradients) {
+  const Eigen::MatrixXf& output = activations_.back();
+  if (grad_out.rows() != output.rows() || grad_out.cols() != output.cols()) {
+    throw std::invalid_argument("Mlp::backward: grad_out must match the last forward's output (" +
+                                std::to_string(output.rows()) + " x " +
+                                std::to_string(output.cols()) + ")");
+  }
+  const std::size_t last = layers_.size() - 1;
+  if (activation_ == OutputActivation::kTanh) {
+    deltas_[last] = (grad_out.array() * (1.0f - output.array().square())).matrix();
+  } else {
+    deltas_[last] = grad_out;
+  }
+  for (std::size_t l = last + 1; l-- > 0;) {
+    const Layer& layer = layers_[l];
+    const Eigen::MatrixXf& delta = deltas_[l];
+    if (accumulate_parameter_gradients) {
+      weights(gradients_, layer).noalias() += delta * activations_[l].transpose();
+      bias(gradients_, layer).noalias() += delta.rowwise().sum();
+    }
+    if (l > 0) {
+      deltas_[l - 1].noalias() = weights(parameters_, layer).transpose() * delta;
+      // ReLU'(z) is 1 exactly where the layer's output a = max(z, 0) is positive.
+      deltas_[l - 1].array() *= (activations_[l].array() > 0.0f).cast<float>();
+    } else if (grad_in != nullptr) {
+      grad_in->noalias() = weights(parameters_, layer).transpose() * delta;
+    }
+  }
+}
+
+void Mlp::set_parameters(std::span<const float> values) {
+  if (values.size() != size()) {
+    throw std::invalid_argument("Mlp::set_parameters: got " + std::to_string(values.size()) +
+                                " values, the net has " + std::to_string(parameters_.size()));
+  }
+  parameters_ = Eigen::Map<const Eigen::VectorXf>(values.data(), parameters_.size());
+}
+
+}  // namespace tdaher::learner

@@ -1,0 +1,316 @@
+#include "tdaher/learner/ddpg.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "tdaher/learner/policy.h"
+#include "gradient_check.h"
+#include "test_data.h"
+
+namespace tdaher::learner {
+namespace {
+
+using testing::random_batch;
+using testing::uniform;
+
+DdpgConfig small_config() {
+  return {.obs_dim = 5, .goal_dim = 2, .action_dim = 2, .hidden = 32, .layers = 2, .seed = 3};
+}
+
+std::vector<float> params(const Mlp& net) {
+  return {net.parameters().begin(), net.parameters().end()};
+}
+
+Eigen::Map<const Eigen::MatrixXf> columns(const std::vector<float>& rows, int dim) {
+  return {rows.data(), dim, static_cast<Eigen::Index>(rows.size()) / dim};
+}
+
+// Gives the normalisers statistics far from the identity (means 0.3, stddevs about 0.1), so
+// that normalised batch values also reach the ±norm_clip bounds.
+void feed_normalizers(Ddpg& ddpg) {
+  const DdpgConfig& c = ddpg.config();
+  std::vector<float> o = uniform(200 * static_cast<std::size_t>(c.obs_dim), 0.1f, 0.5f, 77);
+  std::vector<float> g = uniform(200 * static_cast<std::size_t>(c.goal_dim), 0.1f, 0.5f, 78);
+  ddpg.update_normalizers(o.data(), g.data(), 200);
+}
+
+// [o_norm; g_norm; room for the action] as the learner must build it: clip, then normalise.
+Eigen::MatrixXf critic_input(const Ddpg& ddpg, const std::vector<float>& o,
+                             const std::vector<float>& g) {
+  const DdpgConfig& c = ddpg.config();
+  const Eigen::Index n = static_cast<Eigen::Index>(g.size()) / c.goal_dim;
+  Eigen::MatrixXf x(c.obs_dim + c.goal_dim + c.action_dim, n);
+  x.topRows(c.obs_dim) = columns(o, c.obs_dim).cwiseMax(-c.clip_obs).cwiseMin(c.clip_obs);
+  x.middleRows(c.obs_dim, c.goal_dim) =
+      columns(g, c.goal_dim).cwiseMax(-c.clip_obs).cwiseMin(c.clip_obs);
+  ddpg.obs_normalizer().normalize(x.topRows(c.obs_dim));
+  ddpg.goal_normalizer().normalize(x.middleRows(c.obs_dim, c.goal_dim));
+  return x;
+}
+
+// The baselines HER losses, evaluated on copies of the nets from before the update.
+struct Reference {
+  const DdpgConfig& c;
+  Eigen::MatrixXf x;        // critic input at (o, g); the action rows are filled per loss
+  Eigen::MatrixXf actions;  // u / max_u
+  Eigen::RowVectorXf y;     // clipped TD targets
+
+  double critic_loss(Mlp& critic) {
+    x.bottomRows(c.action_dim) = actions;
+    return (critic.forward(x).row(0) - y).cast<double>().squaredNorm() / double(y.size());
+  }
+  double actor_loss(Mlp& actor, Mlp& critic) {
+    const Eigen::MatrixXf pi = actor.forward(x.topRows(c.obs_dim + c.goal_dim));
+    x.bottomRows(c.action_dim) = pi;
+    return -critic.forward(x).cast<double>().mean() +
+           c.action_l2 * pi.cast<double>().squaredNorm() / double(pi.size());
+  }
+};
+
+// Central-difference check of a net's applied gradients; float rounding in the forward passes
+// puts an absolute error floor on the differences that grows with the gradient's overall size.
+template <class Loss>
+void expect_gradient_matches(const Mlp& trained, Mlp& net, Loss loss, const char* what) {
+  const std::span<const float> analytic = trained.gradients();
+  float scale = 0;
+  for (float g : analytic) scale = std::max(scale, std::abs(g));
+  testing::expect_gradient_matches(analytic, net.parameters(), loss, 2e-3 * scale, 1e-2, what);
+}
+
+std::vector<float> act(Ddpg& ddpg, const std::vector<float>& o, const std::vector<float>& g) {
+  std::vector<float> u(g.size() / static_cast<std::size_t>(ddpg.config().goal_dim) *
+                       static_cast<std::size_t>(ddpg.config().action_dim));
+  ddpg.act(o.data(), g.data(), static_cast<int>(g.size()) / ddpg.config().goal_dim, u.data());
+  return u;
+}
+
+std::string checkpoint(const Ddpg& ddpg) {
+  std::ostringstream out;
+  ddpg.save(out);
+  return out.str();
+}
+
+// The message load() throws for `bytes`, or "" if it does not throw.
+std::string load_error(Ddpg& ddpg, const std::string& bytes) {
+  std::istringstream in(bytes);
+  try {
+    ddpg.load(in);
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(DdpgTest, UpdateFollowsBaselinesLossesAndGradientsWithClippedTargets) {
+  const DdpgConfig c = small_config();
+  Ddpg ddpg(c);
+  feed_normalizers(ddpg);
+  const int n = 60;
+  TransitionBatch batch = random_batch(c, n, 1);
+  // Rewards that push targets above 0, below -clip_return, and keep them inside.
+  for (int i = 0; i < n; ++i) batch.r[i] = i < 20 ? 10.0f : (i < 40 ? -100.0f : -2.0f);
+  Mlp actor = ddpg.actor(), critic = ddpg.critic();
+  Mlp target_actor = ddpg.target_actor(), target_critic = ddpg.target_critic();
+
+  Eigen::MatrixXf next = critic_input(ddpg, batch.o2, batch.g);
+  next.bottomRows(c.action_dim) = target_actor.forward(next.topRows(c.obs_dim + c.goal_dim));
+  const Eigen::RowVectorXf unclipped =
+      columns(batch.r, 1).row(0) + c.gamma * target_critic.forward(next).row(0);
+  Reference ref{c, critic_input(ddpg, batch.o, batch.g), columns(batch.u, c.action_dim) / c.max_u,
+                unclipped.cwiseMax(-c.clip_return).cwiseMin(0.0f)};
+  ASSERT_TRUE((ref.y.head(20).array() == 0.0f).all());
+  ASSERT_TRUE((ref.y.segment(20, 20).array() == -c.clip_return).all());
+  ASSERT_TRUE((ref.y.tail(20).array() < 0.0f && ref.y.tail(20).array() > -c.clip_return).all());
+  const double critic_loss = ref.critic_loss(critic);
+  const double q_mean = critic.forward(ref.x).cast<double>().mean();
+  const double actor_loss = ref.actor_loss(actor, critic);
+
+  const UpdateStats stats = ddpg.update(batch);
+  EXPECT_NEAR(stats.critic_loss, critic_loss, 1e-5 * critic_loss);
+  EXPECT_NEAR(stats.actor_loss, actor_loss, 1e-5 * (1 + std::abs(actor_loss)));
+  EXPECT_NEAR(stats.q_mean, q_mean, 1e-5 * (1 + std::abs(q_mean)));
+
+  // The gradients the update applied are those of the losses at the pre-update parameters.
+  expect_gradient_matches(
+      ddpg.critic(), critic, [&] { return ref.critic_loss(critic); }, "critic parameter");
+  expect_gradient_matches(
+      ddpg.actor(), actor, [&] { return ref.actor_loss(actor, critic); }, "actor parameter");
+}
+
+TEST(DdpgTest, CriticLossFallsOnAFixedBatch) {
+  Ddpg ddpg(small_config());
+  const TransitionBatch batch = random_batch(ddpg.config(), 64, 2);
+  const float first = ddpg.update(batch).critic_loss;
+  float last = first;
+  for (int i = 0; i < 300; ++i) last = ddpg.update(batch).critic_loss;
+  EXPECT_LT(last, 0.1f * first);
+  EXPECT_EQ(ddpg.num_updates(), 301);
+}
+
+TEST(DdpgTest, TargetsStartAsCopiesAndMoveOnlyByPolyakAveraging) {
+  const DdpgConfig c = small_config();
+  Ddpg ddpg(c);
+  EXPECT_EQ(params(ddpg.target_actor()), params(ddpg.actor()));
+  EXPECT_EQ(params(ddpg.target_critic()), params(ddpg.critic()));
+  const std::vector<float> actor_target = params(ddpg.target_actor());
+  const std::vector<float> critic_target = params(ddpg.target_critic());
+  ddpg.update(random_batch(c, 32, 3));
+  EXPECT_EQ(params(ddpg.target_actor()), actor_target);
+  EXPECT_EQ(params(ddpg.target_critic()), critic_target);
+  EXPECT_NE(params(ddpg.actor()), actor_target);
+
+  const std::vector<float> actor = params(ddpg.actor()), critic = params(ddpg.critic());
+  ddpg.update_target();
+  for (std::size_t i = 0; i < actor.size(); ++i) {
+    EXPECT_NEAR(ddpg.target_actor().parameters()[i],
+                c.polyak * actor_target[i] + (1 - c.polyak) * actor[i], 1e-6);
+  }
+  for (std::size_t i = 0; i < critic.size(); ++i) {
+    EXPECT_NEAR(ddpg.target_critic().parameters()[i],
+                c.polyak * critic_target[i] + (1 - c.polyak) * critic[i], 1e-6);
+  }
+}
+
+TEST(DdpgTest, ActionsAreMaxUTimesTheActorsTanhOutput) {
+  DdpgConfig c = small_config();
+  c.max_u = 2.5f;
+  Ddpg ddpg(c);
+  feed_normalizers(ddpg);
+  const std::vector<float> o = uniform(10 * 5, -300.0f, 300.0f, 4);  // beyond clip_obs too
+  const std::vector<float> g = uniform(10 * 2, -1.0f, 1.0f, 5);
+  Mlp actor = ddpg.actor();
+  const Eigen::MatrixXf x = critic_input(ddpg, o, g).topRows(c.obs_dim + c.goal_dim);
+  const Eigen::MatrixXf expected = c.max_u * actor.forward(x);
+  const std::vector<float> u = act(ddpg, o, g);
+  for (std::size_t i = 0; i < u.size(); ++i) {
+    EXPECT_FLOAT_EQ(u[i], expected(static_cast<Eigen::Index>(i)));
+    EXPECT_LE(std::abs(u[i]), c.max_u);
+  }
+}
+
+TEST(DdpgTest, NormalizerStatisticsSeeObservationsClippedToClipObs) {
+  const DdpgConfig c = small_config();  // clip_obs 200
+  Ddpg ddpg(c);
+  std::vector<float> o(3 * 5, 0.0f), g(3 * 2, 0.0f);
+  for (int i = 0; i < 3; ++i) {
+    o[static_cast<std::size_t>(5 * i)] = 1000.0f;
+    g[static_cast<std::size_t>(2 * i + 1)] = -1000.0f;
+  }
+  ddpg.update_normalizers(o.data(), g.data(), 3);
+  EXPECT_FLOAT_EQ(ddpg.obs_normalizer().mean()[0], 200.0f);
+  EXPECT_FLOAT_EQ(ddpg.goal_normalizer().mean()[1], -200.0f);
+  EXPECT_EQ(ddpg.obs_normalizer().stats().count, 3);
+}
+
+TEST(DdpgTest, PolicyFromTheFlatVectorActsExactlyLikeDdpg) {
+  const DdpgConfig c = small_config();
+  Ddpg ddpg(c);
+  feed_normalizers(ddpg);
+  for (int i = 0; i < 3; ++i) ddpg.update(random_batch(c, 32, 10 + i));
+  const std::vector<float> flat = ddpg.policy_parameters();
+  ASSERT_EQ(flat.size(), static_cast<std::size_t>(Policy::num_parameters(c)));
+  Policy policy(c, flat);
+  const std::vector<float> o = uniform(9 * 5, -300.0f, 300.0f, 6);
+  const std::vector<float> g = uniform(9 * 2, -1.0f, 1.0f, 7);
+  std::vector<float> u(9 * 2);
+  policy.act(o.data(), g.data(), 9, u.data());
+  EXPECT_EQ(u, act(ddpg, o, g));
+
+  ddpg.update(random_batch(c, 32, 20));
+  policy.act(o.data(), g.data(), 9, u.data());
+  EXPECT_NE(u, act(ddpg, o, g));  // stale until the next broadcast
+  policy.set_parameters(ddpg.policy_parameters());
+  policy.act(o.data(), g.data(), 9, u.data());
+  EXPECT_EQ(u, act(ddpg, o, g));
+
+  EXPECT_THROW(Policy(c, std::vector<float>(flat.size() - 1)), std::invalid_argument);
+}
+
+TEST(DdpgTest, SaveLoadRoundTripReproducesActionsAndTheNextUpdate) {
+  const DdpgConfig c = small_config();
+  Ddpg trained(c);
+  feed_normalizers(trained);
+  for (int i = 0; i < 5; ++i) trained.update(random_batch(c, 32, 30 + i));
+  trained.update_target();
+  DdpgConfig other_seed = c;
+  other_seed.seed = 99;
+  Ddpg restored(other_seed);
+  ASSERT_EQ(load_error(restored, checkpoint(trained)), "");
+  EXPECT_EQ(restored.num_updates(), 5);
+
+  const std::vector<float> o = uniform(7 * 5, -1.0f, 1.0f, 8);
+  const std::vector<float> g = uniform(7 * 2, -1.0f, 1.0f, 9);
+  EXPECT_EQ(act(restored, o, g), act(trained, o, g));
+  const TransitionBatch next = random_batch(c, 32, 40);
+  const UpdateStats a = trained.update(next), b = restored.update(next);
+  EXPECT_EQ(a.critic_loss, b.critic_loss);
+  EXPECT_EQ(a.actor_loss, b.actor_loss);
+  EXPECT_EQ(a.q_mean, b.q_mean);
+  // Identical bytes: nets, targets, both Adams, normalisers and the update count all agree.
+  EXPECT_EQ(checkpoint(restored), checkpoint(trained));
+}
+
+TEST(DdpgTest, LoadRejectsTruncatedCheckpointsAndKeepsItsState) {
+  const DdpgConfig c = small_config();
+  Ddpg trained(c);
+  trained.update(random_batch(c, 16, 50));
+  const std::string bytes = checkpoint(trained);
+  DdpgConfig other_seed = c;
+  other_seed.seed = 99;
+  Ddpg target(other_seed);
+  const std::string untouched = checkpoint(target);
+  std::vector<std::size_t> cuts;
+  for (std::size_t cut = 0; cut < 64; ++cut) cuts.push_back(cut);  // header and first lengths
+  for (std::size_t cut = 64; cut < bytes.size(); cut += bytes.size() / 97) cuts.push_back(cut);
+  cuts.push_back(bytes.size() - 1);
+  for (std::size_t cut : cuts) {
+    const std::string error = load_error(target, bytes.substr(0, cut));
+    EXPECT_NE(error.find("truncated"), std::string::npos) << "cut at " << cut << ": " << error;
+  }
+  EXPECT_EQ(checkpoint(target), untouched);
+}
+
+TEST(DdpgTest, LoadRejectsForeignAndMismatchedCheckpoints) {
+  const DdpgConfig c = small_config();
+  Ddpg ddpg(c);
+  const std::string bytes = checkpoint(ddpg);
+
+  std::string foreign = bytes;
+  foreign[0] = 'X';
+  EXPECT_NE(load_error(ddpg, foreign).find("bad magic"), std::string::npos);
+  std::string future = bytes;
+  future[8] = 2;  // the little-endian version follows the 8-byte magic
+  EXPECT_NE(load_error(ddpg, future).find("version 2"), std::string::npos);
+
+  DdpgConfig narrower = c;
+  narrower.hidden = 16;
+  Ddpg other(narrower);
+  const std::string error = load_error(other, bytes);
+  EXPECT_NE(error.find("checkpoint is for obs 5, goal 2, action 2, 2 x 32 hidden"),
+            std::string::npos)
+      << error;
+}
+
+TEST(DdpgTest, RejectsBadConfigsAndMalformedBatches) {
+  DdpgConfig bad = small_config();
+  bad.goal_dim = 0;
+  EXPECT_THROW(Ddpg{bad}, std::invalid_argument);
+  bad = small_config();
+  bad.polyak = 1.5f;
+  EXPECT_THROW(Ddpg{bad}, std::invalid_argument);
+
+  Ddpg ddpg(small_config());
+  TransitionBatch batch = random_batch(ddpg.config(), 8, 60);
+  batch.r.pop_back();
+  EXPECT_THROW(ddpg.update(batch), std::invalid_argument);
+  EXPECT_EQ(ddpg.num_updates(), 0);
+}
+
+}  // namespace
+}  // namespace tdaher::learner

@@ -1,0 +1,164 @@
+#include "tdaher/learner/mlp.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <stdexcept>
+#include <vector>
+
+#include "gradient_check.h"
+#include "test_data.h"
+
+namespace tdaher::learner {
+namespace {
+
+using testing::uniform;
+using testing::uniform_matrix;
+
+// loss = sum(weights .* net(x)), so d loss / d output = weights. Summed in double so that the
+// finite differences see only the net's own float rounding.
+double weighted_output(Mlp& net, const Eigen::MatrixXf& x, const Eigen::MatrixXf& weights) {
+  return (net.forward(x).cast<double>().array() * weights.cast<double>().array()).sum();
+}
+
+// A small net with non-zero biases so every parameter's gradient is exercised.
+Mlp small_net(OutputActivation activation) {
+  Mlp net(4, {6, 5}, 3, activation, 7);
+  net.set_parameters(uniform(static_cast<std::size_t>(net.num_parameters()), -0.8f, 0.8f, 11));
+  return net;
+}
+
+class MlpGradientTest : public ::testing::TestWithParam<OutputActivation> {};
+
+TEST_P(MlpGradientTest, ParameterGradientsMatchCentralDifferences) {
+  Mlp net = small_net(GetParam());
+  const Eigen::MatrixXf x = uniform_matrix(4, 5, 1.5f, 1);
+  const Eigen::MatrixXf weights = uniform_matrix(3, 5, 1.0f, 2);
+  net.zero_grad();
+  net.forward(x);
+  net.backward(weights, nullptr);
+  const std::vector<float> analytic(net.gradients().begin(), net.gradients().end());
+  testing::expect_gradient_matches(
+      analytic, net.parameters(), [&] { return weighted_output(net, x, weights); }, 1e-3, 1e-2,
+      "parameter");
+}
+
+TEST_P(MlpGradientTest, InputGradientsMatchCentralDifferences) {
+  Mlp net = small_net(GetParam());
+  Eigen::MatrixXf x = uniform_matrix(4, 5, 1.5f, 3);
+  const Eigen::MatrixXf weights = uniform_matrix(3, 5, 1.0f, 4);
+  net.forward(x);
+  Eigen::MatrixXf grad_in;
+  net.backward(weights, &grad_in);
+  ASSERT_EQ(grad_in.rows(), 4);
+  ASSERT_EQ(grad_in.cols(), 5);
+  testing::expect_gradient_matches(
+      std::span<const float>(grad_in.data(), static_cast<std::size_t>(grad_in.size())),
+      std::span<float>(x.data(), static_cast<std::size_t>(x.size())),
+      [&] { return weighted_output(net, x, weights); }, 1e-3, 1e-2, "input");
+}
+
+INSTANTIATE_TEST_SUITE_P(BothOutputs, MlpGradientTest,
+                         ::testing::Values(OutputActivation::kIdentity, OutputActivation::kTanh),
+                         [](const auto& output) {
+                           return output.param == OutputActivation::kTanh ? "Tanh" : "Identity";
+                         });
+
+TEST(MlpTest, BackwardAccumulatesUntilZeroGrad) {
+  Mlp net = small_net(OutputActivation::kTanh);
+  const Eigen::MatrixXf x = uniform_matrix(4, 3, 1.0f, 5);
+  const Eigen::MatrixXf weights = uniform_matrix(3, 3, 1.0f, 6);
+  net.zero_grad();
+  net.forward(x);
+  net.backward(weights, nullptr);
+  const std::vector<float> once(net.gradients().begin(), net.gradients().end());
+  net.forward(x);
+  net.backward(weights, nullptr);
+  for (std::size_t i = 0; i < once.size(); ++i) EXPECT_FLOAT_EQ(net.gradients()[i], 2 * once[i]);
+  net.zero_grad();
+  for (float g : net.gradients()) EXPECT_EQ(g, 0.0f);
+}
+
+TEST(MlpTest, BackwardInputGivesTheSameInputGradientAndLeavesGradientsAlone) {
+  Mlp net = small_net(OutputActivation::kIdentity);
+  const Eigen::MatrixXf x = uniform_matrix(4, 3, 1.0f, 7);
+  const Eigen::MatrixXf weights = uniform_matrix(3, 3, 1.0f, 8);
+  net.zero_grad();
+  net.forward(x);
+  Eigen::MatrixXf full, input_only;
+  net.backward(weights, &full);
+  const std::vector<float> gradients(net.gradients().begin(), net.gradients().end());
+  net.backward_input(weights, input_only);
+  EXPECT_EQ(full, input_only);
+  EXPECT_EQ(std::vector<float>(net.gradients().begin(), net.gradients().end()), gradients);
+}
+
+TEST(MlpTest, TanhOutputIsBoundedAndIdentityIsNot) {
+  const Eigen::MatrixXf x = uniform_matrix(4, 64, 100.0f, 9);
+  Mlp tanh_net(4, {16, 16}, 3, OutputActivation::kTanh, 1);
+  Mlp linear_net(4, {16, 16}, 3, OutputActivation::kIdentity, 1);
+  const Eigen::MatrixXf& bounded = tanh_net.forward(x);
+  EXPECT_LE(bounded.cwiseAbs().maxCoeff(), 1.0f);
+  EXPECT_GT(bounded.cwiseAbs().maxCoeff(), 0.99f);  // saturated, not merely small
+  EXPECT_GT(linear_net.forward(x).cwiseAbs().maxCoeff(), 1.0f);
+}
+
+TEST(MlpTest, FlatLayoutIsEachLayersColumnMajorWeightsThenBias) {
+  Mlp net(2, {3}, 1, OutputActivation::kIdentity, 0);
+  ASSERT_EQ(net.num_parameters(), 2 * 3 + 3 + 3 * 1 + 1);
+  const std::vector<float> flat = {1, 2, 3, 4, 5, 6,  // W0 (3 x 2), column-major
+                                   -100, 0, 1,        // b0: the first unit stays off
+                                   1, 10, 100,        // W1 (1 x 3)
+                                   0.5f};             // b1
+  net.set_parameters(flat);
+  const Eigen::Vector2f x(1, -1);
+  // Hidden pre-activations W0 x + b0 = (1 - 4 - 100, 2 - 5, 3 - 6 + 1) -> ReLU -> (0, 0, 0).
+  EXPECT_FLOAT_EQ(net.forward(x)(0, 0), 0.5f);
+  const Eigen::Vector2f y(2, 1);
+  // (2 + 4 - 100, 4 + 5, 6 + 6 + 1) -> (0, 9, 13) -> 10 * 9 + 100 * 13 + 0.5.
+  EXPECT_FLOAT_EQ(net.forward(y)(0, 0), 1390.5f);
+}
+
+TEST(MlpTest, ParametersRoundTripThroughTheFlatVector) {
+  Mlp source(5, {8, 8}, 2, OutputActivation::kTanh, 1);
+  Mlp copy(5, {8, 8}, 2, OutputActivation::kTanh, 2);
+  const Eigen::MatrixXf x = uniform_matrix(5, 4, 1.0f, 10);
+  const Eigen::MatrixXf before = copy.forward(x);
+  copy.set_parameters(source.parameters());
+  EXPECT_NE(copy.forward(x), before);
+  EXPECT_EQ(copy.forward(x), source.forward(x));
+  EXPECT_THROW(copy.set_parameters(std::vector<float>(3)), std::invalid_argument);
+}
+
+TEST(MlpTest, GlorotUniformWeightsZeroBiasesReproducibleBySeed) {
+  Mlp net(60, {40}, 20, OutputActivation::kIdentity, 3);
+  const std::span<const float> p = net.parameters();
+  const float limit0 = std::sqrt(6.0f / (60 + 40));
+  const Eigen::Map<const Eigen::ArrayXf> w0(p.data(), 60 * 40);
+  const Eigen::Map<const Eigen::ArrayXf> b0(p.data() + 60 * 40, 40);
+  EXPECT_LE(w0.abs().maxCoeff(), limit0);
+  // U(-a, a) has variance a^2 / 3; 2400 samples pin it to a few percent.
+  EXPECT_NEAR(w0.square().mean(), limit0 * limit0 / 3, 0.1 * limit0 * limit0 / 3);
+  EXPECT_EQ(b0.abs().maxCoeff(), 0.0f);
+  const float limit1 = std::sqrt(6.0f / (40 + 20));
+  const Eigen::Map<const Eigen::ArrayXf> w1(p.data() + 60 * 40 + 40, 40 * 20);
+  EXPECT_LE(w1.abs().maxCoeff(), limit1);
+  EXPECT_GT(w1.abs().maxCoeff(), 0.9f * limit1);
+
+  Mlp same(60, {40}, 20, OutputActivation::kIdentity, 3);
+  Mlp other(60, {40}, 20, OutputActivation::kIdentity, 4);
+  const std::vector<float> flat(p.begin(), p.end());
+  EXPECT_EQ(std::vector<float>(same.parameters().begin(), same.parameters().end()), flat);
+  EXPECT_NE(std::vector<float>(other.parameters().begin(), other.parameters().end()), flat);
+}
+
+TEST(MlpTest, RejectsMismatchedShapes) {
+  Mlp net(3, {4}, 2, OutputActivation::kIdentity, 0);
+  EXPECT_THROW(net.forward(Eigen::MatrixXf::Zero(4, 2)), std::invalid_argument);
+  net.forward(Eigen::MatrixXf::Zero(3, 2));
+  EXPECT_THROW(net.backward(Eigen::MatrixXf::Zero(2, 3), nullptr), std::invalid_argument);
+  EXPECT_THROW(Mlp(3, {0}, 2, OutputActivation::kIdentity, 0), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace tdaher::learner

@@ -1,0 +1,57 @@
+// Built with EIGEN_RUNTIME_NO_MALLOC and assertions on: any Eigen heap allocation made while
+// set_is_malloc_allowed(false) aborts this binary with "heap allocation is forbidden". The
+// sizes stay small so that Eigen's GEMM packing space fits its stack-allocation limit.
+#include <gtest/gtest.h>
+
+#include <vector>
+
+#include "tdaher/learner/ddpg.h"
+#include "tdaher/learner/mlp.h"
+#include "tdaher/learner/policy.h"
+#include "test_data.h"
+
+namespace tdaher::learner {
+namespace {
+
+// Forbids Eigen heap allocation for its lifetime.
+class NoEigenMalloc {
+ public:
+  NoEigenMalloc() { Eigen::internal::set_is_malloc_allowed(false); }
+  ~NoEigenMalloc() { Eigen::internal::set_is_malloc_allowed(true); }
+};
+
+TEST(LearnerNoAllocTest, MlpForwardAndBackwardOnceWarm) {
+  Mlp net(9, {32, 32}, 3, OutputActivation::kTanh, 1);
+  const Eigen::MatrixXf x = testing::uniform_matrix(9, 16, 1.0f, 1);
+  const Eigen::MatrixXf grad_out = testing::uniform_matrix(3, 16, 1.0f, 2);
+  Eigen::MatrixXf grad_in;
+  net.forward(x);
+  net.backward(grad_out, &grad_in);
+  const NoEigenMalloc guard;
+  net.zero_grad();
+  net.forward(x);
+  net.backward(grad_out, &grad_in);
+  net.backward_input(grad_out, grad_in);
+  SUCCEED();
+}
+
+TEST(LearnerNoAllocTest, DdpgUpdateAndPolicyActOnceWarm) {
+  const DdpgConfig c{.obs_dim = 10, .goal_dim = 3, .action_dim = 4, .hidden = 32, .layers = 3};
+  Ddpg ddpg(c);
+  const TransitionBatch batch = testing::random_batch(c, 16, 3);
+  ddpg.update_normalizers(batch.o.data(), batch.g.data(), batch.size);
+  ddpg.update(batch);
+  Policy policy(c, ddpg.policy_parameters());
+  std::vector<float> u(static_cast<std::size_t>(batch.size * c.action_dim));
+  policy.act(batch.o.data(), batch.g.data(), batch.size, u.data());
+  ddpg.act(batch.o.data(), batch.g.data(), batch.size, u.data());
+  const NoEigenMalloc guard;
+  ddpg.update(batch);
+  ddpg.update_target();
+  policy.act(batch.o.data(), batch.g.data(), batch.size, u.data());
+  ddpg.act(batch.o.data(), batch.g.data(), batch.size, u.data());
+  SUCCEED();
+}
+
+}  // namespace
+}  // namespace tdaher::learner
