@@ -84,9 +84,35 @@ TEST(LockstepTrainerTest, WritesTheRunAndEvalLoadsItsCheckpoint) {
   EXPECT_THROW(evaluate_run(dir.string(), 1), std::runtime_error);
 }
 
+// TDA at participation 0 draws from its own random stream only: the run is the HER run.
+TEST(LockstepTrainerTest, TdaAtZeroParticipationIsExactlyHer) {
+  const std::vector<std::string> base = {"task=FetchPush", "train.epochs=2", "train.cycles_per_epoch=2",
+                                         "train.n_actors=2", "train.batches_per_cycle=4",
+                                         "train.n_test_rollouts=2", "ddpg.hidden=32"};
+  auto tda_off = base, tda_zero = base, tda_on = base;
+  tda_zero.insert(tda_zero.end(), {"tda.enabled=true", "tda.schedule=constant", "tda.epsilon=0"});
+  tda_on.insert(tda_on.end(), {"tda.enabled=true", "tda.schedule=constant", "tda.epsilon=1", "tda.copies=3"});
+  LockstepTrainer her(config::from_overrides(tda_off), ""), zero(config::from_overrides(tda_zero), ""),
+      on(config::from_overrides(tda_on), "");
+  her.run();
+  zero.run();
+  on.run();
+  for (std::size_t i = 0; i < her.rows().size(); ++i) {
+    EXPECT_EQ(her.rows()[i].critic_loss, zero.rows()[i].critic_loss);
+    EXPECT_EQ(her.rows()[i].q_mean, zero.rows()[i].q_mean);
+    EXPECT_EQ(her.rows()[i].test_success_rate, zero.rows()[i].test_success_rate);
+    EXPECT_EQ(zero.rows()[i].aug_fraction, 0.0);
+    // eps 1, m 3: p = 3 / 4 of the sampled transitions, less the few whose action would not fit
+    EXPECT_NEAR(on.rows()[i].aug_fraction, 0.75, 0.05);
+    EXPECT_EQ(on.rows()[i].epsilon, 1.0);
+    EXPECT_NE(her.rows()[i].critic_loss, on.rows()[i].critic_loss);
+  }
+}
+
 TEST(LockstepTrainerTest, ProgressHasTheDocumentedColumns) {
   EXPECT_EQ(progress_header(),
-            "epoch,env_steps,episodes,updates,wall_s,test_success_rate,train_success_rate,critic_loss,actor_loss,q_mean");
+            "epoch,env_steps,episodes,updates,wall_s,test_success_rate,test_mean_return,train_success_rate,"
+            "critic_loss,actor_loss,q_mean,epsilon,aug_fraction,aug_resampled,aug_rejected");
 }
 
 }  // namespace

@@ -30,6 +30,7 @@ std::uint64_t stream_seed(std::uint64_t seed, std::uint64_t stream) {
 
 constexpr std::uint64_t kSamplerStream = 1000000;
 constexpr std::uint64_t kEvalStream = 2000000;
+constexpr std::uint64_t kAugmentStream = 3000000;
 
 replay::RewardFn reward_fn(const envs::TaskSpec& task, envs::RewardType type) {
   return [&task, type](std::span<const float> ag, std::span<const float> g, std::span<float> r) {
@@ -52,16 +53,44 @@ std::vector<std::unique_ptr<actor::RolloutWorker>> make_workers(const config::Ru
 }  // namespace
 
 std::string progress_header() {
-  return "epoch,env_steps,episodes,updates,wall_s,test_success_rate,train_success_rate,critic_loss,actor_loss,q_mean";
+  return "epoch,env_steps,episodes,updates,wall_s,test_success_rate,test_mean_return,train_success_rate,"
+         "critic_loss,actor_loss,q_mean,epsilon,aug_fraction,aug_resampled,aug_rejected";
 }
 
 std::string progress_line(const EpochRow& r) {
   char buf[512];
-  std::snprintf(buf, sizeof(buf), "%d,%lld,%lld,%lld,%.3f,%.6g,%.6g,%.9g,%.9g,%.9g", r.epoch,
+  std::snprintf(buf, sizeof(buf), "%d,%lld,%lld,%lld,%.3f,%.6g,%.6g,%.6g,%.9g,%.9g,%.9g,%.6g,%.6g,%lld,%lld", r.epoch,
                 static_cast<long long>(r.env_steps), static_cast<long long>(r.episodes),
-                static_cast<long long>(r.updates), r.wall_s, r.test_success_rate, r.train_success_rate,
-                r.critic_loss, r.actor_loss, r.q_mean);
+                static_cast<long long>(r.updates), r.wall_s, r.test_success_rate, r.test_mean_return,
+                r.train_success_rate, r.critic_loss, r.actor_loss, r.q_mean, r.epsilon, r.aug_fraction,
+                static_cast<long long>(r.aug_resampled), static_cast<long long>(r.aug_rejected));
   return buf;
+}
+
+std::unique_ptr<augment::Augmenter> make_augmenter(const config::RunConfig& c) {
+  if (!c.tda.enabled) return nullptr;
+  const config::TdaParams& t = c.tda;
+  augment::TransformRanges r;
+  r.translate = t.translate;
+  r.translate_x = t.translate_x;
+  r.translate_y = t.translate_y;
+  r.translate_z = t.translate_z;
+  r.rotate = t.rotate;
+  r.rotate_max_deg = t.rotate_max_deg;
+  r.pivot_x = t.pivot_x;
+  r.pivot_y = t.pivot_y;
+  r.mirror = t.mirror;
+  r.mirror_y = t.mirror_y;
+  r.mirror_prob = t.mirror_prob;
+  r.max_resample = t.max_resample;
+  const envs::TaskSpec& task = require_task(c.task);
+  return std::make_unique<augment::Augmenter>(task.layout, r, t.copies, reward_fn(task, reward_type(c)));
+}
+
+std::unique_ptr<augment::ParticipationSchedule> make_schedule(const config::TdaParams& t) {
+  if (t.schedule == "constant") return std::make_unique<augment::ConstantSchedule>(t.epsilon);
+  if (t.schedule == "exponential") return std::make_unique<augment::ExponentialSchedule>(t.epsilon, t.decay);
+  return std::make_unique<augment::RewardBasedSchedule>(t.r_target, t.r_threshold, t.n_steps);
 }
 
 learner::DdpgConfig ddpg_config(const config::RunConfig& c) {
@@ -93,7 +122,10 @@ LockstepTrainer::LockstepTrainer(const config::RunConfig& config, std::string ru
       store_({task_.obs_dim(), envs::kGoalDim, envs::kActionDim, envs::kMaxEpisodeSteps}, config.replay.capacity),
       sampler_(config.her.strategy == "none" ? 0 : config.her.replay_k, reward_fn(task_, reward_type(config))),
       workers_(make_workers(config, task_, ddpg_config(config), config.train.n_actors, 0)),
-      sample_rng_(stream_seed(config.seed, kSamplerStream)) {
+      sample_rng_(stream_seed(config.seed, kSamplerStream)),
+      augmenter_(make_augmenter(config)),
+      schedule_(config.tda.enabled ? make_schedule(config.tda) : nullptr),
+      augment_rng_(stream_seed(config.seed, kAugmentStream)) {
   if (!run_dir_.empty()) {
     std::filesystem::create_directories(std::filesystem::path(run_dir_) / "checkpoints");
     std::ofstream(std::filesystem::path(run_dir_) / "config.yaml") << config::to_yaml(config_);
@@ -140,7 +172,9 @@ void LockstepTrainer::run_cycle(EpochRow* row, double* train_successes, double* 
   batch_.r.resize(NB);
   ag2_.resize(NB * envs::kGoalDim);
   for (int b = 0; b < config_.train.batches_per_cycle; ++b) {
-    sampler_.sample(store_, B, sample_rng_, {batch_.o, batch_.g, batch_.u, batch_.o2, ag2_, batch_.r});
+    const replay::BatchOut out{batch_.o, batch_.g, batch_.u, batch_.o2, ag2_, batch_.r};
+    sampler_.sample(store_, B, sample_rng_, out);
+    if (augmenter_) augmenter_->apply(schedule_->epsilon(), out, augment_rng_);
     const learner::UpdateStats s = ddpg_.update(batch_);
     stats_sum[0] += s.critic_loss;
     stats_sum[1] += s.actor_loss;
@@ -159,6 +193,10 @@ void LockstepTrainer::run(const std::function<void(const EpochRow&)>& on_epoch) 
     double train_successes = 0, stats_sum[3] = {0, 0, 0};
     const std::int64_t updates_before = ddpg_.num_updates(), episodes_before = episodes_;
     bool budget_spent = false;
+    if (augmenter_) {
+      row.epsilon = schedule_->epsilon();
+      augmenter_->reset_counts();
+    }
     for (int c = 0; c < t.cycles_per_epoch && !budget_spent; ++c) {
       run_cycle(&row, &train_successes, stats_sum);
       budget_spent = t.max_env_steps > 0 && env_steps_ >= t.max_env_steps;
@@ -173,7 +211,16 @@ void LockstepTrainer::run(const std::function<void(const EpochRow&)>& on_epoch) 
       row.actor_loss = stats_sum[1] / updates;
       row.q_mean = stats_sum[2] / updates;
     }
-    row.test_success_rate = evaluate(t.n_test_rollouts);
+    const TestResult test = evaluate(t.n_test_rollouts);
+    row.test_success_rate = test.success_rate;
+    row.test_mean_return = test.mean_return;
+    if (augmenter_) {
+      const augment::AugmentCounts& n = augmenter_->counts();
+      row.aug_fraction = n.sampled ? static_cast<double>(n.augmented) / static_cast<double>(n.sampled) : 0.0;
+      row.aug_resampled = n.resampled;
+      row.aug_rejected = n.rejected;
+      schedule_->observe(config_.tda.metric == "test_return" ? test.mean_return : test.success_rate);
+    }
     row.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     rows_.push_back(row);
     if (!run_dir_.empty()) {
@@ -185,14 +232,21 @@ void LockstepTrainer::run(const std::function<void(const EpochRow&)>& on_epoch) 
   }
 }
 
-double LockstepTrainer::evaluate(int episodes_per_worker) {
+TestResult LockstepTrainer::evaluate(int episodes_per_worker) {
   const std::vector<float> policy = ddpg_.policy_parameters();
-  double successes = 0;
+  TestResult result;
   for (auto& w : workers_) {
     w->set_policy(policy);
-    for (int i = 0; i < episodes_per_worker; ++i) successes += w->run_episode(/*explore=*/false).success;
+    for (int i = 0; i < episodes_per_worker; ++i) {
+      const actor::EpisodeResult e = w->run_episode(/*explore=*/false);
+      result.success_rate += e.success;
+      result.mean_return += e.episode_return;
+    }
   }
-  return successes / static_cast<double>(workers_.size() * static_cast<std::size_t>(episodes_per_worker));
+  const auto n = static_cast<double>(workers_.size() * static_cast<std::size_t>(episodes_per_worker));
+  result.success_rate /= n;
+  result.mean_return /= n;
+  return result;
 }
 
 void LockstepTrainer::write_checkpoint() const {

@@ -55,6 +55,28 @@ struct ReplayParams {
   std::int64_t capacity = 1000000;  // transitions
 };
 
+// Transformed data augmentation and its participation factor (augment/).
+struct TdaParams {
+  bool enabled = false;         // off: exactly the HER trainer
+  int copies = 1;               // m: a transition is augmented with probability eps m / (1 + eps m)
+  bool translate = true;
+  double translate_x = 0.05, translate_y = 0.05, translate_z = 0.0;  // +-range, m
+  bool rotate = true;
+  double rotate_max_deg = 15.0;  // +-range about the vertical through (pivot_x, pivot_y)
+  double pivot_x = 1.3, pivot_y = 0.75;
+  bool mirror = true;
+  double mirror_y = 0.7441;     // mirror plane y = mirror_y (the robot's own sagittal plane)
+  double mirror_prob = 0.5;
+  int max_resample = 10;        // re-draws when a transformed action leaves [-1, 1]
+  std::string schedule = "reward";     // reward (paper's Algorithm 1) | constant | exponential
+  std::string metric = "test_success";  // test_success | test_return (what Algorithm 1 watches)
+  double r_target = 1.0;        // Algorithm 1: eps reaches 0 when the metric reaches r_target
+  double r_threshold = 0.0;     // Algorithm 1: the first threshold
+  int n_steps = 10;             // Algorithm 1: steps from eps = 1 to eps = 0
+  double epsilon = 1.0;         // constant schedule's eps, exponential schedule's eps0
+  double decay = 0.9;           // exponential schedule: eps *= decay each epoch
+};
+
 struct RunConfig {
   std::string task = "FetchReach";
   std::uint64_t seed = 0;
@@ -64,6 +86,7 @@ struct RunConfig {
   ExploreParams explore;
   HerParams her;
   ReplayParams replay;
+  TdaParams tda;
 };
 
 // Loads `path` (YAML), then applies each "key.path=value" of `overrides`. Throws ConfigError.

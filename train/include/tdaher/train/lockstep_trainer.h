@@ -11,6 +11,8 @@
 #include <vector>
 
 #include "tdaher/actor/rollout_worker.h"
+#include "tdaher/augment/augmenter.h"
+#include "tdaher/augment/participation.h"
 #include "tdaher/config/config.h"
 #include "tdaher/learner/ddpg.h"
 #include "tdaher/replay/episode_store.h"
@@ -26,9 +28,23 @@ struct EpochRow {
   std::int64_t updates = 0;
   double wall_s = 0;
   double test_success_rate = 0;
+  double test_mean_return = 0;
   double train_success_rate = 0;  // of this epoch's exploring episodes
   double critic_loss = 0, actor_loss = 0, q_mean = 0;  // means over this epoch's updates
+  double epsilon = 0;              // participation factor used in this epoch (0 without TDA)
+  double aug_fraction = 0;         // augmented / sampled transitions in this epoch
+  std::int64_t aug_resampled = 0;  // transforms re-drawn (action out of bounds) in this epoch
+  std::int64_t aug_rejected = 0;   // transitions left unaugmented after every re-draw failed
 };
+
+struct TestResult {
+  double success_rate = 0;
+  double mean_return = 0;
+};
+
+// The augmenter and schedule a config asks for (nullptr when tda.enabled is false).
+std::unique_ptr<augment::Augmenter> make_augmenter(const config::RunConfig& config);
+std::unique_ptr<augment::ParticipationSchedule> make_schedule(const config::TdaParams& tda);
 
 // The columns of progress.csv, in order, and one row formatted for it.
 std::string progress_header();
@@ -46,8 +62,8 @@ class LockstepTrainer {
   // Trains for train.epochs (or until train.max_env_steps); calls on_epoch after each epoch.
   void run(const std::function<void(const EpochRow&)>& on_epoch = {});
 
-  // Mean test success over n deterministic episodes per worker with the current policy.
-  double evaluate(int episodes_per_worker);
+  // Test success and return over n deterministic episodes per worker with the current policy.
+  TestResult evaluate(int episodes_per_worker);
 
   const learner::Ddpg& ddpg() const { return ddpg_; }
   const std::vector<EpochRow>& rows() const { return rows_; }
@@ -65,6 +81,9 @@ class LockstepTrainer {
   replay::HerSampler sampler_;
   std::vector<std::unique_ptr<actor::RolloutWorker>> workers_;
   std::mt19937_64 sample_rng_;
+  std::unique_ptr<augment::Augmenter> augmenter_;
+  std::unique_ptr<augment::ParticipationSchedule> schedule_;
+  std::mt19937_64 augment_rng_;  // its own stream, so TDA off leaves every other draw unchanged
   learner::TransitionBatch batch_;
   std::vector<float> ag2_;  // achieved goals of the sampled next states (reward input)
   std::vector<EpochRow> rows_;
