@@ -113,13 +113,23 @@ std::string join(const std::vector<std::string>& v) {
   return out;
 }
 
+// 1000000 rather than 1e+06 for whole numbers.
+std::string bound(double v) {
+  std::ostringstream s;
+  if (v == std::floor(v) && std::abs(v) < 1e15) {
+    s << static_cast<long long>(v);
+  } else {
+    s << v;
+  }
+  return s.str();
+}
+
 std::string expectation(const Field& f) {
   std::string e = type_name(f.target);
   if (!f.choices.empty()) return e + ", one of " + join(f.choices);
-  std::ostringstream s;
-  if (std::isfinite(f.lo) && std::isfinite(f.hi)) s << " in [" << f.lo << ", " << f.hi << "]";
-  else if (std::isfinite(f.lo)) s << " >= " << f.lo;
-  return e + s.str();
+  if (std::isfinite(f.lo) && std::isfinite(f.hi)) return e + " in [" + bound(f.lo) + ", " + bound(f.hi) + "]";
+  if (std::isfinite(f.lo)) return e + " >= " + bound(f.lo);
+  return e;
 }
 
 // A loaded YAML tree plus where each leaf came from (the file or a --set).

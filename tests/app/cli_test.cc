@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <fstream>
+#include <sstream>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -77,6 +79,32 @@ TEST(CliTest, BadInputIsAClearErrorNotACrash) {
 
   const Result none = tdaher("");
   EXPECT_NE(none.exit_code, 0);
+}
+
+// docs/config.md must list every key the loader knows.
+TEST(CliTest, ConfigReferenceIsDocumented) {
+  const Result r = tdaher("config");
+  ASSERT_EQ(r.exit_code, 0);
+  std::ifstream doc(TDAHER_DOCS_DIR "/config.md");
+  std::stringstream text;
+  text << doc.rdbuf();
+  std::istringstream lines(r.output);
+  int keys = 0;
+  for (std::string line; std::getline(lines, line);) {
+    const std::string key = line.substr(0, line.find(' '));
+    EXPECT_NE(text.str().find("`" + key + "`"), std::string::npos) << key << " is missing from docs/config.md";
+    ++keys;
+  }
+  EXPECT_GT(keys, 40);
+}
+
+TEST(CliTest, TrainRejectsBadConfigKeysBeforeStarting) {
+  const Result r = tdaher("train --config " TDAHER_SOURCE_DIR "/config/fetch_reach.yaml --inproc --set ddpg.hiden=3");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("unknown key 'ddpg.hiden'"), std::string::npos) << r.output;
+  const Result eval = tdaher("eval --run-dir /nonexistent/run");
+  EXPECT_NE(eval.exit_code, 0);
+  EXPECT_NE(eval.output.find("config.yaml is missing"), std::string::npos) << eval.output;
 }
 
 }  // namespace
