@@ -137,6 +137,15 @@ class Loader {
  public:
   Loader(RunConfig& c, std::string file) : fields_(fields(c)), file_(std::move(file)) {}
 
+  // The file (if any), then the overrides in order, then one check of every key and value.
+  void load(const std::vector<std::string>& overrides, bool with_file) {
+    if (with_file) parse_file();
+    for (const std::string& o : overrides) apply_override(o);
+    check_keys(root_, "");
+    read_values();
+  }
+
+ private:
   void parse_file() {
     try {
       root_ = YAML::LoadFile(file_);
@@ -203,7 +212,6 @@ class Loader {
     }
   }
 
- private:
   template <typename T>
   static void assign(T* out, const YAML::Node& node, const Field& f, const std::string& bad) {
     if constexpr (std::is_same_v<T, std::string>) {
@@ -270,14 +278,6 @@ class Loader {
   std::string file_;
   YAML::Node root_ = YAML::Node(YAML::NodeType::Map);
   std::map<std::string, std::string> source_;
-
- public:
-  void load(const std::vector<std::string>& overrides, bool with_file) {
-    if (with_file) parse_file();
-    for (const std::string& o : overrides) apply_override(o);
-    check_keys(root_, "");
-    read_values();
-  }
 };
 
 }  // namespace
