@@ -19,6 +19,8 @@ packages=(
   libfastrtps-dev fastddsgen cyclonedds-dev cyclonedds-tools
   # network namespaces for the multi-host tests
   iproute2
+  # plots of results (bench/plot_runs.sh)
+  gnuplot-nox
 )
 
 missing=()
