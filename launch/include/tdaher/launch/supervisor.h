@@ -1,0 +1,66 @@
+// Runs a set of child processes on this machine and keeps them running: a child marked
+// `restart` is started again when it dies (and counted); when a child marked `essential` ends,
+// or on SIGINT/SIGTERM, every child gets SIGTERM, then SIGKILL after a grace period. Children
+// get SIGTERM themselves if the supervisor dies (PR_SET_PDEATHSIG), so none outlives it.
+#pragma once
+
+#include <chrono>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <sys/types.h>
+
+namespace tdaher::launch {
+
+struct ChildSpec {
+  std::string name;               // for logs and counts, e.g. "actor-3"
+  std::vector<std::string> argv;  // argv[0] is the program (searched in PATH if it has no '/')
+  std::string log_path;           // stdout and stderr go here (appended); empty: inherit ours
+  bool restart = false;           // start it again whenever it exits
+  bool essential = false;         // its end (any exit code) ends the whole run
+};
+
+struct ChildState {
+  pid_t pid = -1;                 // -1 while not running
+  int restarts = 0;
+  int last_status = 0;            // waitpid status of its last exit
+};
+
+struct SupervisorOptions {
+  std::chrono::milliseconds poll{50};
+  std::chrono::milliseconds restart_delay{200};
+  std::chrono::milliseconds stop_grace{5000};  // SIGTERM -> SIGKILL
+  int max_restarts = 100;                      // per child; past it the run ends with an error
+};
+
+class Supervisor {
+ public:
+  explicit Supervisor(std::vector<ChildSpec> children, SupervisorOptions options = {});
+  ~Supervisor();  // stops whatever still runs
+  Supervisor(const Supervisor&) = delete;
+  Supervisor& operator=(const Supervisor&) = delete;
+
+  // Starts every child; throws std::runtime_error naming the child whose start failed.
+  void start();
+  // Supervises until an essential child ends, a signal arrives, max_restarts is exceeded, or
+  // `should_stop()` (polled) returns true; then stops every child. Returns the essential child's
+  // exit code (0 for a stop by signal or by should_stop), or 1 past max_restarts.
+  int run(const std::function<bool()>& should_stop = {});
+  // SIGTERM to all, SIGKILL to what is left after the grace period, reaped.
+  void stop_all();
+
+  const std::vector<ChildSpec>& children() const { return children_; }
+  const ChildState& state(std::size_t i) const { return states_[i]; }
+  // Installs SIGINT/SIGTERM handlers that make run() stop (idempotent).
+  static void handle_signals();
+  static bool signalled();
+
+ private:
+  void launch(std::size_t i);
+  std::vector<ChildSpec> children_;
+  std::vector<ChildState> states_;
+  SupervisorOptions options_;
+};
+
+}  // namespace tdaher::launch

@@ -1,0 +1,101 @@
+#include <gtest/gtest.h>
+
+#include <csignal>
+#include <fstream>
+#include <string>
+#include <thread>
+
+#include <unistd.h>
+
+#include "tdaher/launch/supervisor.h"
+
+namespace tdaher::launch {
+namespace {
+
+using namespace std::chrono_literals;
+
+// Running, and not a zombie waiting for whoever adopted it to reap it.
+bool alive(pid_t pid) {
+  if (pid <= 0 || ::kill(pid, 0) != 0) return false;
+  std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
+  std::string pid_field, comm, state;
+  stat >> pid_field >> comm >> state;
+  return state != "Z";
+}
+
+TEST(SupervisorTest, RestartsADeadChildAndEndsWithTheEssentialOne) {
+  Supervisor sup({{"worker", {"sleep", "30"}, "", /*restart=*/true, /*essential=*/false},
+                  {"main", {"sh", "-c", "sleep 1; exit 3"}, "", false, /*essential=*/true}},
+                 {.poll = 10ms, .restart_delay = 10ms, .stop_grace = 2000ms, .max_restarts = 5});
+  sup.start();
+  const pid_t first = sup.state(0).pid;
+  ASSERT_TRUE(alive(first));
+  ::kill(first, SIGKILL);  // a dead actor
+  const int code = sup.run();
+  EXPECT_EQ(code, 3);  // the essential child's exit code
+  EXPECT_EQ(sup.state(0).restarts, 1);
+  EXPECT_FALSE(alive(first));
+  EXPECT_EQ(sup.state(0).pid, -1);  // stopped and reaped: no orphans
+}
+
+TEST(SupervisorTest, StopsEveryChildOnRequestEscalatingToSigkill) {
+  // a child that ignores SIGTERM gets SIGKILL after the grace period
+  Supervisor sup({{"stubborn", {"sh", "-c", "trap '' TERM; sleep 30"}, "", false, false},
+                  {"polite", {"sleep", "30"}, "", false, false}},
+                 {.poll = 10ms, .restart_delay = 10ms, .stop_grace = 300ms, .max_restarts = 5});
+  sup.start();
+  const pid_t a = sup.state(0).pid, b = sup.state(1).pid;
+  std::this_thread::sleep_for(100ms);
+  const auto t0 = std::chrono::steady_clock::now();
+  const int code = sup.run([] { return true; });
+  EXPECT_EQ(code, 0);
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 3s);
+  EXPECT_FALSE(alive(a));
+  EXPECT_FALSE(alive(b));
+}
+
+TEST(SupervisorTest, GivesUpOnAChildThatKeepsDying) {
+  Supervisor sup({{"crasher", {"sh", "-c", "exit 1"}, "", true, false}},
+                 {.poll = 5ms, .restart_delay = 5ms, .stop_grace = 500ms, .max_restarts = 3});
+  sup.start();
+  EXPECT_EQ(sup.run(), 1);
+  EXPECT_EQ(sup.state(0).restarts, 4);
+}
+
+TEST(SupervisorTest, WritesChildOutputToItsLog) {
+  const std::string log = "/tmp/tdaher_supervisor_test_" + std::to_string(::getpid()) + ".log";
+  Supervisor sup({{"echo", {"sh", "-c", "echo hello from the child"}, log, false, true}}, {.poll = 5ms});
+  sup.start();
+  EXPECT_EQ(sup.run(), 0);
+  std::ifstream in(log);
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "hello from the child");
+  std::remove(log.c_str());
+}
+
+TEST(SupervisorTest, ChildrenDieWithTheSupervisor) {
+  // a supervisor process that is SIGKILLed takes its children with it (PR_SET_PDEATHSIG)
+  int pipe_fds[2];
+  ASSERT_EQ(::pipe(pipe_fds), 0);
+  const pid_t sup_pid = ::fork();
+  if (sup_pid == 0) {
+    Supervisor sup({{"child", {"sleep", "30"}, "", false, false}});
+    sup.start();
+    const pid_t child = sup.state(0).pid;
+    (void)!::write(pipe_fds[1], &child, sizeof(child));
+    for (;;) ::pause();
+  }
+  pid_t child = -1;
+  ASSERT_EQ(::read(pipe_fds[0], &child, sizeof(child)), static_cast<ssize_t>(sizeof(child)));
+  ASSERT_TRUE(alive(child));
+  ::kill(sup_pid, SIGKILL);
+  ::waitpid(sup_pid, nullptr, 0);
+  for (int i = 0; i < 200 && alive(child); ++i) std::this_thread::sleep_for(10ms);
+  EXPECT_FALSE(alive(child));
+  ::close(pipe_fds[0]);
+  ::close(pipe_fds[1]);
+}
+
+}  // namespace
+}  // namespace tdaher::launch
