@@ -8,6 +8,7 @@
 
 #include "commands.h"
 #include "tdaher/envs/fetch_env.h"
+#include "tdaher/envs/random.h"
 #include "tdaher/envs/scripted.h"
 
 namespace tdaher::app {
@@ -58,7 +59,6 @@ void run_rollout(const RolloutOptions& opt) {
   FetchEnv env(task, opt.dense ? envs::RewardType::kDense : envs::RewardType::kSparse, opt.assets);
   auto scripted = envs::make_scripted_policy(task);
   std::mt19937_64 action_rng(opt.seed ^ 0x9e3779b97f4a7c15ULL);
-  std::uniform_real_distribution<double> uniform(-1.0, 1.0);
 
   envs::Observation obs = env.make_observation();
   int successes = 0;
@@ -74,7 +74,7 @@ void run_rollout(const RolloutOptions& opt) {
       if (opt.policy == "scripted") {
         a = scripted->act(obs);
       } else {
-        for (double& x : a) x = uniform(action_rng);
+        for (double& x : a) x = tdaher::uniform(action_rng, -1.0, 1.0);
       }
       r = env.step(a, &obs);
       total_return += r.reward;
