@@ -12,4 +12,4 @@ for s in $seeds; do
   echo "[$(date +%T)] $out seed $s"
   "$bin" train --config "$config" --inproc --run-dir "$out/seed$s" --set seed="$s" "$@" > "$out/seed$s.log" 2>&1
 done
-"$(dirname "$0")/summarize.sh" "$out"/seed*
+"$(dirname "$0")/summarize.sh" "$out"/seed*/

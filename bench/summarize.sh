@@ -6,6 +6,7 @@
 set -euo pipefail
 printf "%-44s %9s %9s %9s %9s %6s %10s\n" run to_0.5 to_0.8 to_0.9 mean_succ best env_steps
 for d in "$@"; do
+  d=${d%/}
   awk -F, -v name="$d" '
     NR == 1 { for (i = 1; i <= NF; i++) col[$i] = i; next }
     {

@@ -20,4 +20,4 @@ for s in $seeds; do
   run tdaher "$s" --set tda.enabled=true "$@" &
 done
 wait
-for name in her tdaher; do "$here/summarize.sh" "$out/$name"/seed*; done
+for name in her tdaher; do "$here/summarize.sh" "$out/$name"/seed*/; done

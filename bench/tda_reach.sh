@@ -8,7 +8,7 @@ here=$(dirname "$0")
 cfg=config/fetch_reach.yaml
 seeds="0 1 2"
 tda=(--set tda.enabled=true --set tda.schedule=reward --set tda.n_steps=10)
-"$here/run_seeds.sh" "$out/her" $cfg "$seeds"
+[ -n "${SKIP_HER:-}" ] || "$here/run_seeds.sh" "$out/her" $cfg "$seeds"
 for rt in 0.5 0.7 1.0; do
   "$here/run_seeds.sh" "$out/tda_rtarget$rt" $cfg "$seeds" "${tda[@]}" --set tda.r_target=$rt
 done
