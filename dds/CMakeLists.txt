@@ -1,0 +1,15 @@
+# dds: the vendor-neutral DDS interface (include/tdaher/dds/dds.h) and its Fast DDS and Cyclone
+# DDS backends. Vendor headers and the generated wire types stay private to this library.
+add_subdirectory(${PROJECT_SOURCE_DIR}/idl ${PROJECT_BINARY_DIR}/idl)
+
+add_library(tdaher_dds
+  src/dds.cc
+  src/fastdds/participant.cc
+  src/cyclone/participant.cc)
+add_library(tdaher::dds ALIAS tdaher_dds)
+target_include_directories(tdaher_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                           PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(tdaher_dds PRIVATE tdaher_idl_fastdds tdaher_idl_cyclone tdaher_warnings)
+# The default profiles (deploy/dds/<vendor>_local.xml); $TDAHER_DDS_PROFILES overrides the folder.
+target_compile_definitions(tdaher_dds PRIVATE
+  TDAHER_SOURCE_DDS_PROFILE_DIR="${PROJECT_SOURCE_DIR}/deploy/dds")

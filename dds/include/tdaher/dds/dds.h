@@ -1,0 +1,221 @@
+// The vendor-neutral DDS interface of TDAHER: plain message structs (mirrors of idl/tdaher.idl),
+// a Participant on one domain, and typed Writer<T> / Reader<T> whose QoS is fixed per topic kind
+// (DESIGN §3). The vendor (Fast DDS or Cyclone DDS) is chosen at run time; no vendor header is
+// visible here. Setup failures throw tdaher::dds::Error with a message naming what failed.
+//
+// Lifetime: writers and readers keep their participant's DDS entities alive, so they may
+// outlive the Participant object. Writer, Reader and Participant methods are thread-safe.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace tdaher::dds {
+
+// ---- Messages: field for field the IDL types; matrices are row-major float32.
+
+struct Episode {
+  std::string run;
+  std::uint32_t actor_id = 0;
+  std::uint64_t episode_seq = 0;
+  std::uint32_t policy_version = 0;
+  std::uint32_t obs_dim = 0, goal_dim = 0, action_dim = 0;
+  std::uint32_t steps = 0;      // T
+  std::vector<float> o, ag;     // (T+1) x obs_dim, (T+1) x goal_dim
+  std::vector<float> g, u;      // T x goal_dim, T x action_dim
+  bool success = false;
+  float episode_return = 0.0f;
+  bool operator==(const Episode&) const = default;
+};
+
+struct PolicyWeights {
+  std::string run;
+  std::uint32_t version = 0;
+  std::vector<float> params;
+  bool operator==(const PolicyWeights&) const = default;
+};
+
+struct BatchRequest {
+  std::string run;
+  std::uint32_t learner_id = 0;
+  std::uint32_t credits = 0;
+  std::uint64_t request_seq = 0;
+  bool operator==(const BatchRequest&) const = default;
+};
+
+struct Batch {
+  std::string run;
+  std::uint64_t request_seq = 0;
+  std::uint32_t size = 0;
+  std::uint32_t obs_dim = 0, goal_dim = 0, action_dim = 0;
+  std::vector<float> o, g, u, o2, r;
+  float epsilon = 0.0f;
+  std::uint32_t augmented = 0, resampled = 0, rejected = 0;
+  bool operator==(const Batch&) const = default;
+};
+
+struct NodeStatus {
+  std::string run, role, host;
+  std::uint32_t pid = 0;
+  std::string state;
+  double episodes_per_s = 0.0, env_steps_per_s = 0.0, updates_per_s = 0.0;
+  std::uint64_t buffer_size = 0;
+  float epsilon = 0.0f;
+  std::uint32_t weight_version = 0;
+  std::uint32_t policy_lag = 0;
+  std::uint64_t dropped = 0;
+  std::uint64_t timestamp_ns = 0;
+  bool operator==(const NodeStatus&) const = default;
+};
+
+struct EvalResult {
+  std::string run;
+  std::uint32_t actor_id = 0;
+  std::uint32_t policy_version = 0;
+  std::uint32_t episodes = 0;
+  float success_rate = 0.0f;
+  float mean_return = 0.0f;
+  bool operator==(const EvalResult&) const = default;
+};
+
+// ---- Errors, vendors, options
+
+class Error : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+enum class Vendor { kFastDds, kCycloneDds };
+
+// "fastdds" | "cyclonedds" (the config's dds.vendor); throws Error naming the bad value.
+Vendor parse_vendor(std::string_view name);
+const char* vendor_name(Vendor vendor);
+
+struct ParticipantOptions {
+  Vendor vendor = Vendor::kFastDds;
+  int domain_id = 0;  // 0..230; runs and concurrent tests are separated by domain id
+  std::string run;    // topic prefix: "<run>/episodes"; letters, digits, '_', '-', '.'
+  // Vendor XML profile (Fast DDS profiles file / Cyclone config file). Empty: the loopback-only
+  // profile deploy/dds/<vendor>_local.xml (directory overridable with $TDAHER_DDS_PROFILES).
+  // One process uses one Fast DDS profiles file, and one Cyclone config per domain id.
+  std::string profile;
+  // Extra unicast discovery peers (IPv4 addresses) added to the profile's, for multi-host runs.
+  std::vector<std::string> peers;
+};
+
+// The profile file used for `options` (resolves the empty default).
+std::string profile_path(const ParticipantOptions& options);
+
+namespace detail {
+
+enum class Kind { kEpisode, kPolicyWeights, kBatchRequest, kBatch, kNodeStatus, kEvalResult };
+template <class T> struct KindOf;
+template <> struct KindOf<Episode> { static constexpr Kind value = Kind::kEpisode; };
+template <> struct KindOf<PolicyWeights> { static constexpr Kind value = Kind::kPolicyWeights; };
+template <> struct KindOf<BatchRequest> { static constexpr Kind value = Kind::kBatchRequest; };
+template <> struct KindOf<Batch> { static constexpr Kind value = Kind::kBatch; };
+template <> struct KindOf<NodeStatus> { static constexpr Kind value = Kind::kNodeStatus; };
+template <> struct KindOf<EvalResult> { static constexpr Kind value = Kind::kEvalResult; };
+
+// One vendor DataWriter or DataReader. Samples cross as pointers to the message struct of the
+// endpoint's Kind; Writer<T>/Reader<T> guarantee the match.
+class Endpoint {
+ public:
+  virtual ~Endpoint() = default;
+  virtual const std::string& topic() const = 0;
+  virtual std::size_t matched() const = 0;
+  virtual bool write(const void* sample) = 0;                        // writers only
+  virtual bool wait_for_acks(std::chrono::milliseconds timeout) = 0;  // writers only
+  virtual bool take(void* sample, std::chrono::milliseconds timeout) = 0;  // readers only
+  virtual void on_data_available(std::function<void()> callback) = 0;     // readers only
+  bool wait_for_matched(std::size_t n, std::chrono::milliseconds timeout) const;
+};
+
+class ParticipantImpl;
+
+}  // namespace detail
+
+// Publishes T on the participant's "<run>/<topic>" with the topic kind's QoS.
+template <class T>
+class Writer {
+ public:
+  // False when the sample was not queued: the history stayed full (readers not keeping up) for
+  // the topic's max blocking time, or the vendor refused it.
+  [[nodiscard]] bool write(const T& sample) { return ep_->write(&sample); }
+  std::size_t matched() const { return ep_->matched(); }
+  // Gate publishing on this, not on a sleep: discovery takes 5 ms to 3 s (dds_probe.md §3).
+  [[nodiscard]] bool wait_for_matched(std::size_t n, std::chrono::milliseconds timeout) const {
+    return ep_->wait_for_matched(n, timeout);
+  }
+  // True when every matched reliable reader acknowledged every sample written so far.
+  [[nodiscard]] bool wait_for_acks(std::chrono::milliseconds timeout) { return ep_->wait_for_acks(timeout); }
+  const std::string& topic() const { return ep_->topic(); }
+
+ private:
+  friend class Participant;
+  explicit Writer(std::unique_ptr<detail::Endpoint> ep) : ep_(std::move(ep)) {}
+  std::unique_ptr<detail::Endpoint> ep_;
+};
+
+// Receives T from "<run>/<topic>", by polling take() or from a listener.
+template <class T>
+class Reader {
+ public:
+  // Waits up to `timeout` (0: no wait) for a sample and moves it into `out`, reusing out's
+  // buffers where the vendor allows. False on timeout.
+  [[nodiscard]] bool take(T& out, std::chrono::milliseconds timeout) { return ep_->take(&out, timeout); }
+  std::optional<T> take(std::chrono::milliseconds timeout) {
+    T out;
+    if (!ep_->take(&out, timeout)) return std::nullopt;
+    return out;
+  }
+  std::size_t matched() const { return ep_->matched(); }
+  [[nodiscard]] bool wait_for_matched(std::size_t n, std::chrono::milliseconds timeout) const {
+    return ep_->wait_for_matched(n, timeout);
+  }
+  // Calls `callback` on a DDS thread when new samples arrive (empty function: stop). It should
+  // drain with take(out, 0ms) and return quickly. Samples queued before the call do not trigger
+  // it: drain once after registering. Callbacks of one reader never overlap; this returns after
+  // a running callback has finished, so clearing it is a barrier. Not callable from a callback.
+  void on_data_available(std::function<void()> callback) { ep_->on_data_available(std::move(callback)); }
+  const std::string& topic() const { return ep_->topic(); }
+
+ private:
+  friend class Participant;
+  explicit Reader(std::unique_ptr<detail::Endpoint> ep) : ep_(std::move(ep)) {}
+  std::unique_ptr<detail::Endpoint> ep_;
+};
+
+// One DDS domain participant of the chosen vendor.
+class Participant {
+ public:
+  // Throws Error (unknown profile file, bad run name or domain, vendor failure naming the domain).
+  explicit Participant(const ParticipantOptions& options);
+  ~Participant();
+  Participant(Participant&&) noexcept;  // a moved-from Participant may only be destroyed or assigned
+  Participant& operator=(Participant&&) noexcept;
+
+  template <class T> Writer<T> writer() { return Writer<T>(create(detail::KindOf<T>::value, true)); }
+  template <class T> Reader<T> reader() { return Reader<T>(create(detail::KindOf<T>::value, false)); }
+
+  Vendor vendor() const;
+  int domain_id() const;
+  const std::string& run() const;
+
+ private:
+  std::unique_ptr<detail::Endpoint> create(detail::Kind kind, bool is_writer);
+  std::shared_ptr<detail::ParticipantImpl> impl_;
+};
+
+// "<run>/episodes", "<run>/weights", "<run>/batch_requests", "<run>/batches", "<run>/status",
+// "<run>/eval": the topic names other DDS tools can subscribe to.
+template <class T> std::string topic_name(std::string_view run);
+
+}  // namespace tdaher::dds

@@ -1,0 +1,60 @@
+// What the two vendor backends share: per-topic-kind QoS (DESIGN §3), topic naming, and the
+// participant interface that Participant forwards to. Internal to dds/src.
+#pragma once
+
+#include <chrono>
+#include <memory>
+#include <string>
+#include <type_traits>
+
+#include "tdaher/dds/dds.h"
+
+namespace tdaher::dds::detail {
+
+// Vendor-neutral QoS of one topic kind; writers and readers of a topic use the same one so the
+// requested/offered checks always pass.
+struct QosSpec {
+  bool reliable = true;
+  bool transient_local = false;  // late joiners get the writer's history (weights)
+  bool keep_all = true;
+  int depth = 1;  // keep-last depth, or for keep-all the resource limit in samples
+  std::chrono::milliseconds max_blocking{1000};  // a reliable write waits this long for room
+};
+
+QosSpec qos_for(Kind kind);
+const char* topic_suffix(Kind kind);
+std::string make_topic_name(std::string_view run, Kind kind);
+
+// One vendor participant. Endpoints hold a shared_ptr to it, so it outlives them.
+class ParticipantImpl : public std::enable_shared_from_this<ParticipantImpl> {
+ public:
+  explicit ParticipantImpl(ParticipantOptions options) : options_(std::move(options)) {}
+  virtual ~ParticipantImpl() = default;
+  virtual std::unique_ptr<Endpoint> create(Kind kind, bool is_writer) = 0;
+  const ParticipantOptions& options() const { return options_; }
+
+ private:
+  ParticipantOptions options_;
+};
+
+std::shared_ptr<ParticipantImpl> make_fastdds_participant(const ParticipantOptions& options,
+                                                          const std::string& profile);
+std::shared_ptr<ParticipantImpl> make_cyclone_participant(const ParticipantOptions& options,
+                                                          const std::string& profile);
+
+// Calls f(std::type_identity<Msg>{}) for the message struct of `kind`: the one switch over kinds
+// each backend needs to instantiate its typed endpoints.
+template <class F>
+decltype(auto) dispatch(Kind kind, F&& f) {
+  switch (kind) {
+    case Kind::kEpisode: return f(std::type_identity<Episode>{});
+    case Kind::kPolicyWeights: return f(std::type_identity<PolicyWeights>{});
+    case Kind::kBatchRequest: return f(std::type_identity<BatchRequest>{});
+    case Kind::kBatch: return f(std::type_identity<Batch>{});
+    case Kind::kNodeStatus: return f(std::type_identity<NodeStatus>{});
+    case Kind::kEvalResult: return f(std::type_identity<EvalResult>{});
+  }
+  throw Error("tdaher::dds: unknown message kind " + std::to_string(static_cast<int>(kind)));
+}
+
+}  // namespace tdaher::dds::detail

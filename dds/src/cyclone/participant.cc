@@ -1,0 +1,263 @@
+// Cyclone DDS 0.10 backend (C API; Debian 12 has no cyclonedds-cxx): a domain configured from the
+// XML profile, one participant, and typed endpoints over the idlc-generated C structs.
+#include <dds/dds.h>
+
+#include <map>
+#include <mutex>
+
+#include "backend.h"
+#include "cyclone/convert.h"
+
+namespace tdaher::dds::cyclone {
+namespace {
+
+std::string rc_text(dds_return_t rc) { return std::string(dds_strretcode(rc)) + " (" + std::to_string(rc) + ")"; }
+
+dds_duration_t to_duration(std::chrono::nanoseconds d) { return d.count() > 0 ? d.count() : 0; }
+
+// Cyclone configures a whole domain, once per process: the first participant on a domain id
+// creates it from the config string, later ones share it (and must ask for the same config),
+// the last one deletes it. Deleting a domain would delete every participant in it.
+class DomainRegistry {
+ public:
+  static DomainRegistry& instance() {
+    static DomainRegistry registry;
+    return registry;
+  }
+  void acquire(dds_domainid_t id, const std::string& config) {
+    std::lock_guard lock(mu_);
+    auto it = domains_.find(id);
+    if (it != domains_.end()) {
+      if (it->second.config != config) {
+        throw Error("Cyclone DDS: domain " + std::to_string(id) + " already exists in this process with config '" +
+                    it->second.config + "', not '" + config + "'");
+      }
+      ++it->second.refs;
+      return;
+    }
+    const dds_entity_t domain = dds_create_domain(id, config.c_str());
+    if (domain < 0) {
+      throw Error("Cyclone DDS: cannot create domain " + std::to_string(id) + " with config '" + config +
+                  "': " + rc_text(domain));
+    }
+    domains_.emplace(id, Entry{domain, config, 1});
+  }
+  void release(dds_domainid_t id) {
+    std::lock_guard lock(mu_);
+    auto it = domains_.find(id);
+    if (it == domains_.end() || --it->second.refs > 0) return;
+    dds_delete(it->second.handle);
+    domains_.erase(it);
+  }
+
+ private:
+  struct Entry {
+    dds_entity_t handle;
+    std::string config;
+    int refs;
+  };
+  std::mutex mu_;
+  std::map<dds_domainid_t, Entry> domains_;
+};
+
+// Cyclone's reliability/durability/history/resource-limit QoS for one topic kind.
+struct Qos {
+  explicit Qos(const detail::QosSpec& spec) : q(dds_create_qos()) {
+    if (q == nullptr) throw Error("Cyclone DDS: out of memory creating a QoS");
+    dds_qset_reliability(q, spec.reliable ? DDS_RELIABILITY_RELIABLE : DDS_RELIABILITY_BEST_EFFORT,
+                         to_duration(spec.max_blocking));
+    dds_qset_durability(q, spec.transient_local ? DDS_DURABILITY_TRANSIENT_LOCAL : DDS_DURABILITY_VOLATILE);
+    dds_qset_history(q, spec.keep_all ? DDS_HISTORY_KEEP_ALL : DDS_HISTORY_KEEP_LAST, spec.depth);
+    dds_qset_resource_limits(q, spec.depth, 1, spec.depth);
+  }
+  ~Qos() { dds_delete_qos(q); }
+  Qos(const Qos&) = delete;
+  Qos& operator=(const Qos&) = delete;
+  dds_qos_t* q;
+};
+
+class CycloneParticipant;
+
+template <class M>
+class CycloneWriter final : public detail::Endpoint {
+ public:
+  CycloneWriter(std::shared_ptr<CycloneParticipant> owner, dds_entity_t w, std::string topic)
+      : owner_(std::move(owner)), writer_(w), topic_(std::move(topic)) {}
+  ~CycloneWriter() override { dds_delete(writer_); }
+
+  const std::string& topic() const override { return topic_; }
+  std::size_t matched() const override {
+    dds_publication_matched_status_t st{};
+    return dds_get_publication_matched_status(writer_, &st) == DDS_RETCODE_OK ? st.current_count : 0;
+  }
+  bool write(const void* sample) override {
+    auto wire = view<typename WireOf<M>::type>(*static_cast<const M*>(sample));
+    const dds_return_t rc = dds_write(writer_, &wire);
+    if (rc == DDS_RETCODE_OK) return true;
+    if (rc == DDS_RETCODE_TIMEOUT || rc == DDS_RETCODE_OUT_OF_RESOURCES) return false;
+    throw Error("Cyclone DDS: write on '" + topic_ + "' failed: " + rc_text(rc));
+  }
+  bool wait_for_acks(std::chrono::milliseconds timeout) override {
+    return dds_wait_for_acks(writer_, to_duration(timeout)) == DDS_RETCODE_OK;
+  }
+  bool take(void*, std::chrono::milliseconds) override { throw Error("take() on a writer"); }
+  void on_data_available(std::function<void()>) override { throw Error("listener on a writer"); }
+
+ private:
+  std::shared_ptr<CycloneParticipant> owner_;
+  dds_entity_t writer_;
+  std::string topic_;
+};
+
+template <class M>
+class CycloneReader final : public detail::Endpoint {
+ public:
+  CycloneReader(std::shared_ptr<CycloneParticipant> owner, dds_entity_t participant, dds_entity_t r, std::string topic)
+      : owner_(std::move(owner)), reader_(r), topic_(std::move(topic)) {
+    // take() waits on a waitset triggered by any sample present in the reader.
+    waitset_ = dds_create_waitset(participant);
+    const dds_entity_t cond = dds_create_readcondition(reader_, DDS_ANY_STATE);
+    const dds_return_t rc = (waitset_ < 0 || cond < 0) ? DDS_RETCODE_ERROR : dds_waitset_attach(waitset_, cond, 0);
+    if (rc < 0) {
+      dds_delete(reader_);
+      if (waitset_ > 0) dds_delete(waitset_);
+      throw Error("Cyclone DDS: cannot create the waitset of reader '" + topic_ + "': " + rc_text(rc));
+    }
+  }
+  ~CycloneReader() override {
+    dds_set_listener(reader_, nullptr);  // waits for a running callback to return
+    dds_delete(waitset_);
+    dds_delete(reader_);  // also deletes the read condition
+  }
+
+  const std::string& topic() const override { return topic_; }
+  std::size_t matched() const override {
+    dds_subscription_matched_status_t st{};
+    return dds_get_subscription_matched_status(reader_, &st) == DDS_RETCODE_OK ? st.current_count : 0;
+  }
+  bool write(const void*) override { throw Error("write() on a reader"); }
+  bool wait_for_acks(std::chrono::milliseconds) override { throw Error("wait_for_acks() on a reader"); }
+
+  bool take(void* out, std::chrono::milliseconds timeout) override {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    for (;;) {
+      void* buf[1] = {nullptr};  // null: Cyclone loans the sample, no allocation here
+      dds_sample_info_t info;
+      const dds_return_t n = dds_take(reader_, buf, &info, 1, 1);
+      if (n < 0) throw Error("Cyclone DDS: take on '" + topic_ + "' failed: " + rc_text(n));
+      if (n > 0) {
+        const bool valid = info.valid_data;  // false for a writer's unregister/dispose notice
+        if (valid) copy_from(*static_cast<typename WireOf<M>::type*>(buf[0]), *static_cast<M*>(out));
+        dds_return_loan(reader_, buf, n);
+        if (valid) return true;
+        continue;
+      }
+      const auto left = deadline - std::chrono::steady_clock::now();
+      if (left <= std::chrono::nanoseconds::zero()) return false;
+      std::lock_guard lock(wait_mu_);  // one waiter per waitset
+      const dds_return_t w = dds_waitset_wait(waitset_, nullptr, 0, to_duration(left));
+      if (w < 0) throw Error("Cyclone DDS: wait on '" + topic_ + "' failed: " + rc_text(w));
+    }
+  }
+  void on_data_available(std::function<void()> callback) override {
+    const bool set = static_cast<bool>(callback);
+    {
+      std::lock_guard lock(mu_);  // waits for a running callback
+      callback_ = std::move(callback);
+    }
+    // Outside mu_: dds_set_listener waits for running callbacks, which take mu_.
+    dds_listener_t* l = nullptr;
+    if (set) {
+      l = dds_create_listener(this);
+      dds_lset_data_available(l, [](dds_entity_t, void* self) { static_cast<CycloneReader*>(self)->fire(); });
+    }
+    const dds_return_t rc = dds_set_listener(reader_, l);
+    if (l != nullptr) dds_delete_listener(l);  // Cyclone copies it
+    if (rc < 0) throw Error("Cyclone DDS: cannot set the listener of '" + topic_ + "': " + rc_text(rc));
+  }
+
+ private:
+  // mu_ is held while the callback runs: callbacks never overlap, and replacing or clearing the
+  // callback returns only once a running one has finished.
+  void fire() {
+    std::lock_guard lock(mu_);
+    if (callback_) callback_();
+  }
+
+  std::shared_ptr<CycloneParticipant> owner_;
+  dds_entity_t reader_;
+  dds_entity_t waitset_ = 0;
+  std::string topic_;
+  std::mutex mu_, wait_mu_;
+  std::function<void()> callback_;
+};
+
+class CycloneParticipant final : public detail::ParticipantImpl {
+ public:
+  CycloneParticipant(const ParticipantOptions& options, const std::string& profile)
+      : ParticipantImpl(options), domain_(static_cast<dds_domainid_t>(options.domain_id)) {
+    // Extra peers go in an XML fragment after the profile; Cyclone adds them to the profile's
+    // peers (DdsProcess.*via_peers_option checks that discovery then works).
+    std::string config = "file://" + profile;
+    if (!options.peers.empty()) {
+      config += ",<CycloneDDS><Domain id=\"any\"><Discovery><Peers>";
+      for (const std::string& peer : options.peers) config += "<Peer address=\"" + peer + "\"/>";  // IPv4, checked
+      config += "</Peers></Discovery></Domain></CycloneDDS>";
+    }
+    DomainRegistry::instance().acquire(domain_, config);
+    participant_ = dds_create_participant(domain_, nullptr, nullptr);
+    if (participant_ < 0) {
+      DomainRegistry::instance().release(domain_);
+      throw Error("Cyclone DDS: cannot create a participant on domain " + std::to_string(domain_) +
+                  " (profile '" + profile + "'): " + rc_text(participant_));
+    }
+  }
+  ~CycloneParticipant() override {
+    dds_delete(participant_);  // deletes its topics too
+    DomainRegistry::instance().release(domain_);
+  }
+
+  std::unique_ptr<detail::Endpoint> create(detail::Kind kind, bool is_writer) override {
+    return detail::dispatch(kind, [&](auto tag) -> std::unique_ptr<detail::Endpoint> {
+      using M = typename decltype(tag)::type;
+      const std::string name = detail::make_topic_name(options().run, kind);
+      const dds_entity_t topic = topic_for(name, WireOf<M>::desc());
+      const Qos qos(detail::qos_for(kind));
+      auto self = std::static_pointer_cast<CycloneParticipant>(shared_from_this());
+      if (is_writer) {
+        const dds_entity_t w = dds_create_writer(participant_, topic, qos.q, nullptr);
+        if (w < 0) throw Error("Cyclone DDS: cannot create a writer on '" + name + "': " + rc_text(w));
+        return std::make_unique<CycloneWriter<M>>(self, w, name);
+      }
+      const dds_entity_t r = dds_create_reader(participant_, topic, qos.q, nullptr);
+      if (r < 0) throw Error("Cyclone DDS: cannot create a reader on '" + name + "': " + rc_text(r));
+      return std::make_unique<CycloneReader<M>>(self, participant_, r, name);
+    });
+  }
+
+ private:
+  dds_entity_t topic_for(const std::string& name, const dds_topic_descriptor_t* desc) {
+    std::lock_guard lock(mu_);
+    if (auto it = topics_.find(name); it != topics_.end()) return it->second;
+    const dds_entity_t topic = dds_create_topic(participant_, desc, name.c_str(), nullptr, nullptr);
+    if (topic < 0) throw Error("Cyclone DDS: cannot create topic '" + name + "': " + rc_text(topic));
+    topics_.emplace(name, topic);
+    return topic;
+  }
+
+  dds_domainid_t domain_;
+  dds_entity_t participant_ = 0;
+  std::mutex mu_;
+  std::map<std::string, dds_entity_t> topics_;
+};
+
+}  // namespace
+}  // namespace tdaher::dds::cyclone
+
+namespace tdaher::dds::detail {
+
+std::shared_ptr<ParticipantImpl> make_cyclone_participant(const ParticipantOptions& options, const std::string& profile) {
+  return std::make_shared<cyclone::CycloneParticipant>(options, profile);
+}
+
+}  // namespace tdaher::dds::detail

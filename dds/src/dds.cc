@@ -1,0 +1,139 @@
+// Vendor selection, option checks, topic names and QoS per topic kind; the rest is forwarded to
+// the chosen backend (src/fastdds, src/cyclone).
+#include "tdaher/dds/dds.h"
+
+#include <arpa/inet.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <thread>
+
+#include "backend.h"
+
+namespace tdaher::dds {
+
+Vendor parse_vendor(std::string_view name) {
+  if (name == "fastdds") return Vendor::kFastDds;
+  if (name == "cyclonedds") return Vendor::kCycloneDds;
+  throw Error("unknown DDS vendor '" + std::string(name) + "' (expected fastdds | cyclonedds)");
+}
+
+const char* vendor_name(Vendor vendor) {
+  return vendor == Vendor::kFastDds ? "fastdds" : "cyclonedds";
+}
+
+std::string profile_path(const ParticipantOptions& options) {
+  if (!options.profile.empty()) return options.profile;
+  std::string dir = TDAHER_SOURCE_DDS_PROFILE_DIR;
+  if (const char* env = std::getenv("TDAHER_DDS_PROFILES"); env && *env) dir = env;
+  return dir + "/" + vendor_name(options.vendor) + "_local.xml";
+}
+
+namespace detail {
+
+QosSpec qos_for(Kind kind) {
+  using std::chrono::milliseconds;
+  switch (kind) {
+    // Keep-all: keep-last N drops unkeyed samples before they are acknowledged (dds_probe.md
+    // §3). 1024 Fetch episodes are about 7 MB; a full history blocks the actor (back-pressure).
+    case Kind::kEpisode: return {true, false, true, 1024, milliseconds(2000)};
+    // Only the newest weights matter; transient-local hands them to late-joining actors.
+    case Kind::kPolicyWeights: return {true, true, false, 1, milliseconds(2000)};
+    // Credits bound what is in flight, so these limits are never reached in normal operation.
+    case Kind::kBatchRequest: return {true, false, true, 256, milliseconds(1000)};
+    case Kind::kBatch: return {true, false, true, 64, milliseconds(2000)};
+    // Best effort, keep-last: a lost report is replaced by the next. Depth 64 because all nodes
+    // share the one unkeyed instance, and a reader must not lose one node's report to another's.
+    case Kind::kNodeStatus: return {false, false, false, 64, milliseconds(0)};
+    // Keep-all rather than DESIGN's keep-last: every actor's result counts in the epoch's rate.
+    case Kind::kEvalResult: return {true, false, true, 256, milliseconds(1000)};
+  }
+  throw Error("tdaher::dds: unknown message kind");
+}
+
+const char* topic_suffix(Kind kind) {
+  switch (kind) {
+    case Kind::kEpisode: return "episodes";
+    case Kind::kPolicyWeights: return "weights";
+    case Kind::kBatchRequest: return "batch_requests";
+    case Kind::kBatch: return "batches";
+    case Kind::kNodeStatus: return "status";
+    case Kind::kEvalResult: return "eval";
+  }
+  throw Error("tdaher::dds: unknown message kind");
+}
+
+std::string make_topic_name(std::string_view run, Kind kind) {
+  return std::string(run) + "/" + topic_suffix(kind);
+}
+
+bool Endpoint::wait_for_matched(std::size_t n, std::chrono::milliseconds timeout) const {
+  // Polling keeps this vendor-neutral; it only runs at start-up.
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (matched() < n) {
+    if (std::chrono::steady_clock::now() >= deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return true;
+}
+
+}  // namespace detail
+
+template <class T>
+std::string topic_name(std::string_view run) {
+  return detail::make_topic_name(run, detail::KindOf<T>::value);
+}
+template std::string topic_name<Episode>(std::string_view);
+template std::string topic_name<PolicyWeights>(std::string_view);
+template std::string topic_name<BatchRequest>(std::string_view);
+template std::string topic_name<Batch>(std::string_view);
+template std::string topic_name<NodeStatus>(std::string_view);
+template std::string topic_name<EvalResult>(std::string_view);
+
+namespace {
+
+void check_options(const ParticipantOptions& options, const std::string& profile) {
+  // 230: the highest domain id both vendors map to valid UDP ports (7400 + 250 * id + offsets).
+  if (options.domain_id < 0 || options.domain_id > 230) {
+    throw Error("DDS domain id " + std::to_string(options.domain_id) + " is out of range 0..230");
+  }
+  if (options.run.empty()) throw Error("DDS participant needs a run name (the topic prefix)");
+  for (char c : options.run) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+                    c == '_' || c == '-' || c == '.';
+    if (!ok) throw Error("run name '" + options.run + "' may only hold letters, digits, '_', '-', '.'");
+  }
+  for (const std::string& peer : options.peers) {
+    in_addr addr{};
+    if (inet_pton(AF_INET, peer.c_str(), &addr) != 1) throw Error("DDS peer '" + peer + "' is not an IPv4 address");
+  }
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(profile, ec)) {
+    throw Error(std::string(vendor_name(options.vendor)) + " profile '" + profile +
+                "' is not a readable file (set ParticipantOptions::profile or $TDAHER_DDS_PROFILES)");
+  }
+}
+
+}  // namespace
+
+Participant::Participant(const ParticipantOptions& options) {
+  const std::string profile = profile_path(options);
+  check_options(options, profile);
+  impl_ = options.vendor == Vendor::kFastDds ? detail::make_fastdds_participant(options, profile)
+                                             : detail::make_cyclone_participant(options, profile);
+}
+
+Participant::~Participant() = default;
+Participant::Participant(Participant&&) noexcept = default;
+Participant& Participant::operator=(Participant&&) noexcept = default;
+
+std::unique_ptr<detail::Endpoint> Participant::create(detail::Kind kind, bool is_writer) {
+  if (!impl_) throw Error("tdaher::dds: use of a moved-from Participant");
+  return impl_->create(kind, is_writer);
+}
+
+Vendor Participant::vendor() const { return impl_->options().vendor; }
+int Participant::domain_id() const { return impl_->options().domain_id; }
+const std::string& Participant::run() const { return impl_->options().run; }
+
+}  // namespace tdaher::dds

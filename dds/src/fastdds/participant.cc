@@ -1,0 +1,274 @@
+// Fast DDS 2.9 backend: a DomainParticipant built from the XML profile "tdaher", one publisher
+// and one subscriber, and typed endpoints that convert to and from the fastddsgen classes.
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastrtps/utils/IPLocator.h>
+#include <filesystem>
+#include <map>
+#include <mutex>
+
+#include "backend.h"
+#include "fastdds/convert.h"
+
+namespace tdaher::dds::fastdds {
+namespace {
+
+namespace fdds = eprosima::fastdds::dds;
+using eprosima::fastrtps::Duration_t;
+using eprosima::fastrtps::types::ReturnCode_t;
+
+// The participant profile every tdaher process loads from the profiles file.
+constexpr const char* kProfileName = "tdaher";
+
+bool ok(const ReturnCode_t& rc) { return rc == ReturnCode_t::RETCODE_OK; }
+
+Duration_t to_duration(std::chrono::nanoseconds d) {
+  if (d.count() <= 0) return Duration_t(0, 0);
+  const auto s = std::chrono::duration_cast<std::chrono::seconds>(d);
+  return Duration_t(static_cast<int32_t>(s.count()), static_cast<uint32_t>((d - s).count()));
+}
+
+// Reliability, durability, history and resource limits shared by DataWriterQos/DataReaderQos.
+template <class Qos>
+void apply(const detail::QosSpec& spec, Qos& q) {
+  q.reliability().kind = spec.reliable ? fdds::RELIABLE_RELIABILITY_QOS : fdds::BEST_EFFORT_RELIABILITY_QOS;
+  q.reliability().max_blocking_time = to_duration(spec.max_blocking);
+  q.durability().kind = spec.transient_local ? fdds::TRANSIENT_LOCAL_DURABILITY_QOS : fdds::VOLATILE_DURABILITY_QOS;
+  q.history().kind = spec.keep_all ? fdds::KEEP_ALL_HISTORY_QOS : fdds::KEEP_LAST_HISTORY_QOS;
+  q.history().depth = spec.depth;
+  q.resource_limits().max_samples = spec.depth;
+  q.resource_limits().max_instances = 1;  // unkeyed topics
+  q.resource_limits().max_samples_per_instance = spec.depth;
+  q.resource_limits().allocated_samples = std::min(spec.depth, 16);
+  // Unbounded sequences: the preallocated payloads (sized for 100 elements) must grow.
+  q.endpoint().history_memory_policy = eprosima::fastrtps::rtps::PREALLOCATED_WITH_REALLOC_MEMORY_MODE;
+}
+
+// Fast DDS keeps XML profiles process-wide by name: a second file defining "tdaher" is refused
+// with only a log line, and the first file's profile would silently be used. So one process uses
+// one profiles file, and asking for another is an error.
+void load_profiles_once(const std::string& profile, const std::string& context) {
+  static std::mutex mu;
+  static std::string loaded;
+  std::error_code ec;
+  const std::string path = std::filesystem::weakly_canonical(profile, ec).string();
+  std::lock_guard lock(mu);
+  if (loaded == path) return;
+  if (!loaded.empty()) {
+    throw Error("Fast DDS: this process already uses profiles file '" + loaded +
+                "'; Fast DDS keeps profiles by name process-wide, so it cannot also use another" + context);
+  }
+  if (!ok(fdds::DomainParticipantFactory::get_instance()->load_XML_profiles_file(path))) {
+    throw Error("Fast DDS: cannot load the XML profiles file" + context);
+  }
+  loaded = path;
+}
+
+class FastParticipant;
+
+template <class M>
+class FastWriter final : public detail::Endpoint {
+ public:
+  FastWriter(std::shared_ptr<FastParticipant> owner, fdds::Publisher* pub, fdds::DataWriter* w, std::string topic)
+      : owner_(std::move(owner)), pub_(pub), writer_(w), topic_(std::move(topic)) {}
+  ~FastWriter() override { pub_->delete_datawriter(writer_); }
+
+  const std::string& topic() const override { return topic_; }
+  std::size_t matched() const override {
+    fdds::PublicationMatchedStatus st;
+    return ok(writer_->get_publication_matched_status(st)) ? static_cast<std::size_t>(st.current_count) : 0;
+  }
+  bool write(const void* sample) override {
+    std::lock_guard lock(mu_);
+    to_wire(*static_cast<const M*>(sample), wire_);
+    return writer_->write(&wire_);  // false on a full history after max_blocking_time, or error
+  }
+  bool wait_for_acks(std::chrono::milliseconds timeout) override {
+    return ok(writer_->wait_for_acknowledgments(to_duration(timeout)));
+  }
+  bool take(void*, std::chrono::milliseconds) override { throw Error("take() on a writer"); }
+  void on_data_available(std::function<void()>) override { throw Error("listener on a writer"); }
+
+ private:
+  std::shared_ptr<FastParticipant> owner_;
+  fdds::Publisher* pub_;
+  fdds::DataWriter* writer_;
+  std::string topic_;
+  std::mutex mu_;
+  typename WireOf<M>::type wire_;  // reused so steady-state writes do not allocate
+};
+
+// The mutex is held while the callback runs: callbacks of one reader never overlap, and set()
+// returns only once a running callback has finished (so clearing it is a barrier).
+class Listener final : public fdds::DataReaderListener {
+ public:
+  void set(std::function<void()> fn) {
+    std::lock_guard lock(mu_);
+    fn_ = std::move(fn);
+  }
+  void on_data_available(fdds::DataReader*) override {
+    std::lock_guard lock(mu_);
+    if (fn_) fn_();
+  }
+
+ private:
+  std::mutex mu_;
+  std::function<void()> fn_;
+};
+
+template <class M>
+class FastReader final : public detail::Endpoint {
+ public:
+  FastReader(std::shared_ptr<FastParticipant> owner, fdds::Subscriber* sub, fdds::DataReader* r,
+             std::unique_ptr<Listener> listener, std::string topic)
+      : owner_(std::move(owner)), sub_(sub), reader_(r), listener_(std::move(listener)), topic_(std::move(topic)) {}
+  ~FastReader() override {
+    listener_->set(nullptr);  // waits for a running callback
+    reader_->set_listener(nullptr);
+    sub_->delete_datareader(reader_);
+  }
+
+  const std::string& topic() const override { return topic_; }
+  std::size_t matched() const override {
+    fdds::SubscriptionMatchedStatus st;
+    return ok(reader_->get_subscription_matched_status(st)) ? static_cast<std::size_t>(st.current_count) : 0;
+  }
+  bool write(const void*) override { throw Error("write() on a reader"); }
+  bool wait_for_acks(std::chrono::milliseconds) override { throw Error("wait_for_acks() on a reader"); }
+
+  bool take(void* out, std::chrono::milliseconds timeout) override {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    for (;;) {
+      {
+        std::lock_guard lock(mu_);
+        fdds::SampleInfo info;
+        const ReturnCode_t rc = reader_->take_next_sample(&wire_, &info);
+        if (ok(rc)) {
+          if (!info.valid_data) continue;  // a writer's unregister/dispose notice
+          from_wire(wire_, *static_cast<M*>(out));
+          return true;
+        }
+        if (rc != ReturnCode_t::RETCODE_NO_DATA) {
+          throw Error("Fast DDS: take on '" + topic_ + "' failed (ReturnCode " + std::to_string(rc()) + ")");
+        }
+      }
+      const auto left = deadline - std::chrono::steady_clock::now();
+      if (left <= std::chrono::nanoseconds::zero()) return false;
+      reader_->wait_for_unread_message(to_duration(left));
+    }
+  }
+  void on_data_available(std::function<void()> callback) override { listener_->set(std::move(callback)); }
+
+ private:
+  std::shared_ptr<FastParticipant> owner_;
+  fdds::Subscriber* sub_;
+  fdds::DataReader* reader_;
+  std::unique_ptr<Listener> listener_;  // outlives reader_ (deleted in the destructor body)
+  std::string topic_;
+  std::mutex mu_;
+  typename WireOf<M>::type wire_;  // receives; its buffers rotate with the caller's
+};
+
+class FastParticipant final : public detail::ParticipantImpl {
+ public:
+  FastParticipant(const ParticipantOptions& options, const std::string& profile) : ParticipantImpl(options) {
+    auto* factory = fdds::DomainParticipantFactory::get_instance();
+    const std::string context = " (domain " + std::to_string(options.domain_id) + ", profile '" + profile + "')";
+    load_profiles_once(profile, context);
+    fdds::DomainParticipantQos qos;
+    if (!ok(factory->get_participant_qos_from_profile(kProfileName, qos))) {
+      throw Error(std::string("Fast DDS: no participant profile '") + kProfileName + "' in the file" + context);
+    }
+    for (const std::string& peer : options.peers) {  // checked to be IPv4 addresses in dds.cc
+      eprosima::fastrtps::rtps::Locator_t loc;
+      loc.kind = LOCATOR_KIND_UDPv4;
+      eprosima::fastrtps::rtps::IPLocator::setIPv4(loc, peer);
+      qos.wire_protocol().builtin.initialPeersList.push_back(loc);
+    }
+    qos.name("tdaher/" + options.run);
+    participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(options.domain_id), qos);
+    if (participant_ == nullptr) throw Error("Fast DDS: cannot create a participant" + context + "; see the log above");
+    publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+    subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+    if (publisher_ == nullptr || subscriber_ == nullptr) {
+      cleanup();
+      throw Error("Fast DDS: cannot create a publisher/subscriber" + context);
+    }
+  }
+  ~FastParticipant() override { cleanup(); }
+
+  std::unique_ptr<detail::Endpoint> create(detail::Kind kind, bool is_writer) override {
+    return detail::dispatch(kind, [&](auto tag) -> std::unique_ptr<detail::Endpoint> {
+      using M = typename decltype(tag)::type;
+      fdds::Topic* topic = topic_for<M>(kind);
+      const detail::QosSpec spec = detail::qos_for(kind);
+      auto self = std::static_pointer_cast<FastParticipant>(shared_from_this());
+      if (is_writer) {
+        fdds::DataWriterQos q = fdds::DATAWRITER_QOS_DEFAULT;
+        apply(spec, q);
+        // 100 ms instead of 3 s: a fragment lost toward a Cyclone reader is repaired on the next
+        // heartbeat (dds_probe.md §3).
+        q.reliable_writer_qos().times.heartbeatPeriod = Duration_t(0, 100'000'000);
+        q.publish_mode().kind = fdds::SYNCHRONOUS_PUBLISH_MODE;
+        fdds::DataWriter* w = publisher_->create_datawriter(topic, q);
+        if (w == nullptr) throw Error("Fast DDS: cannot create a writer on '" + topic->get_name() + "'" + where());
+        return std::make_unique<FastWriter<M>>(self, publisher_, w, topic->get_name());
+      }
+      fdds::DataReaderQos q = fdds::DATAREADER_QOS_DEFAULT;
+      apply(spec, q);
+      auto listener = std::make_unique<Listener>();
+      fdds::DataReader* r = subscriber_->create_datareader(topic, q, listener.get(), fdds::StatusMask::data_available());
+      if (r == nullptr) throw Error("Fast DDS: cannot create a reader on '" + topic->get_name() + "'" + where());
+      return std::make_unique<FastReader<M>>(self, subscriber_, r, std::move(listener), topic->get_name());
+    });
+  }
+
+ private:
+  // Topics (and their types) are created once per participant: Fast DDS refuses a second
+  // create_topic with the same name.
+  template <class M>
+  fdds::Topic* topic_for(detail::Kind kind) {
+    std::lock_guard lock(mu_);
+    const std::string name = detail::make_topic_name(options().run, kind);
+    if (auto it = topics_.find(name); it != topics_.end()) return it->second;
+    fdds::TypeSupport type(new typename WireOf<M>::pubsub());
+    if (!ok(type.register_type(participant_))) throw Error("Fast DDS: cannot register type " + type.get_type_name() + where());
+    fdds::Topic* topic = participant_->create_topic(name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+    if (topic == nullptr) throw Error("Fast DDS: cannot create topic '" + name + "'" + where());
+    topics_.emplace(name, topic);
+    return topic;
+  }
+
+  std::string where() const { return " (domain " + std::to_string(options().domain_id) + ")"; }
+
+  void cleanup() {
+    if (participant_ == nullptr) return;
+    participant_->delete_contained_entities();
+    fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+    participant_ = nullptr;
+  }
+
+  fdds::DomainParticipant* participant_ = nullptr;
+  fdds::Publisher* publisher_ = nullptr;
+  fdds::Subscriber* subscriber_ = nullptr;
+  std::mutex mu_;
+  std::map<std::string, fdds::Topic*> topics_;
+};
+
+}  // namespace
+}  // namespace tdaher::dds::fastdds
+
+namespace tdaher::dds::detail {
+
+std::shared_ptr<ParticipantImpl> make_fastdds_participant(const ParticipantOptions& options, const std::string& profile) {
+  return std::make_shared<fastdds::FastParticipant>(options, profile);
+}
+
+}  // namespace tdaher::dds::detail

@@ -1,0 +1,69 @@
+// Helpers for the DDS tests: unique run names, options on loopback, sample messages, and a
+// check that nothing this process put in /dev/shm stays behind.
+#pragma once
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <string>
+
+#include "tdaher/dds/dds.h"
+
+namespace tdaher::dds::test {
+
+using namespace std::chrono_literals;
+
+// Bounded waits: discovery on loopback takes 5 ms to about 3 s (one announcement period).
+inline constexpr auto kMatchTimeout = 8s;
+inline constexpr auto kTakeTimeout = 5s;
+
+inline std::string unique_run(const std::string& name) { return name + "_" + std::to_string(::getpid()); }
+
+inline ParticipantOptions options(Vendor vendor, int domain, const std::string& run) {
+  ParticipantOptions o;
+  o.vendor = vendor;
+  o.domain_id = domain;
+  o.run = run;
+  return o;
+}
+
+// Deterministic, distinct values so a reordered or truncated field shows up.
+inline std::vector<float> ramp(std::size_t n, float start) {
+  std::vector<float> v(n);
+  for (std::size_t i = 0; i < n; ++i) v[i] = start + 0.25f * static_cast<float>(i);
+  return v;
+}
+
+inline Episode make_episode(const std::string& run, std::uint64_t seq) {
+  Episode e;
+  e.run = run;
+  e.actor_id = 3;
+  e.episode_seq = seq;
+  e.policy_version = 17;
+  e.obs_dim = 25;
+  e.goal_dim = 3;
+  e.action_dim = 4;
+  e.steps = 50;
+  const float base = static_cast<float>(seq);
+  e.o = ramp(51 * 25, base);
+  e.ag = ramp(51 * 3, base + 1);
+  e.g = ramp(50 * 3, base + 2);
+  e.u = ramp(50 * 4, base - 3);
+  e.success = true;
+  e.episode_return = -12.5f;
+  return e;
+}
+
+inline PolicyWeights make_weights(const std::string& run, std::uint32_t version, std::size_t floats) {
+  return PolicyWeights{run, version, ramp(floats, static_cast<float>(version))};
+}
+
+// 1 MiB of parameters.
+inline constexpr std::size_t kMegabyteFloats = (1u << 20) / sizeof(float);
+
+// Removes Fast DDS shared-memory files in /dev/shm whose owner died (see shm_cleanup.cc), and
+// with a domain id >= 0 also the orphaned port files of that domain, which only this test uses.
+void remove_leftover_shm(int domain = -1);
+
+}  // namespace tdaher::dds::test

@@ -1,0 +1,196 @@
+// Two processes: in one process Fast DDS delivers intra-process, bypassing its transports, so
+// here the reader is a child (this same test binary, running the disabled DdsChild test). 1 MiB
+// weights go out, the child checks the contents and answers with a small BatchRequest "pong".
+// Covers Fast DDS shared memory, Cyclone UDP on loopback, both interop directions, and the peers
+// option (with a profile whose only peer is a dead port, discovery must come from the option).
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <optional>
+#include <sstream>
+#include <thread>
+
+#include "dds_test_util.h"
+
+extern char** environ;
+
+namespace tdaher::dds::test {
+namespace {
+
+constexpr int kRounds = 20;  // the first few large samples are slow (warm-up), so take a median of many
+constexpr const char* kChildEnv = "TDAHER_DDS_CHILD";  // "<vendor> <domain> <run> <profile|->"
+
+// With a profile, the participant also gets the option peers = {127.0.0.1}.
+ParticipantOptions child_options(Vendor vendor, int domain, const std::string& run, const std::string& profile) {
+  ParticipantOptions o = options(vendor, domain, run);
+  if (profile != "-") {
+    o.profile = profile;
+    o.peers = {"127.0.0.1"};
+  }
+  return o;
+}
+
+// The default profile with its discovery peer replaced by one where nobody listens.
+std::string write_peerless_profile(Vendor vendor, const std::string& run) {
+  std::ifstream in(profile_path(options(vendor, 0, "x")));
+  std::string xml((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const bool fast = vendor == Vendor::kFastDds;
+  const std::string open = fast ? "<initialPeersList>" : "<Peers>", close = fast ? "</initialPeersList>" : "</Peers>";
+  // Port 7399 is below every domain's port range, so nobody answers there.
+  const std::string unreachable = fast ? "<locator><udpv4><address>127.0.0.1</address><port>7399</port></udpv4></locator>"
+                                       : "<Peer address=\"127.0.0.1:7399\"/>";
+  const auto a = xml.find(open), b = xml.find(close);
+  if (a == std::string::npos || b == std::string::npos) return "";
+  xml = xml.substr(0, a + open.size()) + unreachable + xml.substr(b);
+  const std::string path = (std::filesystem::temp_directory_path() / (run + "_" + vendor_name(vendor) + ".xml")).string();
+  std::ofstream(path) << xml;
+  return path;
+}
+
+// The child: echoes each weights version back, with learner_id = 1 when the contents matched.
+TEST(DdsChild, DISABLED_EchoWeights) {
+  const char* spec = std::getenv(kChildEnv);
+  if (spec == nullptr) GTEST_SKIP() << "only runs as the child of DdsProcess";
+  std::istringstream in(spec);
+  std::string vendor, run, profile;
+  int domain = -1;
+  in >> vendor >> domain >> run >> profile;
+  Participant p(child_options(parse_vendor(vendor), domain, run, profile));
+  auto weights = p.reader<PolicyWeights>();
+  auto pong = p.writer<BatchRequest>();
+  // A volatile sample written before the writer matches is lost: wait, as every node must.
+  ASSERT_TRUE(pong.wait_for_matched(1, kMatchTimeout)) << "child: pong writer matched no reader";
+  PolicyWeights got;
+  for (int i = 0; i < kRounds; ++i) {
+    ASSERT_TRUE(weights.take(got, 15s)) << "child: no weights in round " << i;
+    const bool same = got == make_weights(run, got.version, kMegabyteFloats);
+    ASSERT_TRUE(pong.write(BatchRequest{run, same ? 1u : 0u, got.version, 0}));
+  }
+  ASSERT_TRUE(pong.wait_for_acks(5s)) << "child: last pong not acknowledged";
+}
+
+struct Pair {
+  Vendor writer, reader;
+  int domain;
+  bool peers_option = false;  // discovery only through ParticipantOptions::peers
+};
+
+class DdsProcess : public ::testing::TestWithParam<Pair> {
+ protected:
+  void TearDown() override { remove_leftover_shm(GetParam().domain); }
+};
+
+// Spawns the child; returns its pid.
+pid_t spawn_child(const std::string& spec) {
+  const std::string env_entry = std::string(kChildEnv) + "=" + spec;
+  std::vector<char*> env;
+  for (char** e = environ; *e != nullptr; ++e) env.push_back(*e);
+  env.push_back(const_cast<char*>(env_entry.c_str()));
+  env.push_back(nullptr);
+  std::string filter = "--gtest_filter=DdsChild.DISABLED_EchoWeights", disabled = "--gtest_also_run_disabled_tests";
+  char* argv[] = {const_cast<char*>("dds_test_child"), filter.data(), disabled.data(), nullptr};
+  pid_t pid = -1;
+  const int rc = posix_spawn(&pid, "/proc/self/exe", nullptr, nullptr, argv, env.data());
+  if (rc != 0) return -1;
+  return pid;
+}
+
+// Waits up to `timeout` for the child; kills it if it hangs. Returns its exit status, or -1.
+int reap(pid_t pid, std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  int status = 0;
+  while (waitpid(pid, &status, WNOHANG) == 0) {
+    if (std::chrono::steady_clock::now() > deadline) {
+      kill(pid, SIGKILL);
+      waitpid(pid, &status, 0);
+      return -1;
+    }
+    std::this_thread::sleep_for(20ms);
+  }
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+TEST_P(DdsProcess, OneMegabyteWeightsToAnotherProcess) {
+  const Pair pair = GetParam();
+  const std::string run = unique_run(std::string("proc_") + vendor_name(pair.writer) + "_" + vendor_name(pair.reader) +
+                                     (pair.peers_option ? "_peers" : ""));
+  std::string parent_profile = "-", child_profile = "-";
+  struct RemoveFiles {
+    const std::string &a, &b;
+    ~RemoveFiles() {
+      for (const std::string& f : {a, b}) {
+        if (f != "-" && !f.empty()) std::filesystem::remove(f);
+      }
+    }
+  } remove_profiles{parent_profile, child_profile};
+  if (pair.peers_option) {
+    parent_profile = write_peerless_profile(pair.writer, run + "_parent");
+    child_profile = write_peerless_profile(pair.reader, run + "_child");
+    ASSERT_FALSE(parent_profile.empty() || child_profile.empty()) << "no peer list found in the default profiles";
+  }
+  const pid_t child = spawn_child(std::string(vendor_name(pair.reader)) + " " + std::to_string(pair.domain) + " " +
+                                  run + " " + child_profile);
+  ASSERT_GT(child, 0) << "cannot spawn the child reader";
+  // Kills the child if an assertion below returns early, so no process outlives the test.
+  struct Guard {
+    pid_t pid;
+    ~Guard() {
+      if (pid > 0) reap(pid, 0ms);
+    }
+  } guard{child};
+
+  std::vector<double> ms;
+  {
+    std::optional<Participant> created;
+    try {
+      created.emplace(child_options(pair.writer, pair.domain, run, parent_profile));
+    } catch (const Error& e) {
+      // Fast DDS takes one profiles file per process; ctest runs each test in its own process.
+      if (std::string(e.what()).find("already uses profiles file") == std::string::npos) throw;
+      GTEST_SKIP() << "needs a process of its own (run it alone or through ctest): " << e.what();
+    }
+    Participant& p = *created;
+    auto w = p.writer<PolicyWeights>();
+    auto pong = p.reader<BatchRequest>();
+    ASSERT_TRUE(w.wait_for_matched(1, kMatchTimeout) && pong.wait_for_matched(1, kMatchTimeout))
+        << vendor_name(pair.writer) << " parent and " << vendor_name(pair.reader)
+        << " child did not match within 8 s on domain " << pair.domain;
+    BatchRequest answer;
+    for (std::uint32_t v = 1; v <= kRounds; ++v) {
+      const PolicyWeights sent = make_weights(run, v, kMegabyteFloats);
+      const auto t0 = std::chrono::steady_clock::now();
+      ASSERT_TRUE(w.write(sent));
+      ASSERT_TRUE(pong.take(answer, kTakeTimeout)) << "no answer from the child for weights v" << v;
+      ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+      EXPECT_EQ(answer.credits, v);
+      EXPECT_EQ(answer.learner_id, 1u) << "the child received weights v" << v << " with different contents";
+    }
+    // Reaped while our reader lives: the child waits for its last pong to be acknowledged.
+    guard.pid = -1;
+    EXPECT_EQ(reap(child, 10s), 0) << "child reader failed or hung (see its output above)";
+  }
+  std::sort(ms.begin(), ms.end());
+  std::cout << vendor_name(pair.writer) << " -> " << vendor_name(pair.reader) << " child: 1 MiB + pong round trip, median "
+            << ms[ms.size() / 2] << " ms (min " << ms.front() << ", max " << ms.back() << ")\n";
+}
+
+INSTANTIATE_TEST_SUITE_P(Pairs, DdsProcess,
+                         ::testing::Values(Pair{Vendor::kFastDds, Vendor::kFastDds, 52},
+                                           Pair{Vendor::kCycloneDds, Vendor::kCycloneDds, 53},
+                                           Pair{Vendor::kFastDds, Vendor::kCycloneDds, 54},
+                                           Pair{Vendor::kCycloneDds, Vendor::kFastDds, 55},
+                                           Pair{Vendor::kFastDds, Vendor::kFastDds, 56, true},
+                                           Pair{Vendor::kCycloneDds, Vendor::kCycloneDds, 57, true}),
+                         [](const ::testing::TestParamInfo<Pair>& p) {
+                           return std::string(vendor_name(p.param.writer)) + "_to_" + vendor_name(p.param.reader) +
+                                  (p.param.peers_option ? "_via_peers_option" : "");
+                         });
+
+}  // namespace
+}  // namespace tdaher::dds::test
