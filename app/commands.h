@@ -1,6 +1,9 @@
 // The sub-commands of `tdaher`, each registered on the CLI11 app by one function.
 #pragma once
 
+#include <string>
+#include <vector>
+
 #include <CLI/CLI.hpp>
 
 namespace tdaher::app {
@@ -9,5 +12,18 @@ namespace tdaher::app {
 void add_envs_commands(CLI::App& app);
 // `tdaher train`, `tdaher eval` and `tdaher config`.
 void add_train_commands(CLI::App& app);
+// `tdaher actor`, `tdaher replay` and `tdaher learner`: the distributed nodes.
+void add_node_commands(CLI::App& app);
+
+// `tdaher train` without --inproc: replay, learner and `actors` actor processes of this binary
+// under a launch::Supervisor. Returns the learner's exit code.
+struct DistributedTrain {
+  std::string config_path;
+  std::vector<std::string> overrides;
+  std::string run;      // empty: derived from the run dir's name
+  std::string run_dir;  // empty: runs/RUN
+  int actors = 0;       // 0: train.n_actors
+};
+int run_distributed_train(const DistributedTrain& options);
 
 }  // namespace tdaher::app

@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   tdaher::app::add_envs_commands(app);
   tdaher::app::add_train_commands(app);
+  tdaher::app::add_node_commands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

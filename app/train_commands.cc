@@ -16,13 +16,16 @@ struct TrainOptions {
   std::string config_path;
   std::vector<std::string> overrides;
   std::string run_dir;
+  std::string run;
+  int actors = 0;
   bool inproc = false;
 };
 
 void run_train(const TrainOptions& opt) {
   if (!opt.inproc) {
-    throw CLI::ValidationError("--inproc",
-                               "only the in-process lockstep trainer exists so far; pass --inproc");
+    const int code = run_distributed_train({opt.config_path, opt.overrides, opt.run, opt.run_dir, opt.actors});
+    if (code != 0) throw CLI::RuntimeError(code);
+    return;
   }
   const config::RunConfig cfg = config::load(opt.config_path, opt.overrides);
   const std::string run_dir = opt.run_dir.empty() ? "runs/" + cfg.task + "-seed" + std::to_string(cfg.seed) : opt.run_dir;
@@ -56,6 +59,9 @@ void add_train_commands(CLI::App& app) {
   train->add_option("--set", opt->overrides, "Override a config key: --set train.epochs=5 (repeatable)");
   train->add_option("--run-dir", opt->run_dir, "Where config.yaml, progress.csv and checkpoints go (default runs/TASK-seedN)");
   train->add_flag("--inproc", opt->inproc, "Run the lockstep trainer in this one process (no DDS)");
+  train->add_option("--run", opt->run, "Distributed: run name (DDS topic prefix; default the run dir's name)");
+  train->add_option("--actors", opt->actors, "Distributed: actor processes (default train.n_actors)")
+      ->check(CLI::Range(1, 1024));
   train->callback([opt] { run_train(*opt); });
 
   auto run_dir = std::make_shared<std::string>();

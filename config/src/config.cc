@@ -77,6 +77,12 @@ std::vector<Field> fields(RunConfig& c) {
       {"tda.n_steps", &c.tda.n_steps, 1, 10000, {}, "Algorithm 1: steps from eps 1 to 0"},
       {"tda.epsilon", &c.tda.epsilon, 0, 1, {}, "constant eps, or the exponential schedule's start"},
       {"tda.decay", &c.tda.decay, 0, 1, {}, "exponential schedule: eps *= decay per epoch"},
+      {"dds.vendor", &c.dds.vendor, 0, 0, {"fastdds", "cyclonedds"}, "DDS implementation of the distributed run"},
+      {"dds.domain_id", &c.dds.domain_id, 0, 230, {}, "DDS domain id (concurrent runs: distinct ids)"},
+      {"dds.samples_per_insert", &c.dds.samples_per_insert, 0, 1e6, {}, "sampled per inserted transition (0: as lockstep)"},
+      {"dds.min_replay_size", &c.dds.min_replay_size, 0, 1e10, {}, "transitions stored before the first batch (0: one cycle)"},
+      {"dds.error_buffer", &c.dds.error_buffer, 0, 1e12, {}, "rate limiter tolerance in samples (0: two cycles)"},
+      {"dds.credits", &c.dds.credits, 1, 1024, {}, "batches the learner keeps requested ahead"},
   };
 }
 

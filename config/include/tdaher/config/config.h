@@ -77,6 +77,18 @@ struct TdaParams {
   double decay = 0.9;           // exponential schedule: eps *= decay each epoch
 };
 
+// The distributed run (tdaher train without --inproc; tdaher actor/replay/learner): DDS and the
+// async schedule's rate limiter and credits. 0 for a derived value means "as the lockstep
+// trainer would do it" (see docs/config.md).
+struct DdsParams {
+  std::string vendor = "fastdds";   // fastdds | cyclonedds
+  int domain_id = 0;                // DDS domain; concurrent runs use distinct ids
+  double samples_per_insert = 0;    // sampled per inserted transition (0: batches x batch / cycle's steps)
+  std::int64_t min_replay_size = 0; // transitions before the first batch (0: one cycle's worth)
+  double error_buffer = 0;          // rate limiter tolerance, samples (0: two cycles' samples)
+  int credits = 4;                  // batches the learner keeps requested ahead
+};
+
 struct RunConfig {
   std::string task = "FetchReach";
   std::uint64_t seed = 0;
@@ -87,6 +99,7 @@ struct RunConfig {
   HerParams her;
   ReplayParams replay;
   TdaParams tda;
+  DdsParams dds;
 };
 
 // Loads `path` (YAML), then applies each "key.path=value" of `overrides`. Throws ConfigError.

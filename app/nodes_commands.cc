@@ -1,0 +1,177 @@
+// The distributed nodes as sub-commands, and `tdaher train` running them under a supervisor.
+#include <signal.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cctype>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "commands.h"
+#include "tdaher/config/config.h"
+#include "tdaher/launch/supervisor.h"
+#include "tdaher/nodes/actor_node.h"
+#include "tdaher/nodes/learner_node.h"
+#include "tdaher/nodes/replay_node.h"
+
+namespace tdaher::app {
+namespace {
+
+std::atomic<bool> g_stop{false};
+
+extern "C" void on_stop_signal(int) { g_stop.store(true); }
+
+// SIGINT/SIGTERM end a node cleanly (its DDS entities, and Fast DDS's /dev/shm files, removed).
+void install_stop_handlers() {
+  struct sigaction sa {};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
+struct NodeArgs {
+  std::string config_path;
+  std::vector<std::string> overrides;
+  std::string run;
+  int actors = 1;
+};
+
+void add_common(CLI::App* cmd, NodeArgs& a) {
+  cmd->add_option("--config", a.config_path, "YAML run config")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--run", a.run, "Run name: DDS topic prefix, carried by every message")->required();
+  cmd->add_option("--set", a.overrides, "Override a config key (repeatable)");
+}
+
+nodes::NodeOptions node_options(const NodeArgs& a) {
+  nodes::NodeOptions o;
+  o.config = config::load(a.config_path, a.overrides);
+  o.run = a.run;
+  o.expected_actors = a.actors;
+  o.stop = &g_stop;
+  return o;
+}
+
+// Letters, digits, '_', '-', '.' (what a DDS topic prefix may hold).
+std::string sanitize(std::string s) {
+  for (char& ch : s) {
+    if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '_' && ch != '-' && ch != '.') ch = '_';
+  }
+  return s.empty() ? "run" : s;
+}
+
+std::string self_exe() {
+  std::error_code ec;
+  const auto p = std::filesystem::read_symlink("/proc/self/exe", ec);
+  return ec ? std::string("/proc/self/exe") : p.string();
+}
+
+}  // namespace
+
+void add_node_commands(CLI::App& app) {
+  auto actor_args = std::make_shared<NodeArgs>();
+  auto count = std::make_shared<int>(1);
+  auto first_id = std::make_shared<int>(0);
+  auto* actor = app.add_subcommand("actor", "Distributed actor: rollout workers publishing episodes over DDS");
+  add_common(actor, *actor_args);
+  actor->add_option("--count", *count, "Rollout workers (threads) in this process")->check(CLI::Range(1, 1024))->capture_default_str();
+  actor->add_option("--id", *first_id, "Actor id of the first worker (the others follow)")->check(CLI::NonNegativeNumber)->capture_default_str();
+  actor->callback([actor_args, count, first_id] {
+    install_stop_handlers();
+    nodes::ActorNode node(node_options(*actor_args), *first_id, *count);
+    node.run();
+  });
+
+  auto replay_args = std::make_shared<NodeArgs>();
+  auto* replay = app.add_subcommand("replay", "Distributed replay: stores episodes, serves batches against credits");
+  add_common(replay, *replay_args);
+  replay->add_option("--actors", replay_args->actors, "Actor workers of the run (eval rounds)")->capture_default_str();
+  replay->callback([replay_args] {
+    install_stop_handlers();
+    nodes::ReplayNode node(node_options(*replay_args));
+    node.run();
+  });
+
+  auto learner_args = std::make_shared<NodeArgs>();
+  auto run_dir = std::make_shared<std::string>();
+  auto* learner = app.add_subcommand("learner", "Distributed learner: DDPG updates, weights, progress.csv, checkpoints");
+  add_common(learner, *learner_args);
+  learner->add_option("--run-dir", *run_dir, "Where config.yaml, progress.csv and checkpoints go")->required();
+  learner->add_option("--actors", learner_args->actors, "Actor workers of the run (eval rounds)")->capture_default_str();
+  learner->callback([learner_args, run_dir] {
+    install_stop_handlers();
+    nodes::LearnerNode node(node_options(*learner_args), *run_dir);
+    const int code = node.run();
+    if (code != 0) throw CLI::RuntimeError(code);
+  });
+}
+
+int run_distributed_train(const DistributedTrain& opt) {
+  const config::RunConfig cfg = config::load(opt.config_path, opt.overrides);  // fail before starting anything
+  const int actors = opt.actors > 0 ? opt.actors : cfg.train.n_actors;
+  std::string run_dir = opt.run_dir;
+  std::string run = opt.run;
+  if (run.empty()) run = run_dir.empty() ? sanitize(cfg.task + "-seed" + std::to_string(cfg.seed)) : sanitize(std::filesystem::path(run_dir).filename().string());
+  if (run_dir.empty()) run_dir = "runs/" + run;
+  std::filesystem::create_directories(std::filesystem::path(run_dir) / "logs");
+  const nodes::AsyncSchedule s = nodes::async_schedule(cfg);
+
+  const std::string exe = self_exe();
+  std::vector<std::string> common = {"--config", opt.config_path, "--run", run};
+  for (const auto& o : opt.overrides) {
+    common.push_back("--set");
+    common.push_back(o);
+  }
+  const auto argv = [&](const std::string& cmd, std::vector<std::string> extra) {
+    std::vector<std::string> a = {exe, cmd};
+    a.insert(a.end(), common.begin(), common.end());
+    a.insert(a.end(), extra.begin(), extra.end());
+    return a;
+  };
+  const std::string logs = (std::filesystem::path(run_dir) / "logs").string();
+  std::vector<launch::ChildSpec> children;
+  children.push_back({"replay", argv("replay", {"--actors", std::to_string(actors)}), logs + "/replay.log", false, true});
+  // The learner prints one line per epoch: its stdout and stderr are ours.
+  children.push_back({"learner", argv("learner", {"--run-dir", run_dir, "--actors", std::to_string(actors)}), "", false, true});
+  for (int i = 0; i < actors; ++i) {
+    children.push_back({"actor-" + std::to_string(i), argv("actor", {"--id", std::to_string(i)}),
+                        logs + "/actor-" + std::to_string(i) + ".log", true, false});
+  }
+
+  std::printf("tdaher train (distributed, async): %s, seed %llu, run %s on %s domain %d -> %s\n", cfg.task.c_str(),
+              static_cast<unsigned long long>(cfg.seed), run.c_str(), cfg.dds.vendor.c_str(), cfg.dds.domain_id,
+              run_dir.c_str());
+  std::printf("  %d actor processes; budget %lld env steps; epoch = %lld env steps; %.4g samples per inserted "
+              "transition; logs in %s\n",
+              actors, static_cast<long long>(s.budget_env_steps), static_cast<long long>(s.epoch_env_steps),
+              s.samples_per_insert, logs.c_str());
+  std::printf("%6s %10s %9s %8s %9s %10s %10s %9s\n", "epoch", "env_steps", "updates", "wall_s", "test_succ",
+              "train_succ", "critic", "q_mean");
+  std::fflush(stdout);
+
+  launch::Supervisor::handle_signals();
+  launch::Supervisor sup(children);
+  sup.start();
+  std::vector<int> restarts(children.size(), 0);
+  const int code = sup.run([&] {
+    for (std::size_t i = 0; i < children.size(); ++i) {
+      if (sup.state(i).restarts != restarts[i]) {
+        restarts[i] = sup.state(i).restarts;
+        std::printf("supervisor: %s restarted (restarts: %d)\n", children[i].name.c_str(), restarts[i]);
+        std::fflush(stdout);
+      }
+    }
+    return false;
+  });
+  int total = 0;
+  for (std::size_t i = 0; i < children.size(); ++i) total += sup.state(i).restarts;
+  std::printf("done (exit %d, %d restarts): %s/progress.csv, checkpoint %s/checkpoints/learner.bin\n", code, total,
+              run_dir.c_str(), run_dir.c_str());
+  std::fflush(stdout);
+  return code;
+}
+
+}  // namespace tdaher::app

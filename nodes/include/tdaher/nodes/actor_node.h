@@ -1,0 +1,32 @@
+// The actor node: `count` RolloutWorkers, one thread each, with actor ids first_id ..
+// first_id + count - 1. Each takes the newest PolicyWeights between episodes (random actions
+// before the first), publishes every exploring episode, and when its policy reaches a new eval
+// round (weights version v with v / train.cycles_per_epoch above the last round it evaluated)
+// runs train.n_test_rollouts deterministic episodes and publishes one EvalResult. Workers pause
+// while the replay's NodeStatus says "throttled" (the rate limiter). One NodeStatus a second.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+
+#include "tdaher/nodes/common.h"
+
+namespace tdaher::nodes {
+
+struct ActorCounters {
+  std::atomic<std::int64_t> episodes{0}, env_steps{0}, evals{0}, dropped{0};
+};
+
+class ActorNode {
+ public:
+  ActorNode(NodeOptions options, int first_id, int count);
+  void run();  // until options.stop
+  const ActorCounters& counters() const { return counters_; }
+
+ private:
+  NodeOptions options_;
+  int first_id_, count_;
+  ActorCounters counters_;
+};
+
+}  // namespace tdaher::nodes

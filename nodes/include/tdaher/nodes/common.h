@@ -1,0 +1,89 @@
+// What the distributed nodes share: their options, the async schedule derived from a run config
+// (rate limiter, publish and eval cadence, budget), and the conversions between the algorithm's
+// structs and the wire's.
+//
+// The async schedule (docs/distributed.md):
+//  - the learner publishes PolicyWeights version v+1 after every train.batches_per_cycle updates
+//    (one "cycle"), version 0 at start;
+//  - an "eval round" k is reached when a weights version v with v / train.cycles_per_epoch = k >= 1
+//    is first seen; each actor worker then runs train.n_test_rollouts deterministic episodes and
+//    publishes one EvalResult (policy_version = v). Round k is progress.csv's epoch k - 1;
+//  - the replay holds sampled / inserted transitions at dds.samples_per_insert with the
+//    RateLimiter; while inserts are ahead it publishes NodeStatus state "throttled", and actors
+//    pause until it says "serving" again.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "tdaher/config/config.h"
+#include "tdaher/dds/dds.h"
+#include "tdaher/envs/reward.h"
+#include "tdaher/envs/task.h"
+#include "tdaher/replay/episode_store.h"
+
+namespace tdaher::nodes {
+
+struct NodeOptions {
+  config::RunConfig config;
+  std::string run;                  // DDS topic prefix and the run name every message carries
+  int expected_actors = 1;          // actor workers of the run (eval rounds close when all reported)
+  const std::atomic<bool>* stop = nullptr;  // set (e.g. by SIGTERM) to end the node cleanly
+  bool verbose = true;              // log to stderr
+};
+
+// The numbers the async schedule runs on, all derived from the config.
+struct AsyncSchedule {
+  int steps_per_episode = 50;
+  std::int64_t cycle_env_steps = 0;   // train.n_actors x rollouts_per_actor x T
+  std::int64_t epoch_env_steps = 0;   // cycles_per_epoch x cycle_env_steps
+  std::int64_t budget_env_steps = 0;  // max_env_steps, or epochs x epoch_env_steps
+  double samples_per_insert = 0;
+  std::int64_t min_replay_size = 0;
+  double error_buffer = 0;
+  int updates_per_version = 1;        // batches_per_cycle (>= 1)
+  int versions_per_eval = 1;          // cycles_per_epoch
+};
+AsyncSchedule async_schedule(const config::RunConfig& config);
+
+dds::ParticipantOptions participant_options(const config::RunConfig& config, const std::string& run);
+
+const envs::TaskSpec& task_of(const config::RunConfig& config);
+
+// Checks a received Episode against the run and task (run name, dims, steps, sizes, finite
+// values) and converts it. Throws std::invalid_argument saying what is wrong.
+replay::Episode to_replay_episode(const dds::Episode& message, const std::string& run, const envs::TaskSpec& task);
+
+std::string host_name();
+std::uint64_t now_ns();
+bool stopping(const NodeOptions& options);
+
+// Collects EvalResults into rounds (round = policy_version / versions_per_eval), one result per
+// actor per round. A round is complete when `expected` actors reported, or when a later round
+// has started (actors that died in between do not hold it up).
+class EvalRounds {
+ public:
+  struct Round {
+    int round = 0;
+    std::uint32_t policy_version = 0;  // the lowest version reported for it
+    int actors = 0, episodes = 0;
+    double success_sum = 0, return_sum = 0;  // weighted by episodes
+    double success_rate() const { return episodes ? success_sum / episodes : 0.0; }
+    double mean_return() const { return episodes ? return_sum / episodes : 0.0; }
+  };
+  EvalRounds(int versions_per_eval, int expected) : per_(versions_per_eval), expected_(expected) {}
+  void add(const dds::EvalResult& result);
+  // Completed rounds not yet returned, in order. `flush`: every pending round counts as complete.
+  std::vector<Round> take_complete(bool flush = false);
+
+ private:
+  int per_, expected_;
+  int next_ = 1;  // the first round not yet returned
+  std::map<int, Round> pending_;
+  std::map<int, std::vector<std::uint32_t>> seen_;  // actor ids per round
+};
+
+}  // namespace tdaher::nodes

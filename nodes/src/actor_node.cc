@@ -1,0 +1,189 @@
+#include "tdaher/nodes/actor_node.h"
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <mutex>
+#include <thread>
+
+#include "tdaher/actor/rollout_worker.h"
+#include "tdaher/train/lockstep_trainer.h"
+
+namespace tdaher::nodes {
+namespace {
+
+using namespace std::chrono_literals;
+using Clock = std::chrono::steady_clock;
+
+std::uint64_t mix(std::uint64_t seed, std::uint64_t stream) {
+  std::uint64_t z = seed * 0x9e3779b97f4a7c15ULL + stream + 1;
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+
+struct Latest {
+  std::mutex mu;
+  std::shared_ptr<const dds::PolicyWeights> weights;  // null before the first
+  std::atomic<bool> throttled{false};
+  std::atomic<std::uint32_t> version{0};
+  std::atomic<std::uint32_t> lag{0};
+};
+
+}  // namespace
+
+ActorNode::ActorNode(NodeOptions options, int first_id, int count)
+    : options_(std::move(options)), first_id_(first_id), count_(count) {}
+
+void ActorNode::run() {
+  const config::RunConfig& c = options_.config;
+  const envs::TaskSpec& task = task_of(c);
+  const AsyncSchedule sched = async_schedule(c);
+  const learner::DdpgConfig dc = train::ddpg_config(c);
+  const auto reward = c.reward == "dense" ? envs::RewardType::kDense : envs::RewardType::kSparse;
+
+  dds::Participant participant(participant_options(c, options_.run));
+  auto episodes = participant.writer<dds::Episode>();
+  auto evals = participant.writer<dds::EvalResult>();
+  auto status_writer = participant.writer<dds::NodeStatus>();
+  auto weights = participant.reader<dds::PolicyWeights>();
+  auto statuses = participant.reader<dds::NodeStatus>();
+  Latest latest;
+  // Episodes are volatile: publish only once the replay is matched.
+  while (!stopping(options_) && !episodes.wait_for_matched(1, 200ms)) {
+  }
+
+  const auto worker = [&](int id) {
+    // Seeded by run seed, actor id and pid, so a restarted actor does not replay its episodes.
+    actor::RolloutWorker w(task, reward, dc, {c.explore.random_eps, c.explore.noise_eps},
+                           mix(c.seed ^ (static_cast<std::uint64_t>(::getpid()) << 20), static_cast<std::uint64_t>(id)));
+    std::uint32_t have = 0;
+    bool has_any = false;
+    int last_round = 0;
+    std::uint64_t seq = 0;
+    const auto per = static_cast<std::uint32_t>(sched.versions_per_eval);
+    while (!stopping(options_)) {
+      std::shared_ptr<const dds::PolicyWeights> p;
+      {
+        std::lock_guard<std::mutex> lock(latest.mu);
+        p = latest.weights;
+      }
+      if (p && (!has_any || p->version != have)) {
+        try {
+          w.set_policy(p->params);
+        } catch (const std::exception& e) {
+          std::fprintf(stderr, "actor %d: ignoring weights %u: %s\n", id, p->version, e.what());
+          p = nullptr;
+        }
+        if (p) {
+          const int round = static_cast<int>(p->version / per);
+          // A (re)started actor evaluates only rounds that begin at the version it first sees.
+          if (!has_any) last_round = p->version % per == 0 ? round - 1 : round;
+          has_any = true;
+          have = p->version;
+          if (round > last_round && round >= 1) {
+            last_round = round;
+            dds::EvalResult r;
+            r.run = options_.run;
+            r.actor_id = static_cast<std::uint32_t>(id);
+            r.policy_version = have;
+            double successes = 0, returns = 0;
+            int n = 0;
+            for (; n < c.train.n_test_rollouts && !stopping(options_); ++n) {
+              const actor::EpisodeResult e = w.run_episode(/*explore=*/false);
+              successes += e.success;
+              returns += e.episode_return;
+            }
+            if (n == 0) break;
+            r.episodes = static_cast<std::uint32_t>(n);
+            r.success_rate = static_cast<float>(successes / n);
+            r.mean_return = static_cast<float>(returns / n);
+            (void)evals.wait_for_matched(1, 2s);
+            if (evals.write(r)) counters_.evals++;
+            else counters_.dropped++;
+          }
+        }
+      }
+      if (latest.throttled.load()) {
+        std::this_thread::sleep_for(2ms);
+        continue;
+      }
+      actor::EpisodeResult e = w.run_episode(/*explore=*/true);
+      dds::Episode m;
+      m.run = options_.run;
+      m.actor_id = static_cast<std::uint32_t>(id);
+      m.episode_seq = seq++;
+      m.policy_version = have;
+      m.obs_dim = static_cast<std::uint32_t>(task.obs_dim());
+      m.goal_dim = envs::kGoalDim;
+      m.action_dim = envs::kActionDim;
+      m.steps = envs::kMaxEpisodeSteps;
+      m.o = std::move(e.episode.o);
+      m.ag = std::move(e.episode.ag);
+      m.g = std::move(e.episode.g);
+      m.u = std::move(e.episode.u);
+      m.success = e.success;
+      m.episode_return = static_cast<float>(e.episode_return);
+      if (episodes.write(m)) {
+        counters_.episodes++;
+        counters_.env_steps += envs::kMaxEpisodeSteps;
+      } else {
+        counters_.dropped++;
+      }
+      const std::uint32_t newest = latest.version.load();
+      latest.lag = newest > have ? newest - have : 0;
+    }
+  };
+
+  std::vector<std::thread> threads;
+  for (int i = 0; i < count_; ++i) threads.emplace_back(worker, first_id_ + i);
+  if (options_.verbose) {
+    std::fprintf(stderr, "actor: run %s, %d workers (ids %d..%d)\n", options_.run.c_str(), count_, first_id_,
+                 first_id_ + count_ - 1);
+  }
+
+  auto last_status = Clock::now();
+  std::int64_t episodes_at_status = 0;
+  dds::PolicyWeights w;
+  dds::NodeStatus s;
+  while (!stopping(options_)) {
+    if (weights.take(w, 50ms) && w.run == options_.run) {
+      auto p = std::make_shared<const dds::PolicyWeights>(std::move(w));
+      latest.version = p->version;
+      std::lock_guard<std::mutex> lock(latest.mu);
+      latest.weights = std::move(p);
+    }
+    while (statuses.take(s, 0ms)) {
+      if (s.run == options_.run && s.role == "replay") latest.throttled = s.state == "throttled";
+    }
+    if (Clock::now() - last_status > 1s) {
+      const double dt = std::chrono::duration<double>(Clock::now() - last_status).count();
+      dds::NodeStatus me;
+      me.run = options_.run;
+      me.role = "actor";
+      me.host = host_name();
+      me.pid = static_cast<std::uint32_t>(::getpid());
+      me.state = latest.throttled ? "paused" : "collecting";
+      const std::int64_t n = counters_.episodes.load();
+      me.episodes_per_s = static_cast<double>(n - episodes_at_status) / dt;
+      me.env_steps_per_s = me.episodes_per_s * envs::kMaxEpisodeSteps;
+      me.weight_version = latest.version;
+      me.policy_lag = latest.lag;
+      me.dropped = static_cast<std::uint64_t>(counters_.dropped.load());
+      me.timestamp_ns = now_ns();
+      (void)status_writer.write(me);
+      episodes_at_status = n;
+      last_status = Clock::now();
+    }
+  }
+  for (auto& t : threads) t.join();
+  if (options_.verbose) {
+    std::fprintf(stderr, "actor: stopping; %lld episodes, %lld evals, %lld dropped\n",
+                 static_cast<long long>(counters_.episodes.load()), static_cast<long long>(counters_.evals.load()),
+                 static_cast<long long>(counters_.dropped.load()));
+  }
+}
+
+}  // namespace tdaher::nodes

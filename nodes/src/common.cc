@@ -1,0 +1,109 @@
+#include "tdaher/nodes/common.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+namespace tdaher::nodes {
+
+AsyncSchedule async_schedule(const config::RunConfig& c) {
+  AsyncSchedule s;
+  const auto& t = c.train;
+  s.steps_per_episode = envs::kMaxEpisodeSteps;
+  s.cycle_env_steps = static_cast<std::int64_t>(t.n_actors) * t.rollouts_per_actor * s.steps_per_episode;
+  s.epoch_env_steps = s.cycle_env_steps * t.cycles_per_epoch;
+  s.budget_env_steps = t.max_env_steps > 0 ? t.max_env_steps : s.epoch_env_steps * t.epochs;
+  const double cycle_samples = static_cast<double>(t.batches_per_cycle) * t.batch_size;
+  s.samples_per_insert = c.dds.samples_per_insert > 0 ? c.dds.samples_per_insert
+                                                      : std::max(1e-3, cycle_samples / static_cast<double>(s.cycle_env_steps));
+  s.min_replay_size = c.dds.min_replay_size > 0 ? c.dds.min_replay_size : s.cycle_env_steps;
+  // Reverb requires error_buffer >= samples_per_insert; at least one batch must fit too.
+  const double derived = 2 * std::max(cycle_samples, static_cast<double>(t.batch_size));
+  s.error_buffer = std::max({c.dds.error_buffer > 0 ? c.dds.error_buffer : derived, s.samples_per_insert,
+                             static_cast<double>(t.batch_size)});
+  s.updates_per_version = std::max(1, t.batches_per_cycle);
+  s.versions_per_eval = std::max(1, t.cycles_per_epoch);
+  return s;
+}
+
+dds::ParticipantOptions participant_options(const config::RunConfig& c, const std::string& run) {
+  dds::ParticipantOptions o;
+  o.vendor = dds::parse_vendor(c.dds.vendor);
+  o.domain_id = c.dds.domain_id;
+  o.run = run;
+  return o;
+}
+
+const envs::TaskSpec& task_of(const config::RunConfig& c) {
+  const envs::TaskSpec* t = envs::find_task(c.task);
+  if (!t) throw std::invalid_argument("unknown task '" + c.task + "'");
+  return *t;
+}
+
+replay::Episode to_replay_episode(const dds::Episode& m, const std::string& run, const envs::TaskSpec& task) {
+  if (m.run != run) throw std::invalid_argument("episode of run '" + m.run + "', expected '" + run + "'");
+  const auto expect = [](const char* what, std::uint32_t got, int want) {
+    if (got != static_cast<std::uint32_t>(want)) {
+      throw std::invalid_argument(std::string("episode ") + what + " " + std::to_string(got) + ", expected " +
+                                  std::to_string(want));
+    }
+  };
+  expect("obs_dim", m.obs_dim, task.obs_dim());
+  expect("goal_dim", m.goal_dim, envs::kGoalDim);
+  expect("action_dim", m.action_dim, envs::kActionDim);
+  expect("steps", m.steps, envs::kMaxEpisodeSteps);
+  if (!std::isfinite(m.episode_return)) throw std::invalid_argument("episode_return is not finite");
+  replay::Episode e{m.o, m.ag, m.g, m.u};
+  replay::validate_episode({task.obs_dim(), envs::kGoalDim, envs::kActionDim, envs::kMaxEpisodeSteps}, e);
+  return e;
+}
+
+std::string host_name() {
+  char buf[256] = {};
+  if (gethostname(buf, sizeof(buf) - 1) != 0) return "unknown";
+  return buf;
+}
+
+std::uint64_t now_ns() {
+  return static_cast<std::uint64_t>(
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count());
+}
+
+bool stopping(const NodeOptions& o) { return o.stop && o.stop->load(); }
+
+void EvalRounds::add(const dds::EvalResult& r) {
+  const int k = static_cast<int>(r.policy_version / static_cast<std::uint32_t>(per_));
+  if (k < next_ || r.episodes == 0) return;
+  auto& seen = seen_[k];
+  if (std::find(seen.begin(), seen.end(), r.actor_id) != seen.end()) return;  // a restarted actor's repeat
+  seen.push_back(r.actor_id);
+  Round& round = pending_[k];
+  if (round.actors == 0) {
+    round.round = k;
+    round.policy_version = r.policy_version;
+  }
+  round.policy_version = std::min(round.policy_version, r.policy_version);
+  round.actors += 1;
+  round.episodes += static_cast<int>(r.episodes);
+  round.success_sum += static_cast<double>(r.success_rate) * r.episodes;
+  round.return_sum += static_cast<double>(r.mean_return) * r.episodes;
+}
+
+std::vector<EvalRounds::Round> EvalRounds::take_complete(bool flush) {
+  std::vector<Round> out;
+  while (!pending_.empty()) {
+    auto it = pending_.begin();
+    const bool later_started = pending_.size() > 1;
+    if (!(flush || it->second.actors >= expected_ || later_started)) break;
+    out.push_back(it->second);
+    next_ = it->first + 1;
+    seen_.erase(it->first);
+    pending_.erase(it);
+  }
+  return out;
+}
+
+}  // namespace tdaher::nodes

@@ -1,0 +1,235 @@
+#include "tdaher/nodes/learner_node.h"
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <stdexcept>
+
+#include "tdaher/learner/ddpg.h"
+
+namespace tdaher::nodes {
+namespace {
+
+using namespace std::chrono_literals;
+using Clock = std::chrono::steady_clock;
+
+// Update statistics accumulated per eval round (the round the weights version is in).
+struct RoundStats {
+  double critic = 0, actor = 0, q = 0;
+  std::int64_t updates = 0, sampled = 0, augmented = 0, resampled = 0, rejected = 0;
+  std::int64_t train_episodes = 0, train_successes = 0;  // exploring episodes stored in the round
+  double epsilon = 0;
+};
+
+void write_checkpoint(const learner::Ddpg& ddpg, const std::string& run_dir) {
+  const auto dir = std::filesystem::path(run_dir) / "checkpoints";
+  const auto tmp = dir / "learner.bin.tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    ddpg.save(out);
+    if (!out) throw std::runtime_error("cannot write checkpoint " + tmp.string());
+  }
+  std::filesystem::rename(tmp, dir / "learner.bin");
+}
+
+}  // namespace
+
+LearnerNode::LearnerNode(NodeOptions options, std::string run_dir)
+    : options_(std::move(options)), run_dir_(std::move(run_dir)) {}
+
+int LearnerNode::run() {
+  const config::RunConfig& c = options_.config;
+  const envs::TaskSpec& task = task_of(c);
+  const AsyncSchedule sched = async_schedule(c);
+  learner::Ddpg ddpg(train::ddpg_config(c));
+  EvalRounds rounds(sched.versions_per_eval, options_.expected_actors);
+  if (!run_dir_.empty()) {
+    std::filesystem::create_directories(std::filesystem::path(run_dir_) / "checkpoints");
+    std::ofstream(std::filesystem::path(run_dir_) / "config.yaml") << config::to_yaml(c);
+    std::ofstream(std::filesystem::path(run_dir_) / "progress.csv") << train::progress_header() << "\n";
+  }
+
+  dds::Participant participant(participant_options(c, options_.run));
+  auto batches = participant.reader<dds::Batch>();
+  auto evals = participant.reader<dds::EvalResult>();
+  auto requests = participant.writer<dds::BatchRequest>();
+  auto weights = participant.writer<dds::PolicyWeights>();
+  auto status_writer = participant.writer<dds::NodeStatus>();
+
+  std::uint32_t version = 0;
+  std::map<std::uint32_t, std::int64_t> steps_at_version;  // env steps when each eval version was published
+  std::map<std::uint32_t, std::int64_t> updates_at_version;
+  std::int64_t env_steps = 0, episodes = 0;
+  const auto publish = [&] {
+    dds::PolicyWeights w{options_.run, version, ddpg.policy_parameters()};
+    if (version % static_cast<std::uint32_t>(sched.versions_per_eval) == 0) {
+      steps_at_version[version] = env_steps;
+      updates_at_version[version] = ddpg.num_updates();
+    }
+    if (!weights.write(w) && options_.verbose) std::fprintf(stderr, "learner: weights %u not written\n", version);
+  };
+  publish();  // version 0: the initial policy, for late joiners too (transient-local)
+
+  const auto start = Clock::now();
+  std::map<int, RoundStats> stats;
+  std::int64_t outstanding = 0;
+  std::uint64_t request_seq = 0;
+  auto last_status = Clock::now();
+  std::int64_t updates_at_status = 0;
+  dds::Batch batch;
+  dds::EvalResult eval;
+  learner::TransitionBatch tb;
+  bool budget_reached = false;
+  auto budget_time = Clock::now();
+  int rows_written = 0;
+  std::int64_t dropped = 0;
+
+  if (options_.verbose) {
+    std::fprintf(stderr, "learner: run %s, budget %lld env steps, epoch %lld env steps, weights every %d updates\n",
+                 options_.run.c_str(), static_cast<long long>(sched.budget_env_steps),
+                 static_cast<long long>(sched.epoch_env_steps), sched.updates_per_version);
+  }
+
+  const auto write_rows = [&](bool flush) {
+    for (const auto& round : rounds.take_complete(flush)) {
+      train::EpochRow row;
+      row.epoch = round.round - 1;
+      const auto v = static_cast<std::uint32_t>(round.round * sched.versions_per_eval);
+      auto s_it = steps_at_version.lower_bound(v);
+      row.env_steps = s_it != steps_at_version.end() ? s_it->second : env_steps;
+      auto u_it = updates_at_version.lower_bound(v);
+      row.updates = u_it != updates_at_version.end() ? u_it->second : ddpg.num_updates();
+      row.episodes = row.env_steps / sched.steps_per_episode;
+      row.wall_s = std::chrono::duration<double>(Clock::now() - start).count();
+      row.test_success_rate = round.success_rate();
+      row.test_mean_return = round.mean_return();
+      const RoundStats& st = stats[round.round - 1];
+      row.train_success_rate = st.train_episodes ? static_cast<double>(st.train_successes) / static_cast<double>(st.train_episodes)
+                                                 : std::nan("");
+      if (st.updates > 0) {
+        row.critic_loss = st.critic / static_cast<double>(st.updates);
+        row.actor_loss = st.actor / static_cast<double>(st.updates);
+        row.q_mean = st.q / static_cast<double>(st.updates);
+        row.epsilon = st.epsilon / static_cast<double>(st.updates);
+      }
+      row.aug_fraction = st.sampled ? static_cast<double>(st.augmented) / static_cast<double>(st.sampled) : 0.0;
+      row.aug_resampled = st.resampled;
+      row.aug_rejected = st.rejected;
+      rows_.push_back(row);
+      if (!run_dir_.empty()) {
+        std::ofstream(std::filesystem::path(run_dir_) / "progress.csv", std::ios::app) << train::progress_line(row) << "\n";
+        if (++rows_written % c.train.checkpoint_every == 0) write_checkpoint(ddpg, run_dir_);
+      }
+      std::printf("%6d %10lld %9lld %8.1f %9.3f %10.3f %10.4f %9.3f\n", row.epoch, static_cast<long long>(row.env_steps),
+                  static_cast<long long>(row.updates), row.wall_s, row.test_success_rate, row.train_success_rate, row.critic_loss,
+                  row.q_mean);
+      std::fflush(stdout);
+    }
+  };
+
+  while (!stopping(options_)) {
+    // Credits: keep dds.credits batches requested (only once the replay is there to get them).
+    if (!budget_reached && outstanding <= c.dds.credits / 2 && requests.matched() > 0) {
+      dds::BatchRequest r{options_.run, 0, static_cast<std::uint32_t>(c.dds.credits - outstanding), ++request_seq};
+      if (requests.write(r)) outstanding += r.credits;
+    }
+    if (batches.take(batch, 20ms)) {
+      const auto n = static_cast<std::size_t>(batch.size);
+      const bool valid = batch.run == options_.run && batch.obs_dim == static_cast<std::uint32_t>(task.obs_dim()) &&
+                         batch.o.size() == n * task.obs_dim() && batch.g.size() == n * envs::kGoalDim &&
+                         batch.u.size() == n * envs::kActionDim && batch.o2.size() == batch.o.size() &&
+                         batch.r.size() == n && n > 0;
+      if (!valid) {
+        if (batch.request_seq != 0) --outstanding;
+        if (++dropped <= 10 && options_.verbose) std::fprintf(stderr, "learner: dropped a malformed batch\n");
+        continue;
+      }
+      if (batch.request_seq == 0) {  // normaliser batch: new episodes' HER transitions
+        ddpg.update_normalizers(batch.o.data(), batch.g.data(), static_cast<int>(batch.size));
+        env_steps += batch.size;
+        episodes += batch.size / sched.steps_per_episode;
+        RoundStats& st = stats[static_cast<int>(version / static_cast<std::uint32_t>(sched.versions_per_eval))];
+        st.train_episodes += batch.size / sched.steps_per_episode;
+        st.train_successes += batch.augmented;
+      } else {
+        --outstanding;
+        if (!budget_reached) {
+          tb.size = static_cast<int>(batch.size);
+          tb.o.swap(batch.o);
+          tb.g.swap(batch.g);
+          tb.u.swap(batch.u);
+          tb.o2.swap(batch.o2);
+          tb.r.swap(batch.r);
+          const learner::UpdateStats s = ddpg.update(tb);
+          RoundStats& st = stats[static_cast<int>(version / static_cast<std::uint32_t>(sched.versions_per_eval))];
+          st.critic += s.critic_loss;
+          st.actor += s.actor_loss;
+          st.q += s.q_mean;
+          st.updates += 1;
+          st.sampled += batch.size;
+          st.augmented += batch.augmented;
+          st.resampled += batch.resampled;
+          st.rejected += batch.rejected;
+          st.epsilon += batch.epsilon;
+          if (ddpg.num_updates() % sched.updates_per_version == 0) {
+            ddpg.update_target();
+            ++version;
+            publish();
+          }
+        }
+      }
+    }
+    while (evals.take(eval, 0ms)) {
+      if (eval.run == options_.run) rounds.add(eval);
+    }
+    write_rows(false);
+    if (!budget_reached && env_steps >= sched.budget_env_steps) {
+      budget_reached = true;
+      budget_time = Clock::now();
+      // One more eval round, on the final policy.
+      const auto per = static_cast<std::uint32_t>(sched.versions_per_eval);
+      ddpg.update_target();
+      version = (version / per + 1) * per;
+      publish();
+      if (options_.verbose) {
+        std::fprintf(stderr, "learner: budget reached (%lld env steps, %lld updates); final eval at version %u\n",
+                     static_cast<long long>(env_steps), static_cast<long long>(ddpg.num_updates()), version);
+      }
+    }
+    if (budget_reached) {
+      const int final_round = static_cast<int>(version / static_cast<std::uint32_t>(sched.versions_per_eval));
+      const bool final_written = !rows_.empty() && rows_.back().epoch == final_round - 1;
+      if (final_written || Clock::now() - budget_time > 120s) break;
+    }
+    if (Clock::now() - last_status > 1s) {
+      const double dt = std::chrono::duration<double>(Clock::now() - last_status).count();
+      dds::NodeStatus s;
+      s.run = options_.run;
+      s.role = "learner";
+      s.host = host_name();
+      s.pid = static_cast<std::uint32_t>(::getpid());
+      s.state = budget_reached ? "finishing" : "training";
+      s.updates_per_s = static_cast<double>(ddpg.num_updates() - updates_at_status) / dt;
+      s.weight_version = version;
+      s.dropped = static_cast<std::uint64_t>(dropped);
+      s.timestamp_ns = now_ns();
+      (void)status_writer.write(s);
+      updates_at_status = ddpg.num_updates();
+      last_status = Clock::now();
+    }
+  }
+  write_rows(true);
+  if (!run_dir_.empty()) write_checkpoint(ddpg, run_dir_);
+  if (options_.verbose) {
+    std::fprintf(stderr, "learner: done; %lld env steps, %lld updates, weights version %u\n",
+                 static_cast<long long>(env_steps), static_cast<long long>(ddpg.num_updates()), version);
+  }
+  return budget_reached ? 0 : 1;
+}
+
+}  // namespace tdaher::nodes

@@ -1,0 +1,124 @@
+// `tdaher train` distributed (replay, learner, 2 actor processes under the supervisor) on
+// FetchReach with the config's 10,000 env-step budget, domain 101: it learns, an actor killed
+// with SIGKILL mid-run is restarted (the supervisor says so), and the run still ends with exit 0.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <fcntl.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "dds_test_util.h"
+
+namespace {
+
+using namespace std::chrono_literals;
+constexpr int kDomain = 101;
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// Child pids of `pid` whose command line contains `word`.
+std::vector<pid_t> children_running(pid_t pid, const std::string& word) {
+  std::vector<pid_t> out;
+  std::istringstream list(read_file("/proc/" + std::to_string(pid) + "/task/" + std::to_string(pid) + "/children"));
+  for (pid_t child; list >> child;) {
+    std::string cmd = read_file("/proc/" + std::to_string(child) + "/cmdline");
+    for (char& ch : cmd) if (ch == '\0') ch = ' ';
+    if (cmd.find(word) != std::string::npos) out.push_back(child);
+  }
+  return out;
+}
+
+TEST(DistributedTrainTest, LearnsFetchReachAndSurvivesAKilledActor) {
+  const std::string run = tdaher::dds::test::unique_run("dist_reach");
+  const std::string dir = (std::filesystem::temp_directory_path() / run).string();
+  const std::string out_path = dir + ".out";
+  std::filesystem::remove_all(dir);
+  // However the test ends: the killed actor's Fast DDS port files, the run folder, the output.
+  struct Cleanup {
+    std::string dir, out;
+    ~Cleanup() {
+      tdaher::dds::test::remove_leftover_shm(kDomain);
+      std::filesystem::remove_all(dir);
+      std::filesystem::remove(out);
+    }
+  } cleanup{dir, out_path};
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const int fd = ::open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(fd, 1);
+    dup2(fd, 2);
+    execl(TDAHER_BINARY, TDAHER_BINARY, "train", "--config", TDAHER_CONFIG_DIR "/fetch_reach.yaml", "--actors", "2",
+          "--run", run.c_str(), "--run-dir", dir.c_str(), "--set", "dds.domain_id=101", static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  const auto start = std::chrono::steady_clock::now();
+  const auto elapsed = [&] { return std::chrono::steady_clock::now() - start; };
+  // Kill one actor once training is under way (the first progress row is written).
+  bool killed = false;
+  int status = 0;
+  pid_t done = 0;
+  while ((done = waitpid(pid, &status, WNOHANG)) == 0 && elapsed() < 480s) {
+    const std::string progress = killed ? "" : read_file(dir + "/progress.csv");
+    if (!killed && std::count(progress.begin(), progress.end(), '\n') >= 2) {  // header + one epoch
+      const auto actors = children_running(pid, " actor ");
+      if (!actors.empty()) {
+        ::kill(actors.front(), SIGKILL);
+        killed = true;
+      }
+    }
+    std::this_thread::sleep_for(100ms);
+  }
+  if (done == 0) {  // past the bound: stop it (the supervisor stops its children)
+    ::kill(pid, SIGTERM);
+    waitpid(pid, &status, 0);
+  }
+  const double wall = std::chrono::duration<double>(elapsed()).count();
+  const std::string output = read_file(out_path);
+  ASSERT_NE(done, 0) << "not finished within 480 s\n" << output;
+  EXPECT_TRUE(killed) << output;
+  ASSERT_TRUE(WIFEXITED(status)) << output;
+  EXPECT_EQ(WEXITSTATUS(status), 0) << output;
+  EXPECT_NE(output.find("supervisor: actor-"), std::string::npos) << output;
+  EXPECT_NE(output.find("restarted (restarts: 1)"), std::string::npos) << output;
+
+  std::istringstream csv(read_file(dir + "/progress.csv"));
+  std::string line, last;
+  std::getline(csv, line);
+  EXPECT_EQ(line.rfind("epoch,env_steps,episodes,updates,wall_s,test_success_rate", 0), 0u);
+  int rows = 0;
+  while (std::getline(csv, line)) {
+    if (!line.empty()) last = line, ++rows;
+  }
+  ASSERT_GT(rows, 0) << output;
+  std::vector<std::string> cols;
+  std::istringstream fields(last);
+  for (std::string f; std::getline(fields, f, ',');) cols.push_back(f);
+  ASSERT_GE(cols.size(), 6u);
+  const long long env_steps = std::stoll(cols[1]);
+  const double success = std::stod(cols[5]);
+  std::printf("distributed FetchReach: %d rows, final env steps %lld, test success %.3f, wall %.1f s\n", rows,
+              env_steps, success, wall);
+  EXPECT_GE(env_steps, 10000);
+  EXPECT_LE(env_steps, 12000);
+  EXPECT_GE(success, 0.9) << output;
+  EXPECT_TRUE(std::filesystem::exists(dir + "/checkpoints/learner.bin"));
+}
+
+}  // namespace

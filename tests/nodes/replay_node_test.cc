@@ -1,0 +1,138 @@
+// The replay node validates every Episode it receives over DDS: wrong dims, a NaN, a foreign run
+// name, a wrong step count or a truncated array is dropped and counted, and the node keeps
+// storing good episodes and serving batches against credits. Domain 100.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <thread>
+
+#include "dds_test_util.h"
+#include "tdaher/nodes/replay_node.h"
+
+namespace tdaher::nodes {
+namespace {
+
+using namespace std::chrono_literals;
+constexpr int kDomain = 100;
+
+dds::Episode good_episode(const std::string& run, std::uint64_t seq) {
+  dds::Episode e;
+  e.run = run;
+  e.actor_id = 1;
+  e.episode_seq = seq;
+  e.obs_dim = 10;
+  e.goal_dim = 3;
+  e.action_dim = 4;
+  e.steps = 50;
+  e.o.assign(51 * 10, 0.5f);
+  e.ag.resize(51 * 3);
+  for (std::size_t i = 0; i < e.ag.size(); ++i) e.ag[i] = 1.0f + 0.001f * static_cast<float>(i);
+  e.g.assign(50 * 3, 1.1f);
+  e.u.assign(50 * 4, 0.25f);
+  return e;
+}
+
+template <class Pred>
+bool eventually(Pred pred, std::chrono::milliseconds timeout) {
+  const auto end = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < end) {
+    if (pred()) return true;
+    std::this_thread::sleep_for(10ms);
+  }
+  return pred();
+}
+
+TEST(ReplayNodeTest, DropsAndCountsMalformedEpisodesAndKeepsServing) {
+  const std::string run = dds::test::unique_run("replay_node");
+  NodeOptions o;
+  o.config = config::from_overrides({"task=FetchReach", "train.batch_size=32", "dds.domain_id=100"});
+  o.run = run;
+  std::atomic<bool> stop{false};
+  o.stop = &stop;
+  o.verbose = false;
+  ReplayNode node(o);
+  std::thread replay([&] { node.run(); });
+
+  {
+    dds::Participant p(participant_options(o.config, run));
+    auto episodes = p.writer<dds::Episode>();
+    auto requests = p.writer<dds::BatchRequest>();
+    auto batches = p.reader<dds::Batch>();
+    ASSERT_TRUE(episodes.wait_for_matched(1, dds::test::kMatchTimeout));
+    ASSERT_TRUE(requests.wait_for_matched(1, dds::test::kMatchTimeout));
+    ASSERT_TRUE(batches.wait_for_matched(1, dds::test::kMatchTimeout));
+
+    std::vector<dds::Episode> bad;
+    bad.push_back(good_episode(run, 100));
+    bad.back().obs_dim = 25;  // a FetchPush episode on a FetchReach run
+    bad.back().o.assign(51 * 25, 0.0f);
+    bad.push_back(good_episode(run, 101));
+    bad.back().o[17] = std::nanf("");
+    bad.push_back(good_episode("someone_else", 102));
+    bad.push_back(good_episode(run, 103));
+    bad.back().steps = 49;
+    bad.push_back(good_episode(run, 104));
+    bad.back().u.pop_back();
+    bad.push_back(good_episode(run, 105));
+    bad.back().g[3] = std::numeric_limits<float>::infinity();
+    int good = 0;
+    for (std::uint64_t i = 0; i < 3; ++i, ++good) ASSERT_TRUE(episodes.write(good_episode(run, i)));
+    for (const auto& e : bad) ASSERT_TRUE(episodes.write(e));
+    for (std::uint64_t i = 3; i < 5; ++i, ++good) ASSERT_TRUE(episodes.write(good_episode(run, i)));
+    ASSERT_TRUE(episodes.wait_for_acks(5s));
+
+    ASSERT_TRUE(eventually([&] { return node.counters().received.load() == good + static_cast<int>(bad.size()); }, 10s));
+    EXPECT_EQ(node.counters().dropped.load(), static_cast<std::int64_t>(bad.size()));
+    EXPECT_EQ(node.counters().inserted.load(), good);
+
+    // Batches only against credits: none has been served yet.
+    EXPECT_EQ(node.counters().batches.load(), 0);
+    ASSERT_TRUE(requests.write(dds::BatchRequest{run, 0, 3, 1}));
+    int training = 0, normaliser_steps = 0;
+    dds::Batch b;
+    const auto end = std::chrono::steady_clock::now() + 10s;
+    while (training < 3 && std::chrono::steady_clock::now() < end) {
+      if (!batches.take(b, 100ms)) continue;
+      ASSERT_EQ(b.run, run);
+      if (b.request_seq == 0) {
+        normaliser_steps += static_cast<int>(b.size);
+        continue;
+      }
+      ++training;
+      EXPECT_EQ(b.size, 32u);
+      EXPECT_EQ(b.o.size(), 32u * 10);
+      EXPECT_EQ(b.r.size(), 32u);
+      for (float x : b.o) ASSERT_TRUE(std::isfinite(x));
+    }
+    EXPECT_EQ(training, 3);
+    EXPECT_EQ(normaliser_steps, good * 50);  // the HER input of every stored episode, once
+    EXPECT_FALSE(batches.take(b, 300ms)) << "a batch beyond the credits";
+  }
+  stop = true;
+  replay.join();
+  dds::test::remove_leftover_shm(kDomain);  // a clean stop leaves nothing; this is for a crashed earlier run
+}
+
+TEST(EvalRoundsTest, ClosesARoundWhenAllActorsReportedOrALaterRoundStarted) {
+  EvalRounds rounds(10, 2);
+  rounds.add({"r", 0, 10, 10, 1.0f, -5.0f});
+  EXPECT_TRUE(rounds.take_complete().empty());
+  rounds.add({"r", 0, 10, 10, 0.0f, -50.0f});  // the same actor again (a restart): ignored
+  EXPECT_TRUE(rounds.take_complete().empty());
+  rounds.add({"r", 1, 12, 10, 0.5f, -20.0f});
+  auto done = rounds.take_complete();
+  ASSERT_EQ(done.size(), 1u);
+  EXPECT_EQ(done[0].round, 1);
+  EXPECT_DOUBLE_EQ(done[0].success_rate(), 0.75);
+  rounds.add({"r", 0, 20, 10, 1.0f, -5.0f});
+  rounds.add({"r", 1, 31, 10, 1.0f, -5.0f});  // round 3 began: round 2 closes with one actor
+  done = rounds.take_complete();
+  ASSERT_EQ(done.size(), 1u);
+  EXPECT_EQ(done[0].round, 2);
+  EXPECT_EQ(rounds.take_complete(/*flush=*/true).size(), 1u);
+}
+
+}  // namespace
+}  // namespace tdaher::nodes
