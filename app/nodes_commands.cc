@@ -109,9 +109,12 @@ void add_node_commands(CLI::App& app) {
   });
 }
 
+constexpr int kDefaultActorProcesses = 8;
+
 int run_distributed_train(const DistributedTrain& opt) {
   const config::RunConfig cfg = config::load(opt.config_path, opt.overrides);  // fail before starting anything
-  const int actors = opt.actors > 0 ? opt.actors : cfg.train.n_actors;
+  // eight actor processes by default, the paper's scale; the epoch size still comes from the config
+  const int actors = opt.actors > 0 ? opt.actors : kDefaultActorProcesses;
   std::string run_dir = opt.run_dir;
   std::string run = opt.run;
   if (run.empty()) run = run_dir.empty() ? sanitize(cfg.task + "-seed" + std::to_string(cfg.seed)) : sanitize(std::filesystem::path(run_dir).filename().string());

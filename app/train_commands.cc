@@ -60,7 +60,7 @@ void add_train_commands(CLI::App& app) {
   train->add_option("--run-dir", opt->run_dir, "Where config.yaml, progress.csv and checkpoints go (default runs/TASK-seedN)");
   train->add_flag("--inproc", opt->inproc, "Run the lockstep trainer in this one process (no DDS)");
   train->add_option("--run", opt->run, "Distributed: run name (DDS topic prefix; default the run dir's name)");
-  train->add_option("--actors", opt->actors, "Distributed: actor processes (default train.n_actors)")
+  train->add_option("--actors", opt->actors, "Distributed: actor processes (default 8)")
       ->check(CLI::Range(1, 1024));
   train->callback([opt] { run_train(*opt); });
 
