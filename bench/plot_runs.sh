@@ -27,7 +27,7 @@ for group in "$@"; do
   plots+=("'$tmp/g${g}_mean.dat' using 1:2 with lines lc $g lw 3 title '$label (mean of $k)'")
 done
 gnuplot <<GP
-set terminal pngcairo size 900,560 font ",11"
+set terminal pngcairo size 900,560 font ",11" noenhanced
 set output "$out"
 set title "$title"
 set xlabel "env steps"
