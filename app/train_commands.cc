@@ -52,7 +52,7 @@ void run_train(const TrainOptions& opt) {
 
 void add_train_commands(CLI::App& app) {
   auto opt = std::make_shared<TrainOptions>();
-  auto* train = app.add_subcommand("train", "Train DDPG + HER on a task from a YAML config");
+  auto* train = app.add_subcommand("train", "Train DDPG + HER (+ TDA) from a YAML config: replay, learner and actors over DDS, or --inproc");
   train->add_option("--config", opt->config_path, "YAML run config, e.g. config/fetch_reach.yaml")
       ->required()
       ->check(CLI::ExistingFile);
