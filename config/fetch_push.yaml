@@ -29,3 +29,25 @@ her:
   replay_k: 4
 replay:
   capacity: 1000000
+# Transformed data augmentation: on by default for Push, where it reached 0.8 test success at
+# 380k env steps against >= 440k for HER with the same settings (docs/results/tda.md, 2 seeds each).
+# Plain HER: --set tda.enabled=false.
+tda:
+  enabled: true
+  copies: 1
+  translate: true
+  translate_x: 0.05
+  translate_y: 0.05
+  translate_z: 0.0
+  rotate: true
+  rotate_max_deg: 15
+  pivot_x: 1.3
+  pivot_y: 0.75
+  mirror: true
+  mirror_y: 0.7441
+  mirror_prob: 0.5
+  schedule: reward
+  metric: test_success
+  r_target: 0.7
+  r_threshold: 0.0
+  n_steps: 10
