@@ -12,6 +12,7 @@
 
 #include "commands.h"
 #include "tdaher/config/config.h"
+#include "tdaher/dds/dds.h"
 #include "tdaher/launch/supervisor.h"
 #include "tdaher/nodes/actor_node.h"
 #include "tdaher/nodes/learner_node.h"
@@ -169,6 +170,8 @@ int run_distributed_train(const DistributedTrain& opt) {
     }
     return false;
   });
+  // a killed actor's Fast DDS segments and ports outlive it; every child has stopped by now
+  dds::remove_leftover_shm(cfg.dds.domain_id);
   int total = 0;
   for (std::size_t i = 0; i < children.size(); ++i) total += sup.state(i).restarts;
   std::printf("done (exit %d, %d restarts): %s/progress.csv, checkpoint %s/checkpoints/learner.bin\n", code, total,

@@ -4,6 +4,7 @@ add_subdirectory(${PROJECT_SOURCE_DIR}/idl ${PROJECT_BINARY_DIR}/idl)
 
 add_library(tdaher_dds
   src/dds.cc
+  src/shm_cleanup.cc
   src/fastdds/participant.cc
   src/cyclone/participant.cc)
 add_library(tdaher::dds ALIAS tdaher_dds)

@@ -62,8 +62,7 @@ inline PolicyWeights make_weights(const std::string& run, std::uint32_t version,
 // 1 MiB of parameters.
 inline constexpr std::size_t kMegabyteFloats = (1u << 20) / sizeof(float);
 
-// Removes Fast DDS shared-memory files in /dev/shm whose owner died (see shm_cleanup.cc), and
-// with a domain id >= 0 also the orphaned port files of that domain, which only this test uses.
-void remove_leftover_shm(int domain = -1);
+// Each test owns its domain, so it may remove that domain's orphaned port files (dds.h).
+using tdaher::dds::remove_leftover_shm;
 
 }  // namespace tdaher::dds::test

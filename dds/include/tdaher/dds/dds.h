@@ -113,6 +113,12 @@ struct ParticipantOptions {
 // The profile file used for `options` (resolves the empty default).
 std::string profile_path(const ParticipantOptions& options);
 
+// Removes the Fast DDS shared-memory files in /dev/shm that dead processes left (a SIGKILLed
+// process cleans nothing): files whose owner's lock is free, and, with domain_id >= 0, that
+// domain's unlocked port files. Live participants' files are locked and stay. Call it after the
+// processes of a run on `domain_id` have stopped (shm_cleanup.cc says how files are recognised).
+void remove_leftover_shm(int domain_id = -1);
+
 namespace detail {
 
 enum class Kind { kEpisode, kPolicyWeights, kBatchRequest, kBatch, kNodeStatus, kEvalResult };

@@ -16,9 +16,9 @@
 #include <string>
 #include <vector>
 
-#include "dds_test_util.h"
+#include "tdaher/dds/dds.h"
 
-namespace tdaher::dds::test {
+namespace tdaher::dds {
 namespace {
 
 const std::string kDir = "/dev/shm/";
@@ -74,4 +74,4 @@ void remove_leftover_shm(int domain) {
   }
 }
 
-}  // namespace tdaher::dds::test
+}  // namespace tdaher::dds
