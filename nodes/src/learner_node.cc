@@ -26,17 +26,6 @@ struct RoundStats {
   double epsilon = 0;
 };
 
-void write_checkpoint(const learner::Ddpg& ddpg, const std::string& run_dir) {
-  const auto dir = std::filesystem::path(run_dir) / "checkpoints";
-  const auto tmp = dir / "learner.bin.tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    ddpg.save(out);
-    if (!out) throw std::runtime_error("cannot write checkpoint " + tmp.string());
-  }
-  std::filesystem::rename(tmp, dir / "learner.bin");
-}
-
 }  // namespace
 
 LearnerNode::LearnerNode(NodeOptions options, std::string run_dir)
@@ -48,11 +37,7 @@ int LearnerNode::run() {
   const AsyncSchedule sched = async_schedule(c);
   learner::Ddpg ddpg(train::ddpg_config(c));
   EvalRounds rounds(sched.versions_per_eval, options_.expected_actors);
-  if (!run_dir_.empty()) {
-    std::filesystem::create_directories(std::filesystem::path(run_dir_) / "checkpoints");
-    std::ofstream(std::filesystem::path(run_dir_) / "config.yaml") << config::to_yaml(c);
-    std::ofstream(std::filesystem::path(run_dir_) / "progress.csv") << train::progress_header() << "\n";
-  }
+  if (!run_dir_.empty()) train::start_run_dir(run_dir_, c);
 
   dds::Participant participant(participant_options(c, options_.run));
   auto batches = participant.reader<dds::Batch>();
@@ -123,7 +108,7 @@ int LearnerNode::run() {
       rows_.push_back(row);
       if (!run_dir_.empty()) {
         std::ofstream(std::filesystem::path(run_dir_) / "progress.csv", std::ios::app) << train::progress_line(row) << "\n";
-        if (++rows_written % c.train.checkpoint_every == 0) write_checkpoint(ddpg, run_dir_);
+        if (++rows_written % c.train.checkpoint_every == 0) train::write_learner_checkpoint(run_dir_, ddpg);
       }
       std::printf("%6d %10lld %9lld %8.1f %9.3f %10.3f %10.4f %9.3f\n", row.epoch, static_cast<long long>(row.env_steps),
                   static_cast<long long>(row.updates), row.wall_s, row.test_success_rate, row.train_success_rate, row.critic_loss,
@@ -224,7 +209,7 @@ int LearnerNode::run() {
     }
   }
   write_rows(true);
-  if (!run_dir_.empty()) write_checkpoint(ddpg, run_dir_);
+  if (!run_dir_.empty()) train::write_learner_checkpoint(run_dir_, ddpg);
   if (options_.verbose) {
     std::fprintf(stderr, "learner: done; %lld env steps, %lld updates, weights version %u\n",
                  static_cast<long long>(env_steps), static_cast<long long>(ddpg.num_updates()), version);

@@ -126,11 +126,7 @@ LockstepTrainer::LockstepTrainer(const config::RunConfig& config, std::string ru
       augmenter_(make_augmenter(config)),
       schedule_(config.tda.enabled ? make_schedule(config.tda) : nullptr),
       augment_rng_(stream_seed(config.seed, kAugmentStream)) {
-  if (!run_dir_.empty()) {
-    std::filesystem::create_directories(std::filesystem::path(run_dir_) / "checkpoints");
-    std::ofstream(std::filesystem::path(run_dir_) / "config.yaml") << config::to_yaml(config_);
-    std::ofstream(std::filesystem::path(run_dir_) / "progress.csv") << progress_header() << "\n";
-  }
+  if (!run_dir_.empty()) start_run_dir(run_dir_, config_);
 }
 
 // baselines her/ddpg.py store_episode: the normaliser sees HER-relabelled transitions of the new
@@ -225,7 +221,9 @@ void LockstepTrainer::run(const std::function<void(const EpochRow&)>& on_epoch) 
     rows_.push_back(row);
     if (!run_dir_.empty()) {
       std::ofstream(std::filesystem::path(run_dir_) / "progress.csv", std::ios::app) << progress_line(row) << "\n";
-      if ((epoch + 1) % t.checkpoint_every == 0 || epoch + 1 == t.epochs || budget_spent) write_checkpoint();
+      if ((epoch + 1) % t.checkpoint_every == 0 || epoch + 1 == t.epochs || budget_spent) {
+        write_learner_checkpoint(run_dir_, ddpg_);
+      }
     }
     if (on_epoch) on_epoch(row);
     if (budget_spent) break;
@@ -249,12 +247,18 @@ TestResult LockstepTrainer::evaluate(int episodes_per_worker) {
   return result;
 }
 
-void LockstepTrainer::write_checkpoint() const {
-  const auto dir = std::filesystem::path(run_dir_) / "checkpoints";
+void start_run_dir(const std::string& run_dir, const config::RunConfig& config) {
+  std::filesystem::create_directories(std::filesystem::path(run_dir) / "checkpoints");
+  std::ofstream(std::filesystem::path(run_dir) / "config.yaml") << config::to_yaml(config);
+  std::ofstream(std::filesystem::path(run_dir) / "progress.csv") << progress_header() << "\n";
+}
+
+void write_learner_checkpoint(const std::string& run_dir, const learner::Ddpg& ddpg) {
+  const auto dir = std::filesystem::path(run_dir) / "checkpoints";
   const auto tmp = dir / "learner.bin.tmp";
   {
     std::ofstream out(tmp, std::ios::binary);
-    ddpg_.save(out);
+    ddpg.save(out);
     if (!out) throw std::runtime_error("cannot write checkpoint " + tmp.string());
   }
   std::filesystem::rename(tmp, dir / "learner.bin");  // atomic: a crash never leaves half a file

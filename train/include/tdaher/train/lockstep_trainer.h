@@ -50,6 +50,11 @@ std::unique_ptr<augment::ParticipationSchedule> make_schedule(const config::TdaP
 std::string progress_header();
 std::string progress_line(const EpochRow& row);
 
+// Creates run_dir/checkpoints and writes run_dir/config.yaml (resolved) and progress.csv's header.
+void start_run_dir(const std::string& run_dir, const config::RunConfig& config);
+// Writes run_dir/checkpoints/learner.bin atomically (a crash never leaves half a file).
+void write_learner_checkpoint(const std::string& run_dir, const learner::Ddpg& ddpg);
+
 // The learner's sizes and hyperparameters for a run config.
 learner::DdpgConfig ddpg_config(const config::RunConfig& config);
 
@@ -71,7 +76,6 @@ class LockstepTrainer {
  private:
   void run_cycle(EpochRow* row, double* train_successes, double* stats_sum);
   void update_normalizer(const std::vector<replay::Episode>& episodes);
-  void write_checkpoint() const;
 
   config::RunConfig config_;
   std::string run_dir_;
