@@ -1,4 +1,5 @@
-// DDPG update throughput at FetchPush sizes (obs 25, goal 3, action 4, 3 x 256 hidden) and
+// DDPG update throughput at FetchPush sizes (obs 25, goal 3, action 4, 3 x 256 hidden; also 512
+// wide and with layer norm, mrl's tuned setting) and
 // Eigen's single-threaded float GEMM throughput on the learner's hidden-layer shapes.
 // Compare BM_DdpgUpdate's GFLOP/s with BM_EigenGemm*'s at the same batch to see how close the
 // learner runs to the machine's GEMM limit.
@@ -66,19 +67,31 @@ void set_gflops(benchmark::State& state, double flops_per_iteration) {
       benchmark::Counter(flops_per_iteration * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
 }
 
+// Args: batch size, hidden width, layer norm (0 or 1). The GFLOP counter counts the matrix
+// products only, so with layer norm it understates the work done.
 void BM_DdpgUpdate(benchmark::State& state) {
   const int batch_size = static_cast<int>(state.range(0));
-  Ddpg ddpg(kFetchPush);
-  const TransitionBatch batch = random_batch(kFetchPush, batch_size);
+  DdpgConfig c = kFetchPush;
+  c.hidden = static_cast<int>(state.range(1));
+  c.layer_norm = state.range(2) != 0;
+  Ddpg ddpg(c);
+  const TransitionBatch batch = random_batch(c, batch_size);
   ddpg.update_normalizers(batch.o.data(), batch.g.data(), batch_size);
   ddpg.update(batch);  // sizes the reused buffers
   for (auto _ : state) {
     benchmark::DoNotOptimize(ddpg.update(batch));
   }
   state.counters["updates"] = benchmark::Counter(1, benchmark::Counter::kIsIterationInvariantRate);
-  set_gflops(state, update_flops(kFetchPush, batch_size));
+  set_gflops(state, update_flops(c, batch_size));
 }
-BENCHMARK(BM_DdpgUpdate)->Arg(256)->Arg(2048)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_DdpgUpdate)
+    ->ArgNames({"batch", "hidden", "layer_norm"})
+    ->Args({256, kHidden, 0})
+    ->Args({2048, kHidden, 0})
+    ->Args({2048, kHidden, 1})
+    ->Args({2048, 512, 0})
+    ->Args({2048, 512, 1})
+    ->Unit(benchmark::kMillisecond);
 
 // Y = W X, 256 x 256 times 256 x batch: a hidden layer's forward pass (its input gradient is the
 // same product with W transposed).

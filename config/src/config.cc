@@ -48,9 +48,12 @@ std::vector<Field> fields(RunConfig& c) {
       {"train.checkpoint_every", &c.train.checkpoint_every, 1, 1e6, {}, "epochs between checkpoints"},
       {"ddpg.hidden", &c.ddpg.hidden, 1, 8192, {}, "units per hidden layer"},
       {"ddpg.layers", &c.ddpg.layers, 1, 16, {}, "hidden layers in actor and critic"},
+      {"ddpg.layer_norm", &c.ddpg.layer_norm, 0, 0, {}, "LayerNorm before each hidden ReLU, in actor and critic"},
       {"ddpg.actor_lr", &c.ddpg.actor_lr, 0, 1, {}, "actor Adam learning rate"},
       {"ddpg.critic_lr", &c.ddpg.critic_lr, 0, 1, {}, "critic Adam learning rate"},
       {"ddpg.polyak", &c.ddpg.polyak, 0, 1, {}, "target <- polyak * target + (1 - polyak) * main"},
+      {"ddpg.target_update_every", &c.ddpg.target_update_every, 0, 1e6, {},
+       "gradient steps between target updates (0: once per cycle, after its batches)"},
       {"ddpg.gamma", &c.ddpg.gamma, 0, 1, {}, "discount"},
       {"ddpg.action_l2", &c.ddpg.action_l2, 0, kInf, {}, "weight of the actor's mean squared action"},
       {"ddpg.clip_return", &c.ddpg.clip_return, 0, kInf, {}, "critic targets clipped to [-clip_return, 0]"},
@@ -151,7 +154,7 @@ std::string expectation(const Field& f) {
   }
   std::string e = type_name(f.target);
   if (!f.choices.empty()) return e + ", one of " + join(f.choices);
-  if (std::holds_alternative<std::string*>(f.target)) return e;
+  if (std::holds_alternative<std::string*>(f.target) || std::holds_alternative<bool*>(f.target)) return e;
   if (std::isfinite(f.lo) && std::isfinite(f.hi)) return e + " in [" + bound(f.lo) + ", " + bound(f.hi) + "]";
   if (std::isfinite(f.lo)) return e + " >= " + bound(f.lo);
   return e;

@@ -5,7 +5,8 @@ namespace tdaher::learner::detail {
 Mlp make_actor(const DdpgConfig& config, std::uint64_t seed) {
   return Mlp(config.obs_dim + config.goal_dim,
              std::vector<int>(static_cast<std::size_t>(config.layers), config.hidden),
-             config.action_dim, OutputActivation::kTanh, seed);
+             config.action_dim, OutputActivation::kTanh, seed,
+             config.layer_norm ? HiddenNorm::kLayerNorm : HiddenNorm::kNone);
 }
 
 std::vector<float> pack_normalization(const Normalizer& obs, const Normalizer& goal) {

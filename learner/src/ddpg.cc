@@ -14,7 +14,8 @@ constexpr std::uint64_t kCriticSeedOffset = 0x9E3779B97F4A7C15ULL;
 Mlp make_critic(const DdpgConfig& config) {
   return Mlp(config.obs_dim + config.goal_dim + config.action_dim,
              std::vector<int>(static_cast<std::size_t>(config.layers), config.hidden), 1,
-             OutputActivation::kIdentity, config.seed + kCriticSeedOffset);
+             OutputActivation::kIdentity, config.seed + kCriticSeedOffset,
+             config.layer_norm ? HiddenNorm::kLayerNorm : HiddenNorm::kNone);
 }
 
 void check_batch(const TransitionBatch& batch, const DdpgConfig& config) {

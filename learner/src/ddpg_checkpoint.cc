@@ -1,6 +1,8 @@
-// Ddpg::save / Ddpg::load. Layout, after the magic and the version: the architecture (5 x i32),
+// Ddpg::save / Ddpg::load. Layout, after the magic and the version: the architecture (6 x i32;
+// version 1 had 5, without layer_norm, and is still read),
 // actor, critic, target actor, target critic parameters, actor then critic Adam (m, v, t),
 // obs then goal normaliser (sum, sumsq, count, mean, stddev), the update count.
+#include <algorithm>
 #include <array>
 #include <string>
 
@@ -11,18 +13,18 @@ namespace tdaher::learner {
 namespace {
 
 constexpr std::array<char, 8> kMagic{'T', 'D', 'A', 'H', 'D', 'D', 'P', 'G'};
-constexpr std::uint32_t kVersion = 1;
+constexpr std::uint32_t kVersion = 2;
 
-using Architecture = std::array<std::int32_t, 5>;
+using Architecture = std::array<std::int32_t, 6>;
 
 Architecture architecture(const DdpgConfig& c) {
-  return {c.obs_dim, c.goal_dim, c.action_dim, c.hidden, c.layers};
+  return {c.obs_dim, c.goal_dim, c.action_dim, c.hidden, c.layers, c.layer_norm ? 1 : 0};
 }
 
 std::string describe(const Architecture& a) {
   return "obs " + std::to_string(a[0]) + ", goal " + std::to_string(a[1]) + ", action " +
          std::to_string(a[2]) + ", " + std::to_string(a[4]) + " x " + std::to_string(a[3]) +
-         " hidden";
+         " hidden" + (a[5] != 0 ? " with layer norm" : "");
 }
 
 void write_adam(detail::BinaryWriter& w, const Adam& adam) {
@@ -87,11 +89,17 @@ void Ddpg::load(std::istream& in) {
     r.fail("not a TDAHER DDPG checkpoint (bad magic)");
   }
   const auto version = r.value<std::uint32_t>("version");
-  if (version != kVersion) {
-    r.fail("checkpoint version " + std::to_string(version) + ", this build reads version " +
+  if (version != kVersion && version != 1) {
+    r.fail("checkpoint version " + std::to_string(version) + ", this build reads versions 1 and " +
            std::to_string(kVersion));
   }
-  const auto saved = r.value<Architecture>("architecture");
+  Architecture saved{};
+  if (version == 1) {
+    const auto v1 = r.value<std::array<std::int32_t, 5>>("architecture");
+    std::copy(v1.begin(), v1.end(), saved.begin());
+  } else {
+    saved = r.value<Architecture>("architecture");
+  }
   if (saved != architecture(config_)) {
     r.fail("checkpoint is for " + describe(saved) + ", this Ddpg is " +
            describe(architecture(config_)));

@@ -7,7 +7,12 @@
 
 namespace tdaher::learner {
 
-Mlp::Mlp(int in, std::vector<int> hidden, int out, OutputActivation activation, std::uint64_t seed)
+namespace {
+constexpr float kLayerNormEps = 1e-5f;  // added to the variance, as torch.nn.LayerNorm does
+}  // namespace
+
+Mlp::Mlp(int in, std::vector<int> hidden, int out, OutputActivation activation, std::uint64_t seed,
+         HiddenNorm norm)
     : activation_(activation) {
   std::vector<int> widths{in};
   widths.insert(widths.end(), hidden.begin(), hidden.end());
@@ -17,13 +22,16 @@ Mlp::Mlp(int in, std::vector<int> hidden, int out, OutputActivation activation, 
     if (widths[l] <= 0 || widths[l + 1] <= 0) {
       throw std::invalid_argument("Mlp: every layer width must be positive");
     }
-    layers_.push_back({widths[l], widths[l + 1], size});
-    size += static_cast<std::size_t>(widths[l] + 1) * static_cast<std::size_t>(widths[l + 1]);
+    const bool normed = norm == HiddenNorm::kLayerNorm && l + 2 < widths.size();
+    layers_.push_back({widths[l], widths[l + 1], size, normed});
+    size += static_cast<std::size_t>(widths[l] + (normed ? 3 : 1)) * static_cast<std::size_t>(widths[l + 1]);
   }
   parameters_ = Eigen::VectorXf::Zero(static_cast<Eigen::Index>(size));
   gradients_ = Eigen::VectorXf::Zero(static_cast<Eigen::Index>(size));
   activations_.resize(widths.size());
   deltas_.resize(layers_.size());
+  normalized_.resize(layers_.size());
+  inv_std_.resize(layers_.size());
 
   std::mt19937_64 rng(seed);
   for (const Layer& layer : layers_) {
@@ -31,6 +39,7 @@ Mlp::Mlp(int in, std::vector<int> hidden, int out, OutputActivation activation, 
     std::uniform_real_distribution<float> glorot(-limit, limit);
     MatrixMap w = weights(parameters_, layer);
     for (Eigen::Index i = 0; i < w.size(); ++i) w(i) = glorot(rng);
+    if (layer.normed) norm_gain(parameters_, layer).setOnes();
   }
 }
 
@@ -40,6 +49,14 @@ Mlp::MatrixMap Mlp::weights(Eigen::VectorXf& flat, const Layer& layer) {
 
 Mlp::VectorMap Mlp::bias(Eigen::VectorXf& flat, const Layer& layer) {
   return {flat.data() + layer.offset + static_cast<std::size_t>(layer.in * layer.out), layer.out};
+}
+
+Mlp::VectorMap Mlp::norm_gain(Eigen::VectorXf& flat, const Layer& layer) {
+  return {flat.data() + layer.offset + static_cast<std::size_t>((layer.in + 1) * layer.out), layer.out};
+}
+
+Mlp::VectorMap Mlp::norm_offset(Eigen::VectorXf& flat, const Layer& layer) {
+  return {flat.data() + layer.offset + static_cast<std::size_t>((layer.in + 2) * layer.out), layer.out};
 }
 
 const Eigen::MatrixXf& Mlp::forward(const Eigen::Ref<const Eigen::MatrixXf>& x) {
@@ -53,6 +70,16 @@ const Eigen::MatrixXf& Mlp::forward(const Eigen::Ref<const Eigen::MatrixXf>& x) 
     Eigen::MatrixXf& z = activations_[l + 1];
     z.noalias() = weights(parameters_, layers_[l]) * activations_[l];
     z.colwise() += bias(parameters_, layers_[l]);
+    if (layers_[l].normed) {
+      Eigen::MatrixXf& zhat = normalized_[l];
+      Eigen::RowVectorXf& inv_std = inv_std_[l];
+      inv_std.noalias() = z.colwise().mean();
+      zhat.noalias() = z.rowwise() - inv_std;
+      inv_std.array() = (zhat.array().square().colwise().mean() + kLayerNormEps).rsqrt();
+      zhat.array().rowwise() *= inv_std.array();
+      z.noalias() = norm_gain(parameters_, layers_[l]).asDiagonal() * zhat;
+      z.colwise() += norm_offset(parameters_, layers_[l]);
+    }
     if (l < last) {
       z.array() = z.array().max(0.0f);
     } else if (activation_ == OutputActivation::kTanh) {
@@ -96,10 +123,28 @@ void Mlp::backpropagate(const Eigen::Ref<const Eigen::MatrixXf>& grad_out, Eigen
       deltas_[l - 1].noalias() = weights(parameters_, layer).transpose() * delta;
       // ReLU'(z) is 1 exactly where the layer's output a = max(z, 0) is positive.
       deltas_[l - 1].array() *= (activations_[l].array() > 0.0f).cast<float>();
+      if (layers_[l - 1].normed) layer_norm_backward(l - 1, deltas_[l - 1], accumulate_parameter_gradients);
     } else if (grad_in != nullptr) {
       grad_in->noalias() = weights(parameters_, layer).transpose() * delta;
     }
   }
+}
+
+// y = gain * zhat + offset with zhat = (z - mean(z)) / std(z) over the layer's units, per sample:
+// dz = (dzhat - mean(dzhat) - zhat * mean(dzhat * zhat)) / std, where dzhat = gain * dy.
+void Mlp::layer_norm_backward(std::size_t l, Eigen::MatrixXf& delta, bool accumulate_parameter_gradients) {
+  const Layer& layer = layers_[l];
+  const Eigen::MatrixXf& zhat = normalized_[l];
+  if (accumulate_parameter_gradients) {
+    norm_gain(gradients_, layer).noalias() += (delta.array() * zhat.array()).matrix().rowwise().sum();
+    norm_offset(gradients_, layer).noalias() += delta.rowwise().sum();
+  }
+  delta = norm_gain(parameters_, layer).asDiagonal() * delta;  // dzhat; a diagonal product aliases safely
+  row_.noalias() = delta.colwise().mean();
+  delta.rowwise() -= row_;
+  row_.array() = (delta.array() * zhat.array()).colwise().mean();  // mean(dzhat * zhat): centring dzhat does not change it
+  delta.array() -= zhat.array().rowwise() * row_.array();
+  delta.array().rowwise() *= inv_std_[l].array();
 }
 
 void Mlp::set_parameters(std::span<const float> values) {

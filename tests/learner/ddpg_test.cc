@@ -285,8 +285,21 @@ TEST(DdpgTest, LoadRejectsForeignAndMismatchedCheckpoints) {
   foreign[0] = 'X';
   EXPECT_NE(load_error(ddpg, foreign).find("bad magic"), std::string::npos);
   std::string future = bytes;
-  future[8] = 2;  // the little-endian version follows the 8-byte magic
-  EXPECT_NE(load_error(ddpg, future).find("version 2"), std::string::npos);
+  future[8] = 3;  // the little-endian version follows the 8-byte magic
+  EXPECT_NE(load_error(ddpg, future).find("version 3"), std::string::npos);
+  // Version 1 had no layer_norm entry after the 5 architecture ints; it still loads.
+  std::string v1 = bytes;
+  v1[8] = 1;
+  v1.erase(12 + 5 * 4, 4);
+  EXPECT_EQ(load_error(ddpg, v1), "");
+  EXPECT_EQ(checkpoint(ddpg), bytes);
+
+  DdpgConfig normed = c;
+  normed.layer_norm = true;
+  Ddpg with_norm(normed);
+  EXPECT_NE(load_error(with_norm, bytes).find("this Ddpg is obs 5, goal 2, action 2, 2 x 32 hidden with layer norm"),
+            std::string::npos)
+      << load_error(with_norm, bytes);
 
   DdpgConfig narrower = c;
   narrower.hidden = 16;

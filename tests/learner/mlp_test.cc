@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <stdexcept>
+#include <string>
+#include <tuple>
 #include <vector>
 
 #include "gradient_check.h"
@@ -21,17 +23,21 @@ double weighted_output(Mlp& net, const Eigen::MatrixXf& x, const Eigen::MatrixXf
   return (net.forward(x).cast<double>().array() * weights.cast<double>().array()).sum();
 }
 
-// A small net with non-zero biases so every parameter's gradient is exercised.
-Mlp small_net(OutputActivation activation) {
-  Mlp net(4, {6, 5}, 3, activation, 7);
+// A small net with non-zero biases (and layer-norm gains and offsets) so every parameter's
+// gradient is exercised.
+Mlp small_net(OutputActivation activation, HiddenNorm norm = HiddenNorm::kNone) {
+  Mlp net(4, {6, 5}, 3, activation, 7, norm);
   net.set_parameters(uniform(static_cast<std::size_t>(net.num_parameters()), -0.8f, 0.8f, 11));
   return net;
 }
 
-class MlpGradientTest : public ::testing::TestWithParam<OutputActivation> {};
+class MlpGradientTest : public ::testing::TestWithParam<std::tuple<OutputActivation, HiddenNorm>> {
+ protected:
+  Mlp net() const { return small_net(std::get<0>(GetParam()), std::get<1>(GetParam())); }
+};
 
 TEST_P(MlpGradientTest, ParameterGradientsMatchCentralDifferences) {
-  Mlp net = small_net(GetParam());
+  Mlp net = this->net();
   const Eigen::MatrixXf x = uniform_matrix(4, 5, 1.5f, 1);
   const Eigen::MatrixXf weights = uniform_matrix(3, 5, 1.0f, 2);
   net.zero_grad();
@@ -44,7 +50,7 @@ TEST_P(MlpGradientTest, ParameterGradientsMatchCentralDifferences) {
 }
 
 TEST_P(MlpGradientTest, InputGradientsMatchCentralDifferences) {
-  Mlp net = small_net(GetParam());
+  Mlp net = this->net();
   Eigen::MatrixXf x = uniform_matrix(4, 5, 1.5f, 3);
   const Eigen::MatrixXf weights = uniform_matrix(3, 5, 1.0f, 4);
   net.forward(x);
@@ -58,11 +64,41 @@ TEST_P(MlpGradientTest, InputGradientsMatchCentralDifferences) {
       [&] { return weighted_output(net, x, weights); }, 1e-3, 1e-2, "input");
 }
 
-INSTANTIATE_TEST_SUITE_P(BothOutputs, MlpGradientTest,
-                         ::testing::Values(OutputActivation::kIdentity, OutputActivation::kTanh),
-                         [](const auto& output) {
-                           return output.param == OutputActivation::kTanh ? "Tanh" : "Identity";
+INSTANTIATE_TEST_SUITE_P(OutputsAndNorms, MlpGradientTest,
+                         ::testing::Combine(::testing::Values(OutputActivation::kIdentity, OutputActivation::kTanh),
+                                            ::testing::Values(HiddenNorm::kNone, HiddenNorm::kLayerNorm)),
+                         [](const auto& info) {
+                           return std::string(std::get<0>(info.param) == OutputActivation::kTanh ? "Tanh" : "Identity") +
+                                  (std::get<1>(info.param) == HiddenNorm::kLayerNorm ? "LayerNorm" : "");
                          });
+
+TEST(MlpTest, LayerNormAddsUnitGainsAndZeroOffsetsAfterEachHiddenBias) {
+  Mlp net(2, {3}, 1, OutputActivation::kIdentity, 0, HiddenNorm::kLayerNorm);
+  ASSERT_EQ(net.num_parameters(), 2 * 3 + 3 + 3 + 3 + 3 * 1 + 1);  // no norm on the output layer
+  const std::span<const float> p = net.parameters();
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ(p[9 + i], 1.0f);   // gain
+    EXPECT_EQ(p[12 + i], 0.0f);  // offset
+  }
+}
+
+// Each sample's hidden pre-activations are standardised, so scaling a layer's weights and bias
+// by a positive factor leaves the output unchanged (up to the variance epsilon).
+TEST(MlpTest, LayerNormMakesTheOutputInvariantToTheScaleOfAHiddenLayer) {
+  Mlp net = small_net(OutputActivation::kIdentity, HiddenNorm::kLayerNorm);
+  const Eigen::MatrixXf x = uniform_matrix(4, 8, 1.5f, 12);
+  const Eigen::MatrixXf before = net.forward(x);
+  std::vector<float> scaled(net.parameters().begin(), net.parameters().end());
+  for (int i = 0; i < (4 + 1) * 6; ++i) scaled[static_cast<std::size_t>(i)] *= 10.0f;  // W0 and b0
+  net.set_parameters(scaled);
+  EXPECT_LT((net.forward(x) - before).cwiseAbs().maxCoeff(), 1e-4f);
+  Mlp plain = small_net(OutputActivation::kIdentity);
+  const Eigen::MatrixXf plain_before = plain.forward(x);
+  std::vector<float> plain_scaled(plain.parameters().begin(), plain.parameters().end());
+  for (int i = 0; i < (4 + 1) * 6; ++i) plain_scaled[static_cast<std::size_t>(i)] *= 10.0f;
+  plain.set_parameters(plain_scaled);
+  EXPECT_GT((plain.forward(x) - plain_before).cwiseAbs().maxCoeff(), 1e-2f);
+}
 
 TEST(MlpTest, BackwardAccumulatesUntilZeroGrad) {
   Mlp net = small_net(OutputActivation::kTanh);

@@ -35,6 +35,21 @@ TEST(LearnerNoAllocTest, MlpForwardAndBackwardOnceWarm) {
   SUCCEED();
 }
 
+TEST(LearnerNoAllocTest, LayerNormMlpForwardAndBackwardOnceWarm) {
+  Mlp net(9, {32, 32}, 3, OutputActivation::kTanh, 1, HiddenNorm::kLayerNorm);
+  const Eigen::MatrixXf x = testing::uniform_matrix(9, 16, 1.0f, 1);
+  const Eigen::MatrixXf grad_out = testing::uniform_matrix(3, 16, 1.0f, 2);
+  Eigen::MatrixXf grad_in;
+  net.forward(x);
+  net.backward(grad_out, &grad_in);
+  const NoEigenMalloc guard;
+  net.zero_grad();
+  net.forward(x);
+  net.backward(grad_out, &grad_in);
+  net.backward_input(grad_out, grad_in);
+  SUCCEED();
+}
+
 TEST(LearnerNoAllocTest, DdpgUpdateAndPolicyActOnceWarm) {
   const DdpgConfig c{.obs_dim = 10, .goal_dim = 3, .action_dim = 4, .hidden = 32, .layers = 3};
   Ddpg ddpg(c);

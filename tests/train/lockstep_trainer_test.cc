@@ -109,6 +109,30 @@ TEST(LockstepTrainerTest, TdaAtZeroParticipationIsExactlyHer) {
   }
 }
 
+// A target update after every batches_per_cycle-th step is the baselines' once-per-cycle update;
+// a shorter interval moves the targets between the cycle's steps and so changes the run.
+TEST(LockstepTrainerTest, TargetUpdateIntervalOfACycleIsTheDefault) {
+  const std::vector<std::string> base = {"task=FetchPush", "train.epochs=2", "train.cycles_per_epoch=2",
+                                         "train.n_actors=2", "train.batches_per_cycle=4",
+                                         "train.n_test_rollouts=2", "ddpg.hidden=32"};
+  auto per_cycle = base, every_four = base, every_two = base;
+  every_four.push_back("ddpg.target_update_every=4");
+  every_two.push_back("ddpg.target_update_every=2");
+  LockstepTrainer a(config::from_overrides(per_cycle), ""), b(config::from_overrides(every_four), ""),
+      c(config::from_overrides(every_two), "");
+  a.run();
+  b.run();
+  c.run();
+  ASSERT_EQ(a.rows().size(), 2u);
+  for (std::size_t i = 0; i < a.rows().size(); ++i) {
+    EXPECT_EQ(a.rows()[i].critic_loss, b.rows()[i].critic_loss);
+    EXPECT_EQ(a.rows()[i].q_mean, b.rows()[i].q_mean);
+    EXPECT_EQ(a.rows()[i].updates, c.rows()[i].updates);
+  }
+  // the first cycle's first two steps see the same targets either way; the rest do not
+  EXPECT_NE(a.rows()[1].critic_loss, c.rows()[1].critic_loss);
+}
+
 TEST(LockstepTrainerTest, ProgressHasTheDocumentedColumns) {
   EXPECT_EQ(progress_header(),
             "epoch,env_steps,episodes,updates,wall_s,test_success_rate,test_mean_return,train_success_rate,"

@@ -97,6 +97,7 @@ learner::DdpgConfig ddpg_config(const config::RunConfig& c) {
   d.action_dim = envs::kActionDim;
   d.hidden = c.ddpg.hidden;
   d.layers = c.ddpg.layers;
+  d.layer_norm = c.ddpg.layer_norm;
   d.actor_lr = static_cast<float>(c.ddpg.actor_lr);
   d.critic_lr = static_cast<float>(c.ddpg.critic_lr);
   d.polyak = static_cast<float>(c.ddpg.polyak);
@@ -163,16 +164,18 @@ void LockstepTrainer::run_cycle(EpochRow* row, double* train_successes, double* 
   batch_.u.resize(NB * envs::kActionDim);
   batch_.r.resize(NB);
   ag2_.resize(NB * envs::kGoalDim);
+  const int target_every = config_.ddpg.target_update_every;
   for (int b = 0; b < config_.train.batches_per_cycle; ++b) {
     const replay::BatchOut out{batch_.o, batch_.g, batch_.u, batch_.o2, ag2_, batch_.r};
     sampler_.sample(store_, B, sample_rng_, out);
     if (augmenter_) augmenter_->apply(schedule_->epsilon(), out, augment_rng_);
     const learner::UpdateStats s = ddpg_.update(batch_);
+    if (target_every > 0 && ddpg_.num_updates() % target_every == 0) ddpg_.update_target();
     stats_sum[0] += s.critic_loss;
     stats_sum[1] += s.actor_loss;
     stats_sum[2] += s.q_mean;
   }
-  ddpg_.update_target();
+  if (target_every == 0) ddpg_.update_target();
   row->updates = ddpg_.num_updates();
 }
 

@@ -30,9 +30,11 @@ struct TrainConfig {
 struct DdpgParams {
   int hidden = 256;
   int layers = 3;
+  bool layer_norm = false;  // LayerNorm before each hidden ReLU (mrl's tuned DDPG)
   double actor_lr = 1e-3;
   double critic_lr = 1e-3;
   double polyak = 0.95;
+  int target_update_every = 0;  // updates between target updates; 0: once per cycle (baselines)
   double gamma = 0.98;        // 1 - 1/T for T = 50
   double action_l2 = 1.0;
   double clip_return = 50.0;  // critic targets clipped to [-clip_return, 0]

@@ -12,6 +12,7 @@ struct DdpgConfig {
   int action_dim = 0;
   int hidden = 256;  // units per hidden layer
   int layers = 3;    // hidden layers, in the actor and in the critic
+  bool layer_norm = false;  // LayerNorm before each hidden ReLU, in the actor and the critic
   float actor_lr = 1e-3f;
   float critic_lr = 1e-3f;
   float polyak = 0.95f;  // target = polyak * target + (1 - polyak) * main

@@ -12,18 +12,24 @@
 namespace tdaher::learner {
 
 enum class OutputActivation { kIdentity, kTanh };
+// kLayerNorm normalises each hidden layer's pre-activation over its units, per sample, then
+// scales and shifts it by learned per-unit gains (init 1) and offsets (init 0), before the ReLU
+// (the "Linear -> LayerNorm -> ReLU" bodies of mrl's tuned DDPG+HER).
+enum class HiddenNorm { kNone, kLayerNorm };
 
 // ReLU hidden layers, then a linear output layer followed by `OutputActivation`.
 // Initialisation follows the TensorFlow dense layers of baselines HER: weights Glorot/Xavier
 // uniform, U(-sqrt(6 / (fan_in + fan_out)), +sqrt(...)), biases zero.
-// All parameters live in ONE flat vector (per layer: W column-major, then b), so the optimiser,
+// All parameters live in ONE flat vector (per layer: W column-major, then b, then with
+// kLayerNorm a hidden layer's gains and offsets), so the optimiser,
 // polyak averaging, checkpoints and policy broadcast each treat a net as a single array; the
 // gradients share that layout. forward() caches activations for backward(); after the first
 // call with a given batch size neither allocates buffers of its own (Eigen's GEMM still takes
 // packing space from the heap for products above its 128 KiB stack limit).
 class Mlp {
  public:
-  Mlp(int in, std::vector<int> hidden, int out, OutputActivation activation, std::uint64_t seed);
+  Mlp(int in, std::vector<int> hidden, int out, OutputActivation activation, std::uint64_t seed,
+      HiddenNorm norm = HiddenNorm::kNone);
 
   int input_dim() const { return layers_.front().in; }
   int output_dim() const { return layers_.back().out; }
@@ -49,6 +55,7 @@ class Mlp {
   struct Layer {
     int in, out;
     std::size_t offset;  // of W in the flat vector; b follows W
+    bool normed;         // layer norm on this (hidden) layer: gains and offsets follow b
   };
   using MatrixMap = Eigen::Map<Eigen::MatrixXf>;
   using VectorMap = Eigen::Map<Eigen::VectorXf>;
@@ -56,6 +63,10 @@ class Mlp {
   std::size_t size() const { return static_cast<std::size_t>(parameters_.size()); }
   static MatrixMap weights(Eigen::VectorXf& flat, const Layer& layer);
   static VectorMap bias(Eigen::VectorXf& flat, const Layer& layer);
+  static VectorMap norm_gain(Eigen::VectorXf& flat, const Layer& layer);
+  static VectorMap norm_offset(Eigen::VectorXf& flat, const Layer& layer);
+  // On entry delta holds d loss / d (layer norm output); on exit d loss / d pre-activation.
+  void layer_norm_backward(std::size_t l, Eigen::MatrixXf& delta, bool accumulate_parameter_gradients);
   void backpropagate(const Eigen::Ref<const Eigen::MatrixXf>& grad_out, Eigen::MatrixXf* grad_in,
                      bool accumulate_parameter_gradients);
 
@@ -67,6 +78,11 @@ class Mlp {
   Eigen::VectorXf gradients_;
   std::vector<Eigen::MatrixXf> activations_;  // [0] the input, [l + 1] layer l's output
   std::vector<Eigen::MatrixXf> deltas_;       // [l] d loss / d pre-activation of layer l
+  // Layer norm caches, for normed layers only: the normalised pre-activation and 1 / stddev
+  // per sample; row_ is scratch for the per-sample means of the backward pass.
+  std::vector<Eigen::MatrixXf> normalized_;
+  std::vector<Eigen::RowVectorXf> inv_std_;
+  Eigen::RowVectorXf row_;
 };
 
 }  // namespace tdaher::learner
