@@ -1,6 +1,7 @@
-# FetchPush with the baselines HER settings at the paper's scale of 8 workers x 2 episodes per
-# cycle and 50 cycles: an epoch is 800 episodes = 40,000 env steps. baselines averages the
-# gradients of 8 MPI workers of batch 256, i.e. one step of batch 2048 per update.
+# FetchPush with the baselines HER settings (but for the target update interval) at the paper's
+# scale of 8 workers x 2 episodes per cycle and 50 cycles: an epoch is 800 episodes = 40,000 env
+# steps. baselines averages the gradients of 8 MPI workers of batch 256, i.e. one step of batch
+# 2048 per update.
 task: FetchPush
 seed: 0
 train:
@@ -18,6 +19,9 @@ ddpg:
   actor_lr: 0.001
   critic_lr: 0.001
   polyak: 0.95
+  # Target nets updated every 10 gradient steps (mrl's interval), not once per 40-step cycle as in
+  # baselines: the one change of the settings search that sped HER up on Push (docs/results/her.md).
+  target_update_every: 10
   gamma: 0.98
   action_l2: 1.0
   clip_return: 50
@@ -31,7 +35,7 @@ replay:
   capacity: 1000000
 # Transformed data augmentation: on by default for Push, where it reached 0.8 test success at
 # 373k env steps (mean of 3 seeds) against 440k, 480k and > 600k for the three HER seeds with the
-# same settings (docs/results/tda.md).
+# same settings, with target_update_every 0 (docs/results/tda.md).
 # Plain HER: --set tda.enabled=false.
 tda:
   enabled: true
