@@ -67,9 +67,9 @@ TEST_P(MlpGradientTest, InputGradientsMatchCentralDifferences) {
 INSTANTIATE_TEST_SUITE_P(OutputsAndNorms, MlpGradientTest,
                          ::testing::Combine(::testing::Values(OutputActivation::kIdentity, OutputActivation::kTanh),
                                             ::testing::Values(HiddenNorm::kNone, HiddenNorm::kLayerNorm)),
-                         [](const auto& info) {
-                           return std::string(std::get<0>(info.param) == OutputActivation::kTanh ? "Tanh" : "Identity") +
-                                  (std::get<1>(info.param) == HiddenNorm::kLayerNorm ? "LayerNorm" : "");
+                         [](const auto& param_info) {
+                           return std::string(std::get<0>(param_info.param) == OutputActivation::kTanh ? "Tanh" : "Identity") +
+                                  (std::get<1>(param_info.param) == HiddenNorm::kLayerNorm ? "LayerNorm" : "");
                          });
 
 TEST(MlpTest, LayerNormAddsUnitGainsAndZeroOffsetsAfterEachHiddenBias) {
