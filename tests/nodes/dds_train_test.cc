@@ -126,15 +126,19 @@ const std::vector<std::string> kLockstepSets = {
     "--set", "train.n_actors=2",     "--set", "train.epochs=5",  "--set", "train.max_env_steps=5000",
     "--set", "tda.enabled=true",     "--set", "tda.r_target=1.0", "--set", "tda.n_steps=3"};
 
-void expect_lockstep_reproduces_inproc(const std::string& vendor, int domain) {
+// extra_sets go to both runs (e.g. a learner setting whose distributed code path differs).
+void expect_lockstep_reproduces_inproc(const std::string& vendor, int domain,
+                                       const std::vector<std::string>& extra_sets = {}) {
   Scratch scratch("lockstep_" + vendor, domain);
   const std::string config = TDAHER_CONFIG_DIR "/fetch_reach.yaml";
   std::vector<std::string> inproc = {"train", "--config", config, "--inproc", "--run-dir", (scratch.dir / "inproc").string()};
   inproc.insert(inproc.end(), kLockstepSets.begin(), kLockstepSets.end());
+  inproc.insert(inproc.end(), extra_sets.begin(), extra_sets.end());
   std::vector<std::string> dist = {"train", "--config", config, "--run-dir", (scratch.dir / "dist").string(),
                                    "--set", "dds.schedule=lockstep", "--set", "dds.vendor=" + vendor,
                                    "--set", "dds.domain_id=" + std::to_string(domain)};
   dist.insert(dist.end(), kLockstepSets.begin(), kLockstepSets.end());
+  dist.insert(dist.end(), extra_sets.begin(), extra_sets.end());
 
   Process a(inproc, scratch.dir / "inproc.out");
   ASSERT_TRUE(a.started());
@@ -151,7 +155,11 @@ void expect_lockstep_reproduces_inproc(const std::string& vendor, int domain) {
   std::printf("lockstep over %s = in-process, %zu rows:\n%s", vendor.c_str(), want.size() - 1, join(want).c_str());
 }
 
-TEST(LockstepOverDds, ReproducesTheInProcessTrainerWithFastDds) { expect_lockstep_reproduces_inproc("fastdds", 102); }
+// Fast DDS with target updates between a cycle's gradient steps (the learner node's own path for
+// ddpg.target_update_every), Cyclone with the default once-per-cycle update.
+TEST(LockstepOverDds, ReproducesTheInProcessTrainerWithFastDds) {
+  expect_lockstep_reproduces_inproc("fastdds", 102, {"--set", "ddpg.target_update_every=4"});
+}
 
 TEST(LockstepOverDds, ReproducesTheInProcessTrainerWithCycloneDds) {
   expect_lockstep_reproduces_inproc("cyclonedds", 103);
