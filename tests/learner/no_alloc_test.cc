@@ -20,8 +20,8 @@ class NoEigenMalloc {
   ~NoEigenMalloc() { Eigen::internal::set_is_malloc_allowed(true); }
 };
 
-TEST(LearnerNoAllocTest, MlpForwardAndBackwardOnceWarm) {
-  Mlp net(9, {32, 32}, 3, OutputActivation::kTanh, 1);
+void mlp_forward_and_backward_once_warm(HiddenNorm norm) {
+  Mlp net(9, {32, 32}, 3, OutputActivation::kTanh, 1, norm);
   const Eigen::MatrixXf x = testing::uniform_matrix(9, 16, 1.0f, 1);
   const Eigen::MatrixXf grad_out = testing::uniform_matrix(3, 16, 1.0f, 2);
   Eigen::MatrixXf grad_in;
@@ -32,21 +32,15 @@ TEST(LearnerNoAllocTest, MlpForwardAndBackwardOnceWarm) {
   net.forward(x);
   net.backward(grad_out, &grad_in);
   net.backward_input(grad_out, grad_in);
+}
+
+TEST(LearnerNoAllocTest, MlpForwardAndBackwardOnceWarm) {
+  mlp_forward_and_backward_once_warm(HiddenNorm::kNone);
   SUCCEED();
 }
 
 TEST(LearnerNoAllocTest, LayerNormMlpForwardAndBackwardOnceWarm) {
-  Mlp net(9, {32, 32}, 3, OutputActivation::kTanh, 1, HiddenNorm::kLayerNorm);
-  const Eigen::MatrixXf x = testing::uniform_matrix(9, 16, 1.0f, 1);
-  const Eigen::MatrixXf grad_out = testing::uniform_matrix(3, 16, 1.0f, 2);
-  Eigen::MatrixXf grad_in;
-  net.forward(x);
-  net.backward(grad_out, &grad_in);
-  const NoEigenMalloc guard;
-  net.zero_grad();
-  net.forward(x);
-  net.backward(grad_out, &grad_in);
-  net.backward_input(grad_out, grad_in);
+  mlp_forward_and_backward_once_warm(HiddenNorm::kLayerNorm);
   SUCCEED();
 }
 
