@@ -73,7 +73,7 @@ const Eigen::MatrixXf& Mlp::forward(const Eigen::Ref<const Eigen::MatrixXf>& x) 
     if (layers_[l].normed) {
       Eigen::MatrixXf& zhat = normalized_[l];
       Eigen::RowVectorXf& inv_std = inv_std_[l];
-      inv_std.noalias() = z.colwise().mean();
+      inv_std.noalias() = z.colwise().mean();  // the per-sample mean, until it is subtracted
       zhat.noalias() = z.rowwise() - inv_std;
       inv_std.array() = (zhat.array().square().colwise().mean() + kLayerNormEps).rsqrt();
       zhat.array().rowwise() *= inv_std.array();
