@@ -19,8 +19,9 @@ ddpg:
   actor_lr: 0.001
   critic_lr: 0.001
   polyak: 0.95
-  # Target nets updated every 10 gradient steps (mrl's interval), not once per 40-step cycle as in
-  # baselines: the one change of the settings search that sped HER up on Push (docs/results/her.md).
+  # Target nets updated every 10 gradient steps (after mrl's target_network_update_freq 10), not
+  # once per 40-step cycle as in baselines: the one change of the settings search that sped HER up
+  # on Push (docs/results/her.md).
   target_update_every: 10
   gamma: 0.98
   action_l2: 1.0
