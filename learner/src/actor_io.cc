@@ -5,8 +5,7 @@ namespace tdaher::learner::detail {
 Mlp make_actor(const DdpgConfig& config, std::uint64_t seed) {
   return Mlp(config.obs_dim + config.goal_dim,
              std::vector<int>(static_cast<std::size_t>(config.layers), config.hidden),
-             config.action_dim, OutputActivation::kTanh, seed,
-             config.layer_norm ? HiddenNorm::kLayerNorm : HiddenNorm::kNone);
+             config.action_dim, OutputActivation::kTanh, seed, hidden_norm(config));
 }
 
 std::vector<float> pack_normalization(const Normalizer& obs, const Normalizer& goal) {

@@ -13,6 +13,11 @@
 
 namespace tdaher::learner::detail {
 
+// The hidden-layer norm of the actor and the critic.
+inline HiddenNorm hidden_norm(const DdpgConfig& config) {
+  return config.layer_norm ? HiddenNorm::kLayerNorm : HiddenNorm::kNone;
+}
+
 // obs_dim + goal_dim -> layers x hidden ReLU -> action_dim tanh; times max_u it is pi.
 Mlp make_actor(const DdpgConfig& config, std::uint64_t seed);
 

@@ -14,8 +14,7 @@ constexpr std::uint64_t kCriticSeedOffset = 0x9E3779B97F4A7C15ULL;
 Mlp make_critic(const DdpgConfig& config) {
   return Mlp(config.obs_dim + config.goal_dim + config.action_dim,
              std::vector<int>(static_cast<std::size_t>(config.layers), config.hidden), 1,
-             OutputActivation::kIdentity, config.seed + kCriticSeedOffset,
-             config.layer_norm ? HiddenNorm::kLayerNorm : HiddenNorm::kNone);
+             OutputActivation::kIdentity, config.seed + kCriticSeedOffset, detail::hidden_norm(config));
 }
 
 void check_batch(const TransitionBatch& batch, const DdpgConfig& config) {
@@ -52,6 +51,7 @@ void validate(const DdpgConfig& c) {
   require(c.hidden > 0 && c.layers >= 0, "hidden must be positive and layers non-negative");
   require(c.actor_lr > 0 && c.critic_lr > 0, "learning rates must be positive");
   require(c.polyak >= 0 && c.polyak <= 1, "polyak must lie in [0, 1]");
+  require(c.target_update_every >= 0, "target_update_every must be non-negative");
   require(c.gamma >= 0 && c.gamma <= 1, "gamma must lie in [0, 1]");
   require(c.action_l2 >= 0, "action_l2 must be non-negative");
   require(c.max_u > 0 && c.clip_return > 0 && c.clip_obs > 0,
@@ -140,6 +140,7 @@ UpdateStats Ddpg::update(const TransitionBatch& batch) {
   actor_adam_.step(actor_.parameters(), actor_.gradients());
   critic_adam_.step(critic_.parameters(), critic_.gradients());
   ++num_updates_;
+  if (config_.target_update_every > 0 && num_updates_ % config_.target_update_every == 0) update_target();
   return {critic_loss, actor_loss, q_mean};
 }
 

@@ -83,7 +83,6 @@ int LearnerNode::run() {
   const envs::TaskSpec& task = task_of(c);
   const NodeSchedule sched = node_schedule(c);
   learner::Ddpg ddpg(train::ddpg_config(c));
-  const int target_every = c.ddpg.target_update_every;  // 0: at each new version, once per cycle
   EvalRounds rounds(sched.versions_per_eval, sched.lockstep ? sched.actors : options_.expected_actors);
   const auto per = static_cast<std::uint32_t>(sched.versions_per_eval);
   std::uint32_t version = 0;
@@ -245,8 +244,7 @@ int LearnerNode::run() {
           tb.u.swap(batch.u);
           tb.o2.swap(batch.o2);
           tb.r.swap(batch.r);
-          const learner::UpdateStats s = ddpg.update(tb);
-          if (target_every > 0 && ddpg.num_updates() % target_every == 0) ddpg.update_target();
+          const learner::UpdateStats s = ddpg.update(tb);  // updates the targets at their interval
           RoundStats& st = stats[static_cast<int>(version / static_cast<std::uint32_t>(sched.versions_per_eval))];
           st.critic += s.critic_loss;
           st.actor += s.actor_loss;
@@ -258,7 +256,6 @@ int LearnerNode::run() {
           st.rejected += batch.rejected;
           st.epsilon += batch.epsilon;
           if (ddpg.num_updates() % sched.updates_per_version == 0) {
-            if (target_every == 0) ddpg.update_target();
             ++version;
             // Lockstep ends after the cycle that reaches the budget, as the in-process trainer
             // does: that cycle's policy is the final eval round's (the next round's version).

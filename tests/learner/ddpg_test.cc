@@ -177,6 +177,22 @@ TEST(DdpgTest, TargetsStartAsCopiesAndMoveOnlyByPolyakAveraging) {
   }
 }
 
+TEST(DdpgTest, UpdateMovesTheTargetsAfterEveryTargetUpdateEveryThStep) {
+  DdpgConfig c = small_config();
+  c.target_update_every = 2;
+  Ddpg ddpg(c);
+  const std::vector<float> actor_target = params(ddpg.target_actor());
+  ddpg.update(random_batch(c, 32, 3));
+  EXPECT_EQ(params(ddpg.target_actor()), actor_target);  // step 1: not yet
+  ddpg.update(random_batch(c, 32, 4));
+  const std::vector<float> actor = params(ddpg.actor());
+  for (std::size_t i = 0; i < actor.size(); ++i) {  // step 2: one polyak average
+    EXPECT_NEAR(ddpg.target_actor().parameters()[i], c.polyak * actor_target[i] + (1 - c.polyak) * actor[i], 1e-6);
+  }
+  c.target_update_every = -1;
+  EXPECT_THROW(Ddpg{c}, std::invalid_argument);
+}
+
 TEST(DdpgTest, ActionsAreMaxUTimesTheActorsTanhOutput) {
   DdpgConfig c = small_config();
   c.max_u = 2.5f;

@@ -1,5 +1,6 @@
 #include "tdaher/train/lockstep_trainer.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -101,6 +102,10 @@ learner::DdpgConfig ddpg_config(const config::RunConfig& c) {
   d.actor_lr = static_cast<float>(c.ddpg.actor_lr);
   d.critic_lr = static_cast<float>(c.ddpg.critic_lr);
   d.polyak = static_cast<float>(c.ddpg.polyak);
+  // 0 in the run config is baselines' once per cycle: after every batches_per_cycle-th step (the
+  // learner node's steps per weights version, at least 1).
+  d.target_update_every =
+      c.ddpg.target_update_every > 0 ? c.ddpg.target_update_every : std::max(1, c.train.batches_per_cycle);
   d.gamma = static_cast<float>(c.ddpg.gamma);
   d.action_l2 = static_cast<float>(c.ddpg.action_l2);
   d.clip_return = static_cast<float>(c.ddpg.clip_return);
@@ -164,18 +169,15 @@ void LockstepTrainer::run_cycle(EpochRow* row, double* train_successes, double* 
   batch_.u.resize(NB * envs::kActionDim);
   batch_.r.resize(NB);
   ag2_.resize(NB * envs::kGoalDim);
-  const int target_every = config_.ddpg.target_update_every;
   for (int b = 0; b < config_.train.batches_per_cycle; ++b) {
     const replay::BatchOut out{batch_.o, batch_.g, batch_.u, batch_.o2, ag2_, batch_.r};
     sampler_.sample(store_, B, sample_rng_, out);
     if (augmenter_) augmenter_->apply(schedule_->epsilon(), out, augment_rng_);
-    const learner::UpdateStats s = ddpg_.update(batch_);
-    if (target_every > 0 && ddpg_.num_updates() % target_every == 0) ddpg_.update_target();
+    const learner::UpdateStats s = ddpg_.update(batch_);  // updates the targets at their interval
     stats_sum[0] += s.critic_loss;
     stats_sum[1] += s.actor_loss;
     stats_sum[2] += s.q_mean;
   }
-  if (target_every == 0) ddpg_.update_target();
   row->updates = ddpg_.num_updates();
 }
 

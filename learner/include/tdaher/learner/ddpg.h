@@ -53,6 +53,7 @@ class Ddpg {
   //   y = clip(r + gamma * Q_targ(o2, g, pi_targ(o2, g)), -clip_return, 0)
   //   critic loss = mean((y - Q(o, g, u))^2)
   //   actor loss  = -mean(Q(o, g, pi(o, g))) + action_l2 * mean((pi(o, g) / max_u)^2)
+  // Then, with config.target_update_every > 0, update_target() after every that-many steps.
   // Throws std::invalid_argument if the batch's arrays do not match its size and the config.
   UpdateStats update(const TransitionBatch& batch);
   // target = polyak * target + (1 - polyak) * main, for actor and critic.

@@ -16,6 +16,7 @@ struct DdpgConfig {
   float actor_lr = 1e-3f;
   float critic_lr = 1e-3f;
   float polyak = 0.95f;  // target = polyak * target + (1 - polyak) * main
+  int target_update_every = 0;  // update() updates the targets after every this-many steps; 0: only update_target()
   float gamma = 0.98f;
   float action_l2 = 1.0f;     // weight of mean((pi / max_u)^2) in the actor loss
   float max_u = 1.0f;         // actions lie in [-max_u, max_u]
