@@ -36,8 +36,8 @@ replay:
   capacity: 1000000
 # Transformed data augmentation: on by default for Push, where it reached 0.8 test success at
 # 373k env steps (mean of 3 seeds) against 440k, 480k and > 600k for the three HER seeds with the
-# same settings, with target_update_every 0; with 10 (this file), 0.8 at 200k on seeds 0 and 1
-# (docs/results/tda.md).
+# same settings, with target_update_every 0; with 10 (this file), 0.8 at 200k on each of 3 seeds
+# against 320k, 400k and 400k for HER with the same learner (docs/results/tda.md).
 # Plain HER: --set tda.enabled=false.
 tda:
   enabled: true
