@@ -6,6 +6,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "tdaher/config/config.h"
+
 namespace tdaher::app {
 
 // `tdaher envs` and `tdaher rollout`.
@@ -23,6 +25,9 @@ void add_monitor_command(CLI::App& app);
 std::string run_name_of_dir(const std::string& run_dir);
 // The same rule for any name.
 std::string sanitize_run_name(std::string name);
+// The run name of a run dir whose config.yaml is `recorded`: its dds.run, or for a run dir written
+// before dds.run was recorded, run_name_of_dir.
+std::string recorded_run_name(const std::string& run_dir, const config::RunConfig& recorded);
 
 // `tdaher train` without --inproc: replay, learner and `actors` actor processes of this binary
 // under a launch::Supervisor. Returns the learner's exit code.

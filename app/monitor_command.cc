@@ -62,7 +62,7 @@ Target resolve(const MonitorArgs& a) {
                                " is missing (the learner writes it when the run starts)");
     }
     t.config = config::load(config.string(), a.overrides);
-    t.run = a.run.empty() ? run_name_of_dir(a.run_dir) : a.run;
+    t.run = a.run.empty() ? recorded_run_name(a.run_dir, t.config) : a.run;
     t.run_dir = a.run_dir;
     return t;
   }

@@ -51,6 +51,8 @@ nodes::NodeOptions node_options(const NodeArgs& a) {
   nodes::NodeOptions o;
   o.config = config::load(a.config_path, a.overrides);
   o.run = a.run;
+  dds::check_run_name(o.run);
+  o.config.dds.run = o.run;  // so that the learner's DIR/config.yaml records it
   o.expected_actors = a.actors;
   o.stop = &g_stop;
   return o;
@@ -121,7 +123,35 @@ std::string run_name_of_dir(const std::string& run_dir) {
   return sanitize_run_name(p.filename().string());
 }
 
+std::string recorded_run_name(const std::string& run_dir, const config::RunConfig& recorded) {
+  return recorded.dds.run.empty() ? run_name_of_dir(run_dir) : recorded.dds.run;
+}
+
+namespace {
+
 constexpr int kDefaultActorProcesses = 8;
+
+// --run, else (resuming a run dir) the name its config.yaml recorded, else dds.run, else the run
+// dir's name, else TASK-seedN; refused here, before any child starts, if DDS cannot carry it.
+std::string resolve_run_name(const DistributedTrain& opt, const config::RunConfig& cfg) {
+  std::string run = opt.run;
+  const auto recorded = std::filesystem::path(opt.run_dir) / "config.yaml";
+  if (run.empty() && opt.resume && !opt.run_dir.empty() && std::filesystem::exists(recorded)) {
+    run = recorded_run_name(opt.run_dir, config::load(recorded.string()));
+  }
+  if (run.empty()) run = cfg.dds.run;
+  if (run.empty()) {
+    run = opt.run_dir.empty() ? sanitize_run_name(cfg.task + "-seed" + std::to_string(cfg.seed)) : run_name_of_dir(opt.run_dir);
+  }
+  try {
+    dds::check_run_name(run);
+  } catch (const dds::Error& e) {
+    throw CLI::ValidationError("--run", e.what());
+  }
+  return run;
+}
+
+}  // namespace
 
 int run_distributed_train(const DistributedTrain& opt) {
   const config::RunConfig cfg = config::load(opt.config_path, opt.overrides);  // fail before starting anything
@@ -138,8 +168,7 @@ int run_distributed_train(const DistributedTrain& opt) {
     throw CLI::ValidationError("--resume", "a lockstep run cannot resume: it reproduces --inproc from the start");
   }
   std::string run_dir = opt.run_dir;
-  std::string run = opt.run;
-  if (run.empty()) run = run_dir.empty() ? sanitize_run_name(cfg.task + "-seed" + std::to_string(cfg.seed)) : run_name_of_dir(run_dir);
+  const std::string run = resolve_run_name(opt, cfg);
   if (run_dir.empty()) run_dir = "runs/" + run;
   std::filesystem::create_directories(std::filesystem::path(run_dir) / "logs");
 
@@ -197,23 +226,18 @@ int run_distributed_train(const DistributedTrain& opt) {
   launch::Supervisor::handle_signals();
   launch::Supervisor sup(children);
   sup.start();
-  std::vector<int> restarts(children.size(), 0);
-  const int code = sup.run([&] {
-    for (std::size_t i = 0; i < children.size(); ++i) {
-      if (sup.state(i).restarts != restarts[i]) {
-        restarts[i] = sup.state(i).restarts;
-        std::printf("supervisor: %s restarted (restarts: %d)\n", children[i].name.c_str(), restarts[i]);
-        std::fflush(stdout);
-      }
-    }
-    return false;
-  });
+  const int code = sup.run();  // it says on stderr why it restarts a child, or gives up on one
   // a killed actor's Fast DDS segments and ports outlive it; every child has stopped by now
   dds::remove_leftover_shm(cfg.dds.domain_id);
   int total = 0;
   for (std::size_t i = 0; i < children.size(); ++i) total += sup.state(i).restarts;
-  std::printf("done (exit %d, %d restarts): %s/progress.csv, checkpoint %s/checkpoints/learner.bin\n", code, total,
-              run_dir.c_str(), run_dir.c_str());
+  if (code == 0) {
+    std::printf("done (exit 0, %d restarts): %s/progress.csv, checkpoint %s/checkpoints/learner.bin\n", total,
+                run_dir.c_str(), run_dir.c_str());
+  } else {
+    std::printf("stopped (exit %d, %d restarts): %s; logs in %s\n", code, total,
+                sup.failure().empty() ? "the learner failed" : "the supervisor gave up on a child (above)", logs.c_str());
+  }
   std::fflush(stdout);
   return code;
 }

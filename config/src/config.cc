@@ -86,6 +86,7 @@ std::vector<Field> fields(RunConfig& c) {
       {"tda.n_steps", &c.tda.n_steps, 1, 10000, {}, "Algorithm 1: steps from eps 1 to 0"},
       {"tda.epsilon", &c.tda.epsilon, 0, 1, {}, "constant eps, or the exponential schedule's start"},
       {"tda.decay", &c.tda.decay, 0, 1, {}, "exponential schedule: eps *= decay per epoch"},
+      {"dds.run", &c.dds.run, 0, 0, {}, "run name, the DDS topic prefix (empty: the run dir's name, else TASK-seedN)"},
       {"dds.vendor", &c.dds.vendor, 0, 0, {"fastdds", "cyclonedds"}, "DDS implementation of the distributed run"},
       {"dds.schedule", &c.dds.schedule, 0, 0, {"async", "lockstep"}, "async: free-running, rate-limited; lockstep: reproduces --inproc"},
       {"dds.domain_id", &c.dds.domain_id, 0, 230, {}, "DDS domain id (concurrent runs: distinct ids)"},

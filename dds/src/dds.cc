@@ -33,6 +33,37 @@ std::string profile_path(const ParticipantOptions& options) {
   return dir + "/" + vendor_name(options.vendor) + "_local.xml";
 }
 
+void check_run_name(std::string_view run) {
+  const std::string quoted = "run name '" + std::string(run) + "'";
+  if (run.empty()) throw Error("DDS participant needs a run name (the topic prefix)");
+  if (run.size() > kMaxRunName) {
+    throw Error(quoted + " is " + std::to_string(run.size()) + " characters long; at most " +
+                std::to_string(kMaxRunName) + " fit in a DDS topic name");
+  }
+  for (char c : run) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+                    c == '_' || c == '-' || c == '.';
+    if (!ok) throw Error(quoted + " may only hold letters, digits, '_', '-', '.' (it names the run's DDS topics)");
+  }
+}
+
+std::string topic_prefix(std::string_view run) {
+  check_run_name(run);
+  std::string prefix;
+  prefix.reserve(2 * run.size());
+  if (run.front() >= '0' && run.front() <= '9') prefix += '/';
+  for (char c : run) {
+    if (c == '-') {
+      prefix += "/h";
+    } else if (c == '.') {
+      prefix += "/p";
+    } else {
+      prefix += c;
+    }
+  }
+  return prefix;
+}
+
 namespace detail {
 
 QosSpec qos_for(Kind kind) {
@@ -68,7 +99,7 @@ const char* topic_suffix(Kind kind) {
 }
 
 std::string make_topic_name(std::string_view run, Kind kind) {
-  return std::string(run) + "/" + topic_suffix(kind);
+  return topic_prefix(run) + "/" + topic_suffix(kind);
 }
 
 bool Endpoint::wait_for_matched(std::size_t n, std::chrono::milliseconds timeout) const {
@@ -122,12 +153,7 @@ void check_options(const ParticipantOptions& options, const std::string& profile
   if (options.domain_id < 0 || options.domain_id > 230) {
     throw Error("DDS domain id " + std::to_string(options.domain_id) + " is out of range 0..230");
   }
-  if (options.run.empty()) throw Error("DDS participant needs a run name (the topic prefix)");
-  for (char c : options.run) {
-    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
-                    c == '_' || c == '-' || c == '.';
-    if (!ok) throw Error("run name '" + options.run + "' may only hold letters, digits, '_', '-', '.'");
-  }
+  check_run_name(options.run);
   for (const std::string& peer : options.peers) {
     in_addr addr{};
     if (inet_pton(AF_INET, peer.c_str(), &addr) != 1) throw Error("DDS peer '" + peer + "' is not an IPv4 address");

@@ -3,6 +3,9 @@
 #include <csignal>
 #include <cstdio>
 #include <cstring>
+#include <deque>
+#include <filesystem>
+#include <fstream>
 #include <stdexcept>
 #include <thread>
 
@@ -18,7 +21,32 @@ volatile std::sig_atomic_t g_signal = 0;
 
 void on_signal(int sig) { g_signal = sig; }
 
+// The last `n` non-empty lines that a log file got from byte `from` on, indented; "" when none.
+std::string tail_of(const std::string& path, std::uintmax_t from, std::size_t n) {
+  std::ifstream in(path);
+  in.seekg(static_cast<std::streamoff>(from));
+  std::deque<std::string> lines;
+  for (std::string line; std::getline(in, line);) {
+    if (line.empty()) continue;
+    lines.push_back(std::move(line));
+    if (lines.size() > n) lines.pop_front();
+  }
+  std::string out;
+  for (const std::string& line : lines) out += "  " + line + "\n";
+  return out;
+}
+
+double seconds(std::chrono::steady_clock::duration d) { return std::chrono::duration<double>(d).count(); }
+
 }  // namespace
+
+std::string describe_status(int status) {
+  if (WIFEXITED(status)) return "exit code " + std::to_string(WEXITSTATUS(status));
+  if (WIFSIGNALED(status)) {
+    return "signal " + std::to_string(WTERMSIG(status)) + " (" + ::strsignal(WTERMSIG(status)) + ")";
+  }
+  return "wait status " + std::to_string(status);
+}
 
 void Supervisor::handle_signals() {
   struct sigaction sa {};
@@ -47,6 +75,9 @@ void Supervisor::launch(std::size_t i) {
   for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
   argv.push_back(nullptr);
   int log_fd = -1;
+  std::error_code ec;
+  states_[i].log_start = c.log_path.empty() ? 0 : std::filesystem::file_size(c.log_path, ec);
+  if (ec) states_[i].log_start = 0;
   if (!c.log_path.empty()) {
     log_fd = ::open(c.log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
     if (log_fd < 0) throw std::runtime_error("supervisor: cannot open log " + c.log_path + ": " + std::strerror(errno));
@@ -68,6 +99,41 @@ void Supervisor::launch(std::size_t i) {
   }
   if (log_fd >= 0) ::close(log_fd);
   states_[i].pid = pid;
+  states_[i].started = std::chrono::steady_clock::now();
+}
+
+bool Supervisor::restart_or_give_up(std::size_t i, int status) {
+  const ChildSpec& c = children_[i];
+  ChildState& s = states_[i];
+  const auto now = std::chrono::steady_clock::now();
+  const bool failed = !WIFEXITED(status) || WEXITSTATUS(status) != 0;
+  const auto lived = now - s.started;
+  s.startup_failures = failed && lived < options_.startup_window ? s.startup_failures + 1 : 0;
+  std::erase_if(s.recent_restarts, [&](auto t) { return now - t >= options_.restart_window; });
+  char why[256] = {};
+  if (s.startup_failures >= options_.max_startup_failures) {
+    std::snprintf(why, sizeof why, "%s failed at start-up %d times in a row (%s, %.1f s after its start)",
+                  c.name.c_str(), s.startup_failures, describe_status(status).c_str(), seconds(lived));
+  } else if (static_cast<int>(s.recent_restarts.size()) >= options_.max_restarts) {
+    std::snprintf(why, sizeof why, "%s died %d times within %.3g s (last: %s)", c.name.c_str(),
+                  options_.max_restarts + 1, seconds(options_.restart_window), describe_status(status).c_str());
+  }
+  if (why[0] != '\0') {
+    failure_ = why;
+    if (const std::string tail = c.log_path.empty() ? "" : tail_of(c.log_path, s.log_start, 8); !tail.empty()) {
+      failure_ += "; the end of " + c.log_path + ":\n" + tail;
+    }
+    std::fprintf(stderr, "supervisor: giving up: %s\n", failure_.c_str());
+    return false;
+  }
+  s.recent_restarts.push_back(now);
+  ++s.restarts;
+  std::fprintf(stderr, "supervisor: %s restarted (restarts: %d): it exited (%s) %.1f s after its start; %zu of %d restarts allowed within %.3g s\n",
+               c.name.c_str(), s.restarts, describe_status(status).c_str(), seconds(lived), s.recent_restarts.size(),
+               options_.max_restarts, seconds(options_.restart_window));
+  std::this_thread::sleep_for(options_.restart_delay);
+  launch(i);
+  return true;
 }
 
 void Supervisor::start() {
@@ -94,16 +160,9 @@ int Supervisor::run(const std::function<bool()>& should_stop) {
       if (c.essential && !(c.restart && failed)) {
         result = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
         finished = true;
-      } else if (c.restart) {
-        if (++s.restarts > options_.max_restarts) {
-          std::fprintf(stderr, "supervisor: %s died %d times; giving up\n", c.name.c_str(), s.restarts);
-          result = 1;
-          finished = true;
-          break;
-        }
-        std::fprintf(stderr, "supervisor: %s exited (status %d); restart %d\n", c.name.c_str(), status, s.restarts);
-        std::this_thread::sleep_for(options_.restart_delay);
-        launch(i);
+      } else if (c.restart && !restart_or_give_up(i, status)) {
+        result = 1;
+        finished = true;
       }
     }
   }

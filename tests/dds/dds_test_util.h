@@ -18,7 +18,9 @@ using namespace std::chrono_literals;
 inline constexpr auto kMatchTimeout = 8s;
 inline constexpr auto kTakeTimeout = 5s;
 
-inline std::string unique_run(const std::string& name) { return name + "_" + std::to_string(::getpid()); }
+// With a '-' on purpose: the default run names have one, and Cyclone DDS refuses it in a topic
+// name as it is (dds::topic_prefix maps it), so every DDS test runs the mapping on its vendor.
+inline std::string unique_run(const std::string& name) { return name + "-" + std::to_string(::getpid()); }
 
 inline ParticipantOptions options(Vendor vendor, int domain, const std::string& run) {
   ParticipantOptions o;

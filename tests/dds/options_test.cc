@@ -5,8 +5,10 @@
 #include <sys/file.h>
 #include <unistd.h>
 
+#include <cctype>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 
 #include "dds_test_util.h"
@@ -43,6 +45,58 @@ TEST(DdsOptions, TopicNamesCarryTheRun) {
   EXPECT_EQ(topic_name<Batch>("reach1"), "reach1/batches");
   EXPECT_EQ(topic_name<NodeStatus>("reach1"), "reach1/status");
   EXPECT_EQ(topic_name<EvalResult>("reach1"), "reach1/eval");
+}
+
+// Every name a user can type maps to a topic prefix that Cyclone DDS 0.10 accepts
+// ([A-Za-z_/][A-Za-z0-9_/]*), the same on both vendors; distinct names give distinct prefixes.
+TEST(DdsOptions, RunNamesMapToTopicPrefixesBothVendorsAccept) {
+  EXPECT_EQ(topic_prefix("reach1"), "reach1");
+  EXPECT_EQ(topic_prefix("Fetch_Reach"), "Fetch_Reach");
+  EXPECT_EQ(topic_prefix("FetchReach-seed0"), "FetchReach/hseed0");
+  EXPECT_EQ(topic_prefix("tmp.Ab3x"), "tmp/pAb3x");
+  EXPECT_EQ(topic_prefix("2024.run"), "/2024/prun");
+  EXPECT_EQ(topic_name<Batch>("FetchReach-seed0"), "FetchReach/hseed0/batches");
+  const std::vector<std::string> names = {"a-b", "a.b", "a_b", "ab", "a-.b", "a.-b", "-", ".", "_", "0", "_0", "a0",
+                                          "0a", "a-hb", "a/hb" /* refused */};
+  std::set<std::string> prefixes;
+  std::size_t valid = 0;
+  for (const std::string& n : names) {
+    if (n.find('/') != std::string::npos) {
+      EXPECT_THROW(topic_prefix(n), Error);
+      continue;
+    }
+    ++valid;
+    const std::string p = topic_prefix(n);
+    prefixes.insert(p);
+    const std::string topic = p + "/episodes";
+    ASSERT_FALSE(topic[0] >= '0' && topic[0] <= '9') << topic;
+    for (char c : topic) {
+      EXPECT_TRUE(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '/') << topic;
+    }
+  }
+  EXPECT_EQ(prefixes.size(), valid) << "two run names share a topic prefix";
+  EXPECT_NO_THROW(check_run_name(std::string(kMaxRunName, 'r')));
+  try {
+    check_run_name(std::string(kMaxRunName + 1, 'r'));
+    FAIL() << "a run name of " << kMaxRunName + 1 << " characters was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("at most 100 fit in a DDS topic name"), std::string::npos) << e.what();
+  }
+}
+
+// The names Cyclone DDS 0.10 refuses as they are (a '-', a '.', a leading digit) make real topics
+// on both vendors.
+TEST(DdsOptions, AwkwardRunNamesCreateTopicsOnBothVendors) {
+  for (Vendor v : {Vendor::kFastDds, Vendor::kCycloneDds}) {
+    for (const std::string run : {"FetchReach-seed0", "tmp.x8Yz", "2024-run.1"}) {
+      Participant p(options(v, 63, run));
+      EXPECT_NO_THROW({
+        auto w = p.writer<Episode>();
+        auto r = p.reader<EvalResult>();
+      }) << vendor_name(v) << " run " << run;
+    }
+  }
+  remove_leftover_shm(63);
 }
 
 TEST(DdsOptions, DefaultProfilesExist) {

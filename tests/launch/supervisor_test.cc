@@ -71,12 +71,75 @@ TEST(SupervisorTest, StopsEveryChildOnRequestEscalatingToSigkill) {
   EXPECT_FALSE(alive(b));
 }
 
-TEST(SupervisorTest, GivesUpOnAChildThatKeepsDying) {
-  Supervisor sup({{"crasher", {"sh", "-c", "exit 1"}, "", true, false}},
-                 {.poll = 5ms, .restart_delay = 5ms, .stop_grace = 500ms, .max_restarts = 3});
+// Mid-run deaths (each after the start-up window) are restarted up to the budget per window.
+TEST(SupervisorTest, GivesUpOnAChildThatKeepsDyingPastItsRestartBudget) {
+  Supervisor sup({{"crasher", {"sh", "-c", "sleep 0.05; exit 1"}, "", true, false}},
+                 {.poll = 5ms, .restart_delay = 5ms, .stop_grace = 500ms, .startup_window = 10ms,
+                  .max_restarts = 3, .restart_window = 60000ms});
   sup.start();
   EXPECT_EQ(sup.run(), 1);
-  EXPECT_EQ(sup.state(0).restarts, 4);
+  EXPECT_EQ(sup.state(0).restarts, 3);
+  EXPECT_EQ(sup.state(0).startup_failures, 0);
+  EXPECT_NE(sup.failure().find("crasher died 4 times within 60 s (last: exit code 1)"), std::string::npos)
+      << sup.failure();
+}
+
+// The budget is per window: deaths spread wider than the window are restarted on and on, until
+// the essential child ends the run.
+TEST(SupervisorTest, RestartBudgetIsPerTimeWindow) {
+  Supervisor sup({{"crasher", {"sh", "-c", "sleep 0.05; exit 1"}, "", true, false},
+                  {"main", {"sh", "-c", "sleep 1.5"}, "", false, true}},
+                 {.poll = 5ms, .restart_delay = 100ms, .stop_grace = 500ms, .startup_window = 10ms,
+                  .max_restarts = 2, .restart_window = 150ms});
+  sup.start();
+  EXPECT_EQ(sup.run(), 0);  // main's exit, not a give-up
+  EXPECT_GT(sup.state(0).restarts, 4);
+  EXPECT_EQ(sup.failure(), "");
+}
+
+// A child that fails the same way at every start (a bad config, a name DDS refuses) ends the run
+// after max_startup_failures tries, with its last log lines in the failure, even if its restart
+// budget is far from spent.
+TEST(SupervisorTest, AChildFailingAtStartUpEndsTheRunWithItsError) {
+  const std::string log = ::testing::TempDir() + "supervisor_startup_" + std::to_string(::getpid()) + ".log";
+  std::remove(log.c_str());
+  Supervisor sup({{"replay", {"sh", "-c", "echo 'replay: error: cannot create topic x'; exit 1"}, log, true, true},
+                  {"actor", {"sleep", "30"}, "", true, false}},
+                 {.poll = 5ms, .restart_delay = 5ms, .stop_grace = 500ms, .max_startup_failures = 3,
+                  .max_restarts = 100});
+  sup.start();
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_EQ(sup.run(), 1);
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 3s);
+  EXPECT_EQ(sup.state(0).restarts, 2);  // started 3 times
+  EXPECT_EQ(sup.state(1).pid, -1);      // the others stopped
+  const std::string& why = sup.failure();
+  EXPECT_NE(why.find("replay failed at start-up 3 times in a row (exit code 1"), std::string::npos) << why;
+  EXPECT_NE(why.find("replay: error: cannot create topic x"), std::string::npos) << why;
+  std::remove(log.c_str());
+}
+
+// A child that outlives the start-up window clears its count: a later failure is a mid-run death.
+TEST(SupervisorTest, AChildThatStartedWellIsNotAStartUpFailure) {
+  const std::string mark = ::testing::TempDir() + "supervisor_started_" + std::to_string(::getpid());
+  std::remove(mark.c_str());
+  // fails fast twice, then runs past the window and fails, then fails fast twice more, then
+  // succeeds: never 3 start-up failures in a row
+  const std::string script = "n=$(cat " + mark + " 2>/dev/null || echo 0); echo $((n+1)) > " + mark +
+                             "; case $n in 2) sleep 0.3; exit 1;; 5) exit 0;; *) exit 1;; esac";
+  Supervisor sup({{"learner", {"sh", "-c", script}, "", true, true}},
+                 {.poll = 5ms, .restart_delay = 5ms, .stop_grace = 500ms, .startup_window = 200ms,
+                  .max_startup_failures = 3});
+  sup.start();
+  EXPECT_EQ(sup.run(), 0);
+  EXPECT_EQ(sup.state(0).restarts, 5);
+  EXPECT_EQ(sup.failure(), "");
+  std::remove(mark.c_str());
+}
+
+TEST(SupervisorTest, DescribesExitStatuses) {
+  EXPECT_EQ(describe_status(3 << 8), "exit code 3");
+  EXPECT_EQ(describe_status(SIGKILL), "signal 9 (Killed)");
 }
 
 TEST(SupervisorTest, WritesChildOutputToItsLog) {

@@ -5,7 +5,10 @@
 //  - vendor interop: Cyclone DDS actors feed a Fast DDS replay and learner and the run learns
 //    (domain 105);
 //  - a SIGKILLed learner, then a SIGKILLed replay, are restarted from their checkpoints and the
-//    run goes on to learn and end cleanly (domain 106).
+//    run goes on to learn and end cleanly (domain 106);
+//  - run names: the README's other-vendor command with the default run name (FetchReach-seed0)
+//    learns on Cyclone DDS (domain 107), a run dir named like mktemp's (a '.') runs on each vendor
+//    (domains 108, 109), and a node that fails at every start ends the run (domain 113).
 #include <gtest/gtest.h>
 #include <fcntl.h>
 #include <signal.h>
@@ -36,11 +39,11 @@ using tdaher::nodes::test::read_file;
 using namespace std::chrono_literals;
 namespace fs = std::filesystem;
 
-// One tdaher process, stdout and stderr to `log`; killed (SIGTERM, then SIGKILL) if still running
-// when destroyed.
+// One tdaher process, stdout and stderr to `log`, in `cwd` if given; killed (SIGTERM, then
+// SIGKILL) if still running when destroyed.
 class Process {
  public:
-  Process(const std::vector<std::string>& args, const fs::path& log) {
+  Process(const std::vector<std::string>& args, const fs::path& log, const fs::path& cwd = {}) {
     std::vector<char*> argv;
     std::vector<std::string> all = {TDAHER_BINARY};
     all.insert(all.end(), args.begin(), args.end());
@@ -50,6 +53,7 @@ class Process {
     posix_spawn_file_actions_init(&fa);
     posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     posix_spawn_file_actions_adddup2(&fa, 1, 2);
+    if (!cwd.empty()) posix_spawn_file_actions_addchdir_np(&fa, cwd.c_str());
     if (posix_spawn(&pid_, TDAHER_BINARY, &fa, nullptr, argv.data(), environ) != 0) pid_ = -1;
     posix_spawn_file_actions_destroy(&fa);
   }
@@ -257,6 +261,93 @@ TEST(Restarts, AKilledLearnerAndAKilledReplayResumeFromTheirCheckpoints) {
               csv.size() - 1, last_epoch, last_steps, success, join(csv).c_str());
   EXPECT_GE(last_steps, 10000);
   EXPECT_GE(success, 0.9) << out;
+}
+
+// The last progress row's (env_steps, test_success_rate), wall_s removed.
+std::pair<long long, double> last_row(const fs::path& csv) {
+  const auto rows = rows_without_wall_time(csv);
+  if (rows.size() < 2) return {-1, -1};
+  std::vector<std::string> f;
+  std::istringstream fields(rows.back());
+  for (std::string x; std::getline(fields, x, ',');) f.push_back(x);
+  return {std::stoll(f.at(1)), std::stod(f.at(4))};
+}
+
+// The README's way to pick the other vendor, as a user types it: no --run, no --run-dir, so the
+// run is named FetchReach-seed0, whose '-' Cyclone DDS refuses in a topic name as it is.
+TEST(RunNames, TheDefaultRunNameTrainsWithCycloneDds) {
+  Scratch scratch("default_name", 107);
+  Process train({"train", "--config", TDAHER_CONFIG_DIR "/fetch_reach.yaml", "--set", "dds.vendor=cyclonedds",
+                 "--set", "dds.domain_id=107"},
+                scratch.dir / "train.out", scratch.dir);
+  ASSERT_TRUE(train.started());
+  const int code = train.wait(300s);
+  const std::string out = read_file(scratch.dir / "train.out");
+  ASSERT_EQ(code, 0) << out;
+  EXPECT_EQ(out.find("restarted"), std::string::npos) << out;
+  const fs::path run_dir = scratch.dir / "runs" / "FetchReach-seed0";
+  EXPECT_NE(out.find("run FetchReach-seed0 on cyclonedds domain 107"), std::string::npos) << out;
+  EXPECT_NE(read_file(run_dir / "config.yaml").find("  run: FetchReach-seed0\n"), std::string::npos);
+  const auto [steps, success] = last_row(run_dir / "progress.csv");
+  std::printf("default run name on Cyclone DDS: env steps %lld, test success %.3f\n", steps, success);
+  EXPECT_GE(steps, 10000);
+  EXPECT_GE(success, 0.9) << out;
+}
+
+// A run dir made by `mktemp -d` (tmp.XXXXXXXXXX) names the run with a '.', on either vendor.
+void expect_dotted_run_dir_runs(const std::string& vendor, int domain) {
+  Scratch scratch("dotted_" + vendor, domain);
+  const fs::path run_dir = scratch.dir / "tmp.Xy3kQ9bZ1a";
+  Process train({"train", "--config", TDAHER_CONFIG_DIR "/fetch_reach.yaml", "--actors", "2", "--run-dir",
+                 run_dir.string(), "--set", "dds.vendor=" + vendor, "--set", "dds.domain_id=" + std::to_string(domain),
+                 "--set", "train.max_env_steps=2000"},
+                scratch.dir / "train.out");
+  ASSERT_TRUE(train.started());
+  const int code = train.wait(240s);
+  const std::string out = read_file(scratch.dir / "train.out");
+  ASSERT_EQ(code, 0) << out;
+  EXPECT_EQ(out.find("restarted"), std::string::npos) << out;
+  EXPECT_NE(read_file(run_dir / "config.yaml").find("  run: tmp.Xy3kQ9bZ1a\n"), std::string::npos);
+  EXPECT_GE(last_row(run_dir / "progress.csv").first, 2000) << out;
+}
+
+TEST(RunNames, ADottedRunDirRunsWithFastDds) { expect_dotted_run_dir_runs("fastdds", 108); }
+TEST(RunNames, ADottedRunDirRunsWithCycloneDds) { expect_dotted_run_dir_runs("cyclonedds", 109); }
+
+// A name no DDS topic can carry is refused before any process starts.
+TEST(RunNames, AnUnmappableNameIsRefusedBeforeAnythingStarts) {
+  Scratch scratch("bad_name", 113);
+  Process train({"train", "--config", TDAHER_CONFIG_DIR "/fetch_reach.yaml", "--run", "my run!", "--run-dir",
+                 (scratch.dir / "run").string(), "--set", "dds.domain_id=113"},
+                scratch.dir / "train.out");
+  ASSERT_TRUE(train.started());
+  EXPECT_EQ(train.wait(30s), 105);  // CLI11's validation error
+  const std::string out = read_file(scratch.dir / "train.out");
+  EXPECT_NE(out.find("run name 'my run!' may only hold letters, digits, '_', '-', '.'"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(scratch.dir / "run")) << out;
+}
+
+// Every node fails at start-up the same way (here a DDS profile that is not XML): the run ends
+// after three tries of the first node to fail, with its error shown, instead of restarting it
+// forever.
+TEST(StartupFailure, ANodeThatFailsAtEveryStartEndsTheRunWithItsError) {
+  Scratch scratch("startup_failure", 113);
+  const fs::path profile = scratch.dir / "broken.xml";
+  std::ofstream(profile) << "this is not XML\n";
+  const auto start = std::chrono::steady_clock::now();
+  Process train({"train", "--config", TDAHER_CONFIG_DIR "/fetch_reach.yaml", "--actors", "2", "--run-dir",
+                 (scratch.dir / "run").string(), "--set", "dds.domain_id=113", "--set",
+                 "dds.profile=" + profile.string()},
+                scratch.dir / "train.out");
+  ASSERT_TRUE(train.started());
+  const int code = train.wait(120s);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const std::string out = read_file(scratch.dir / "train.out");
+  EXPECT_EQ(code, 1) << out;
+  EXPECT_LT(wall, 60.0) << out;
+  EXPECT_NE(out.find("failed at start-up 3 times in a row"), std::string::npos) << out;
+  EXPECT_NE(out.find("broken.xml"), std::string::npos) << "the node's own error is not shown\n" << out;
+  std::printf("a node failing at start-up ended the run in %.1f s:\n%s", wall, out.c_str());
 }
 
 }  // namespace

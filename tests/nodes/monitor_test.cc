@@ -241,7 +241,9 @@ bool alive(pid_t pid) { return ::kill(pid, 0) == 0 || errno != ESRCH; }
 // every actor with live child pids; then stops the run with SIGTERM and checks nothing is left.
 void check_monitor_on_a_running_train(const std::string& vendor, int domain, int actors, bool by_run_dir) {
   const std::string run = dds::test::unique_run("monitor_" + vendor);
-  const std::string dir = (std::filesystem::temp_directory_path() / run).string();
+  // A dir not named after the run (and with a '.'): `monitor --run-dir` must take the run name
+  // from the dir's config.yaml, not from the dir's name.
+  const std::string dir = (std::filesystem::temp_directory_path() / ("dir." + run)).string();
   std::filesystem::remove_all(dir);
   const std::string set_domain = "dds.domain_id=" + std::to_string(domain), set_vendor = "dds.vendor=" + vendor;
   pid_t train = -1;

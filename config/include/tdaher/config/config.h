@@ -83,6 +83,10 @@ struct TdaParams {
 // async schedule's rate limiter and credits. 0 for a derived value means "as the lockstep
 // trainer would do it" (see docs/config.md).
 struct DdsParams {
+  // The run name: the DDS topic prefix every node of the run shares and every message carries.
+  // Empty: `tdaher train` derives it (--run, else the run dir's name, else TASK-seedN) and writes
+  // it to DIR/config.yaml, where `tdaher monitor --run-dir` finds it.
+  std::string run;
   std::string vendor = "fastdds";   // fastdds | cyclonedds
   std::string schedule = "async";   // async (rate limiter) | lockstep (the in-process trainer's order)
   int domain_id = 0;                // DDS domain; concurrent runs use distinct ids

@@ -101,7 +101,7 @@ const char* vendor_name(Vendor vendor);
 struct ParticipantOptions {
   Vendor vendor = Vendor::kFastDds;
   int domain_id = 0;  // 0..230; runs and concurrent tests are separated by domain id
-  std::string run;    // topic prefix: "<run>/episodes"; letters, digits, '_', '-', '.'
+  std::string run;    // the run name (check_run_name); its topic_prefix starts every topic name
   // Vendor XML profile (Fast DDS profiles file / Cyclone config file). Empty: the loopback-only
   // profile deploy/dds/<vendor>_local.xml (directory overridable with $TDAHER_DDS_PROFILES).
   // One process uses one Fast DDS profiles file, and one Cyclone config per domain id.
@@ -233,8 +233,21 @@ class Participant {
   std::shared_ptr<detail::ParticipantImpl> impl_;
 };
 
-// "<run>/episodes", "<run>/weights", "<run>/batch_requests", "<run>/batches", "<run>/status",
-// "<run>/eval": the topic names other DDS tools can subscribe to.
+// A run name is 1 to kMaxRunName letters, digits, '_', '-' and '.'. Throws Error saying why a
+// name is not one (before any process of a run starts, so that no node fails on it later).
+constexpr std::size_t kMaxRunName = 100;
+void check_run_name(std::string_view run);
+
+// The run's topic prefix, the same with either vendor so that their nodes meet. Cyclone DDS 0.10
+// takes only [A-Za-z_/][A-Za-z0-9_/]* as a topic name (Fast DDS takes any), so every character a
+// run name may hold but Cyclone refuses is written as '/' and a letter, '/' being the one
+// character a topic may hold and a run name may not: '-' -> "/h", '.' -> "/p", and a leading digit
+// d -> "/d" (e.g. "FetchReach-seed0" -> "FetchReach/hseed0", "2024.run" -> "/2024/prun"). Letters,
+// digits and '_' stay, so distinct run names give distinct prefixes. Throws as check_run_name.
+std::string topic_prefix(std::string_view run);
+
+// "<prefix>/episodes", "<prefix>/weights", "<prefix>/batch_requests", "<prefix>/batches",
+// "<prefix>/status", "<prefix>/eval" with topic_prefix(run): the names other DDS tools subscribe to.
 template <class T> std::string topic_name(std::string_view run);
 
 }  // namespace tdaher::dds

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <chrono>
+#include <cstdint>
 #include <functional>
 #include <string>
 #include <vector>
@@ -27,14 +28,29 @@ struct ChildState {
   pid_t pid = -1;                 // -1 while not running
   int restarts = 0;
   int last_status = 0;            // waitpid status of its last exit
+  int startup_failures = 0;       // failures in a row, each within startup_window of its start
+  std::chrono::steady_clock::time_point started{};
+  std::uintmax_t log_start = 0;   // the log's size at its last start: what that start wrote follows
+  std::vector<std::chrono::steady_clock::time_point> recent_restarts;  // within restart_window
 };
 
 struct SupervisorOptions {
   std::chrono::milliseconds poll{50};
   std::chrono::milliseconds restart_delay{200};
   std::chrono::milliseconds stop_grace{5000};  // SIGTERM -> SIGKILL
-  int max_restarts = 100;                      // per child; past it the run ends with an error
+  // A child that fails within startup_window of its start failed at start-up; a restart cannot
+  // mend what makes a child fail that way (a bad config, a name DDS refuses), so after
+  // max_startup_failures of them in a row the run ends with the child's last log lines.
+  std::chrono::milliseconds startup_window{5000};
+  int max_startup_failures = 3;
+  // Restart budget per child: a restart that would be the (max_restarts + 1)-th within
+  // restart_window ends the run instead (a child dying mid-run again and again).
+  int max_restarts = 20;
+  std::chrono::milliseconds restart_window{60000};
 };
+
+// "exit code 3" or "signal 9 (Killed)" for a waitpid status.
+std::string describe_status(int status);
 
 class Supervisor {
  public:
@@ -45,24 +61,30 @@ class Supervisor {
 
   // Starts every child; throws std::runtime_error naming the child whose start failed.
   void start();
-  // Supervises until an essential child ends, a signal arrives, max_restarts is exceeded, or
-  // `should_stop()` (polled) returns true; then stops every child. Returns the essential child's
-  // exit code (0 for a stop by signal or by should_stop), or 1 past max_restarts.
+  // Supervises until an essential child ends, a signal arrives, a child fails at start-up
+  // max_startup_failures times in a row or exceeds its restart budget, or `should_stop()`
+  // (polled) returns true; then stops every child. Returns the essential child's exit code (0 for
+  // a stop by signal or by should_stop), or 1 for a child given up on (failure()).
   int run(const std::function<bool()>& should_stop = {});
   // SIGTERM to all, SIGKILL to what is left after the grace period, reaped.
   void stop_all();
 
   const std::vector<ChildSpec>& children() const { return children_; }
   const ChildState& state(std::size_t i) const { return states_[i]; }
+  // Why run() gave up on a child ("" if it did not): its name, how it failed, its log's last lines.
+  const std::string& failure() const { return failure_; }
   // Installs SIGINT/SIGTERM handlers that make run() stop (idempotent).
   static void handle_signals();
   static bool signalled();
 
  private:
   void launch(std::size_t i);
+  // Restarts child i after a failure, or returns false (failure_ set) when it is given up on.
+  bool restart_or_give_up(std::size_t i, int status);
   std::vector<ChildSpec> children_;
   std::vector<ChildState> states_;
   SupervisorOptions options_;
+  std::string failure_;
 };
 
 }  // namespace tdaher::launch
