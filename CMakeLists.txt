@@ -30,7 +30,7 @@ target_compile_options(tdaher_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshad
                        -Wno-sign-conversion)
 
 add_subdirectory(envs)
-foreach(lib config replay augment learner actor train launch dds nodes)
+foreach(lib config replay augment learner actor train launch dds console nodes)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${lib}/CMakeLists.txt)
     add_subdirectory(${lib})
   endif()

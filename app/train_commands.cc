@@ -1,3 +1,4 @@
+#include <chrono>
 #include <cstdio>
 #include <iostream>
 #include <string>
@@ -7,6 +8,7 @@
 
 #include "commands.h"
 #include "tdaher/config/config.h"
+#include "tdaher/console/progress_line.h"
 #include "tdaher/train/lockstep_trainer.h"
 
 namespace tdaher::app {
@@ -40,12 +42,24 @@ void run_train(const TrainOptions& opt) {
               "train_succ", "critic", "q_mean");
   std::fflush(stdout);
   train::LockstepTrainer trainer(cfg, run_dir);
-  trainer.run([](const train::EpochRow& r) {
+  console::ProgressLine bar;  // on a terminal only
+  train::EpochRow last;       // where the running epoch started
+  const auto on_epoch = [&](const train::EpochRow& r) {
+    bar.clear();
     std::printf("%6d %10lld %9lld %8.1f %9.3f %10.3f %10.4f %9.3f\n", r.epoch, static_cast<long long>(r.env_steps),
                 static_cast<long long>(r.updates), r.wall_s, r.test_success_rate, r.train_success_rate,
                 r.critic_loss, r.q_mean);
     std::fflush(stdout);
-  });
+    last = r;
+  };
+  const auto on_cycle = [&](const train::CycleDone& c) {
+    const double dt = c.wall_s - last.wall_s;  // rates of this epoch's cycles; ETA at the run's rate (tests included)
+    const auto per_s = [&](std::int64_t n) { return dt > 0 ? static_cast<double>(n) / dt : -1.0; };
+    const double eta = c.env_steps > 0 ? c.wall_s / static_cast<double>(c.env_steps) * static_cast<double>(c.budget_env_steps - c.env_steps) : -1.0;
+    bar.update({"epoch " + std::to_string(c.epoch), "cycle", c.cycle, c.cycles, per_s(c.env_steps - last.env_steps),
+                per_s(c.updates - last.updates), eta});
+  };
+  trainer.run(on_epoch, on_cycle);
   std::printf("done: %s/progress.csv, checkpoint %s/checkpoints/learner.bin\n", run_dir.c_str(), run_dir.c_str());
 }
 
@@ -76,7 +90,13 @@ void add_train_commands(CLI::App& app) {
   eval->add_option("--episodes", *episodes, "Deterministic test episodes")->check(CLI::PositiveNumber)->capture_default_str();
   eval->add_flag("--json", *json, "Print one JSON object");
   eval->callback([run_dir, episodes, json] {
-    const double rate = train::evaluate_run(*run_dir, *episodes);
+    console::ProgressLine bar;
+    const auto start = std::chrono::steady_clock::now();
+    const double rate = train::evaluate_run(*run_dir, *episodes, [&](int done) {
+      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      bar.update({"eval", "episode", done, *episodes, s > 0 ? done * 50 / s : -1, -1, s / done * (*episodes - done)});
+    });
+    bar.clear();
     if (*json) {
       std::cout << nlohmann::json{{"run_dir", *run_dir}, {"episodes", *episodes}, {"success_rate", rate}}.dump(2) << "\n";
     } else {

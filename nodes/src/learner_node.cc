@@ -11,6 +11,7 @@
 #include <map>
 #include <stdexcept>
 
+#include "tdaher/console/progress_line.h"
 #include "tdaher/learner/ddpg.h"
 
 namespace tdaher::nodes {
@@ -148,7 +149,8 @@ int LearnerNode::run() {
   std::int64_t outstanding = 0;
   std::uint64_t request_seq = 0;
   auto last_status = Clock::now();
-  std::int64_t updates_at_status = 0;
+  std::int64_t updates_at_status = 0, steps_at_status = env_steps;
+  console::ProgressLine bar;  // when our stdout (the supervisor's) is a terminal
   dds::Batch batch;
   dds::EvalResult eval;
   dds::NodeStatus replay_status;
@@ -194,6 +196,7 @@ int LearnerNode::run() {
         std::ofstream(std::filesystem::path(run_dir_) / "progress.csv", std::ios::app) << train::progress_line(row) << "\n";
         if (++rows_written % c.train.checkpoint_every == 0) write_checkpoint();
       }
+      bar.clear();
       std::printf("%6d %10lld %9lld %8.1f %9.3f %10.3f %10.4f %9.3f\n", row.epoch, static_cast<long long>(row.env_steps),
                   static_cast<long long>(row.updates), row.wall_s, row.test_success_rate, row.train_success_rate, row.critic_loss,
                   row.q_mean);
@@ -307,7 +310,11 @@ int LearnerNode::run() {
       s.dropped = static_cast<std::uint64_t>(dropped);
       s.timestamp_ns = now_ns();
       (void)status_writer.write(s);
+      const double steps_per_s = static_cast<double>(env_steps - steps_at_status) / dt;
+      bar.update({"epoch " + std::to_string(version / per), "cycle", version % per, per, steps_per_s, s.updates_per_s,
+                  steps_per_s > 0 ? static_cast<double>(sched.budget_env_steps - env_steps) / steps_per_s : -1.0});
       updates_at_status = ddpg.num_updates();
+      steps_at_status = env_steps;
       last_status = Clock::now();
     }
   }

@@ -181,9 +181,13 @@ void LockstepTrainer::run_cycle(EpochRow* row, double* train_successes, double* 
   row->updates = ddpg_.num_updates();
 }
 
-void LockstepTrainer::run(const std::function<void(const EpochRow&)>& on_epoch) {
+void LockstepTrainer::run(const std::function<void(const EpochRow&)>& on_epoch,
+                          const std::function<void(const CycleDone&)>& on_cycle) {
   const auto start = std::chrono::steady_clock::now();
   const auto& t = config_.train;
+  const std::int64_t epoch_steps = std::int64_t{t.cycles_per_epoch} * t.n_actors * t.rollouts_per_actor * envs::kMaxEpisodeSteps;
+  std::int64_t budget = epoch_steps * t.epochs;
+  if (t.max_env_steps > 0) budget = std::min(budget, t.max_env_steps);
   for (int epoch = 0; epoch < t.epochs; ++epoch) {
     EpochRow row;
     row.epoch = epoch;
@@ -197,6 +201,10 @@ void LockstepTrainer::run(const std::function<void(const EpochRow&)>& on_epoch) 
     for (int c = 0; c < t.cycles_per_epoch && !budget_spent; ++c) {
       run_cycle(&row, &train_successes, stats_sum);
       budget_spent = t.max_env_steps > 0 && env_steps_ >= t.max_env_steps;
+      if (on_cycle) {
+        on_cycle({epoch, c + 1, t.cycles_per_epoch, env_steps_, ddpg_.num_updates(), budget,
+                  std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()});
+      }
     }
     const auto updates = static_cast<double>(ddpg_.num_updates() - updates_before);
     row.env_steps = env_steps_;
@@ -269,7 +277,7 @@ void write_learner_checkpoint(const std::string& run_dir, const learner::Ddpg& d
   write_file_atomically(path.string(), [&](std::ostream& out) { ddpg.save(out); });
 }
 
-double evaluate_run(const std::string& run_dir, int episodes) {
+double evaluate_run(const std::string& run_dir, int episodes, const std::function<void(int)>& on_episode) {
   const auto dir = std::filesystem::path(run_dir);
   const auto config_path = dir / "config.yaml";
   const auto checkpoint = dir / "checkpoints" / "learner.bin";
@@ -282,7 +290,10 @@ double evaluate_run(const std::string& run_dir, int episodes) {
   auto workers = make_workers(c, require_task(c.task), ddpg_config(c), 1, kEvalStream);
   workers[0]->set_policy(ddpg.policy_parameters());
   double successes = 0;
-  for (int i = 0; i < episodes; ++i) successes += workers[0]->run_episode(/*explore=*/false).success;
+  for (int i = 0; i < episodes; ++i) {
+    successes += workers[0]->run_episode(/*explore=*/false).success;
+    if (on_episode) on_episode(i + 1);
+  }
   return successes / episodes;
 }
 

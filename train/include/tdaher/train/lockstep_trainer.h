@@ -38,6 +38,15 @@ struct EpochRow {
   std::int64_t aug_rejected = 0;   // transitions left unaugmented after every re-draw failed
 };
 
+// Where a running epoch is, after each of its cycles (for a progress line).
+struct CycleDone {
+  int epoch = 0;
+  int cycle = 0, cycles = 0;     // cycles of this epoch done, of train.cycles_per_epoch
+  std::int64_t env_steps = 0, updates = 0;
+  std::int64_t budget_env_steps = 0;  // where the run ends: epochs' env steps, capped by max_env_steps
+  double wall_s = 0;
+};
+
 struct TestResult {
   double success_rate = 0;
   double mean_return = 0;
@@ -77,8 +86,10 @@ class LockstepTrainer {
   // checkpoints/learner.bin are written there (the folder is created).
   LockstepTrainer(const config::RunConfig& config, std::string run_dir);
 
-  // Trains for train.epochs (or until train.max_env_steps); calls on_epoch after each epoch.
-  void run(const std::function<void(const EpochRow&)>& on_epoch = {});
+  // Trains for train.epochs (or until train.max_env_steps); calls on_epoch after each epoch and
+  // on_cycle after each cycle.
+  void run(const std::function<void(const EpochRow&)>& on_epoch = {},
+           const std::function<void(const CycleDone&)>& on_cycle = {});
 
   // Test success and return over n deterministic episodes per worker with the current policy.
   TestResult evaluate(int episodes_per_worker);
@@ -108,7 +119,8 @@ class LockstepTrainer {
 };
 
 // Loads DIR/config.yaml and DIR/checkpoints/learner.bin and measures test success over
-// `episodes` deterministic episodes (seeded apart from training). Throws on a missing run.
-double evaluate_run(const std::string& run_dir, int episodes);
+// `episodes` deterministic episodes (seeded apart from training), calling on_episode(done) after
+// each. Throws on a missing run.
+double evaluate_run(const std::string& run_dir, int episodes, const std::function<void(int)>& on_episode = {});
 
 }  // namespace tdaher::train

@@ -1,0 +1,1 @@
+tdaher_add_test(console_test SOURCES progress_line_test.cc LIBS tdaher::console)
