@@ -144,6 +144,10 @@ nlohmann::json snapshot_json(const Monitor::Snapshot& s, const Target& t) {
                      {"weight_version", st.weight_version},
                      {"policy_lag", st.policy_lag},
                      {"dropped", st.dropped},
+                     {"actor_id", st.actor_id},
+                     {"actor_workers", st.actor_workers},
+                     {"restarts", st.restarts},
+                     {"episodes", st.episodes},
                      {"heartbeat_age_s", n.heartbeat_age_s},
                      {"stale", n.stale},
                      {"reports", n.reports},
@@ -161,9 +165,9 @@ nlohmann::json snapshot_json(const Monitor::Snapshot& s, const Target& t) {
 // Numbers a role does not report print as "-" (its NodeStatus sends 0 there).
 bool reports(const std::string& role, const char* field) {
   const std::string f = field;
-  if (role == "replay") return f == "eps" || f == "steps" || f == "buffer" || f == "epsilon";
+  if (role == "replay") return f == "episodes_per_s" || f == "steps" || f == "buffer" || f == "epsilon";
   if (role == "learner") return f == "updates" || f == "version";
-  if (role == "actor") return f == "eps" || f == "steps" || f == "version" || f == "lag";
+  if (role == "actor") return f == "episodes_per_s" || f == "steps" || f == "version" || f == "lag";
   return true;
 }
 
@@ -214,17 +218,26 @@ std::string render_table(const Monitor::Snapshot& s, const nlohmann::json& j) {
   out << "\n" << test_line(j["latest_test"]) << "\n\n";
   char line[512];
   const int hw = static_cast<int>(host_w), sw = static_cast<int>(state_w);
-  std::snprintf(line, sizeof(line), "%-8s %-*s %8s  %-*s %7s %8s %7s %9s %6s %6s %4s %8s  %s\n", "ROLE", hw, "HOST",
-                "PID", sw, "STATE", "EP/S", "STEPS/S", "UPD/S", "BUFFER", "EPS", "WVER", "LAG", "DROPPED",
-                "HEARTBEAT");
+  // EPISODES/S and EPISODES count episodes; TDA_EPS is the participation factor epsilon; LAG is how
+  // many weight versions an actor's policy is behind the newest it has seen.
+  std::snprintf(line, sizeof(line), "%-8s %-7s %-*s %8s %8s  %-*s %10s %9s %8s %7s %9s %7s %6s %4s %8s  %s\n", "ROLE",
+                "ACTOR", hw, "HOST", "PID", "RESTARTS", sw, "STATE", "EPISODES/S", "EPISODES", "STEPS/S", "UPD/S",
+                "BUFFER", "TDA_EPS", "WVER", "LAG", "DROPPED", "HEARTBEAT");
   out << line;
   for (const auto& n : s.nodes) {
     const auto& st = n.status;
     const std::string& r = st.role;
-    char beat[48];
+    char beat[48], actor[24] = "-";
     std::snprintf(beat, sizeof(beat), "%.1f s ago%s", n.heartbeat_age_s, n.stale ? "  STALE" : "");
-    std::snprintf(line, sizeof(line), "%-8s %-*s %8u  %-*s %7s %8s %7s %9s %6s %6s %4s %8llu  %s\n", r.c_str(), hw,
-                  st.host.c_str(), st.pid, sw, st.state.c_str(), cell(r, "eps", "%.1f", st.episodes_per_s).c_str(),
+    if (st.actor_id >= 0 && st.actor_workers > 1) {
+      std::snprintf(actor, sizeof(actor), "%d-%lld", st.actor_id, static_cast<long long>(st.actor_id) + st.actor_workers - 1);
+    } else if (st.actor_id >= 0) {
+      std::snprintf(actor, sizeof(actor), "%d", st.actor_id);
+    }
+    std::snprintf(line, sizeof(line), "%-8s %-7s %-*s %8u %8u  %-*s %10s %9llu %8s %7s %9s %7s %6s %4s %8llu  %s\n",
+                  r.c_str(), actor, hw, st.host.c_str(), st.pid, st.restarts, sw, st.state.c_str(),
+                  cell(r, "episodes_per_s", "%.1f", st.episodes_per_s).c_str(),
+                  static_cast<unsigned long long>(st.episodes),
                   cell(r, "steps", "%.0f", st.env_steps_per_s).c_str(),
                   cell(r, "updates", "%.1f", st.updates_per_s).c_str(),
                   cell(r, "buffer", "%.0f", static_cast<double>(st.buffer_size)).c_str(),

@@ -21,6 +21,8 @@ packages=(
   iproute2
   # plots of results (bench/plot_runs.sh)
   gnuplot-nox
+  # a real terminal for the monitor's test (tests/app/monitor_tmux_test.sh)
+  tmux
 )
 
 missing=()

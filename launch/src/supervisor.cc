@@ -74,6 +74,15 @@ void Supervisor::launch(std::size_t i) {
   const auto& args = states_[i].restarts > 0 && !c.restart_argv.empty() ? c.restart_argv : c.argv;
   for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
   argv.push_back(nullptr);
+  // The child's environment: ours, with TDAHER_RESTARTS = how often this child was restarted.
+  const std::string restarts = std::string(kRestartsVariable) + "=" + std::to_string(states_[i].restarts);
+  std::vector<char*> envp;
+  const std::size_t name_len = std::strlen(kRestartsVariable) + 1;  // "TDAHER_RESTARTS="
+  for (char** e = environ; *e != nullptr; ++e) {
+    if (std::strncmp(*e, restarts.c_str(), name_len) != 0) envp.push_back(*e);
+  }
+  envp.push_back(const_cast<char*>(restarts.c_str()));
+  envp.push_back(nullptr);
   int log_fd = -1;
   std::error_code ec;
   states_[i].log_start = c.log_path.empty() ? 0 : std::filesystem::file_size(c.log_path, ec);
@@ -92,7 +101,7 @@ void Supervisor::launch(std::size_t i) {
       ::dup2(log_fd, STDOUT_FILENO);
       ::dup2(log_fd, STDERR_FILENO);
     }
-    ::execvp(argv[0], argv.data());
+    ::execvpe(argv[0], argv.data(), envp.data());
     const char msg[] = "supervisor: exec failed\n";
     (void)!::write(STDERR_FILENO, msg, sizeof(msg) - 1);
     ::_exit(127);

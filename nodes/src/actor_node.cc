@@ -205,11 +205,9 @@ void ActorNode::run() {
     }
     if (Clock::now() - last_status > 1s) {
       const double dt = std::chrono::duration<double>(Clock::now() - last_status).count();
-      dds::NodeStatus me;
-      me.run = options_.run;
-      me.role = "actor";
-      me.host = host_name();
-      me.pid = static_cast<std::uint32_t>(::getpid());
+      dds::NodeStatus me = status_of_this_node(options_.run, "actor");
+      me.actor_id = first_id_;
+      me.actor_workers = static_cast<std::uint32_t>(count_);
       me.state = latest.throttled ? "paused" : "collecting";
       const std::int64_t n = counters_.episodes.load();
       me.episodes_per_s = static_cast<double>(n - episodes_at_status) / dt;
@@ -217,7 +215,7 @@ void ActorNode::run() {
       me.weight_version = latest.version;
       me.policy_lag = latest.lag;
       me.dropped = static_cast<std::uint64_t>(counters_.dropped.load());
-      me.timestamp_ns = now_ns();
+      me.episodes = static_cast<std::uint64_t>(n);
       (void)status_writer.write(me);
       episodes_at_status = n;
       last_status = Clock::now();

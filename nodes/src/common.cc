@@ -5,7 +5,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <stdexcept>
+
+#include "tdaher/launch/supervisor.h"
 
 namespace tdaher::nodes {
 
@@ -83,6 +86,21 @@ std::string host_name() {
 std::uint64_t now_ns() {
   return static_cast<std::uint64_t>(
       std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count());
+}
+
+dds::NodeStatus status_of_this_node(const std::string& run, const std::string& role) {
+  static const std::uint32_t restarts = [] {
+    const char* v = std::getenv(launch::kRestartsVariable);
+    return v != nullptr ? static_cast<std::uint32_t>(std::strtoul(v, nullptr, 10)) : 0u;
+  }();
+  dds::NodeStatus s;
+  s.run = run;
+  s.role = role;
+  s.host = host_name();
+  s.pid = static_cast<std::uint32_t>(::getpid());
+  s.restarts = restarts;
+  s.timestamp_ns = now_ns();
+  return s;
 }
 
 bool stopping(const NodeOptions& o) { return o.stop && o.stop->load(); }

@@ -299,16 +299,12 @@ int LearnerNode::run() {
     }
     if (Clock::now() - last_status > 1s) {
       const double dt = std::chrono::duration<double>(Clock::now() - last_status).count();
-      dds::NodeStatus s;
-      s.run = options_.run;
-      s.role = "learner";
-      s.host = host_name();
-      s.pid = static_cast<std::uint32_t>(::getpid());
+      dds::NodeStatus s = status_of_this_node(options_.run, "learner");
       s.state = budget_reached ? "finishing" : "training";
       s.updates_per_s = static_cast<double>(ddpg.num_updates() - updates_at_status) / dt;
       s.weight_version = version;
       s.dropped = static_cast<std::uint64_t>(dropped);
-      s.timestamp_ns = now_ns();
+      s.episodes = static_cast<std::uint64_t>(episodes);
       (void)status_writer.write(s);
       const double steps_per_s = static_cast<double>(env_steps - steps_at_status) / dt;
       bar.update({"epoch " + std::to_string(version / per), "cycle", version % per, per, steps_per_s, s.updates_per_s,

@@ -182,11 +182,7 @@ void ReplayNode::run() {
   const auto publish_status = [&] {
     const auto now = Clock::now();
     const double dt = std::chrono::duration<double>(now - last_status).count();
-    dds::NodeStatus s;
-    s.run = options_.run;
-    s.role = "replay";
-    s.host = host_name();
-    s.pid = static_cast<std::uint32_t>(::getpid());
+    dds::NodeStatus s = status_of_this_node(options_.run, "replay");
     s.state = throttled ? "throttled" : "serving";
     const std::int64_t ins = counters_.inserted.load();
     s.episodes_per_s = dt > 0 && dt < 100 ? static_cast<double>(ins - inserted_at_status) / dt : 0.0;
@@ -194,7 +190,7 @@ void ReplayNode::run() {
     s.buffer_size = static_cast<std::uint64_t>(store.size_transitions());
     s.epsilon = schedule ? static_cast<float>(schedule->epsilon()) : 0.0f;
     s.dropped = static_cast<std::uint64_t>(counters_.dropped.load());
-    s.timestamp_ns = now_ns();
+    s.episodes = static_cast<std::uint64_t>(ins);
     (void)status_writer.write(s);  // best effort
     inserted_at_status = ins;
     last_status = now;

@@ -3,3 +3,8 @@ tdaher_add_test(cli_test SOURCES cli_test.cc LIBS nlohmann_json::nlohmann_json)
 add_dependencies(cli_test tdaher)
 target_compile_definitions(cli_test PRIVATE TDAHER_BINARY="$<TARGET_FILE:tdaher>"
   TDAHER_DOCS_DIR="${PROJECT_SOURCE_DIR}/docs" TDAHER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# The live monitor in a real terminal (tmux), with an actor killed and restarted (domain 114).
+add_test(NAME MonitorInTmux COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/monitor_tmux_test.sh $<TARGET_FILE:tdaher>
+         ${PROJECT_SOURCE_DIR}/config/fetch_reach.yaml 114)
+set_tests_properties(MonitorInTmux PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)

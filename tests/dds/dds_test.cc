@@ -119,7 +119,7 @@ TEST_P(DdsVendor, EveryMessageTypeRoundTrips) {
           0.75f, 2, 1, 0};
   round_trip(pub, sub, b);
   NodeStatus s{o.run, "replay", "host-a", 4242, "running", 12.5, 625.0, 40.25, 1000000, 0.5f, 31, 2,
-               7, 1700000000123456789ull};
+               7, 1700000000123456789ull, 4, 2, 3, 123456789012ull};
   round_trip(pub, sub, s, /*best_effort=*/true);
   round_trip(pub, sub, EvalResult{o.run, 5, 31, 10, 0.7f, -15.5f});
 }

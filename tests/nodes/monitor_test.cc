@@ -319,6 +319,19 @@ void check_monitor_on_a_running_train(const std::string& vendor, int domain, int
   EXPECT_EQ(roles["replay"], 1) << mon.out;
   EXPECT_EQ(roles["learner"], 1) << mon.out;
   EXPECT_EQ(roles["actor"], actors) << mon.out;
+  std::set<int> actor_ids;  // one process per actor id, none restarted, non-actors without an id
+  for (const auto& n : j["nodes"]) {
+    EXPECT_EQ(n["restarts"], 0) << n;
+    if (n["role"] == "actor") {
+      actor_ids.insert(n["actor_id"].get<int>());
+      EXPECT_EQ(n["actor_workers"], 1) << n;
+    } else {
+      EXPECT_EQ(n["actor_id"], -1) << n;
+    }
+  }
+  EXPECT_EQ(actor_ids.size(), static_cast<std::size_t>(actors)) << mon.out;
+  EXPECT_EQ(*actor_ids.begin(), 0) << mon.out;
+  EXPECT_EQ(*actor_ids.rbegin(), actors - 1) << mon.out;
   EXPECT_EQ(j["nodes"].size(), static_cast<std::size_t>(actors + 2)) << mon.out;
   EXPECT_EQ(pids.size(), j["nodes"].size());
   if (by_run_dir) {  // an eval round or, before the monitor saw one, progress.csv's last row

@@ -72,6 +72,10 @@ struct NodeStatus {
   std::uint32_t policy_lag = 0;
   std::uint64_t dropped = 0;
   std::uint64_t timestamp_ns = 0;
+  std::int32_t actor_id = -1;
+  std::uint32_t actor_workers = 0;
+  std::uint32_t restarts = 0;
+  std::uint64_t episodes = 0;
   bool operator==(const NodeStatus&) const = default;
 };
 

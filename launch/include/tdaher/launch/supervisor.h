@@ -49,6 +49,10 @@ struct SupervisorOptions {
   std::chrono::milliseconds restart_window{60000};
 };
 
+// Every child gets this environment variable: how many times the supervisor restarted it (0 at
+// its first start), for its status reports.
+inline constexpr const char* kRestartsVariable = "TDAHER_RESTARTS";
+
 // "exit code 3" or "signal 9 (Killed)" for a waitpid status.
 std::string describe_status(int status);
 

@@ -65,6 +65,9 @@ replay::Episode to_replay_episode(const dds::Episode& message, const std::string
 
 std::string host_name();
 std::uint64_t now_ns();
+// A NodeStatus of this process with what every role reports the same way filled in: run, role,
+// host, pid, restarts (the supervisor's $TDAHER_RESTARTS, 0 without one) and the timestamp.
+dds::NodeStatus status_of_this_node(const std::string& run, const std::string& role);
 bool stopping(const NodeOptions& options);
 
 // Collects EvalResults into rounds (round = policy_version / versions_per_eval), one result per
