@@ -29,6 +29,7 @@ add_library(tdaher_warnings INTERFACE)
 target_compile_options(tdaher_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
                        -Wno-sign-conversion)
 
+add_subdirectory(paths)
 add_subdirectory(envs)
 foreach(lib config replay augment learner actor train launch dds nodes)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${lib}/CMakeLists.txt)
@@ -44,3 +45,5 @@ endif()
 if(TDAHER_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+
+include(deploy/package.cmake)

@@ -125,7 +125,7 @@ void add_envs_commands(CLI::App& app) {
       ->capture_default_str();
   rollout->add_flag("--dense", opt->dense, "Dense reward (-distance) instead of sparse");
   rollout->add_flag("--json", opt->json, "Print one JSON object");
-  rollout->add_option("--assets", opt->assets, "Folder of the task MJCF files (default: $TDAHER_ASSETS or the source tree)")
+  rollout->add_option("--assets", opt->assets, "Folder of the task MJCF files (default: $TDAHER_ASSETS, else an installed PREFIX/share/tdaher/assets/fetch, else the source tree)")
       ->capture_default_str();
   rollout->callback([opt] { run_rollout(*opt); });
 }

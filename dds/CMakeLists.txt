@@ -10,7 +10,8 @@ add_library(tdaher_dds
 add_library(tdaher::dds ALIAS tdaher_dds)
 target_include_directories(tdaher_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                            PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(tdaher_dds PRIVATE tdaher_idl_fastdds tdaher_idl_cyclone tdaher_warnings)
-# The default profiles (deploy/dds/<vendor>_local.xml); $TDAHER_DDS_PROFILES overrides the folder.
+target_link_libraries(tdaher_dds PRIVATE tdaher_idl_fastdds tdaher_idl_cyclone tdaher::paths tdaher_warnings)
+# The default profiles: $TDAHER_DDS_PROFILES, else PREFIX/share/tdaher/dds of an installed binary,
+# else the source tree's deploy/dds/<vendor>_local.xml.
 target_compile_definitions(tdaher_dds PRIVATE
   TDAHER_SOURCE_DDS_PROFILE_DIR="${PROJECT_SOURCE_DIR}/deploy/dds")

@@ -17,6 +17,8 @@ packages=(
   googletest libgtest-dev libgmock-dev libbenchmark-dev
   # DDS: Fast DDS 2.9 with its IDL generator, Cyclone DDS 0.10 with idlc and tools
   libfastrtps-dev fastddsgen cyclonedds-dev cyclonedds-tools
+  # the Debian package: dpkg-shlibdeps computes its Depends (cpack -G DEB)
+  dpkg-dev
   # network namespaces for the multi-host tests
   iproute2
   # plots of results (bench/plot_runs.sh)

@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "backend.h"
+#include "tdaher/paths/install_dir.h"
 
 namespace tdaher::dds {
 
@@ -30,6 +31,7 @@ std::string profile_path(const ParticipantOptions& options) {
   if (!options.profile.empty()) return options.profile;
   std::string dir = TDAHER_SOURCE_DDS_PROFILE_DIR;
   if (const char* env = std::getenv("TDAHER_DDS_PROFILES"); env && *env) dir = env;
+  else if (std::string installed = paths::installed_data_dir("dds"); !installed.empty()) dir = installed;
   return dir + "/" + vendor_name(options.vendor) + "_local.xml";
 }
 

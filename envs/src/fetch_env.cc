@@ -10,6 +10,7 @@
 
 #include "tdaher/envs/random.h"
 #include "tdaher/envs/rotations.h"
+#include "tdaher/paths/install_dir.h"
 
 namespace tdaher::envs {
 namespace {
@@ -36,6 +37,7 @@ int offset_of(const ObsLayout& layout, std::string_view name) {
 
 std::string default_asset_dir() {
   if (const char* dir = std::getenv("TDAHER_ASSETS"); dir && *dir) return dir;
+  if (std::string dir = paths::installed_data_dir("assets/fetch"); !dir.empty()) return dir;
   return TDAHER_SOURCE_ASSET_DIR;
 }
 

@@ -103,7 +103,8 @@ struct ParticipantOptions {
   int domain_id = 0;  // 0..230; runs and concurrent tests are separated by domain id
   std::string run;    // topic prefix: "<run>/episodes"; letters, digits, '_', '-', '.'
   // Vendor XML profile (Fast DDS profiles file / Cyclone config file). Empty: the loopback-only
-  // profile deploy/dds/<vendor>_local.xml (directory overridable with $TDAHER_DDS_PROFILES).
+  // profile <vendor>_local.xml from $TDAHER_DDS_PROFILES, else PREFIX/share/tdaher/dds of an
+  // installed binary if it exists, else the source tree's deploy/dds.
   // One process uses one Fast DDS profiles file, and one Cyclone config per domain id.
   std::string profile;
   // Multi-host runs (docs/cluster.md). All three empty/false: the profile alone decides.

@@ -36,7 +36,8 @@ struct StepResult {
   bool is_success;
 };
 
-// Where the MJCF files live: $TDAHER_ASSETS if set, else the source tree's envs/assets/fetch.
+// Where the MJCF files live: $TDAHER_ASSETS if set, else PREFIX/share/tdaher/assets/fetch of an
+// installed binary (PREFIX/bin/tdaher) if it exists, else the source tree's envs/assets/fetch.
 std::string default_asset_dir();
 
 class FetchEnv {
