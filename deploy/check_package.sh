@@ -5,8 +5,9 @@
 # TDAHER_* variables set, finds its MJCF assets and DDS profiles in PREFIX/share/tdaher rather
 # than in the source tree it was built from: a broken asset or a missing profile in the
 # unpacked tree must make it fail with that tree's path in the message, and (with strace) it
-# opens nothing under the source tree. Prints one PASS/FAIL line per check and a verdict; exit 1
-# on any failure. Takes about half a minute on 2 cores.
+# opens nothing under the source tree; then `envs`, a scripted rollout, a short `train --inproc`
+# and a short distributed `train` (DDS domain 141) from there. Prints one PASS/FAIL line per
+# check and a verdict; exit 1 on any failure. Takes about 20-30 s on 2 cores.
 # Usage: deploy/check_package.sh [BUILD_DIR]    (default build/, after cmake --build)
 set -uo pipefail
 cd "$(dirname "$0")/.."
@@ -59,8 +60,8 @@ check "docs/ in share/doc/tdaher/docs" diff -r "$src/docs" "$root/usr/share/doc/
 check "systemd units in lib/systemd/system" has_all "$root/usr/lib/systemd/system" "$src"/deploy/systemd/*.service
 check "example env file" test -f "$root/usr/share/doc/tdaher/examples/tdaher.env.example"
 depends=$(dpkg-deb -f "$deb" Depends)
-check "Depends from dpkg-shlibdeps (libc6, mujoco, fastrtps, cyclonedds, yaml-cpp): $depends" \
-  bash -c '[[ $1 == *libc6* && $1 == *mujoco* && $1 == *fastrtps* && $1 == *cyclonedds* && $1 == *yaml-cpp* ]]' _ "$depends"
+check "Depends from dpkg-shlibdeps (libc6, libmujoco, libfastrtps, libddsc, libyaml-cpp): $depends" \
+  bash -c '[[ $1 == *libc6* && $1 == *libmujoco* && $1 == *libfastrtps* && $1 == *libddsc* && $1 == *libyaml-cpp* ]]' _ "$depends"
 check "binary has no RUNPATH into the build tree" bash -c '! readelf -d "$1" | grep -q "$2"' _ "$bin" "$build"
 
 # --- the unpacked binary, from another folder, no TDAHER_* variables -----------------------
@@ -74,8 +75,10 @@ sed 's/^/    /' "$tmp/last.log"
 
 # Assets: the same file broken in the unpacked tree only must break the rollout, naming it.
 expect_fail_naming() {  # expect_fail_naming PATH COMMAND...: the command fails and prints PATH
-  if "$@" >"$tmp/neg.log" 2>&1; then echo "succeeded, expected a failure naming $1"; return 1; fi
-  grep -qF "$1" "$tmp/neg.log" || { echo "failed without naming $1:"; cat "$tmp/neg.log"; return 1; }
+  local path=$1; shift
+  if "$@" >"$tmp/neg.log" 2>&1; then echo "succeeded, expected a failure naming $path"; return 1; fi
+  grep -qF "$path" "$tmp/neg.log" || { echo "failed without naming $path:"; cat "$tmp/neg.log"; return 1; }
+  cat "$tmp/neg.log"
 }
 xml=$share/assets/fetch/push.xml
 cp "$xml" "$tmp/push.xml.orig"
@@ -122,6 +125,15 @@ check "tdaher train --inproc (packaged fetch_reach.yaml, 1 epoch of 1 cycle)" \
   --set train.batches_per_cycle=5 --set train.n_test_rollouts=2
 check "train wrote runs/FetchReach-seed0/progress.csv in the working folder" \
   test -s "$tmp/work/runs/FetchReach-seed0/progress.csv"
+
+# A short distributed run: replay, learner and one actor process over DDS, spawned from the
+# unpacked binary, with the packaged profile.
+check "tdaher train (distributed, 1 actor, 500 env steps, domain $domain)" \
+  timeout 120 "$bin" train --config "$cfg" --actors 1 --run-dir runs/dist --set dds.domain_id=$domain \
+  --set train.epochs=1 --set train.cycles_per_epoch=5 --set train.n_test_rollouts=2
+check "the distributed run wrote a progress.csv row with updates" \
+  awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "updates") c = i } NR == 2 && $c > 0 { ok = 1 } END { exit !ok }' \
+  "$tmp/work/runs/dist/progress.csv"
 
 if [ "$failed" -eq 0 ]; then
   echo "check_package: PASS ($checks checks, $(basename "$deb"))"

@@ -22,11 +22,13 @@ set(CPACK_PACKAGE_NAME tdaher)
 set(CPACK_PACKAGE_VERSION ${PROJECT_VERSION})
 set(CPACK_PACKAGE_CONTACT "${TDAHER_PACKAGE_MAINTAINER}")
 set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "DDPG + HER + transformed data augmentation on the MuJoCo Fetch tasks")
-set(CPACK_PACKAGE_DESCRIPTION
-    "The tdaher command: the four MuJoCo Fetch tasks, DDPG with Hindsight Experience Replay and the \
-transformed data augmentation of Sun & Li, trained in one process or as replay, learner and actor \
-nodes over DDS (Fast DDS or Cyclone DDS), on one host or several. Ships the MJCF assets, the run \
-configs, the DDS profiles, the docs and systemd units tdaher-{replay,learner,actor}@RUN.service.")
+set(CPACK_PACKAGE_DESCRIPTION [[
+The tdaher command: the four MuJoCo Fetch tasks, DDPG with Hindsight
+Experience Replay and the transformed data augmentation of Sun & Li, trained
+in one process or as replay, learner and actor nodes over DDS (Fast DDS or
+Cyclone DDS), on one host or several. With the MJCF assets, the run configs,
+the DDS profiles, the docs and the systemd unit templates
+tdaher-replay@.service, tdaher-learner@.service and tdaher-actor@.service.]])
 set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
 set(CPACK_STRIP_FILES ON)
 set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)  # tdaher_VERSION_ARCH.deb
