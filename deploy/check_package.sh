@@ -1,19 +1,20 @@
 #!/usr/bin/env bash
 # Builds the Debian package from a built tree and checks it unpacked, without installing it:
 # the files it must hold (and that no test or benchmark binary is among them), Depends computed
-# by dpkg-shlibdeps, and that the unpacked PREFIX/bin/tdaher, run from another folder with no
-# TDAHER_* variables set, finds its MJCF assets and DDS profiles in PREFIX/share/tdaher rather
-# than in the source tree it was built from: a broken asset or a missing profile in the
-# unpacked tree must make it fail with that tree's path in the message, and (with strace) it
-# opens nothing under the source tree; then `envs`, a scripted rollout, a short `train --inproc`
-# and a short distributed `train` (DDS domain 141) from there. Prints one PASS/FAIL line per
-# check and a verdict; exit 1 on any failure. Takes about 20-30 s on 2 cores.
+# by dpkg-shlibdeps, the unit files with `systemd-analyze verify`, and that the unpacked
+# PREFIX/bin/tdaher, run from another folder with no TDAHER_* variables set, finds its MJCF
+# assets and DDS profiles in PREFIX/share/tdaher rather than in the source tree it was built
+# from: a broken asset or a missing profile in the unpacked tree must make it fail with that
+# tree's path in the message, and (with strace) it opens nothing under the source tree. Then
+# `envs`, a scripted rollout, a short `train --inproc` and a short distributed `train` (DDS
+# domain 141) from there. Prints one PASS/FAIL line per check and a verdict; exit 1 on any
+# failure. Takes about 20-30 s on 2 cores.
 # Usage: deploy/check_package.sh [BUILD_DIR]    (default build/, after cmake --build)
 set -uo pipefail
 cd "$(dirname "$0")/.."
 src=$PWD
 build=$(cd "${1:-build}" && pwd) || { echo "check_package: FAIL: no build folder ${1:-build}"; exit 1; }
-domain=141  # DDS domain of the replay started below; no test uses it
+domain=141  # DDS domain of the nodes started below; no test uses it
 
 tmp=$(mktemp -d /tmp/tdaher_pkgcheck.XXXXXX)
 replay_pid=""
@@ -63,6 +64,25 @@ depends=$(dpkg-deb -f "$deb" Depends)
 check "Depends from dpkg-shlibdeps (libc6, libmujoco, libfastrtps, libddsc, libyaml-cpp): $depends" \
   bash -c '[[ $1 == *libc6* && $1 == *libmujoco* && $1 == *libfastrtps* && $1 == *libddsc* && $1 == *libyaml-cpp* ]]' _ "$depends"
 check "binary has no RUNPATH into the build tree" bash -c '! readelf -d "$1" | grep -q "$2"' _ "$bin" "$build"
+
+# The unit templates as systemd reads them, for one instance, with ExecStart pointed at the
+# unpacked binary (verify wants an executable there).
+if command -v systemd-analyze >/dev/null; then
+  mkdir -p "$tmp/units"
+  for f in "$root"/usr/lib/systemd/system/tdaher-*@.service; do
+    u=$(basename "$f" .service)
+    sed "s|^ExecStart=/usr/bin/tdaher |ExecStart=$bin |" "$f" >"$tmp/units/${u}pkgcheck.service"
+  done
+  units_ok() {  # exit 0 and no message about our units (others' may be loaded as dependencies)
+    local out rc
+    out=$(timeout 60 systemd-analyze verify "$tmp"/units/*.service 2>&1); rc=$?
+    echo "$out"
+    [ "$rc" -eq 0 ] && ! grep -q "tdaher-" <<<"$out"
+  }
+  check "systemd-analyze verify the three units (instance pkgcheck)" units_ok
+else
+  echo "SKIP: systemd-analyze not installed (the unit check)"
+fi
 
 # --- the unpacked binary, from another folder, no TDAHER_* variables -----------------------
 mkdir -p "$tmp/work"

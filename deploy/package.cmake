@@ -5,14 +5,14 @@
 # templates for cluster hosts in lib/systemd/system/ (docs/cluster.md). Tests and benchmarks
 # have no install rules and stay out.
 install(DIRECTORY envs/assets/fetch/ DESTINATION share/tdaher/assets/fetch)
-file(GLOB tdaher_configs config/*.yaml)
+file(GLOB tdaher_configs CONFIGURE_DEPENDS config/*.yaml)
 install(FILES ${tdaher_configs} DESTINATION share/tdaher/config)
-file(GLOB tdaher_dds_profiles deploy/dds/*.xml)
+file(GLOB tdaher_dds_profiles CONFIGURE_DEPENDS deploy/dds/*.xml)
 install(FILES ${tdaher_dds_profiles} DESTINATION share/tdaher/dds)
 install(FILES README.md DESTINATION share/doc/tdaher)
 install(DIRECTORY docs/ DESTINATION share/doc/tdaher/docs)
 install(FILES deploy/systemd/tdaher.env.example DESTINATION share/doc/tdaher/examples)
-file(GLOB tdaher_units deploy/systemd/*.service)
+file(GLOB tdaher_units CONFIGURE_DEPENDS deploy/systemd/*.service)
 install(FILES ${tdaher_units} DESTINATION lib/systemd/system)
 
 set(TDAHER_PACKAGE_MAINTAINER "TDAHER maintainers <maintainers@users.noreply.tdaher.example>"
