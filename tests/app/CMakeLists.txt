@@ -8,3 +8,8 @@ target_compile_definitions(cli_test PRIVATE TDAHER_BINARY="$<TARGET_FILE:tdaher>
 add_test(NAME MonitorInTmux COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/monitor_tmux_test.sh $<TARGET_FILE:tdaher>
          ${PROJECT_SOURCE_DIR}/config/fetch_reach.yaml 114)
 set_tests_properties(MonitorInTmux PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+
+# The live progress line of `train --inproc` in a real terminal (tmux), none when piped.
+add_test(NAME ProgressLineInTmux COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/progress_tmux_test.sh $<TARGET_FILE:tdaher>
+         ${PROJECT_SOURCE_DIR}/config/fetch_reach.yaml)
+set_tests_properties(ProgressLineInTmux PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
