@@ -41,7 +41,7 @@ TEST_P(DdsVendor, EpisodeRoundTrip) {
   Participant pub(o), sub(o);
   auto w = pub.writer<Episode>();
   auto r = sub.reader<Episode>();
-  EXPECT_EQ(w.topic(), o.run + "/episodes");
+  EXPECT_EQ(w.topic(), topic_prefix(o.run) + "/episodes");  // the run name has a '-': "/h"
   expect_matched(w, r, o.domain_id);
 
   const Episode sent = make_episode(o.run, 7);
