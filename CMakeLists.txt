@@ -23,6 +23,11 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
+# rendering (render/): headless EGL with libglvnd's desktop OpenGL (not libGL/GLX: MuJoCo's GL
+# loader must find eglGetProcAddress), and FFmpeg's libraries for H.264 MP4
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(TDAHER_GL REQUIRED IMPORTED_TARGET egl opengl)
+pkg_check_modules(TDAHER_FFMPEG REQUIRED IMPORTED_TARGET libavcodec libavformat libswscale libavutil)
 
 # Warnings for our own code only; vendor headers are included as system headers.
 add_library(tdaher_warnings INTERFACE)
@@ -30,7 +35,7 @@ target_compile_options(tdaher_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshad
                        -Wno-sign-conversion)
 
 add_subdirectory(envs)
-foreach(lib config replay augment learner actor train launch dds console nodes)
+foreach(lib config replay augment learner actor train launch dds console nodes render)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${lib}/CMakeLists.txt)
     add_subdirectory(${lib})
   endif()

@@ -19,6 +19,10 @@ packages=(
   libfastrtps-dev fastddsgen cyclonedds-dev cyclonedds-tools
   # network namespaces for the multi-host tests
   iproute2
+  # `tdaher render`: headless EGL + OpenGL from Mesa (llvmpipe without a GPU), and FFmpeg's
+  # libraries for H.264 MP4 (libavcodec has libx264)
+  libegl-dev libopengl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri
+  libavcodec-dev libavformat-dev libswscale-dev libavutil-dev
   # plots of results (bench/plot_runs.sh)
   gnuplot-nox
 )

@@ -46,7 +46,7 @@ void RolloutWorker::choose_action(bool explore, const float* o, const float* g, 
   }
 }
 
-EpisodeResult RolloutWorker::run_episode(bool explore) {
+EpisodeResult RolloutWorker::run_episode(bool explore, const StepObserver& observe) {
   const envs::TaskSpec& task = env_.spec();
   const int T = envs::kMaxEpisodeSteps, od = task.obs_dim(), gd = envs::kGoalDim, ad = envs::kActionDim;
   EpisodeResult result;
@@ -57,6 +57,7 @@ EpisodeResult RolloutWorker::run_episode(bool explore) {
   ep.u.resize(static_cast<std::size_t>(T * ad));
 
   env_.reset(env_seeds_(), &obs_);
+  if (observe) observe(0, env_, obs_, false);
   std::array<double, envs::kActionDim> action{};
   for (int t = 0; t <= T; ++t) {
     float* o = &ep.o[static_cast<std::size_t>(t * od)];
@@ -73,6 +74,7 @@ EpisodeResult RolloutWorker::run_episode(bool explore) {
     result.episode_return += r.reward;
     result.success = r.is_success;
     ++env_steps_;
+    if (observe) observe(t + 1, env_, obs_, r.is_success);
   }
   return result;
 }

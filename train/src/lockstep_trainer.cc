@@ -277,21 +277,29 @@ void write_learner_checkpoint(const std::string& run_dir, const learner::Ddpg& d
   write_file_atomically(path.string(), [&](std::ostream& out) { ddpg.save(out); });
 }
 
-double evaluate_run(const std::string& run_dir, int episodes, const std::function<void(int)>& on_episode) {
+RunPolicy load_run_policy(const std::string& run_dir, std::optional<std::uint64_t> seed) {
   const auto dir = std::filesystem::path(run_dir);
   const auto config_path = dir / "config.yaml";
   const auto checkpoint = dir / "checkpoints" / "learner.bin";
+  if (!std::filesystem::is_directory(dir)) throw std::runtime_error("no run at '" + run_dir + "': no such folder");
   if (!std::filesystem::exists(config_path)) throw std::runtime_error("no run at '" + run_dir + "': " + config_path.string() + " is missing");
   if (!std::filesystem::exists(checkpoint)) throw std::runtime_error("run '" + run_dir + "' has no checkpoint yet (" + checkpoint.string() + ")");
-  const config::RunConfig c = config::load(config_path.string());
+  RunPolicy run{config::load(config_path.string()), nullptr};
+  config::RunConfig c = run.config;
+  if (seed) c.seed = *seed;
   learner::Ddpg ddpg(ddpg_config(c));
   std::ifstream in(checkpoint, std::ios::binary);
   ddpg.load(in);
-  auto workers = make_workers(c, require_task(c.task), ddpg_config(c), 1, kEvalStream);
-  workers[0]->set_policy(ddpg.policy_parameters());
+  run.worker = std::move(make_workers(c, require_task(c.task), ddpg_config(c), 1, kEvalStream)[0]);
+  run.worker->set_policy(ddpg.policy_parameters());
+  return run;
+}
+
+double evaluate_run(const std::string& run_dir, int episodes, const std::function<void(int)>& on_episode) {
+  RunPolicy run = load_run_policy(run_dir);
   double successes = 0;
   for (int i = 0; i < episodes; ++i) {
-    successes += workers[0]->run_episode(/*explore=*/false).success;
+    successes += run.worker->run_episode(/*explore=*/false).success;
     if (on_episode) on_episode(i + 1);
   }
   return successes / episodes;

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <random>
@@ -25,6 +26,10 @@ struct EpisodeResult {
   double episode_return = 0;
 };
 
+// Sees an episode as it runs: called after the reset (t = 0, is_success false) and after each step
+// t = 1..T, with the env and the observation the policy acts on next (the render command draws it).
+using StepObserver = std::function<void(int t, const envs::FetchEnv& env, const envs::Observation& obs, bool is_success)>;
+
 class RolloutWorker {
  public:
   // `seed` drives both the env's resets and the exploration noise of this worker.
@@ -36,8 +41,8 @@ class RolloutWorker {
   bool has_policy() const { return policy_.has_value(); }
 
   // One full episode (T steps). Explores when `explore`; acts deterministically otherwise.
-  // Without a policy yet, exploring actions are uniform random.
-  EpisodeResult run_episode(bool explore);
+  // Without a policy yet, exploring actions are uniform random. `observe`, if set, sees every state.
+  EpisodeResult run_episode(bool explore, const StepObserver& observe = {});
 
   const envs::FetchEnv& env() const { return env_; }
   std::int64_t env_steps() const { return env_steps_; }

@@ -73,6 +73,7 @@ class FetchEnv {
   // after writing qpos/qvel to recompute kinematics and the observation.
   const mjModel_* model() const { return model_; }
   mjData_* data() { return data_; }
+  const mjData_* data() const { return data_; }
   void sync_observation(Observation* obs);
 
   Observation make_observation() const;

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <ostream>
 #include <random>
 #include <string>
@@ -117,6 +118,17 @@ class LockstepTrainer {
   std::vector<EpochRow> rows_;
   std::int64_t env_steps_ = 0, episodes_ = 0;
 };
+
+// A run's resolved config and one rollout worker acting with its last checkpoint's policy, seeded
+// for deterministic test episodes: stream kEvalStream of the run's seed, or of `seed` when given
+// (so without a seed its episodes are those evaluate_run measures).
+struct RunPolicy {
+  config::RunConfig config;
+  std::unique_ptr<actor::RolloutWorker> worker;
+};
+// Loads DIR/config.yaml and DIR/checkpoints/learner.bin. Throws std::runtime_error naming the
+// missing folder, config or checkpoint.
+RunPolicy load_run_policy(const std::string& run_dir, std::optional<std::uint64_t> seed = {});
 
 // Loads DIR/config.yaml and DIR/checkpoints/learner.bin and measures test success over
 // `episodes` deterministic episodes (seeded apart from training), calling on_episode(done) after
