@@ -23,13 +23,12 @@ void run_render(RenderCliOptions& cli) {
   });
   int successes = 0;
   for (bool ok : s.success) successes += ok ? 1 : 0;
-  const double per_frame_ms = 1000.0 / s.frames;
   std::printf("%s, %s policy: %d/%zu episodes succeeded\n", s.task.c_str(), o.policy.c_str(), successes,
               s.success.size());
   std::printf("wrote %s: %d frames, %dx%d at %d fps (%.1f s)\n", s.output.c_str(), s.frames, o.width, o.height,
               o.fps, static_cast<double>(s.frames) / o.fps);
-  std::printf("render %.1f ms/frame, encode %.1f ms/frame (%s)\n", s.render_s * per_frame_ms,
-              s.encode_s * per_frame_ms, s.gl.c_str());
+  std::printf("render %.1f ms per drawn frame (%d), encode %.1f ms per written frame (%s)\n",
+              1000.0 * s.render_s / s.rendered, s.rendered, 1000.0 * s.encode_s / s.frames, s.gl.c_str());
 }
 
 }  // namespace

@@ -59,6 +59,7 @@ class Recorder {
     const auto start = Clock::now();
     const auto rgb = renderer_.render(env.data(), overlay);
     summary_->render_s += seconds_since(start);
+    ++summary_->rendered;
     const int copies = t == T ? 1 + options_.hold_frames : 1;
     const auto encode_start = Clock::now();
     for (int i = 0; i < copies; ++i) writer_.write_frame(rgb);

@@ -35,8 +35,12 @@ bool has_extension(const char* list, const char* name) {
 // A headless EGL display: Mesa's surfaceless platform, else the first EGL device.
 EGLDisplay open_display(std::string* platform) {
   const char* client = eglQueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
+  if (!client || !*client) {
+    throw RenderError("no EGL implementation found (libEGL has no vendor library); install Mesa's EGL "
+                      "(Debian: libegl-mesa0 libgl1-mesa-dri)");
+  }
   if (!has_extension(client, "EGL_EXT_platform_base")) {
-    throw RenderError("EGL has no EGL_EXT_platform_base (client extensions: " + std::string(client ? client : "none") +
+    throw RenderError("EGL has no EGL_EXT_platform_base (client extensions: " + std::string(client) +
                       "); install Mesa's EGL (Debian: libegl-mesa0 libgl1-mesa-dri)");
   }
   auto get_display = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(eglGetProcAddress("eglGetPlatformDisplayEXT"));

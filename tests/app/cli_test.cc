@@ -107,4 +107,18 @@ TEST(CliTest, TrainRejectsBadConfigKeysBeforeStarting) {
   EXPECT_NE(eval.output.find("config.yaml is missing"), std::string::npos) << eval.output;
 }
 
+TEST(CliTest, RenderHelpAndErrorsAreClear) {
+  const Result help = tdaher("render --help");
+  EXPECT_EQ(help.exit_code, 0) << help.output;
+  for (const char* option : {"--run-dir", "--policy", "--task", "--episodes", "--seed", "--out", "--width", "--height", "--fps"}) {
+    EXPECT_NE(help.output.find(option), std::string::npos) << option << " missing from render --help";
+  }
+  const Result odd = tdaher("render --task FetchReach --policy scripted --width 641 --height 480");
+  EXPECT_NE(odd.exit_code, 0);
+  EXPECT_NE(odd.output.find("even width and height"), std::string::npos) << odd.output;
+  const Result missing = tdaher("render --run-dir /nonexistent/run");
+  EXPECT_NE(missing.exit_code, 0);
+  EXPECT_NE(missing.output.find("no run at '/nonexistent/run'"), std::string::npos) << missing.output;
+}
+
 }  // namespace

@@ -174,6 +174,7 @@ TEST(EpisodeVideoTest, ScriptedReachVideoDecodesWithTheExpectedFramesAndSize) {
   EXPECT_TRUE(s.success[1]);
   const int per_episode = envs::kMaxEpisodeSteps + 1 + o.hold_frames;
   EXPECT_EQ(s.frames, 2 * per_episode);
+  EXPECT_EQ(s.rendered, 2 * (envs::kMaxEpisodeSteps + 1));
 
   const DecodedVideo v = decode(o.out);
   EXPECT_EQ(v.codec, AV_CODEC_ID_H264);

@@ -281,7 +281,6 @@ RunPolicy load_run_policy(const std::string& run_dir, std::optional<std::uint64_
   const auto dir = std::filesystem::path(run_dir);
   const auto config_path = dir / "config.yaml";
   const auto checkpoint = dir / "checkpoints" / "learner.bin";
-  if (!std::filesystem::is_directory(dir)) throw std::runtime_error("no run at '" + run_dir + "': no such folder");
   if (!std::filesystem::exists(config_path)) throw std::runtime_error("no run at '" + run_dir + "': " + config_path.string() + " is missing");
   if (!std::filesystem::exists(checkpoint)) throw std::runtime_error("run '" + run_dir + "' has no checkpoint yet (" + checkpoint.string() + ")");
   RunPolicy run{config::load(config_path.string()), nullptr};

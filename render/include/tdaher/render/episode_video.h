@@ -44,7 +44,8 @@ struct EpisodeVideoSummary {
   std::string task;
   std::string output;
   std::vector<bool> success;  // per episode: is_success at the last step (as eval counts it)
-  int frames = 0;             // episodes * (T + 1 + hold_frames), T = 50
+  int frames = 0;             // written: episodes * (T + 1 + hold_frames), T = 50
+  int rendered = 0;           // drawn: episodes * (T + 1) (held frames are copies)
   double render_s = 0;        // spent in OffscreenRenderer::render
   double encode_s = 0;        // spent in Mp4Writer
   std::string gl;             // OffscreenRenderer::gl_description()

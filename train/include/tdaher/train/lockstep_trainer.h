@@ -127,7 +127,7 @@ struct RunPolicy {
   std::unique_ptr<actor::RolloutWorker> worker;
 };
 // Loads DIR/config.yaml and DIR/checkpoints/learner.bin. Throws std::runtime_error naming the
-// missing folder, config or checkpoint.
+// missing config or checkpoint.
 RunPolicy load_run_policy(const std::string& run_dir, std::optional<std::uint64_t> seed = {});
 
 // Loads DIR/config.yaml and DIR/checkpoints/learner.bin and measures test success over
