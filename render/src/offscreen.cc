@@ -99,10 +99,10 @@ class EglContext {
   EglContext& operator=(const EglContext&) = delete;
 
   void make_current() {
-    if (eglGetCurrentContext() == context_) return;
-    if (!eglMakeCurrent(display_, surface_, surface_, context_)) {
-      throw RenderError("eglMakeCurrent failed (EGL error " + egl_error() + ")");
-    }
+    if (!try_make_current()) throw RenderError("eglMakeCurrent failed (EGL error " + egl_error() + ")");
+  }
+  bool try_make_current() noexcept {
+    return eglGetCurrentContext() == context_ || eglMakeCurrent(display_, surface_, surface_, context_);
   }
   std::string description() const {
     const char* vendor = eglQueryString(display_, EGL_VENDOR);
@@ -115,12 +115,13 @@ class EglContext {
     release();
     throw RenderError(what);
   }
-  void release() {
+  // The display is not terminated: EGL gives every caller the same display handle and
+  // eglTerminate is not reference-counted, so it would end the contexts of other renderers.
+  void release() noexcept {
     if (display_ == EGL_NO_DISPLAY) return;
-    eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+    if (eglGetCurrentContext() == context_) eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
     if (surface_ != EGL_NO_SURFACE) eglDestroySurface(display_, surface_);
     if (context_ != EGL_NO_CONTEXT) eglDestroyContext(display_, context_);
-    eglTerminate(display_);
     display_ = EGL_NO_DISPLAY;
   }
 
@@ -166,8 +167,8 @@ struct OffscreenRenderer::Impl {
   bool scene_made = false, context_made = false;
 
   ~Impl() {
-    egl.make_current();
-    if (context_made) mjr_freeContext(&context);
+    // without our context current, freeing MuJoCo's GL objects would hit another context
+    if (context_made && egl.try_make_current()) mjr_freeContext(&context);
     if (scene_made) mjv_freeScene(&scene);
     if (data) mj_deleteData(data);
     if (model) mj_deleteModel(model);

@@ -154,6 +154,24 @@ TEST(OffscreenRendererTest, PlacedGoalSiteAndBorderAreDrawn) {
   EXPECT_THROW(renderer.place_site("no_such_site", {0, 0, 0}), RenderError);
 }
 
+TEST(OffscreenRendererTest, TwoRenderersTakeTurns) {
+  envs::FetchEnv env(*envs::find_task("FetchPush"));
+  envs::Observation obs = env.make_observation();
+  env.reset(3, &obs);
+  auto a = std::make_unique<OffscreenRenderer>(env.model(), 96, 64);
+  const auto first = a->render(env.data());
+  const Rgb a1(first.begin(), first.end());
+  {
+    OffscreenRenderer b(env.model(), 64, 48);
+    EXPECT_EQ(b.render(env.data()).size(), 64u * 48u * 3u);
+    const auto again = a->render(env.data());
+    EXPECT_EQ(Rgb(again.begin(), again.end()), a1);
+  }
+  // b is gone (its context destroyed); a still draws the same
+  const auto after = a->render(env.data());
+  EXPECT_EQ(Rgb(after.begin(), after.end()), a1);
+}
+
 // 2 episodes x (51 frames + 3 held) = 108 frames.
 TEST(EpisodeVideoTest, ScriptedReachVideoDecodesWithTheExpectedFramesAndSize) {
   const fs::path dir = temp_dir("video");
