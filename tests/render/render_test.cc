@@ -14,6 +14,7 @@
 #include "tdaher/render/episode_video.h"
 #include "tdaher/render/offscreen.h"
 #include "tdaher/render/video.h"
+#include "tdaher/train/lockstep_trainer.h"
 
 extern "C" {
 #include <libavcodec/avcodec.h>
@@ -209,6 +210,29 @@ TEST(EpisodeVideoTest, ScriptedReachVideoDecodesWithTheExpectedFramesAndSize) {
   const std::size_t top = 3 * 80;
   EXPECT_GT(last[top + 1], 150);
   EXPECT_LT(last[top], 100);
+  fs::remove_all(dir);
+}
+
+// --policy checkpoint runs tdaher eval's episodes: the same outcomes, drawn.
+TEST(EpisodeVideoTest, CheckpointVideoShowsTheEpisodesEvalMeasures) {
+  const fs::path dir = temp_dir("checkpoint");
+  train::LockstepTrainer trainer(config::from_overrides({"train.epochs=1", "train.cycles_per_epoch=2",
+                                                         "train.batches_per_cycle=2", "ddpg.hidden=16",
+                                                         "train.max_env_steps=100"}),
+                                 (dir / "run").string());
+  trainer.run();
+  EpisodeVideoOptions o;
+  o.run_dir = (dir / "run").string();
+  o.episodes = 4;
+  o.width = 64;
+  o.height = 48;
+  o.hold_frames = 0;
+  const EpisodeVideoSummary s = render_episodes(o);
+  EXPECT_EQ(s.output, (dir / "run" / "render-checkpoint.mp4").string());
+  EXPECT_EQ(s.frames, 4 * (envs::kMaxEpisodeSteps + 1));
+  EXPECT_EQ(static_cast<int>(decode(s.output).frames.size()), s.frames);
+  const double rate = static_cast<double>(std::count(s.success.begin(), s.success.end(), true)) / 4;
+  EXPECT_EQ(rate, train::evaluate_run(o.run_dir, 4));
   fs::remove_all(dir);
 }
 
