@@ -132,6 +132,9 @@ void validate(const EpisodeVideoOptions& o) {
     throw RenderError("--policy checkpoint needs --run-dir (scripted and random take --task instead)");
   }
   if (o.run_dir.empty() && o.task.empty()) throw RenderError("give --run-dir or --task");
+  if (o.policy == "checkpoint" && !o.task.empty()) {
+    throw RenderError("--task is for scripted and random; a checkpoint acts on its run's task");
+  }
   if (!o.run_dir.empty()) {
     const fs::path dir(o.run_dir);
     if (!fs::is_directory(dir)) throw RenderError("no run at '" + o.run_dir + "': no such folder");

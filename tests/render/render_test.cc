@@ -270,6 +270,9 @@ TEST(EpisodeVideoTest, MissingRunDirConfigOrCheckpointIsNamed) {
   EXPECT_NE(message(o).find("config.yaml is missing"), std::string::npos) << message(o);
   std::ofstream(dir / "empty" / "config.yaml") << "task: FetchReach\n";
   EXPECT_NE(message(o).find("has no checkpoint yet"), std::string::npos) << message(o);
+  o.task = "FetchPush";
+  EXPECT_NE(message(o).find("a checkpoint acts on its run's task"), std::string::npos) << message(o);
+  o.task.clear();
   o.run_dir.clear();
   EXPECT_NE(message(o).find("needs --run-dir"), std::string::npos) << message(o);
   o.policy = "scripted";

@@ -36,7 +36,7 @@ std::string default_output(const EpisodeVideoOptions& options);
 
 // Throws RenderError (or VideoError for the size) with a message naming what is wrong: unknown
 // policy, episodes < 1, hold_frames < 0, odd or non-positive size, bad fps, checkpoint without a
-// run dir, missing run dir / config / checkpoint, neither a run dir nor a task, unknown task, an
+// run dir or with a task, missing run dir / config / checkpoint, neither a run dir nor a task, unknown task, an
 // output folder that does not exist.
 void validate(const EpisodeVideoOptions& options);
 
