@@ -1,8 +1,10 @@
+#include <chrono>
 #include <cstdio>
 #include <memory>
 #include <string>
 
 #include "commands.h"
+#include "tdaher/console/progress_line.h"
 #include "tdaher/render/episode_video.h"
 
 namespace tdaher::app {
@@ -17,10 +19,16 @@ struct RenderCliOptions {
 void run_render(RenderCliOptions& cli) {
   render::EpisodeVideoOptions& o = cli.video;
   if (cli.seed_given) o.seed = cli.seed;
-  const render::EpisodeVideoSummary s = render::render_episodes(o, [](int k, bool success) {
+  console::ProgressLine bar;  // on a terminal: episodes done, frames/s, ETA
+  const auto start = std::chrono::steady_clock::now();
+  const render::EpisodeVideoSummary s = render::render_episodes(o, [&](int k, bool success) {
+    bar.clear();
     std::printf("episode %d: %s\n", k, success ? "success" : "failure");
     std::fflush(stdout);
+    const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    bar.update({"render", "episode", k, o.episodes, -1, -1, t / k * (o.episodes - k)});
   });
+  bar.clear();
   int successes = 0;
   for (bool ok : s.success) successes += ok ? 1 : 0;
   std::printf("%s, %s policy: %d/%zu episodes succeeded\n", s.task.c_str(), o.policy.c_str(), successes,
