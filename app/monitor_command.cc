@@ -328,10 +328,11 @@ void add_monitor_command(CLI::App& app) {
   auto a = std::make_shared<MonitorArgs>();
   auto* cmd = app.add_subcommand(
       "monitor",
-      "Live view of a distributed run: every node's role, host, pid, state, rates, buffer, epsilon, weight version "
-      "and lag, drops and heartbeat (from NodeStatus over DDS), and the latest test success");
+      "Live view of a distributed run: every node's role, actor id, host, pid, restarts, state, episodes (per s "
+      "and in all), rates, buffer, TDA epsilon, weight version and lag, drops and heartbeat (from NodeStatus over "
+      "DDS), and the latest test success");
   auto* config = cmd->add_option("--config", a->config_path, "The run's YAML config (with --run)")->check(CLI::ExistingFile);
-  cmd->add_option("--run", a->run, "Run name (the DDS topic prefix `tdaher train` printed); default with --run-dir: the dir's name");
+  cmd->add_option("--run", a->run, "Run name (as `tdaher train` printed it); default with --run-dir: the name DIR/config.yaml records (dds.run)");
   cmd->add_option("--run-dir", a->run_dir, "The run's folder: reads DIR/config.yaml (resolved, as the run wrote it)")
       ->excludes(config);
   cmd->add_option("--set", a->overrides, "Override a config key, e.g. dds.domain_id=3 or dds.vendor=cyclonedds (repeatable)");
