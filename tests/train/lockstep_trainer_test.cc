@@ -63,6 +63,30 @@ TEST(LockstepTrainerTest, TheSameSeedReproducesProgressCsv) {
   for (const auto& d : {a, b, c}) std::filesystem::remove_all(d);
 }
 
+// The workers' episodes (training and test) run on rollout_threads threads; merged in worker
+// order, they give the same progress.csv for 1, 2 and 5 threads (5 > the 4 workers), TDA on.
+TEST(LockstepTrainerTest, ProgressIsTheSameForAnyNumberOfRolloutThreads) {
+  const auto overrides = std::vector<std::string>{"task=FetchPush", "train.epochs=2", "train.cycles_per_epoch=2",
+                                                  "train.n_actors=4", "train.batches_per_cycle=3",
+                                                  "train.n_test_rollouts=2", "ddpg.hidden=32", "tda.enabled=true",
+                                                  "seed=3"};
+  std::string reference;
+  for (const int threads : {1, 2, 5}) {
+    auto o = overrides;
+    o.push_back("train.rollout_threads=" + std::to_string(threads));
+    const auto dir = temp_run("threads" + std::to_string(threads));
+    LockstepTrainer(config::from_overrides(o), dir.string()).run();
+    const std::string p = progress_without_wall_time(dir);
+    EXPECT_EQ(std::count(p.begin(), p.end(), '\n'), 3) << p;
+    if (reference.empty()) {
+      reference = p;
+    } else {
+      EXPECT_EQ(p, reference) << threads << " rollout threads changed the run";
+    }
+    std::filesystem::remove_all(dir);
+  }
+}
+
 TEST(LockstepTrainerTest, WritesTheRunAndEvalLoadsItsCheckpoint) {
   const auto dir = temp_run("eval");
   LockstepTrainer trainer(config::from_overrides({"train.epochs=1", "train.cycles_per_epoch=2",

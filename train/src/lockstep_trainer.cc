@@ -1,12 +1,16 @@
 #include "tdaher/train/lockstep_trainer.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <exception>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <sstream>
 #include <stdexcept>
+#include <thread>
 
 namespace tdaher::train {
 namespace {
@@ -37,6 +41,35 @@ std::vector<std::unique_ptr<actor::RolloutWorker>> make_workers(const config::Ru
                                                              stream_seed(c.seed, first_stream + i)));
   }
   return workers;
+}
+
+// Calls fn(i) once for each i in [0, n), on up to `threads` threads (this one among them). The
+// first exception thrown is rethrown here once every call has ended.
+void parallel_for(int n, int threads, const std::function<void(int)>& fn) {
+  threads = std::clamp(threads, 1, std::max(n, 1));
+  std::atomic<int> next{0};
+  std::exception_ptr error;
+  std::mutex error_mu;
+  const auto work = [&] {
+    for (int i = next++; i < n; i = next++) {
+      try {
+        fn(i);
+      } catch (...) {
+        const std::lock_guard<std::mutex> lock(error_mu);
+        if (!error) error = std::current_exception();
+      }
+    }
+  };
+  {
+    std::vector<std::jthread> helpers;
+    for (int t = 1; t < threads; ++t) helpers.emplace_back(work);
+    work();
+  }  // joined
+  if (error) std::rethrow_exception(error);
+}
+
+int resolve_threads(int configured) {
+  return configured > 0 ? configured : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
 }
 
 }  // namespace
@@ -127,7 +160,8 @@ LockstepTrainer::LockstepTrainer(const config::RunConfig& config, std::string ru
       sample_rng_(stream_seed(config.seed, kSamplerStream)),
       augmenter_(make_augmenter(config)),
       schedule_(config.tda.enabled ? make_schedule(config.tda) : nullptr),
-      augment_rng_(stream_seed(config.seed, kAugmentStream)) {
+      augment_rng_(stream_seed(config.seed, kAugmentStream)),
+      rollout_threads_(resolve_threads(config.train.rollout_threads)) {
   if (!run_dir_.empty()) start_run_dir(run_dir_, config_);
 }
 
@@ -144,13 +178,21 @@ void LockstepTrainer::update_normalizer(const std::vector<replay::Episode>& epis
   ddpg_.update_normalizers(o.data(), g.data(), n);
 }
 
-void LockstepTrainer::run_cycle(EpochRow* row, double* train_successes, double* stats_sum) {
+std::vector<std::vector<actor::EpisodeResult>> LockstepTrainer::run_workers(bool explore, int episodes_per_worker) {
   const std::vector<float> policy = ddpg_.policy_parameters();
+  std::vector<std::vector<actor::EpisodeResult>> results(workers_.size());
+  parallel_for(static_cast<int>(workers_.size()), rollout_threads_, [&](int i) {
+    actor::RolloutWorker& w = *workers_[static_cast<std::size_t>(i)];
+    w.set_policy(policy);
+    for (int r = 0; r < episodes_per_worker; ++r) results[static_cast<std::size_t>(i)].push_back(w.run_episode(explore));
+  });
+  return results;
+}
+
+void LockstepTrainer::run_cycle(EpochRow* row, double* train_successes, double* stats_sum) {
   std::vector<replay::Episode> collected;
-  for (auto& w : workers_) {
-    w->set_policy(policy);
-    for (int r = 0; r < config_.train.rollouts_per_actor; ++r) {
-      actor::EpisodeResult result = w->run_episode(/*explore=*/true);
+  for (auto& worker : run_workers(/*explore=*/true, config_.train.rollouts_per_actor)) {  // in worker order
+    for (actor::EpisodeResult& result : worker) {
       *train_successes += result.success;
       collected.push_back(std::move(result.episode));
     }
@@ -240,12 +282,9 @@ void LockstepTrainer::run(const std::function<void(const EpochRow&)>& on_epoch,
 }
 
 TestResult LockstepTrainer::evaluate(int episodes_per_worker) {
-  const std::vector<float> policy = ddpg_.policy_parameters();
   TestResult result;
-  for (auto& w : workers_) {
-    w->set_policy(policy);
-    for (int i = 0; i < episodes_per_worker; ++i) {
-      const actor::EpisodeResult e = w->run_episode(/*explore=*/false);
+  for (const auto& worker : run_workers(/*explore=*/false, episodes_per_worker)) {  // sums in worker order
+    for (const actor::EpisodeResult& e : worker) {
       result.success_rate += e.success;
       result.mean_return += e.episode_return;
     }

@@ -25,6 +25,10 @@ struct TrainConfig {
   int n_test_rollouts = 10;     // deterministic test episodes per actor at each epoch end
   std::int64_t max_env_steps = 0;  // stop after this many training env steps (0: epochs decide)
   int checkpoint_every = 1;        // epochs between checkpoints
+  // In-process trainer: threads that step the workers' episodes (and the test episodes) at once,
+  // each worker with its own env and random stream; 0: one per core. The results are merged in
+  // worker order, so progress.csv is the same for any count.
+  int rollout_threads = 0;
 };
 
 struct DdpgParams {

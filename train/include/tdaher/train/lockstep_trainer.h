@@ -100,6 +100,9 @@ class LockstepTrainer {
 
  private:
   void run_cycle(EpochRow* row, double* train_successes, double* stats_sum);
+  // Every worker runs `episodes_per_worker` episodes with the current policy, the workers on
+  // rollout_threads_ threads at once; the results per worker, in worker order.
+  std::vector<std::vector<actor::EpisodeResult>> run_workers(bool explore, int episodes_per_worker);
   void update_normalizer(const std::vector<replay::Episode>& episodes);
 
   config::RunConfig config_;
@@ -117,6 +120,7 @@ class LockstepTrainer {
   std::vector<float> ag2_;  // achieved goals of the sampled next states (reward input)
   std::vector<EpochRow> rows_;
   std::int64_t env_steps_ = 0, episodes_ = 0;
+  int rollout_threads_ = 1;
 };
 
 // A run's resolved config and one rollout worker acting with its last checkpoint's policy, seeded
