@@ -23,6 +23,9 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
+# PLplot (libplplot-dev) ships no CMake package, only pkg-config files; `tdaher plot` draws with it.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot)
 
 # Warnings for our own code only; vendor headers are included as system headers.
 add_library(tdaher_warnings INTERFACE)
@@ -31,7 +34,7 @@ target_compile_options(tdaher_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshad
 
 add_subdirectory(paths)
 add_subdirectory(envs)
-foreach(lib config replay augment learner actor train launch dds console nodes)
+foreach(lib config replay augment learner actor train launch dds console nodes plot)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${lib}/CMakeLists.txt)
     add_subdirectory(${lib})
   endif()

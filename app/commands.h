@@ -18,6 +18,8 @@ void add_train_commands(CLI::App& app);
 void add_node_commands(CLI::App& app);
 // `tdaher monitor`: the live view of a distributed run (NodeStatus, EvalResult).
 void add_monitor_command(CLI::App& app);
+// `tdaher plot`: learning curves of runs, mean ± std over seeds, as a PNG.
+void add_plot_command(CLI::App& app);
 
 // The run name `tdaher train` gives a run dir (and `tdaher monitor --run-dir` expects): the dir's
 // last component ("runs/push1/" too), with anything but letters, digits, '_', '-', '.' (what a

@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   tdaher::app::add_train_commands(app);
   tdaher::app::add_node_commands(app);
   tdaher::app::add_monitor_command(app);
+  tdaher::app::add_plot_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

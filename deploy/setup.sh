@@ -21,8 +21,9 @@ packages=(
   dpkg-dev
   # network namespaces for the multi-host tests
   iproute2
-  # plots of results (bench/plot_runs.sh)
-  gnuplot-nox
+  # plots of results (`tdaher plot`): PLplot has a C API callable from C++ and a cairo PNG driver
+  # (pngcairo), both in Debian; gnuplot would be a separate program to drive through a pipe
+  libplplot-dev plplot-driver-cairo
   # a real terminal for the monitor's test (tests/app/monitor_tmux_test.sh)
   tmux
 )

@@ -382,6 +382,13 @@ std::string to_yaml(const RunConfig& config) {
   return std::string(out.c_str()) + "\n";
 }
 
+std::vector<std::pair<std::string, std::string>> field_values(const RunConfig& config) {
+  RunConfig copy = config;
+  std::vector<std::pair<std::string, std::string>> out;
+  for (const Field& f : fields(copy)) out.emplace_back(f.path, value_string(f.target));
+  return out;
+}
+
 std::string reference() {
   RunConfig defaults;
   std::string out;

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace tdaher::config {
@@ -120,6 +121,9 @@ RunConfig load(const std::string& path, const std::vector<std::string>& override
 RunConfig from_overrides(const std::vector<std::string>& overrides);
 // Every field, resolved, as YAML (what a run writes to DIR/config.yaml).
 std::string to_yaml(const RunConfig& config);
+// Every field as (path, value) in the table's order, values as `tdaher config` prints them
+// ("tda.enabled", "true"): what tells two configs apart in a label.
+std::vector<std::pair<std::string, std::string>> field_values(const RunConfig& config);
 // One line per key: path, type, default, range and what it means (for --help and docs).
 std::string reference();
 
