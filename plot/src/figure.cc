@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <array>
 #include <cerrno>
+#include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <limits>
@@ -25,9 +27,12 @@ constexpr std::array<Rgb, 8> kCurveColours{{{0, 114, 178},
                                             {86, 180, 233},
                                             {148, 0, 211},
                                             {90, 90, 90}}};
-// cmap0 indices: 0 the background, 1 text and axes, 2 the grid, kFirstCurve + i curve i.
-constexpr PLINT kText = 1, kGrid = 2, kFirstCurve = 3;
+// cmap0 indices: 0 the background, 1 text and axes, 2 the grid, 3 the legend's background,
+// kFirstCurve + i curve i.
+constexpr PLINT kText = 1, kGrid = 2, kLegendBackground = 3, kFirstCurve = 4;
 constexpr PLFLT kBandAlpha = 0.22;
+// The plot area in normalised page coordinates.
+constexpr PLFLT kLeft = 0.09, kRight = 0.97, kBottom = 0.11, kTop = 0.91;
 
 // PLplot reads '#' as its escape character.
 std::string escaped(const std::string& text) {
@@ -68,6 +73,26 @@ std::pair<Range, Range> axis_ranges(const std::vector<Curve>& curves, bool unit_
   return {x, Range{y.lo - margin, y.hi + margin}};
 }
 
+// Tick labels: on an axis reaching 100,000 or more, 40000 -> "40k" and 1500000 -> "1.5M" (env
+// steps without PLplot's "(x10^5)"); else as printed by %g. `data` points to the axis' largest |value|.
+extern "C" void tick_label(PLINT, PLFLT value, char* label, PLINT length, PLPointer data) {
+  const double top = *static_cast<const PLFLT*>(data);
+  const auto n = static_cast<std::size_t>(length);
+  if (std::fabs(value) < 1e-12 * std::max(1.0, top)) std::snprintf(label, n, "0");
+  else if (top >= 1e7) std::snprintf(label, n, "%gM", value / 1e6);
+  else if (top >= 1e5) std::snprintf(label, n, "%gk", value / 1e3);
+  else std::snprintf(label, n, "%g", value);
+}
+
+// A tick step of 1, 2 or 5 times a power of ten giving about 8 intervals over `span`.
+PLFLT tick_step(PLFLT span) {
+  const PLFLT raw = span / 8, power = std::pow(10.0, std::floor(std::log10(raw)));
+  for (PLFLT m : {1.0, 2.0, 5.0}) {
+    if (m * power >= raw) return m * power;
+  }
+  return 10 * power;
+}
+
 void set_colour(PLINT index, const Rgb& c, PLFLT alpha) {
   plscol0a(index, c.r, c.g, c.b, alpha);
   plcol0(index);
@@ -92,23 +117,71 @@ void draw_mean(const Band& b, PLINT colour, const Rgb& rgb) {
 }
 
 void draw_frame(const Range& x, const Range& y) {
-  plvpor(0.09, 0.97, 0.11, 0.91);
+  plvpor(kLeft, kRight, kBottom, kTop);
   plwind(x.lo, x.hi, y.lo, y.hi);
   plcol0(kGrid);
   plwidth(0.5);
   pllsty(3);
-  plbox("g", 0, 0, "g", 0, 0);
+  plbox("g", tick_step(x.hi - x.lo), 0, "g", 0, 0);
   pllsty(1);
 }
 
-void draw_axes(const FigureOptions& o) {
+void draw_axes(const Range& x, const Range& y, const FigureOptions& o) {
   plcol0(kText);
   plwidth(1.0);
-  plbox("bcnst", 0, 0, "bcnstv", 0, 0);
+  PLFLT x_top = std::max(std::fabs(x.lo), std::fabs(x.hi)), y_top = std::max(std::fabs(y.lo), std::fabs(y.hi));
+  plslabelfunc(tick_label, &x_top);
+  plbox("bcnsto", tick_step(x.hi - x.lo), 0, "", 0, 0);
+  plslabelfunc(tick_label, &y_top);
+  plbox("", 0, 0, "bcnstvo", 0, 0);
+  plslabelfunc(nullptr, nullptr);
   pllab(escaped(o.x_label).c_str(), escaped(o.y_label).c_str(), escaped(o.title).c_str());
 }
 
-void draw_legend(const std::vector<Curve>& curves) {
+// How many of the curves' points (means and band edges, each segment sampled 16 times) fall in the
+// box of relative width `w` and height `h` at a corner (right? top?) of the plot area.
+int points_in_corner(const std::vector<Curve>& curves, const Range& x, const Range& y, bool right, bool top,
+                     PLFLT w, PLFLT h) {
+  const auto inside = [&](PLFLT px, PLFLT py) {
+    const PLFLT u = (px - x.lo) / (x.hi - x.lo), v = (py - y.lo) / (y.hi - y.lo);
+    return (right ? u >= 1 - w : u <= w) && (top ? v >= 1 - h : v <= h);
+  };
+  int count = 0;
+  for (const Curve& c : curves) {
+    const Band& b = c.band;
+    for (int edge = -1; edge <= 1; ++edge) {
+      for (std::size_t i = 0; i < b.x.size(); ++i) {
+        const std::size_t j = std::min(i + 1, b.x.size() - 1);
+        for (int k = 0; k < 16; ++k) {
+          const PLFLT t = k / 16.0;
+          const PLFLT px = b.x[i] + t * (b.x[j] - b.x[i]);
+          const PLFLT yi = b.mean[i] + edge * b.std[i], yj = b.mean[j] + edge * b.std[j];
+          count += inside(px, yi + t * (yj - yi)) ? 1 : 0;
+        }
+      }
+    }
+  }
+  return count;
+}
+
+// The legend's corner: the one of bottom right, top left, top right, bottom left (in that order
+// of preference) that the fewest curve points fall in.
+PLINT legend_position(const std::vector<Curve>& curves, const Range& x, const Range& y) {
+  const PLFLT h = 0.06 + 0.065 * static_cast<PLFLT>(curves.size()), w = 0.5;
+  const std::array<std::pair<bool, bool>, 4> corners{{{true, false}, {false, true}, {true, true}, {false, false}}};
+  int best = std::numeric_limits<int>::max();
+  PLINT position = 0;
+  for (const auto& [right, top] : corners) {
+    const int n = points_in_corner(curves, x, y, right, top, w, h);
+    if (n < best) {
+      best = n;
+      position = (right ? PL_POSITION_RIGHT : PL_POSITION_LEFT) | (top ? PL_POSITION_TOP : PL_POSITION_BOTTOM);
+    }
+  }
+  return position | PL_POSITION_INSIDE;
+}
+
+void draw_legend(const std::vector<Curve>& curves, PLINT position) {
   const auto n = static_cast<PLINT>(curves.size());
   std::vector<std::string> texts;
   for (const Curve& c : curves) texts.push_back(escaped(c.legend));
@@ -118,9 +191,8 @@ void draw_legend(const std::vector<Curve>& curves) {
   std::vector<PLFLT> widths(curves.size(), 2.5);
   for (PLINT i = 0; i < n; ++i) colours.push_back(kFirstCurve + i % static_cast<PLINT>(kCurveColours.size()));
   PLFLT w = 0, h = 0;
-  pllegend(&w, &h, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX,
-           PL_POSITION_BOTTOM | PL_POSITION_RIGHT | PL_POSITION_INSIDE, 0.02, 0.03, 0.08, 0, kText, 1, 0, 0, n,
-           opts.data(), 1.0, 0.9, 2.0, 1.0, text_colours.data(), text_ptrs.data(), nullptr, nullptr, nullptr,
+  pllegend(&w, &h, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX, position, 0.02, 0.03, 0.08, kLegendBackground,
+           kGrid, 1, 0, 0, n, opts.data(), 1.0, 0.9, 2.0, 0.0, text_colours.data(), text_ptrs.data(), nullptr, nullptr, nullptr,
            nullptr, colours.data(), styles.data(), widths.data(), nullptr, nullptr, nullptr, nullptr);
 }
 
@@ -138,6 +210,7 @@ void draw_png(const std::vector<Curve>& curves, const FigureOptions& o) {
   plscol0(0, 255, 255, 255);
   plscol0(kText, 0, 0, 0);
   plscol0(kGrid, 190, 190, 190);
+  plscol0a(kLegendBackground, 255, 255, 255, 0.85);
   plinit();
   pladv(0);
   plschr(0, 0.85);
@@ -150,8 +223,8 @@ void draw_png(const std::vector<Curve>& curves, const FigureOptions& o) {
     const auto index = kFirstCurve + static_cast<PLINT>(i % kCurveColours.size());
     draw_mean(curves[i].band, index, kCurveColours[i % kCurveColours.size()]);
   }
-  draw_axes(o);
-  draw_legend(curves);
+  draw_axes(x, y, o);
+  draw_legend(curves, legend_position(curves, x, y));
   plend();
 }
 
