@@ -20,7 +20,7 @@ struct PlotArgs {
   std::optional<double> x_max;
 };
 
-constexpr const char* kPlotHelp = R"(
+constexpr const char* kPlotHelp = R"help(
 Grouping: run dirs whose config.yaml files are equal but for seed, dds.run and dds.domain_id are one
 group; plain CSV files are one group when they sit in one directory and their names are equal once
 a "seedN" part is removed (push_her_seed0.csv, push_her_seed1.csv -> push_her). Groups keep the
@@ -36,7 +36,7 @@ env_steps and epochs, the mean time for wall_s).
 
 Example:
   tdaher plot docs/results/data/push_{her,tdaher}_target10_seed{0,1,2}.csv --label HER --label TDAHER \
-      --title "FetchPush" --out push.png)";
+      --title "FetchPush" --out push.png)help";
 
 std::string x_column(const std::string& x) { return x == "epochs" ? "epoch" : x; }
 

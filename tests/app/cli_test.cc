@@ -6,28 +6,16 @@
 #include <string>
 
 #include <nlohmann/json.hpp>
-#include <sys/wait.h>
+
+#include "run_tdaher.h"
 
 namespace {
 
-struct Result {
-  int exit_code;
-  std::string output;  // stdout and stderr together
-};
-
-Result tdaher(const std::string& args) {
-  const std::string cmd = std::string(TDAHER_BINARY) + " " + args + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  if (!pipe) return {-1, "popen failed"};
-  std::string out;
-  char buf[4096];
-  while (std::size_t n = fread(buf, 1, sizeof(buf), pipe)) out.append(buf, n);
-  const int status = pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
+using tdaher_test::Result;
+using tdaher_test::run_tdaher;
 
 TEST(CliTest, EnvsJsonListsTheFourTasks) {
-  const Result r = tdaher("envs --json");
+  const Result r = run_tdaher("envs --json");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto tasks = nlohmann::json::parse(r.output);
   ASSERT_EQ(tasks.size(), 4u);
@@ -42,7 +30,7 @@ TEST(CliTest, EnvsJsonListsTheFourTasks) {
 }
 
 TEST(CliTest, RolloutJsonReportsSuccessReturnAndSpeed) {
-  const Result r = tdaher("rollout --task FetchReach --episodes 3 --seed 5 --policy scripted --json");
+  const Result r = run_tdaher("rollout --task FetchReach --episodes 3 --seed 5 --policy scripted --json");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto j = nlohmann::json::parse(r.output);
   EXPECT_EQ(j["success_rate"], 1.0);
@@ -52,38 +40,38 @@ TEST(CliTest, RolloutJsonReportsSuccessReturnAndSpeed) {
 }
 
 TEST(CliTest, HelpAndVersion) {
-  const Result help = tdaher("--help");
+  const Result help = run_tdaher("--help");
   EXPECT_EQ(help.exit_code, 0);
   EXPECT_NE(help.output.find("rollout"), std::string::npos);
-  const Result version = tdaher("--version");
+  const Result version = run_tdaher("--version");
   EXPECT_EQ(version.exit_code, 0);
   EXPECT_NE(version.output.find("tdaher "), std::string::npos);
 }
 
 TEST(CliTest, BadInputIsAClearErrorNotACrash) {
-  const Result task = tdaher("rollout --task FetchPsuh");
+  const Result task = run_tdaher("rollout --task FetchPsuh");
   EXPECT_NE(task.exit_code, 0);
   EXPECT_NE(task.output.find("unknown task 'FetchPsuh'"), std::string::npos) << task.output;
   EXPECT_NE(task.output.find("FetchPickAndPlace"), std::string::npos) << task.output;
 
-  const Result policy = tdaher("rollout --policy clever");
+  const Result policy = run_tdaher("rollout --policy clever");
   EXPECT_NE(policy.exit_code, 0);
   EXPECT_NE(policy.output.find("--policy"), std::string::npos) << policy.output;
 
-  const Result episodes = tdaher("rollout --episodes 0");
+  const Result episodes = run_tdaher("rollout --episodes 0");
   EXPECT_NE(episodes.exit_code, 0);
 
-  const Result assets = tdaher("rollout --episodes 1 --assets /nonexistent/dir");
+  const Result assets = run_tdaher("rollout --episodes 1 --assets /nonexistent/dir");
   EXPECT_NE(assets.exit_code, 0);
   EXPECT_NE(assets.output.find("not found"), std::string::npos) << assets.output;
 
-  const Result none = tdaher("");
+  const Result none = run_tdaher("");
   EXPECT_NE(none.exit_code, 0);
 }
 
 // docs/config.md must list every key the loader knows.
 TEST(CliTest, ConfigReferenceIsDocumented) {
-  const Result r = tdaher("config");
+  const Result r = run_tdaher("config");
   ASSERT_EQ(r.exit_code, 0);
   std::ifstream doc(TDAHER_DOCS_DIR "/config.md");
   std::stringstream text;
@@ -99,10 +87,10 @@ TEST(CliTest, ConfigReferenceIsDocumented) {
 }
 
 TEST(CliTest, TrainRejectsBadConfigKeysBeforeStarting) {
-  const Result r = tdaher("train --config " TDAHER_SOURCE_DIR "/config/fetch_reach.yaml --inproc --set ddpg.hiden=3");
+  const Result r = run_tdaher("train --config " TDAHER_SOURCE_DIR "/config/fetch_reach.yaml --inproc --set ddpg.hiden=3");
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.output.find("unknown key 'ddpg.hiden'"), std::string::npos) << r.output;
-  const Result eval = tdaher("eval --run-dir /nonexistent/run");
+  const Result eval = run_tdaher("eval --run-dir /nonexistent/run");
   EXPECT_NE(eval.exit_code, 0);
   EXPECT_NE(eval.output.find("config.yaml is missing"), std::string::npos) << eval.output;
 }

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "temp_runs.h"
@@ -88,12 +89,11 @@ TEST(CurvesTest, OneConfigGroupIsNamedByItsDir) {
 }
 
 TEST(CurvesTest, SeedlessStems) {
-  EXPECT_EQ(seedless_stem("data/push_her_seed0.csv"), "push_her");
-  EXPECT_EQ(seedless_stem("push_her_target10_seed12.csv"), "push_her_target10");
-  EXPECT_EQ(seedless_stem("pnp_seed1_stopped.csv"), "pnp_stopped");
-  EXPECT_EQ(seedless_stem("seed3_her.csv"), "her");
-  EXPECT_EQ(seedless_stem("runs/exp/seed0/"), "");
-  EXPECT_EQ(seedless_stem("reach-seed2"), "reach");
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"data/push_her_seed0.csv", "push_her"}, {"push_her_target10_seed12.csv", "push_her_target10"},
+      {"pnp_seed1_stopped.csv", "pnp_stopped"}, {"seed3_her.csv", "her"},
+      {"runs/exp/seed0/", ""}, {"reach-seed2", "reach"}};
+  for (const auto& [path, stem] : cases) EXPECT_EQ(seedless_stem(path), stem) << path;
 }
 
 TEST(CurvesTest, GroupsCsvFilesByStemWithinTheirFolder) {
@@ -181,18 +181,22 @@ TEST(CurvesTest, AxisLabelsFromColumnNames) {
 
 TEST(CurvesTest, ErrorsNameTheFile) {
   TempRuns tmp;
+  struct Case {
+    std::string name, text, error;  // error follows "PATH: "
+  };
+  const std::vector<Case> cases = {
+      {"empty.csv", "", "empty file (no header line)"},
+      {"header.csv", "epoch,env_steps\n", "no rows (header only)"},
+      {"text.csv", "epoch,env_steps\n0,1000\n1,lots\n", "line 3, column 'env_steps': 'lots' is not a number"},
+      {"blank.csv", "epoch,env_steps\n0,\n", "line 2, column 'env_steps': '' is not a number"},
+      {"ragged.csv", "epoch,env_steps\n0,1000,7\n", "line 2 has 3 fields, the header 2"},
+  };
+  for (const Case& c : cases) {
+    const std::string path = tmp.file(c.name, c.text);
+    EXPECT_EQ(error_of([&] { load_run(path); }), path + ": " + c.error);
+  }
   const std::string missing = tmp.path("nope.csv");
   EXPECT_EQ(error_of([&] { load_run(missing); }), missing + ": no such file or directory");
-  const std::string empty = tmp.file("empty.csv", "");
-  EXPECT_EQ(error_of([&] { load_run(empty); }), empty + ": empty file (no header line)");
-  const std::string header = tmp.file("header.csv", "epoch,env_steps\n");
-  EXPECT_EQ(error_of([&] { load_run(header); }), header + ": no rows (header only)");
-  const std::string text = tmp.file("text.csv", "epoch,env_steps\n0,1000\n1,lots\n");
-  EXPECT_EQ(error_of([&] { load_run(text); }), text + ": line 3, column 'env_steps': 'lots' is not a number");
-  const std::string blank = tmp.file("blank.csv", "epoch,env_steps\n0,\n");
-  EXPECT_EQ(error_of([&] { load_run(blank); }), blank + ": line 2, column 'env_steps': '' is not a number");
-  const std::string ragged = tmp.file("ragged.csv", "epoch,env_steps\n0,1000,7\n");
-  EXPECT_EQ(error_of([&] { load_run(ragged); }), ragged + ": line 2 has 3 fields, the header 2");
   const std::string good = tmp.file("good.csv", "epoch,env_steps\n0,1000\n");
   EXPECT_EQ(error_of([&] { load_run(good).table.column("test_success_rate"); }),
             good + ": no column 'test_success_rate'; available: epoch, env_steps");

@@ -1,7 +1,6 @@
 // `tdaher plot` end to end: the real binary writes a PNG of the requested size, and its errors
 // are one line naming the file.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <algorithm>
 #include <cstdint>
@@ -9,6 +8,7 @@
 #include <fstream>
 #include <string>
 
+#include "run_tdaher.h"
 #include "temp_runs.h"
 
 namespace tdaher::plot {
@@ -17,21 +17,7 @@ namespace {
 using test::progress_csv;
 using test::TempRuns;
 
-struct Result {
-  int exit_code;
-  std::string output;  // stdout and stderr together
-};
-
-Result tdaher(const std::string& args) {
-  const std::string cmd = std::string(TDAHER_BINARY) + " " + args + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  if (!pipe) return {-1, "popen failed"};
-  std::string out;
-  char buf[4096];
-  while (std::size_t n = fread(buf, 1, sizeof(buf), pipe)) out.append(buf, n);
-  const int status = pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
+using tdaher_test::run_tdaher;
 
 struct PngSize {
   bool is_png = false;
@@ -57,14 +43,17 @@ PngSize png_size(const std::string& path) {
 
 TEST(PlotCommandTest, WritesAPngOfTheRequestedSize) {
   TempRuns tmp;
-  std::string inputs;
+  std::string inputs;  // run dirs of one config and CSV files of one stem, interleaved
   for (int s = 0; s < 3; ++s) {
     const std::string seed = std::to_string(s);
-    inputs += " " + tmp.run_dir("tda" + seed, {"seed=" + seed, "tda.enabled=true"}, progress_csv({0.1, 0.5, 0.9}));
-    inputs += " " + tmp.file("her_seed" + seed + ".csv", progress_csv({0.1, 0.2, 0.4 + 0.1 * s}));
+    for (const std::string& input :
+         {tmp.run_dir("tda" + seed, {"seed=" + seed, "tda.enabled=true"}, progress_csv({0.1, 0.5, 0.9})),
+          tmp.file("her_seed" + seed + ".csv", progress_csv({0.1, 0.2, 0.4 + 0.1 * s}))}) {
+      inputs.append(" ").append(input);
+    }
   }
   const std::string out = tmp.path("fig.png");
-  const Result r = tdaher("plot" + inputs + " --out " + out + " --title 'A #1 test' --width 640 --height 400");
+  const tdaher_test::Result r = run_tdaher("plot" + inputs + " --out " + out + " --title 'A #1 test' --width 640 --height 400");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_EQ(r.output, "wrote " + out + " (2 groups, 6 runs)\n");
   const PngSize size = png_size(out);
@@ -77,24 +66,24 @@ TEST(PlotCommandTest, ErrorsAreOneLineNamingTheFile) {
   TempRuns tmp;
   const std::string csv = tmp.file("her_seed0.csv", progress_csv({0.1}));
   const std::string out = tmp.path("fig.png");
-  Result r = tdaher("plot " + csv + " --out " + out + " --metric success");
+  tdaher_test::Result r = run_tdaher("plot " + csv + " --out " + out + " --metric success");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_EQ(r.output, "tdaher: error: " + csv + ": no column 'success'; available: epoch, env_steps, wall_s, "
                       "test_success_rate\n");
-  r = tdaher("plot " + csv + " --out " + out + " --x epochs --label A --label B");
+  r = run_tdaher("plot " + csv + " --out " + out + " --x epochs --label A --label B");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_EQ(r.output, "tdaher: error: --label: 2 labels for 1 groups (one per group, in the order of their first run)\n");
   const std::string unwritable = tmp.path("no_such_dir/fig.png");
-  r = tdaher("plot " + csv + " --out " + unwritable);
+  r = run_tdaher("plot " + csv + " --out " + unwritable);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_EQ(r.output, "tdaher: error: " + unwritable + ": cannot be written (No such file or directory)\n");
-  r = tdaher("plot " + tmp.path("missing_dir") + " --out " + out);
+  r = run_tdaher("plot " + tmp.path("missing_dir") + " --out " + out);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_EQ(r.output, "tdaher: error: " + tmp.path("missing_dir") + ": no such file or directory\n");
 }
 
 TEST(PlotCommandTest, HelpExplainsGroupingAndTheBand) {
-  const Result r = tdaher("plot --help");
+  const tdaher_test::Result r = run_tdaher("plot --help");
   EXPECT_EQ(r.exit_code, 0);
   EXPECT_NE(r.output.find("Grouping: run dirs whose config.yaml files are equal but for seed"), std::string::npos);
   EXPECT_NE(r.output.find("standard deviation"), std::string::npos);
