@@ -27,7 +27,8 @@ a "seedN" part is removed (push_her_seed0.csv, push_her_seed1.csv -> push_her). 
 order of their first input. A group is named by the config keys whose values differ between the
 groups ("tda.enabled=false ddpg.target_update_every=10"), else by its file or dir name without the
 seed; --label NAME, once per group in that order, replaces the names. The legend adds the seeds'
-count: "TDAHER (3 seeds)".
+count: "TDAHER (3 seeds)". The seeds of a group must all have the plotted columns; other columns
+may differ.
 
 Band: each group is drawn as the mean over its seeds with a shaded band of ± one (population)
 standard deviation. Seeds are aligned by epoch row (row k of every progress.csv) and only the rows
@@ -42,11 +43,7 @@ std::string x_column(const std::string& x) { return x == "epochs" ? "epoch" : x;
 
 void run_plot(const PlotArgs& a) {
   std::vector<plot::Run> runs;
-  for (const std::string& input : a.inputs) {
-    runs.push_back(plot::load_run(input));
-    runs.back().table.column(a.metric);
-    runs.back().table.column(x_column(a.x));
-  }
+  for (const std::string& input : a.inputs) runs.push_back(plot::load_run(input));
   const std::vector<plot::Group> groups = plot::group_runs(runs, a.labels);
   std::vector<plot::Curve> curves;
   for (const plot::Group& g : groups) {
@@ -66,7 +63,8 @@ void run_plot(const PlotArgs& a) {
   fig.height = a.height;
   fig.unit_y = a.metric.find("success_rate") != std::string::npos;
   plot::draw_png(curves, fig);
-  std::printf("wrote %s (%zu groups, %zu runs)\n", a.out.c_str(), groups.size(), runs.size());
+  std::printf("wrote %s (%zu group%s, %zu runs)\n", a.out.c_str(), groups.size(), groups.size() == 1 ? "" : "s",
+              runs.size());
 }
 
 }  // namespace

@@ -101,18 +101,24 @@ std::vector<std::string> config_difference_labels(const std::vector<Run>& runs, 
   return labels;
 }
 
-void check_same_columns(const std::vector<Run>& runs, const Group& g) {
-  const Table& first = runs[g.members.front()].table;
-  for (std::size_t m : g.members) {
-    const Table& t = runs[m].table;
-    if (t.names != first.names) {
-      throw PlotError(t.source + ": its columns (" + join(t.names, ",") + ") differ from " + first.source +
-                      "'s, a run of the same group (same config or file name but for the seed)");
-    }
-  }
+// Every seed has column `name`. A seed that lacks it while another of the group has it is a
+// mismatch; other columns may differ (progress.csv gained columns over time).
+void require_column(const std::vector<const Table*>& seeds, const std::string& name) {
+  const auto has = [&](const Table* t) { return t->has(name); };
+  const auto with = std::find_if(seeds.begin(), seeds.end(), has);
+  const auto without = std::find_if_not(seeds.begin(), seeds.end(), has);
+  if (without == seeds.end()) return;
+  if (with == seeds.end()) (*without)->column(name);  // throws: no column, the available ones
+  throw PlotError((*without)->source + ": no column '" + name + "', which " + (*with)->source +
+                  " of the same group (same config or file name but for the seed) has; available: " +
+                  join((*without)->names, ", "));
 }
 
 }  // namespace
+
+bool Table::has(const std::string& name) const {
+  return std::find(names.begin(), names.end(), name) != names.end();
+}
 
 const std::vector<double>& Table::column(const std::string& name) const {
   for (std::size_t i = 0; i < names.size(); ++i) {
@@ -203,7 +209,6 @@ std::vector<Group> group_runs(const std::vector<Run>& runs, const std::vector<st
       groups[static_cast<std::size_t>(it - keys.begin())].members.push_back(i);
     }
   }
-  for (const Group& g : groups) check_same_columns(runs, g);
   if (!labels.empty() && labels.size() != groups.size()) {
     throw PlotError("--label: " + std::to_string(labels.size()) + " labels for " + std::to_string(groups.size()) +
                     " groups (one per group, in the order of their first run)");
@@ -220,6 +225,8 @@ std::vector<Group> group_runs(const std::vector<Run>& runs, const std::vector<st
 Band mean_band(const std::vector<const Table*>& seeds, const std::string& x_column, const std::string& metric) {
   Band b;
   if (seeds.empty()) return b;
+  require_column(seeds, x_column);
+  require_column(seeds, metric);
   std::size_t rows = seeds.front()->rows();
   for (const Table* t : seeds) rows = std::min(rows, t->rows());
   const double n = static_cast<double>(seeds.size());

@@ -215,14 +215,25 @@ TEST(CurvesTest, RunDirErrorsNameTheMissingFile) {
   EXPECT_EQ(error_of([&] { load_run(tmp.path("run_c")); }).rfind(tmp.path("run_c/config.yaml") + ": ", 0), 0u);
 }
 
-TEST(CurvesTest, MismatchedColumnsInOneGroupAreAnError) {
+TEST(CurvesTest, ASeedLackingAPlottedColumnIsAMismatch) {
   TempRuns tmp;
   const std::string a = tmp.file("her_seed0.csv", "epoch,env_steps,test_success_rate\n0,1000,0.1\n");
   const std::string b = tmp.file("her_seed1.csv", "epoch,env_steps,test_success\n0,1000,0.1\n");
   const Runs runs = load_all({a, b});
-  EXPECT_EQ(error_of([&] { group_runs(runs); }),
-            b + ": its columns (epoch,env_steps,test_success) differ from " + a +
-                "'s, a run of the same group (same config or file name but for the seed)");
+  const std::vector<Group> groups = group_runs(runs);
+  ASSERT_EQ(groups.size(), 1u);
+  EXPECT_EQ(error_of([&] { mean_band({&runs[0].table, &runs[1].table}, "env_steps", "test_success_rate"); }),
+            b + ": no column 'test_success_rate', which " + a +
+                " of the same group (same config or file name but for the seed) has; available: epoch, env_steps, "
+                "test_success");
+}
+
+TEST(CurvesTest, SeedsMayDifferInColumnsThatAreNotPlotted) {
+  const Table older = parse_csv("epoch,env_steps,test_success_rate\n0,1000,0.2\n", "older");
+  const Table newer = parse_csv("epoch,env_steps,test_success_rate,epsilon\n0,1000,0.4,1\n", "newer");
+  const Band band = mean_band({&older, &newer}, "env_steps", "test_success_rate");
+  ASSERT_EQ(band.mean.size(), 1u);
+  EXPECT_NEAR(band.mean[0], 0.3, 1e-12);
 }
 
 }  // namespace

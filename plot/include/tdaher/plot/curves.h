@@ -25,6 +25,7 @@ struct Table {
   std::vector<std::vector<double>> columns;  // columns[i] holds names[i]'s values, row by row
 
   std::size_t rows() const { return columns.empty() ? 0 : columns.front().size(); }
+  bool has(const std::string& name) const;
   // The column `name`; PlotError naming the file and listing the available names otherwise.
   const std::vector<double>& column(const std::string& name) const;
 };
@@ -59,13 +60,15 @@ struct Group {
 // groups ("tda.enabled=false ddpg.target_update_every=10", the group's own values), else the
 // seedless stem of the file or dir (of the dir's parent when the dir is just "seedN").
 // `labels`, when not empty, replaces the names in order; PlotError if its count is not the
-// groups' count. PlotError too when the members of a group have different CSV headers.
+// groups' count.
 std::vector<Group> group_runs(const std::vector<Run>& runs, const std::vector<std::string>& labels = {});
 
 // A group's curve. Rows are aligned by index (epoch row k of every seed) and kept up to the
 // shortest seed, so the band covers only the x that every seed reached; x is the seeds' mean x at
 // that row (the same for env_steps and epoch; wall_s differs per seed). std is the population
-// standard deviation over the seeds (0 for one seed).
+// standard deviation over the seeds (0 for one seed). Seeds may differ in other columns (older
+// progress.csv files have fewer); PlotError, naming the file, when no seed has x_column or metric,
+// or when one lacks it while another seed of the group has it.
 struct Band {
   std::vector<double> x, mean, std;
 };
