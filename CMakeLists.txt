@@ -28,6 +28,8 @@ find_package(yaml-cpp REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(TDAHER_GL REQUIRED IMPORTED_TARGET egl opengl)
 pkg_check_modules(TDAHER_FFMPEG REQUIRED IMPORTED_TARGET libavcodec libavformat libswscale libavutil)
+# PLplot (libplplot-dev) ships no CMake package, only pkg-config files; `tdaher plot` draws with it.
+pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot)
 
 # Warnings for our own code only; vendor headers are included as system headers.
 add_library(tdaher_warnings INTERFACE)
@@ -36,7 +38,7 @@ target_compile_options(tdaher_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshad
 
 add_subdirectory(paths)
 add_subdirectory(envs)
-foreach(lib config replay augment learner actor train launch dds console nodes render)
+foreach(lib config replay augment learner actor train launch dds console nodes render plot)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${lib}/CMakeLists.txt)
     add_subdirectory(${lib})
   endif()

@@ -25,8 +25,9 @@ packages=(
   # libraries for H.264 MP4 (libavcodec has libx264)
   libegl-dev libopengl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri
   libavcodec-dev libavformat-dev libswscale-dev libavutil-dev
-  # plots of results (bench/plot_runs.sh)
-  gnuplot-nox
+  # plots of results (`tdaher plot`): PLplot has a C API callable from C++ and a cairo PNG driver
+  # (pngcairo), both in Debian; gnuplot would be a separate program to drive through a pipe
+  libplplot-dev plplot-driver-cairo
   # a real terminal for the monitor's test (tests/app/monitor_tmux_test.sh)
   tmux
 )
