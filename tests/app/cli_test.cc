@@ -96,15 +96,15 @@ TEST(CliTest, TrainRejectsBadConfigKeysBeforeStarting) {
 }
 
 TEST(CliTest, RenderHelpAndErrorsAreClear) {
-  const Result help = tdaher("render --help");
+  const Result help = run_tdaher("render --help");
   EXPECT_EQ(help.exit_code, 0) << help.output;
   for (const char* option : {"--run-dir", "--policy", "--task", "--episodes", "--seed", "--out", "--width", "--height", "--fps"}) {
     EXPECT_NE(help.output.find(option), std::string::npos) << option << " missing from render --help";
   }
-  const Result odd = tdaher("render --task FetchReach --policy scripted --width 641 --height 480");
+  const Result odd = run_tdaher("render --task FetchReach --policy scripted --width 641 --height 480");
   EXPECT_NE(odd.exit_code, 0);
   EXPECT_NE(odd.output.find("even width and height"), std::string::npos) << odd.output;
-  const Result missing = tdaher("render --run-dir /nonexistent/run");
+  const Result missing = run_tdaher("render --run-dir /nonexistent/run");
   EXPECT_NE(missing.exit_code, 0);
   EXPECT_NE(missing.output.find("no run at '/nonexistent/run'"), std::string::npos) << missing.output;
 }
