@@ -1,5 +1,6 @@
 #include "tdaher/learner/policy.h"
 
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
@@ -16,13 +17,40 @@ int Policy::num_parameters(const DdpgConfig& config) {
   return detail::make_actor(config, 0).num_parameters() + 2 * (config.obs_dim + config.goal_dim);
 }
 
+namespace {
+
+// policy_parameters_problem for a policy whose flat vector has `expected` values.
+std::string parameters_problem(const DdpgConfig& config, std::size_t expected, std::span<const float> parameters) {
+  if (parameters.size() != expected) {
+    return "got " + std::to_string(parameters.size()) + " parameters, this config needs " + std::to_string(expected);
+  }
+  for (std::size_t i = 0; i < parameters.size(); ++i) {
+    if (!std::isfinite(parameters[i])) return "parameter " + std::to_string(i) + " is not finite";
+  }
+  // The tail: obs mean, obs stddev, goal mean, goal stddev.
+  const auto obs = static_cast<std::size_t>(config.obs_dim), goal = static_cast<std::size_t>(config.goal_dim);
+  const std::size_t tail = expected - 2 * (obs + goal);
+  const auto positive = [&](std::size_t from, std::size_t n) {
+    for (std::size_t i = from; i < from + n; ++i) {
+      if (!(parameters[i] > 0.0f)) return "normaliser stddev (parameter " + std::to_string(i) + ") is not positive";
+    }
+    return std::string();
+  };
+  if (std::string p = positive(tail + obs, obs); !p.empty()) return p;
+  return positive(tail + 2 * obs + goal, goal);
+}
+
+}  // namespace
+
+std::string policy_parameters_problem(const DdpgConfig& config, std::span<const float> parameters) {
+  return parameters_problem(config, static_cast<std::size_t>(Policy::num_parameters(config)), parameters);
+}
+
 void Policy::set_parameters(std::span<const float> parameters) {
   const auto actor_size = static_cast<std::size_t>(actor_.num_parameters());
-  const std::size_t expected =
-      actor_size + 2 * static_cast<std::size_t>(config_.obs_dim + config_.goal_dim);
-  if (parameters.size() != expected) {
-    throw std::invalid_argument("Policy: got " + std::to_string(parameters.size()) +
-                                " parameters, this config needs " + std::to_string(expected));
+  const std::size_t expected = actor_size + 2 * static_cast<std::size_t>(config_.obs_dim + config_.goal_dim);
+  if (const std::string problem = parameters_problem(config_, expected, parameters); !problem.empty()) {
+    throw std::invalid_argument("Policy: " + problem);
   }
   actor_.set_parameters(parameters.first(actor_size));
   normalization_.assign(parameters.begin() + static_cast<std::ptrdiff_t>(actor_size),

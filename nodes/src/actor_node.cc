@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "tdaher/actor/rollout_worker.h"
+#include "tdaher/learner/policy.h"
 #include "tdaher/train/lockstep_trainer.h"
 
 namespace tdaher::nodes {
@@ -195,10 +196,20 @@ void ActorNode::run() {
   dds::NodeStatus s;
   while (!stopping(options_)) {
     if (weights.take(w, 50ms) && w.run == options_.run) {
-      auto p = std::make_shared<const dds::PolicyWeights>(std::move(w));
-      latest.version = p->version;
-      std::lock_guard<std::mutex> lock(latest.mu);
-      latest.weights = std::move(p);
+      // Unusable weights (wrong size, NaN/Inf, a stddev <= 0) never reach the workers: they keep
+      // the policy they have.
+      if (const std::string problem = learner::policy_parameters_problem(dc, w.params); !problem.empty()) {
+        const auto n = ++counters_.dropped;
+        if (n <= 10 && options_.verbose) {
+          std::fprintf(stderr, "actor: dropped weights version %u (%lld dropped so far): %s\n", w.version,
+                       static_cast<long long>(n), problem.c_str());
+        }
+      } else {
+        auto p = std::make_shared<const dds::PolicyWeights>(std::move(w));
+        latest.version = p->version;
+        std::lock_guard<std::mutex> lock(latest.mu);
+        latest.weights = std::move(p);
+      }
     }
     while (statuses.take(s, 0ms)) {
       if (s.run == options_.run && s.role == "replay") latest.throttled = s.state == "throttled";

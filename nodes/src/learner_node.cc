@@ -13,6 +13,7 @@
 
 #include "tdaher/console/progress_line.h"
 #include "tdaher/learner/ddpg.h"
+#include "tdaher/learner/policy.h"
 
 namespace tdaher::nodes {
 namespace {
@@ -83,7 +84,8 @@ int LearnerNode::run() {
   const config::RunConfig& c = options_.config;
   const envs::TaskSpec& task = task_of(c);
   const NodeSchedule sched = node_schedule(c);
-  learner::Ddpg ddpg(train::ddpg_config(c));
+  const learner::DdpgConfig dc = train::ddpg_config(c);
+  learner::Ddpg ddpg(dc);
   EvalRounds rounds(sched.versions_per_eval, sched.lockstep ? sched.actors : options_.expected_actors);
   const auto per = static_cast<std::uint32_t>(sched.versions_per_eval);
   std::uint32_t version = 0;
@@ -130,13 +132,21 @@ int LearnerNode::run() {
 
   std::map<std::uint32_t, std::int64_t> steps_at_version;  // env steps when each eval version was published
   std::map<std::uint32_t, std::int64_t> updates_at_version;
+  std::int64_t unpublishable = 0;  // versions whose weights were not finite: never sent
   const auto publish = [&] {
     dds::PolicyWeights w{options_.run, version, ddpg.policy_parameters()};
     if (version % static_cast<std::uint32_t>(sched.versions_per_eval) == 0) {
       steps_at_version[version] = env_steps;
       updates_at_version[version] = ddpg.num_updates();
     }
-    if (!weights.write(w) && options_.verbose) std::fprintf(stderr, "learner: weights %u not written\n", version);
+    // A policy gone NaN is never broadcast: the actors keep the last good one (and say so).
+    if (const std::string problem = learner::policy_parameters_problem(dc, w.params); !problem.empty()) {
+      ++unpublishable;
+      std::fprintf(stderr, "learner: weights version %u not published (%lld so far): %s\n", version,
+                   static_cast<long long>(unpublishable), problem.c_str());
+    } else if (!weights.write(w) && options_.verbose) {
+      std::fprintf(stderr, "learner: weights %u not written\n", version);
+    }
     if (!run_dir_.empty()) {
       state.last_version = version;
       write_state(run_dir_, state);
@@ -225,10 +235,11 @@ int LearnerNode::run() {
       const bool valid = batch.run == options_.run && batch.obs_dim == static_cast<std::uint32_t>(task.obs_dim()) &&
                          batch.o.size() == n * task.obs_dim() && batch.g.size() == n * envs::kGoalDim &&
                          batch.u.size() == n * envs::kActionDim && batch.o2.size() == batch.o.size() &&
-                         batch.r.size() == n && n > 0;
+                         batch.r.size() == n && n > 0 && all_finite(batch.o) && all_finite(batch.g) &&
+                         all_finite(batch.u) && all_finite(batch.o2) && all_finite(batch.r);  // a NaN would spread through every weight
       if (!valid) {
         if (batch.request_seq != 0) outstanding = std::max<std::int64_t>(0, outstanding - 1);
-        if (++dropped <= 10 && options_.verbose) std::fprintf(stderr, "learner: dropped a malformed batch\n");
+        if (++dropped <= 10 && options_.verbose) std::fprintf(stderr, "learner: dropped a malformed or non-finite batch\n");
         continue;
       }
       if (batch.request_seq == 0) {  // normaliser batch: new episodes' HER transitions

@@ -248,6 +248,51 @@ TEST(DdpgTest, PolicyFromTheFlatVectorActsExactlyLikeDdpg) {
   EXPECT_THROW(Policy(c, std::vector<float>(flat.size() - 1)), std::invalid_argument);
 }
 
+// Weights an actor must never act on (a forged or broken broadcast): each is named, and the
+// policy keeps acting exactly as before it was offered them.
+TEST(DdpgTest, UnusablePolicyParametersAreRefusedAndLeaveThePolicyAsItWas) {
+  const DdpgConfig c = small_config();
+  Ddpg ddpg(c);
+  feed_normalizers(ddpg);
+  const std::vector<float> flat = ddpg.policy_parameters();
+  EXPECT_EQ(policy_parameters_problem(c, flat), "");
+  Policy policy(c, flat);
+  const std::vector<float> o = uniform(9 * 5, -3.0f, 3.0f, 6);
+  const std::vector<float> g = uniform(9 * 2, -1.0f, 1.0f, 7);
+  std::vector<float> before(9 * 2), after(9 * 2);
+  policy.act(o.data(), g.data(), 9, before.data());
+
+  const auto obs_stddev = flat.size() - 2 * static_cast<std::size_t>(c.obs_dim + c.goal_dim) + static_cast<std::size_t>(c.obs_dim);
+  const auto goal_stddev = flat.size() - static_cast<std::size_t>(c.goal_dim);
+  struct Bad {
+    std::vector<float> params;
+    std::string problem;
+  };
+  std::vector<Bad> bad;
+  bad.push_back({flat, "parameter 3 is not finite"});
+  bad.back().params[3] = std::nanf("");
+  bad.push_back({flat, "parameter " + std::to_string(flat.size() - 1) + " is not finite"});
+  bad.back().params.back() = INFINITY;
+  bad.push_back({flat, "normaliser stddev (parameter " + std::to_string(obs_stddev) + ") is not positive"});
+  bad.back().params[obs_stddev] = 0.0f;
+  bad.push_back({flat, "normaliser stddev (parameter " + std::to_string(goal_stddev) + ") is not positive"});
+  bad.back().params[goal_stddev] = -1.0f;
+  bad.push_back({std::vector<float>(flat.size(), 0.0f), "normaliser stddev (parameter " + std::to_string(obs_stddev) + ") is not positive"});
+  bad.push_back({std::vector<float>(flat.size() + 1, 0.5f), "got " + std::to_string(flat.size() + 1) +
+                                                                " parameters, this config needs " + std::to_string(flat.size())});
+  for (const Bad& b : bad) {
+    EXPECT_EQ(policy_parameters_problem(c, b.params), b.problem);
+    try {
+      policy.set_parameters(b.params);
+      ADD_FAILURE() << "accepted: " << b.problem;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_EQ(std::string(e.what()), "Policy: " + b.problem);
+    }
+    policy.act(o.data(), g.data(), 9, after.data());
+    EXPECT_EQ(after, before) << "the policy changed on refused parameters: " << b.problem;
+  }
+}
+
 TEST(DdpgTest, SaveLoadRoundTripReproducesActionsAndTheNextUpdate) {
   const DdpgConfig c = small_config();
   Ddpg trained(c);

@@ -1,8 +1,9 @@
-# Node tests: the replay node over DDS in one process (domain 100), the distributed
+# Node tests: the replay node over DDS in one process (domain 100), the actor node refusing bad
+# weights (domain 116), the distributed
 # `tdaher train` end to end with an actor killed mid-run (domain 101), and the monitor in one
 # process and on running trains (domains 110-112). The Fast DDS /dev/shm cleanup helper is the
 # DDS tests' own.
-tdaher_add_test(nodes_test SOURCES replay_node_test.cc distributed_train_test.cc monitor_test.cc
+tdaher_add_test(nodes_test SOURCES replay_node_test.cc actor_node_test.cc distributed_train_test.cc monitor_test.cc
   LIBS tdaher::nodes nlohmann_json::nlohmann_json)
 target_include_directories(nodes_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../dds)
 add_dependencies(nodes_test tdaher)

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <span>
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
@@ -14,10 +15,15 @@
 
 namespace tdaher::learner {
 
+// What makes `parameters` unusable as a policy of `config`, or "" when nothing does: a size other
+// than Policy::num_parameters(config), a value that is not finite (NaN, +-Inf), or a normaliser
+// stddev that is not positive (the learner's are at least norm_eps; 0 would divide by zero).
+std::string policy_parameters_problem(const DdpgConfig& config, std::span<const float> parameters);
+
 class Policy {
  public:
-  // Throws std::invalid_argument if the config does not validate() or the vector's size is not
-  // num_parameters(config).
+  // Throws std::invalid_argument (with policy_parameters_problem's reason) if the config does not
+  // validate() or the parameters are unusable; the policy is then left as it was.
   Policy(const DdpgConfig& config, std::span<const float> parameters);
 
   static int num_parameters(const DdpgConfig& config);

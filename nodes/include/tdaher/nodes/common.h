@@ -63,6 +63,9 @@ const envs::TaskSpec& task_of(const config::RunConfig& config);
 // values) and converts it. Throws std::invalid_argument saying what is wrong.
 replay::Episode to_replay_episode(const dds::Episode& message, const std::string& run, const envs::TaskSpec& task);
 
+// Every value is finite (no NaN, no +-Inf).
+bool all_finite(const std::vector<float>& values);
+
 std::string host_name();
 std::uint64_t now_ns();
 // A NodeStatus of this process with what every role reports the same way filled in: run, role,

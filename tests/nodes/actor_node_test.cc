@@ -1,0 +1,86 @@
+// The actor node refuses weights it must not act on (a NaN, a zero normaliser stddev), whoever
+// sent them: each is dropped and counted, and the workers go on with the policy they had, as the
+// version their episodes carry shows. Domain 116.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <thread>
+
+#include "dds_test_util.h"
+#include "tdaher/learner/ddpg.h"
+#include "tdaher/nodes/actor_node.h"
+#include "tdaher/train/lockstep_trainer.h"
+
+namespace tdaher::nodes {
+namespace {
+
+using namespace std::chrono_literals;
+
+template <class Pred>
+bool eventually(Pred pred, std::chrono::milliseconds timeout) {
+  const auto end = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < end) {
+    if (pred()) return true;
+    std::this_thread::sleep_for(10ms);
+  }
+  return pred();
+}
+
+TEST(ActorNodeTest, RefusesNonFiniteWeightsAndKeepsItsPolicy) {
+  const std::string run = dds::test::unique_run("actor_node");
+  NodeOptions o;
+  o.config = config::from_overrides({"task=FetchReach", "dds.domain_id=116"});
+  o.run = run;
+  std::atomic<bool> stop{false};
+  o.stop = &stop;
+  o.verbose = false;
+  ActorNode node(o, /*first_id=*/0, /*count=*/1);
+  std::thread actor([&] { node.run(); });
+  struct StopAndJoin {  // however the test ends
+    std::atomic<bool>& stop;
+    std::thread& actor;
+    ~StopAndJoin() {
+      stop = true;
+      actor.join();
+      dds::test::remove_leftover_shm(116);
+    }
+  } stop_and_join{stop, actor};
+
+  {
+    dds::Participant p(participant_options(o.config, run));
+    auto weights = p.writer<dds::PolicyWeights>();
+    auto episodes = p.reader<dds::Episode>();
+    ASSERT_TRUE(weights.wait_for_matched(1, dds::test::kMatchTimeout));
+    learner::Ddpg ddpg(train::ddpg_config(o.config));
+    const std::vector<float> good = ddpg.policy_parameters();
+    ASSERT_TRUE(weights.write({run, 1, good}));
+    // the worker picks version 1 up between episodes
+    dds::Episode e;
+    ASSERT_TRUE(eventually([&] { return episodes.take(e, 10ms) && e.policy_version == 1; }, 30s));
+
+    std::vector<float> nan = good, zeros(good.size(), 0.0f);
+    nan[7] = std::nanf("");
+    // one at a time: the weights topic keeps only the newest sample (keep-last 1)
+    ASSERT_TRUE(weights.write({run, 2, nan}));
+    ASSERT_TRUE(eventually([&] { return node.counters().dropped.load() >= 1; }, 10s)) << "NaN weights not dropped";
+    ASSERT_TRUE(weights.write({run, 3, zeros}));
+    ASSERT_TRUE(eventually([&] { return node.counters().dropped.load() >= 2; }, 10s)) << "all-zero weights not dropped";
+    // Episodes after the refused broadcasts still come from version 1.
+    int after = 0;
+    ASSERT_TRUE(eventually(
+        [&] {
+          while (episodes.take(e, 0ms)) {
+            EXPECT_EQ(e.policy_version, 1u);
+            ++after;
+          }
+          return after >= 2;
+        },
+        30s));
+    EXPECT_EQ(node.counters().dropped.load(), 2);
+  }
+}
+
+}  // namespace
+}  // namespace tdaher::nodes
