@@ -23,6 +23,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
+find_package(ZLIB REQUIRED)  # crc32 of the learner checkpoints
 # rendering (render/): headless EGL with libglvnd's desktop OpenGL (not libGL/GLX: MuJoCo's GL
 # loader must find eglGetProcAddress), and FFmpeg's libraries for H.264 MP4
 find_package(PkgConfig REQUIRED)

@@ -13,6 +13,8 @@ packages=(
   libqhull-dev
   # config, command line, JSON
   libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
+  # checksums of checkpoints (crc32)
+  zlib1g-dev
   # tests and benchmarks
   googletest libgtest-dev libgmock-dev libbenchmark-dev
   # DDS: Fast DDS 2.9 with its IDL generator, Cyclone DDS 0.10 with idlc and tools

@@ -10,7 +10,7 @@ add_library(tdaher_learner
   src/policy.cc)
 add_library(tdaher::learner ALIAS tdaher_learner)
 target_include_directories(tdaher_learner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(tdaher_learner PUBLIC Eigen3::Eigen PRIVATE tdaher_warnings)
+target_link_libraries(tdaher_learner PUBLIC Eigen3::Eigen PRIVATE ZLIB::ZLIB tdaher_warnings)
 # The learner is single-threaded by contract: keep Eigen's GEMM serial even if OpenMP is enabled.
 target_compile_definitions(tdaher_learner PUBLIC EIGEN_DONT_PARALLELIZE)
 

@@ -1,9 +1,14 @@
 // Ddpg::save / Ddpg::load. Layout, after the magic and the version: the architecture (6 x i32;
 // version 1 had 5, without layer_norm, and is still read),
 // actor, critic, target actor, target critic parameters, actor then critic Adam (m, v, t),
-// obs then goal normaliser (sum, sumsq, count, mean, stddev), the update count.
+// obs then goal normaliser (sum, sumsq, count, mean, stddev), the update count; from version 3,
+// the CRC-32 (zlib's) of every byte before it, so that a changed byte is refused, not loaded.
+#include <zlib.h>
+
 #include <algorithm>
 #include <array>
+#include <iterator>
+#include <sstream>
 #include <string>
 
 #include "binary_io.h"
@@ -13,7 +18,18 @@ namespace tdaher::learner {
 namespace {
 
 constexpr std::array<char, 8> kMagic{'T', 'D', 'A', 'H', 'D', 'D', 'P', 'G'};
-constexpr std::uint32_t kVersion = 2;
+constexpr std::uint32_t kVersion = 3;
+constexpr std::uint32_t kFirstChecksummed = 3;
+
+std::uint32_t crc32_of(std::string_view bytes) {
+  uLong crc = crc32(0L, Z_NULL, 0);
+  for (std::size_t at = 0; at < bytes.size();) {  // zlib takes at most 4 GiB per call
+    const auto n = static_cast<uInt>(std::min<std::size_t>(bytes.size() - at, 1u << 30));
+    crc = crc32(crc, reinterpret_cast<const Bytef*>(bytes.data() + at), n);
+    at += n;
+  }
+  return static_cast<std::uint32_t>(crc);
+}
 
 using Architecture = std::array<std::int32_t, 6>;
 
@@ -68,7 +84,8 @@ Normalizer read_normalizer(detail::BinaryReader& r, Normalizer like, const std::
 }  // namespace
 
 void Ddpg::save(std::ostream& out) const {
-  detail::BinaryWriter w(out);
+  std::ostringstream body;
+  detail::BinaryWriter w(body);
   w.value(kMagic);
   w.value(kVersion);
   w.value(architecture(config_));
@@ -80,17 +97,23 @@ void Ddpg::save(std::ostream& out) const {
   write_normalizer(w, obs_normalizer_);
   write_normalizer(w, goal_normalizer_);
   w.value(num_updates_);
+  const std::string bytes = std::move(body).str();
+  const std::uint32_t crc = crc32_of(bytes);
+  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  out.write(reinterpret_cast<const char*>(&crc), sizeof crc);
   if (!out) throw std::runtime_error("Ddpg::save: writing the checkpoint failed");
 }
 
-void Ddpg::load(std::istream& in) {
+void Ddpg::load(std::istream& file) {
+  const std::string bytes((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
+  std::istringstream in(bytes);
   detail::BinaryReader r(in, "Ddpg::load");
   if (r.value<std::array<char, 8>>("magic") != kMagic) {
     r.fail("not a TDAHER DDPG checkpoint (bad magic)");
   }
   const auto version = r.value<std::uint32_t>("version");
-  if (version != kVersion && version != 1) {
-    r.fail("checkpoint version " + std::to_string(version) + ", this build reads versions 1 and " +
+  if (version < 1 || version > kVersion) {
+    r.fail("checkpoint version " + std::to_string(version) + ", this build reads versions 1 to " +
            std::to_string(kVersion));
   }
   Architecture saved{};
@@ -119,6 +142,16 @@ void Ddpg::load(std::istream& in) {
   Normalizer goal = read_normalizer(r, goal_normalizer_, "goal normalizer");
   const auto updates = r.value<std::int64_t>("update count");
   if (updates < 0) r.fail("negative update count");
+  if (version >= kFirstChecksummed) {
+    const auto body = static_cast<std::size_t>(in.tellg());
+    const auto crc = r.value<std::uint32_t>("checksum");
+    if (bytes.size() != body + sizeof crc) {
+      r.fail(std::to_string(bytes.size() - body - sizeof crc) + " bytes after the checksum: not one whole checkpoint");
+    }
+    if (crc != crc32_of(std::string_view(bytes).substr(0, body))) {
+      r.fail("checksum mismatch: the file was changed or damaged after it was written");
+    }
+  }
 
   for (std::size_t i = 0; i < parameters.size(); ++i) nets[i]->set_parameters(parameters[i]);
   actor_adam_.set_state(std::move(actor_adam));

@@ -94,8 +94,7 @@ int LearnerNode::run() {
   NodeState state;
   const auto checkpoint = std::filesystem::path(run_dir_) / "checkpoints" / "learner.bin";
   if (resume_ && !run_dir_.empty() && std::filesystem::exists(checkpoint) && std::filesystem::exists(state_path(run_dir_))) {
-    std::ifstream in(checkpoint, std::ios::binary);
-    ddpg.load(in);
+    train::load_learner_checkpoint(checkpoint.string(), ddpg);
     state = read_state(run_dir_);
     env_steps = state.env_steps;
     episodes = state.episodes;

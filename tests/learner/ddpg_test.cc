@@ -337,6 +337,28 @@ TEST(DdpgTest, LoadRejectsTruncatedCheckpointsAndKeepsItsState) {
   EXPECT_EQ(checkpoint(target), untouched);
 }
 
+// A byte changed anywhere in a checkpoint (here: in the actor's weights, the Adam state and the
+// update count, where every value still parses) is refused by its checksum, and so is anything
+// appended; the live state stays as it was.
+TEST(DdpgTest, LoadRejectsChangedBytesByTheirChecksum) {
+  const DdpgConfig c = small_config();
+  Ddpg trained(c);
+  trained.update(random_batch(c, 16, 50));
+  const std::string bytes = checkpoint(trained);
+  Ddpg target(c);
+  const std::string untouched = checkpoint(target);
+  for (const std::size_t at : {std::size_t{100}, std::size_t{3000}, bytes.size() - 12, bytes.size() - 2}) {
+    std::string flipped = bytes;
+    flipped[at] = static_cast<char>(flipped[at] ^ 0x10);
+    const std::string error = load_error(target, flipped);
+    EXPECT_NE(error.find("checksum mismatch: the file was changed or damaged"), std::string::npos)
+        << "byte " << at << ": " << error;
+  }
+  EXPECT_NE(load_error(target, bytes + "x").find("1 bytes after the checksum"), std::string::npos);
+  EXPECT_EQ(checkpoint(target), untouched);
+  EXPECT_EQ(load_error(target, bytes), "");
+}
+
 TEST(DdpgTest, LoadRejectsForeignAndMismatchedCheckpoints) {
   const DdpgConfig c = small_config();
   Ddpg ddpg(c);
@@ -346,10 +368,15 @@ TEST(DdpgTest, LoadRejectsForeignAndMismatchedCheckpoints) {
   foreign[0] = 'X';
   EXPECT_NE(load_error(ddpg, foreign).find("bad magic"), std::string::npos);
   std::string future = bytes;
-  future[8] = 3;  // the little-endian version follows the 8-byte magic
-  EXPECT_NE(load_error(ddpg, future).find("version 3"), std::string::npos);
-  // Version 1 had no layer_norm entry after the 5 architecture ints; it still loads.
-  std::string v1 = bytes;
+  future[8] = 4;  // the little-endian version follows the 8-byte magic
+  EXPECT_NE(load_error(ddpg, future).find("version 4, this build reads versions 1 to 3"), std::string::npos)
+      << load_error(ddpg, future);
+  // Version 2 is version 3 without the checksum; it still loads.
+  std::string v2 = bytes.substr(0, bytes.size() - 4);
+  v2[8] = 2;
+  EXPECT_EQ(load_error(ddpg, v2), "");
+  // Version 1 had no layer_norm entry after the 5 architecture ints either; it still loads.
+  std::string v1 = v2;
   v1[8] = 1;
   v1.erase(12 + 5 * 4, 4);
   EXPECT_EQ(load_error(ddpg, v1), "");

@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 
 #include <unistd.h>
@@ -106,6 +107,39 @@ TEST(LockstepTrainerTest, WritesTheRunAndEvalLoadsItsCheckpoint) {
   EXPECT_THROW(evaluate_run(dir.string(), 1), std::runtime_error);
   std::filesystem::remove_all(dir);
   EXPECT_THROW(evaluate_run(dir.string(), 1), std::runtime_error);
+}
+
+// A damaged checkpoint (a flipped byte, cut short, empty) is refused with a message naming the
+// file and what is wrong, never loaded.
+TEST(LockstepTrainerTest, EvalRefusesADamagedCheckpointNamingIt) {
+  const auto dir = temp_run("damaged");
+  LockstepTrainer(config::from_overrides({"train.epochs=1", "train.cycles_per_epoch=1", "train.batches_per_cycle=1",
+                                          "ddpg.hidden=16"}),
+                  dir.string())
+      .run();
+  const auto path = dir / "checkpoints" / "learner.bin";
+  std::string bytes;
+  {
+    std::ifstream in(path, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  const auto error_with = [&](const std::string& content) {
+    std::ofstream(path, std::ios::binary | std::ios::trunc) << content;
+    try {
+      evaluate_run(dir.string(), 1);
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string("(loaded)");
+  };
+  std::string flipped = bytes;
+  flipped[bytes.size() / 3] = static_cast<char>(flipped[bytes.size() / 3] ^ 0x01);
+  const std::string name = "refusing the learner checkpoint " + path.string() + ": Ddpg::load: ";
+  EXPECT_EQ(error_with(flipped), name + "checksum mismatch: the file was changed or damaged after it was written");
+  EXPECT_EQ(error_with(bytes.substr(0, bytes.size() - 100)).rfind(name + "stream truncated", 0), 0u);
+  EXPECT_EQ(error_with(""), name + "stream truncated while reading magic");
+  EXPECT_EQ(error_with(bytes), "(loaded)");
+  std::filesystem::remove_all(dir);
 }
 
 // TDA at participation 0 draws from its own random stream only: the run is the HER run.

@@ -311,6 +311,16 @@ void write_file_atomically(const std::string& path, const std::function<void(std
   std::filesystem::rename(tmp, path);
 }
 
+void load_learner_checkpoint(const std::string& path, learner::Ddpg& ddpg) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot open the learner checkpoint " + path);
+  try {
+    ddpg.load(in);
+  } catch (const std::exception& e) {
+    throw std::runtime_error("refusing the learner checkpoint " + path + ": " + e.what());
+  }
+}
+
 void write_learner_checkpoint(const std::string& run_dir, const learner::Ddpg& ddpg) {
   const auto path = std::filesystem::path(run_dir) / "checkpoints" / "learner.bin";
   write_file_atomically(path.string(), [&](std::ostream& out) { ddpg.save(out); });
@@ -326,8 +336,7 @@ RunPolicy load_run_policy(const std::string& run_dir, std::optional<std::uint64_
   config::RunConfig c = run.config;
   if (seed) c.seed = *seed;
   learner::Ddpg ddpg(ddpg_config(c));
-  std::ifstream in(checkpoint, std::ios::binary);
-  ddpg.load(in);
+  load_learner_checkpoint(checkpoint.string(), ddpg);
   run.worker = std::move(make_workers(c, require_task(c.task), ddpg_config(c), 1, kEvalStream)[0]);
   run.worker->set_policy(ddpg.policy_parameters());
   return run;

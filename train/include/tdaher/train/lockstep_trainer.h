@@ -77,6 +77,10 @@ void start_run_dir(const std::string& run_dir, const config::RunConfig& config);
 void write_file_atomically(const std::string& path, const std::function<void(std::ostream&)>& write);
 // Writes run_dir/checkpoints/learner.bin atomically (a crash never leaves half a file).
 void write_learner_checkpoint(const std::string& run_dir, const learner::Ddpg& ddpg);
+// Loads a learner checkpoint file into `ddpg`; throws std::runtime_error naming the file and what
+// is wrong with it (unreadable, empty, cut short, changed bytes, another architecture). `ddpg` is
+// unchanged then.
+void load_learner_checkpoint(const std::string& path, learner::Ddpg& ddpg);
 
 // The learner's sizes and hyperparameters for a run config.
 learner::DdpgConfig ddpg_config(const config::RunConfig& config);
