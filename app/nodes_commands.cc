@@ -170,6 +170,10 @@ int run_distributed_train(const DistributedTrain& opt) {
   std::string run_dir = opt.run_dir;
   const std::string run = resolve_run_name(opt, cfg);
   if (run_dir.empty()) run_dir = "runs/" + run;
+  if (opt.resume && !std::filesystem::exists(std::filesystem::path(run_dir) / "config.yaml")) {
+    throw CLI::ValidationError("--resume", "no run to resume in '" + run_dir + "' (" + run_dir +
+                                               "/config.yaml is missing); start it without --resume");
+  }
   std::filesystem::create_directories(std::filesystem::path(run_dir) / "logs");
 
   const std::string exe = self_exe();

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <set>
 #include <sstream>
 #include <variant>
 
@@ -184,8 +185,21 @@ class Loader {
     } catch (const YAML::Exception& e) {
       throw ConfigError(file_ + ": not valid YAML: " + e.what());
     }
-    if (root_.IsNull()) root_ = YAML::Node(YAML::NodeType::Map);
+    // An empty file is more likely a mistake (a wrong path, a failed copy) than a wish for every default.
+    if (root_.IsNull()) throw ConfigError(file_ + ": the config file is empty (no keys; at least `task:` is expected)");
     if (!root_.IsMap()) throw ConfigError(file_ + ": expected a mapping of keys at the top level");
+    check_no_key_twice(root_, "");
+  }
+
+  // YAML leaves a key given twice to the parser (yaml-cpp keeps both, and a lookup sees the
+  // first): refused, so that the value that counts is never a guess.
+  void check_no_key_twice(const YAML::Node& node, const std::string& prefix) const {
+    std::set<std::string> seen;
+    for (const auto& kv : node) {
+      const std::string path = prefix + kv.first.as<std::string>();
+      if (!seen.insert(path).second) throw ConfigError(file_ + ": key '" + path + "' is given twice");
+      if (kv.second.IsMap()) check_no_key_twice(kv.second, path + ".");
+    }
   }
 
   void apply_override(const std::string& assignment) {

@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -93,6 +95,15 @@ TEST(CliTest, TrainRejectsBadConfigKeysBeforeStarting) {
   const Result eval = run_tdaher("eval --run-dir /nonexistent/run");
   EXPECT_NE(eval.exit_code, 0);
   EXPECT_NE(eval.output.find("config.yaml is missing"), std::string::npos) << eval.output;
+}
+
+// --resume on a folder that holds no run is an error, not a fresh start under a misleading flag.
+TEST(CliTest, ResumeWithoutARunIsAnError) {
+  const std::string dir = ::testing::TempDir() + "tdaher_cli_resume_" + std::to_string(::getpid());
+  const Result r = run_tdaher("train --config " TDAHER_SOURCE_DIR "/config/fetch_reach.yaml --resume --run-dir " + dir);
+  EXPECT_EQ(r.exit_code, 105) << r.output;
+  EXPECT_NE(r.output.find("no run to resume in '" + dir + "'"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir)) << "the refused run made its folder";
 }
 
 TEST(CliTest, RenderHelpAndErrorsAreClear) {

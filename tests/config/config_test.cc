@@ -37,6 +37,17 @@ std::string error_of(const std::string& yaml, const std::vector<std::string>& ov
   return "(no error)";
 }
 
+// Not silent defaults: an empty file, and a key given twice (YAML would keep one of them quietly).
+TEST(ConfigTest, AnEmptyFileAndAKeyGivenTwiceAreErrors) {
+  EXPECT_NE(error_of("").find(": the config file is empty (no keys"), std::string::npos) << error_of("");
+  EXPECT_NE(error_of("# only a comment\n").find("is empty"), std::string::npos);
+  EXPECT_NE(error_of("train:\n  epochs: 3\n  epochs: 5\n").find(": key 'train.epochs' is given twice"), std::string::npos)
+      << error_of("train:\n  epochs: 3\n  epochs: 5\n");
+  EXPECT_NE(error_of("task: FetchPush\ntask: FetchReach\n").find("key 'task' is given twice"), std::string::npos);
+  EXPECT_NE(error_of("ddpg:\n  hidden: 64\nddpg:\n  layers: 2\n").find("key 'ddpg' is given twice"), std::string::npos);
+  EXPECT_EQ(error_of("task: FetchReach\n"), "(no error)");
+}
+
 TEST(ConfigTest, ShippedConfigsLoad) {
   for (const char* name : {"fetch_reach", "fetch_push", "fetch_slide", "fetch_pick_and_place"}) {
     const RunConfig c = load(std::string(TDAHER_CONFIG_DIR) + "/" + name + ".yaml");
@@ -78,9 +89,9 @@ TEST(ConfigTest, UnknownKeysNameTheFileTheKeyAndTheKnownOnes) {
   const std::string top = error_of("tsak: FetchPush\n");
   EXPECT_NE(top.find("unknown key 'tsak'"), std::string::npos) << top;
 
-  const std::string set_error = error_of("", {"train.epochz=3"});
+  const std::string set_error = error_of("task: FetchReach\n", {"train.epochz=3"});
   EXPECT_NE(set_error.find("--set train.epochz"), std::string::npos) << set_error;
-  EXPECT_NE(error_of("", {"train.epochs"}).find("key.path=value"), std::string::npos);
+  EXPECT_NE(error_of("task: FetchReach\n", {"train.epochs"}).find("key.path=value"), std::string::npos);
 }
 
 TEST(ConfigTest, WrongTypesAndRangesSayWhatWasExpected) {
@@ -91,7 +102,7 @@ TEST(ConfigTest, WrongTypesAndRangesSayWhatWasExpected) {
   const std::string fraction = error_of("train:\n  batch_size: 3.5\n");
   EXPECT_NE(fraction.find("train.batch_size"), std::string::npos) << fraction;
 
-  const std::string range = error_of("", {"explore.random_eps=1.5"});
+  const std::string range = error_of("task: FetchReach\n", {"explore.random_eps=1.5"});
   EXPECT_NE(range.find("--set explore.random_eps expects a number in [0, 1], got '1.5'"), std::string::npos) << range;
 
   const std::string choice = error_of("task: FetchFly\n");
@@ -161,7 +172,7 @@ TEST(ConfigTest, DdsAddressListsFromYamlAndSet) {
   const std::string bad = error_of("dds:\n  peers: [10.0.0.1, 10.0.0.300]\n");
   EXPECT_NE(bad.find(": key 'dds.peers' expects a list of IPv4 addresses, got '10.0.0.300' (item 2)"),
             std::string::npos) << bad;
-  EXPECT_NE(error_of("", {"dds.interfaces=eth0"})
+  EXPECT_NE(error_of("task: FetchReach\n", {"dds.interfaces=eth0"})
                 .find("--set dds.interfaces expects a list of IPv4 addresses, got 'eth0' (item 1)"),
             std::string::npos);
   EXPECT_NE(error_of("dds:\n  peers: {a: 1}\n").find("'dds.peers' expects a list of IPv4 addresses, got a map"),
