@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "dds_test_util.h"
+#include "node_test_util.h"
 #include "tdaher/learner/ddpg.h"
 #include "tdaher/nodes/actor_node.h"
 #include "tdaher/train/lockstep_trainer.h"
@@ -17,16 +18,7 @@ namespace tdaher::nodes {
 namespace {
 
 using namespace std::chrono_literals;
-
-template <class Pred>
-bool eventually(Pred pred, std::chrono::milliseconds timeout) {
-  const auto end = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < end) {
-    if (pred()) return true;
-    std::this_thread::sleep_for(10ms);
-  }
-  return pred();
-}
+using test::eventually;
 
 TEST(ActorNodeTest, RefusesNonFiniteWeightsAndKeepsItsPolicy) {
   const std::string run = dds::test::unique_run("actor_node");

@@ -25,12 +25,14 @@
 #include <nlohmann/json.hpp>
 
 #include "dds_test_util.h"
+#include "node_test_util.h"
 #include "tdaher/nodes/monitor.h"
 
 namespace tdaher::nodes {
 namespace {
 
 using namespace std::chrono_literals;
+using test::eventually;
 using Clock = std::chrono::steady_clock;
 
 std::string read_file(const std::string& path) {
@@ -38,16 +40,6 @@ std::string read_file(const std::string& path) {
   std::stringstream s;
   s << in.rdbuf();
   return s.str();
-}
-
-template <class Pred>
-bool eventually(Pred pred, std::chrono::milliseconds timeout) {
-  const auto end = Clock::now() + timeout;
-  while (Clock::now() < end) {
-    if (pred()) return true;
-    std::this_thread::sleep_for(10ms);
-  }
-  return pred();
 }
 
 dds::NodeStatus status(const std::string& run, const std::string& role, std::uint32_t pid) {

@@ -1,11 +1,13 @@
-// Helpers for the tests that run the tdaher binary: whole files, and a process's children.
+// Helpers for the node tests: whole files, a process's children, and bounded waits.
 #pragma once
 
 #include <sys/types.h>
 
+#include <chrono>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace tdaher::nodes::test {
@@ -27,6 +29,17 @@ inline std::vector<pid_t> children_running(pid_t pid, const std::string& word) {
     if (cmd.find(word) != std::string::npos) out.push_back(child);
   }
   return out;
+}
+
+// Polls `pred` every 10 ms until it holds or `timeout` has passed; its last value.
+template <class Pred>
+bool eventually(Pred pred, std::chrono::milliseconds timeout) {
+  const auto end = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < end) {
+    if (pred()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return pred();
 }
 
 }  // namespace tdaher::nodes::test

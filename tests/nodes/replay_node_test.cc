@@ -9,12 +9,14 @@
 #include <thread>
 
 #include "dds_test_util.h"
+#include "node_test_util.h"
 #include "tdaher/nodes/replay_node.h"
 
 namespace tdaher::nodes {
 namespace {
 
 using namespace std::chrono_literals;
+using test::eventually;
 constexpr int kDomain = 100;
 
 dds::Episode good_episode(const std::string& run, std::uint64_t seq) {
@@ -32,16 +34,6 @@ dds::Episode good_episode(const std::string& run, std::uint64_t seq) {
   e.g.assign(50 * 3, 1.1f);
   e.u.assign(50 * 4, 0.25f);
   return e;
-}
-
-template <class Pred>
-bool eventually(Pred pred, std::chrono::milliseconds timeout) {
-  const auto end = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < end) {
-    if (pred()) return true;
-    std::this_thread::sleep_for(10ms);
-  }
-  return pred();
 }
 
 TEST(ReplayNodeTest, DropsAndCountsMalformedEpisodesAndKeepsServing) {
