@@ -142,6 +142,33 @@ TEST(LockstepTrainerTest, EvalRefusesADamagedCheckpointNamingIt) {
   std::filesystem::remove_all(dir);
 }
 
+// A full disk (the temporary file is /dev/full, where every write fails with ENOSPC) or a missing
+// folder: the error names the file and the reason, the old file stays whole, no temporary is left.
+TEST(LockstepTrainerTest, AFailedCheckpointWriteKeepsTheLastGoodFile) {
+  const auto dir = temp_run("full_disk");
+  std::filesystem::create_directories(dir);
+  const auto path = (dir / "learner.bin").string();
+  write_file_atomically(path, [](std::ostream& out) { out << "good"; });
+  std::filesystem::create_symlink("/dev/full", path + ".tmp");
+  try {
+    write_file_atomically(path, [](std::ostream& out) { out << std::string(1 << 20, 'x'); });
+    ADD_FAILURE() << "a write to a full disk succeeded";
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()), "cannot write " + path + ": writing " + path + ".tmp failed: No space left on device");
+  }
+  std::ifstream in(path);
+  EXPECT_EQ(std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()), "good");
+  EXPECT_FALSE(std::filesystem::exists(std::filesystem::symlink_status(path + ".tmp")));
+  const std::string missing = (dir / "no_such_folder" / "x.bin").string();
+  try {
+    write_file_atomically(missing, [](std::ostream& out) { out << "x"; });
+    ADD_FAILURE() << "wrote into a missing folder";
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()), "cannot write " + missing + ": cannot create " + missing + ".tmp: No such file or directory");
+  }
+  std::filesystem::remove_all(dir);
+}
+
 // TDA at participation 0 draws from its own random stream only: the run is the HER run.
 TEST(LockstepTrainerTest, TdaAtZeroParticipationIsExactlyHer) {
   const std::vector<std::string> base = {"task=FetchPush", "train.epochs=2", "train.cycles_per_epoch=2",

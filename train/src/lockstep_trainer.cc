@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <exception>
 #include <filesystem>
 #include <fstream>
@@ -303,12 +305,23 @@ void start_run_dir(const std::string& run_dir, const config::RunConfig& config) 
 
 void write_file_atomically(const std::string& path, const std::function<void(std::ostream&)>& write) {
   const std::string tmp = path + ".tmp";
+  // On any failure the temporary goes and `path` keeps its last good contents.
+  const auto fail = [&](const std::string& what, int err) {
+    std::error_code ignored;
+    std::filesystem::remove(tmp, ignored);
+    throw std::runtime_error("cannot write " + path + ": " + what + ": " + std::strerror(err));
+  };
   {
-    std::ofstream out(tmp, std::ios::binary);
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) fail("cannot create " + tmp, errno);
+    errno = 0;
     write(out);
-    if (!out) throw std::runtime_error("cannot write " + tmp);
+    out.flush();  // a full disk shows here, with errno ENOSPC
+    if (!out) fail("writing " + tmp + " failed", errno != 0 ? errno : EIO);
   }
-  std::filesystem::rename(tmp, path);
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) fail("renaming " + tmp + " over it failed", ec.value());
 }
 
 void load_learner_checkpoint(const std::string& path, learner::Ddpg& ddpg) {

@@ -73,7 +73,8 @@ std::string progress_line(const EpochRow& row);
 // Creates run_dir/checkpoints and writes run_dir/config.yaml (resolved) and progress.csv's header.
 void start_run_dir(const std::string& run_dir, const config::RunConfig& config);
 // Writes `path` through `write` into path.tmp, then renames it over `path`: a crash never leaves
-// half a file. Throws std::runtime_error when the stream failed.
+// half a file. On a failure (a full disk, an unwritable folder) path.tmp is removed, `path` keeps
+// its last contents, and std::runtime_error names the file and the system's reason (errno).
 void write_file_atomically(const std::string& path, const std::function<void(std::ostream&)>& write);
 // Writes run_dir/checkpoints/learner.bin atomically (a crash never leaves half a file).
 void write_learner_checkpoint(const std::string& run_dir, const learner::Ddpg& ddpg);
