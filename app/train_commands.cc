@@ -9,6 +9,7 @@
 #include "commands.h"
 #include "tdaher/config/config.h"
 #include "tdaher/console/progress_line.h"
+#include "tdaher/envs/task.h"
 #include "tdaher/train/lockstep_trainer.h"
 
 namespace tdaher::app {
@@ -94,7 +95,7 @@ void add_train_commands(CLI::App& app) {
     const auto start = std::chrono::steady_clock::now();
     const double rate = train::evaluate_run(*run_dir, *episodes, [&](int done) {
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      bar.update({"eval", "episode", done, *episodes, s > 0 ? done * 50 / s : -1, -1, s / done * (*episodes - done)});
+      bar.update({"eval", "episode", done, *episodes, s > 0 ? done * envs::kMaxEpisodeSteps / s : -1, -1, s / done * (*episodes - done)});
     });
     bar.clear();
     if (*json) {

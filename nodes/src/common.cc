@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "tdaher/launch/supervisor.h"
+#include "tdaher/train/lockstep_trainer.h"
 
 namespace tdaher::nodes {
 
@@ -25,9 +26,7 @@ NodeSchedule node_schedule(const config::RunConfig& c) {
   s.steps_per_episode = envs::kMaxEpisodeSteps;
   s.cycle_env_steps = static_cast<std::int64_t>(t.n_actors) * t.rollouts_per_actor * s.steps_per_episode;
   s.epoch_env_steps = s.cycle_env_steps * t.cycles_per_epoch;
-  // Whichever comes first, as in the in-process trainer.
-  s.budget_env_steps = s.epoch_env_steps * t.epochs;
-  if (t.max_env_steps > 0) s.budget_env_steps = std::min(s.budget_env_steps, t.max_env_steps);
+  s.budget_env_steps = train::budget_env_steps(c);  // the in-process trainer's
   const double cycle_samples = static_cast<double>(t.batches_per_cycle) * t.batch_size;
   s.samples_per_insert = c.dds.samples_per_insert > 0 ? c.dds.samples_per_insert
                                                       : std::max(1e-3, cycle_samples / static_cast<double>(s.cycle_env_steps));

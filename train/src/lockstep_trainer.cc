@@ -125,6 +125,12 @@ std::unique_ptr<augment::ParticipationSchedule> make_schedule(const config::TdaP
   return std::make_unique<augment::RewardBasedSchedule>(t.r_target, t.r_threshold, t.n_steps);
 }
 
+std::int64_t budget_env_steps(const config::RunConfig& c) {
+  const auto& t = c.train;
+  const std::int64_t epoch = std::int64_t{t.cycles_per_epoch} * t.n_actors * t.rollouts_per_actor * envs::kMaxEpisodeSteps;
+  return t.max_env_steps > 0 ? std::min(epoch * t.epochs, t.max_env_steps) : epoch * t.epochs;
+}
+
 learner::DdpgConfig ddpg_config(const config::RunConfig& c) {
   const envs::TaskSpec& task = require_task(c.task);
   learner::DdpgConfig d;
@@ -229,9 +235,7 @@ void LockstepTrainer::run(const std::function<void(const EpochRow&)>& on_epoch,
                           const std::function<void(const CycleDone&)>& on_cycle) {
   const auto start = std::chrono::steady_clock::now();
   const auto& t = config_.train;
-  const std::int64_t epoch_steps = std::int64_t{t.cycles_per_epoch} * t.n_actors * t.rollouts_per_actor * envs::kMaxEpisodeSteps;
-  std::int64_t budget = epoch_steps * t.epochs;
-  if (t.max_env_steps > 0) budget = std::min(budget, t.max_env_steps);
+  const std::int64_t budget = budget_env_steps(config_);
   for (int epoch = 0; epoch < t.epochs; ++epoch) {
     EpochRow row;
     row.epoch = epoch;

@@ -83,6 +83,10 @@ void write_learner_checkpoint(const std::string& run_dir, const learner::Ddpg& d
 // unchanged then.
 void load_learner_checkpoint(const std::string& path, learner::Ddpg& ddpg);
 
+// Where a run ends, in training env steps: train.epochs epochs of cycles_per_epoch x n_actors x
+// rollouts_per_actor episodes, capped by train.max_env_steps (both schedules stop there).
+std::int64_t budget_env_steps(const config::RunConfig& config);
+
 // The learner's sizes and hyperparameters for a run config.
 learner::DdpgConfig ddpg_config(const config::RunConfig& config);
 
