@@ -39,12 +39,13 @@ void run_train(const TrainOptions& opt) {
   std::printf("  epoch = %d cycles x %d workers x %d episodes = %d env steps; %d updates of batch %d per cycle\n",
               t.cycles_per_epoch, t.n_actors, t.rollouts_per_actor,
               t.cycles_per_epoch * t.n_actors * t.rollouts_per_actor * 50, t.batches_per_cycle, t.batch_size);
+  if (t.eval_every > 0) std::printf("  a test round (a row) every %lld env steps and at each epoch's end\n", static_cast<long long>(t.eval_every));
   std::printf("%6s %10s %9s %8s %9s %10s %10s %9s\n", "epoch", "env_steps", "updates", "wall_s", "test_succ",
               "train_succ", "critic", "q_mean");
   std::fflush(stdout);
   train::LockstepTrainer trainer(cfg, run_dir);
   console::ProgressLine bar;  // on a terminal only
-  train::EpochRow last;       // where the running epoch started
+  train::EpochRow last;       // where the running row started
   const auto on_epoch = [&](const train::EpochRow& r) {
     bar.clear();
     std::printf("%6d %10lld %9lld %8.1f %9.3f %10.3f %10.4f %9.3f\n", r.epoch, static_cast<long long>(r.env_steps),
@@ -54,7 +55,7 @@ void run_train(const TrainOptions& opt) {
     last = r;
   };
   const auto on_cycle = [&](const train::CycleDone& c) {
-    const double dt = c.wall_s - last.wall_s;  // rates of this epoch's cycles; ETA at the run's rate (tests included)
+    const double dt = c.wall_s - last.wall_s;  // rates of this row's cycles; ETA at the run's rate (tests included)
     const auto per_s = [&](std::int64_t n) { return dt > 0 ? static_cast<double>(n) / dt : -1.0; };
     const double eta = c.env_steps > 0 ? c.wall_s / static_cast<double>(c.env_steps) * static_cast<double>(c.budget_env_steps - c.env_steps) : -1.0;
     bar.update({"epoch " + std::to_string(c.epoch), "cycle", c.cycle, c.cycles, per_s(c.env_steps - last.env_steps),

@@ -26,6 +26,12 @@ NodeSchedule node_schedule(const config::RunConfig& c) {
   s.steps_per_episode = envs::kMaxEpisodeSteps;
   s.cycle_env_steps = static_cast<std::int64_t>(t.n_actors) * t.rollouts_per_actor * s.steps_per_episode;
   s.epoch_env_steps = s.cycle_env_steps * t.cycles_per_epoch;
+  // The nodes' eval rounds are whole epochs (round = policy version / cycles_per_epoch).
+  if (t.eval_every > 0 && t.eval_every != s.epoch_env_steps) {
+    throw std::invalid_argument("train.eval_every " + std::to_string(t.eval_every) +
+                                " is for --inproc runs: the distributed schedule tests once per epoch (" +
+                                std::to_string(s.epoch_env_steps) + " env steps); fewer cycles_per_epoch test more often");
+  }
   s.budget_env_steps = train::budget_env_steps(c);  // the in-process trainer's
   const double cycle_samples = static_cast<double>(t.batches_per_cycle) * t.batch_size;
   s.samples_per_insert = c.dds.samples_per_insert > 0 ? c.dds.samples_per_insert

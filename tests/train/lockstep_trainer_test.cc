@@ -88,6 +88,52 @@ TEST(LockstepTrainerTest, ProgressIsTheSameForAnyNumberOfRolloutThreads) {
   }
 }
 
+// train.eval_every adds test rounds inside an epoch: a row after the first cycle that reaches
+// each multiple and one at each epoch's end; eval_every of a whole epoch changes nothing.
+TEST(LockstepTrainerTest, EvalEveryAddsTestRoundsInsideEpochs) {
+  // A cycle is 2 workers x 2 episodes = 200 env steps; an epoch of 3 cycles is 600.
+  const auto overrides = std::vector<std::string>{"task=FetchPush", "train.epochs=2", "train.cycles_per_epoch=3",
+                                                  "train.n_actors=2", "train.batches_per_cycle=2",
+                                                  "train.n_test_rollouts=1", "ddpg.hidden=16", "tda.enabled=true"};
+  const auto rows_with = [&](const std::string& eval_every) {
+    auto o = overrides;
+    o.push_back("train.eval_every=" + eval_every);
+    LockstepTrainer trainer(config::from_overrides(o), "");
+    trainer.run();
+    return trainer.rows();
+  };
+  const auto per_epoch = rows_with("0"), whole_epoch = rows_with("600"), every_400 = rows_with("400");
+  ASSERT_EQ(per_epoch.size(), 2u);
+  ASSERT_EQ(whole_epoch.size(), 2u);
+  for (std::size_t i = 0; i < 2; ++i) {
+    EXPECT_EQ(whole_epoch[i].env_steps, per_epoch[i].env_steps);
+    EXPECT_EQ(whole_epoch[i].test_success_rate, per_epoch[i].test_success_rate);
+    EXPECT_EQ(whole_epoch[i].critic_loss, per_epoch[i].critic_loss);
+  }
+  // Multiples of 400 are reached at 400 and 800 (after cycles 2 and 4), epochs end at 600, 1200.
+  ASSERT_EQ(every_400.size(), 4u);
+  const std::int64_t steps[] = {400, 600, 800, 1200};
+  const int epochs[] = {0, 0, 1, 1};
+  for (std::size_t i = 0; i < 4; ++i) {
+    EXPECT_EQ(every_400[i].env_steps, steps[i]);
+    EXPECT_EQ(every_400[i].epoch, epochs[i]);
+    EXPECT_EQ(every_400[i].episodes, steps[i] / 50);
+    EXPECT_EQ(every_400[i].updates, steps[i] / 200 * 2);
+  }
+  // The first row covers exactly the first 2 cycles: it equals the first row of a run whose
+  // epochs are 2 cycles long (same policy, losses, train and test episodes).
+  auto two_cycles = overrides;
+  two_cycles[2] = "train.cycles_per_epoch=2";
+  LockstepTrainer short_epochs(config::from_overrides(two_cycles), "");
+  short_epochs.run();
+  const EpochRow& first = short_epochs.rows()[0];
+  EXPECT_EQ(every_400[0].env_steps, first.env_steps);
+  EXPECT_EQ(every_400[0].critic_loss, first.critic_loss);
+  EXPECT_EQ(every_400[0].train_success_rate, first.train_success_rate);
+  EXPECT_EQ(every_400[0].test_mean_return, first.test_mean_return);
+  EXPECT_EQ(every_400[0].aug_fraction, first.aug_fraction);
+}
+
 TEST(LockstepTrainerTest, WritesTheRunAndEvalLoadsItsCheckpoint) {
   const auto dir = temp_run("eval");
   LockstepTrainer trainer(config::from_overrides({"train.epochs=1", "train.cycles_per_epoch=2",

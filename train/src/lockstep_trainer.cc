@@ -197,7 +197,7 @@ std::vector<std::vector<actor::EpisodeResult>> LockstepTrainer::run_workers(bool
   return results;
 }
 
-void LockstepTrainer::run_cycle(EpochRow* row, double* train_successes, double* stats_sum) {
+void LockstepTrainer::run_cycle(double* train_successes, double* stats_sum) {
   std::vector<replay::Episode> collected;
   for (auto& worker : run_workers(/*explore=*/true, config_.train.rollouts_per_actor)) {  // in worker order
     for (actor::EpisodeResult& result : worker) {
@@ -228,7 +228,6 @@ void LockstepTrainer::run_cycle(EpochRow* row, double* train_successes, double* 
     stats_sum[1] += s.actor_loss;
     stats_sum[2] += s.q_mean;
   }
-  row->updates = ddpg_.num_updates();
 }
 
 void LockstepTrainer::run(const std::function<void(const EpochRow&)>& on_epoch,
@@ -237,54 +236,69 @@ void LockstepTrainer::run(const std::function<void(const EpochRow&)>& on_epoch,
   const auto& t = config_.train;
   const std::int64_t budget = budget_env_steps(config_);
   for (int epoch = 0; epoch < t.epochs; ++epoch) {
-    EpochRow row;
-    row.epoch = epoch;
-    double train_successes = 0, stats_sum[3] = {0, 0, 0};
-    const std::int64_t updates_before = ddpg_.num_updates(), episodes_before = episodes_;
+    RowStart from = start_row();
     bool budget_spent = false;
-    if (augmenter_) {
-      row.epsilon = schedule_->epsilon();
-      augmenter_->reset_counts();
-    }
     for (int c = 0; c < t.cycles_per_epoch && !budget_spent; ++c) {
-      run_cycle(&row, &train_successes, stats_sum);
+      const std::int64_t steps_before = env_steps_;
+      run_cycle(&from.train_successes, from.stats_sum);
       budget_spent = t.max_env_steps > 0 && env_steps_ >= t.max_env_steps;
-      if (on_cycle) {
-        on_cycle({epoch, c + 1, t.cycles_per_epoch, env_steps_, ddpg_.num_updates(), budget,
-                  std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()});
-      }
-    }
-    const auto updates = static_cast<double>(ddpg_.num_updates() - updates_before);
-    row.env_steps = env_steps_;
-    row.episodes = episodes_;
-    row.updates = ddpg_.num_updates();
-    row.train_success_rate = train_successes / static_cast<double>(episodes_ - episodes_before);
-    if (updates > 0) {
-      row.critic_loss = stats_sum[0] / updates;
-      row.actor_loss = stats_sum[1] / updates;
-      row.q_mean = stats_sum[2] / updates;
-    }
-    const TestResult test = evaluate(t.n_test_rollouts);
-    row.test_success_rate = test.success_rate;
-    row.test_mean_return = test.mean_return;
-    if (augmenter_) {
-      const augment::AugmentCounts& n = augmenter_->counts();
-      row.aug_fraction = n.sampled ? static_cast<double>(n.augmented) / static_cast<double>(n.sampled) : 0.0;
-      row.aug_resampled = n.resampled;
-      row.aug_rejected = n.rejected;
-      schedule_->observe(config_.tda.metric == "test_return" ? test.mean_return : test.success_rate);
-    }
-    row.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    rows_.push_back(row);
-    if (!run_dir_.empty()) {
-      std::ofstream(std::filesystem::path(run_dir_) / "progress.csv", std::ios::app) << progress_line(row) << "\n";
-      if ((epoch + 1) % t.checkpoint_every == 0 || epoch + 1 == t.epochs || budget_spent) {
+      const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      if (on_cycle) on_cycle({epoch, c + 1, t.cycles_per_epoch, env_steps_, ddpg_.num_updates(), budget, wall_s});
+      const bool epoch_end = c + 1 == t.cycles_per_epoch || budget_spent;
+      const bool round_due = t.eval_every > 0 && env_steps_ / t.eval_every > steps_before / t.eval_every;
+      if (!epoch_end && !round_due) continue;
+      const EpochRow row = finish_row(epoch, from, start);
+      if (!run_dir_.empty() && epoch_end && ((epoch + 1) % t.checkpoint_every == 0 || epoch + 1 == t.epochs || budget_spent)) {
         write_learner_checkpoint(run_dir_, ddpg_);
       }
+      if (on_epoch) on_epoch(row);
+      from = start_row();
     }
-    if (on_epoch) on_epoch(row);
     if (budget_spent) break;
   }
+}
+
+LockstepTrainer::RowStart LockstepTrainer::start_row() {
+  RowStart from;
+  from.updates = ddpg_.num_updates();
+  from.episodes = episodes_;
+  if (augmenter_) {
+    from.epsilon = schedule_->epsilon();
+    augmenter_->reset_counts();
+  }
+  return from;
+}
+
+EpochRow LockstepTrainer::finish_row(int epoch, const RowStart& from, std::chrono::steady_clock::time_point start) {
+  EpochRow row;
+  row.epoch = epoch;
+  row.epsilon = from.epsilon;
+  row.env_steps = env_steps_;
+  row.episodes = episodes_;
+  row.updates = ddpg_.num_updates();
+  row.train_success_rate = from.train_successes / static_cast<double>(episodes_ - from.episodes);
+  const auto updates = static_cast<double>(ddpg_.num_updates() - from.updates);
+  if (updates > 0) {
+    row.critic_loss = from.stats_sum[0] / updates;
+    row.actor_loss = from.stats_sum[1] / updates;
+    row.q_mean = from.stats_sum[2] / updates;
+  }
+  const TestResult test = evaluate(config_.train.n_test_rollouts);
+  row.test_success_rate = test.success_rate;
+  row.test_mean_return = test.mean_return;
+  if (augmenter_) {
+    const augment::AugmentCounts& n = augmenter_->counts();
+    row.aug_fraction = n.sampled ? static_cast<double>(n.augmented) / static_cast<double>(n.sampled) : 0.0;
+    row.aug_resampled = n.resampled;
+    row.aug_rejected = n.rejected;
+    schedule_->observe(config_.tda.metric == "test_return" ? test.mean_return : test.success_rate);
+  }
+  row.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  rows_.push_back(row);
+  if (!run_dir_.empty()) {
+    std::ofstream(std::filesystem::path(run_dir_) / "progress.csv", std::ios::app) << progress_line(row) << "\n";
+  }
+  return row;
 }
 
 TestResult LockstepTrainer::evaluate(int episodes_per_worker) {

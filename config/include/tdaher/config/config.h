@@ -23,7 +23,10 @@ struct TrainConfig {
   int rollouts_per_actor = 2;   // episodes each worker collects per cycle
   int batches_per_cycle = 40;   // gradient steps per cycle
   int batch_size = 256;
-  int n_test_rollouts = 10;     // deterministic test episodes per actor at each epoch end
+  int n_test_rollouts = 10;     // deterministic test episodes per actor at each test round
+  // Training env steps between test rounds (one progress row each); 0: one round per epoch. A
+  // round is taken after the first cycle that reaches the next multiple, and at each epoch's end.
+  std::int64_t eval_every = 0;
   std::int64_t max_env_steps = 0;  // stop after this many training env steps (0: epochs decide)
   int checkpoint_every = 1;        // epochs between checkpoints
   // In-process trainer: threads that step the workers' episodes (and the test episodes) at once,

@@ -3,6 +3,7 @@
 // update}, then deterministic test rollouts. Reproducible: the same config gives the same rows.
 #pragma once
 
+#include <chrono>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -22,21 +23,22 @@
 
 namespace tdaher::train {
 
-// One row of progress.csv.
+// One row of progress.csv: one test round, at each epoch's end and every train.eval_every env
+// steps. "This row's" below: since the previous row.
 struct EpochRow {
-  int epoch = 0;
+  int epoch = 0;               // the epoch the round was taken in (rows of one epoch share it)
   std::int64_t env_steps = 0;  // training env steps so far (test rollouts not counted)
   std::int64_t episodes = 0;
   std::int64_t updates = 0;
   double wall_s = 0;
   double test_success_rate = 0;
   double test_mean_return = 0;
-  double train_success_rate = 0;  // of this epoch's exploring episodes
-  double critic_loss = 0, actor_loss = 0, q_mean = 0;  // means over this epoch's updates
-  double epsilon = 0;              // participation factor used in this epoch (0 without TDA)
-  double aug_fraction = 0;         // augmented / sampled transitions in this epoch
-  std::int64_t aug_resampled = 0;  // transforms re-drawn (action out of bounds) in this epoch
-  std::int64_t aug_rejected = 0;   // transitions left unaugmented after every re-draw failed
+  double train_success_rate = 0;  // of this row's exploring episodes
+  double critic_loss = 0, actor_loss = 0, q_mean = 0;  // means over this row's updates
+  double epsilon = 0;              // participation factor used in this row (0 without TDA)
+  double aug_fraction = 0;         // augmented / sampled transitions in this row
+  std::int64_t aug_resampled = 0;  // transforms re-drawn (action out of bounds) in this row
+  std::int64_t aug_rejected = 0;   // transitions left unaugmented after every re-draw failed, this row
 };
 
 // Where a running epoch is, after each of its cycles (for a progress line).
@@ -96,8 +98,8 @@ class LockstepTrainer {
   // checkpoints/learner.bin are written there (the folder is created).
   LockstepTrainer(const config::RunConfig& config, std::string run_dir);
 
-  // Trains for train.epochs (or until train.max_env_steps); calls on_epoch after each epoch and
-  // on_cycle after each cycle.
+  // Trains for train.epochs (or until train.max_env_steps); calls on_epoch after each test round
+  // (each progress row) and on_cycle after each cycle.
   void run(const std::function<void(const EpochRow&)>& on_epoch = {},
            const std::function<void(const CycleDone&)>& on_cycle = {});
 
@@ -108,7 +110,16 @@ class LockstepTrainer {
   const std::vector<EpochRow>& rows() const { return rows_; }
 
  private:
-  void run_cycle(EpochRow* row, double* train_successes, double* stats_sum);
+  // What a progress row counts from: the counters when its first cycle began.
+  struct RowStart {
+    std::int64_t updates = 0, episodes = 0;
+    double epsilon = 0;
+    double train_successes = 0, stats_sum[3] = {0, 0, 0};  // summed over the row's cycles
+  };
+  RowStart start_row();  // also resets the augmenter's counts
+  // Takes the test round, moves the participation schedule, appends the row to progress.csv.
+  EpochRow finish_row(int epoch, const RowStart& from, std::chrono::steady_clock::time_point start);
+  void run_cycle(double* train_successes, double* stats_sum);
   // Every worker runs `episodes_per_worker` episodes with the current policy, the workers on
   // rollout_threads_ threads at once; the results per worker, in worker order.
   std::vector<std::vector<actor::EpisodeResult>> run_workers(bool explore, int episodes_per_worker);
