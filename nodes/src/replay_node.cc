@@ -22,13 +22,6 @@ namespace {
 using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
 
-replay::RewardFn reward_fn(const envs::TaskSpec& task, const config::RunConfig& c) {
-  const auto type = c.reward == "dense" ? envs::RewardType::kDense : envs::RewardType::kSparse;
-  return [&task, type](std::span<const float> ag, std::span<const float> g, std::span<float> r) {
-    envs::compute_reward(ag, g, r, type, static_cast<float>(task.distance_threshold));
-  };
-}
-
 void size_batch(dds::Batch& b, int n, const envs::TaskSpec& task, std::vector<float>& ag2) {
   const auto N = static_cast<std::size_t>(n);
   b.size = static_cast<std::uint32_t>(n);
@@ -114,7 +107,7 @@ void ReplayNode::run() {
   const NodeSchedule sched = node_schedule(c);
   const replay::EpisodeShape shape{task.obs_dim(), envs::kGoalDim, envs::kActionDim, envs::kMaxEpisodeSteps};
   replay::EpisodeStore store(shape, c.replay.capacity);
-  replay::HerSampler sampler(c.her.strategy == "none" ? 0 : c.her.replay_k, reward_fn(task, c));
+  const replay::HerSampler sampler = train::make_her_sampler(c);
   replay::RateLimiter limiter(sched.samples_per_insert, sched.min_replay_size, sched.error_buffer);
   // The in-process trainer's streams: in lockstep the same draws in the same order.
   std::mt19937_64 rng(train::stream_seed(c.seed, train::kSamplerStream));

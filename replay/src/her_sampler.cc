@@ -1,14 +1,35 @@
 #include "tdaher/replay/her_sampler.h"
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 #include "tdaher/envs/random.h"
 
 namespace tdaher::replay {
 
-HerSampler::HerSampler(int replay_k, RewardFn reward)
-    : future_p_(replay_k > 0 ? 1.0 - 1.0 / (1.0 + replay_k) : 0.0), reward_(std::move(reward)) {}
+HerSampler::HerSampler(const HerOptions& options, RewardFn reward)
+    : future_p_(options.replay_k > 0 ? 1.0 - 1.0 / (1.0 + options.replay_k) : 0.0),
+      options_(options),
+      reward_(std::move(reward)) {}
+
+namespace {
+
+// A uniform point of the ball of `radius` around the origin (direction from three normals,
+// distance radius * U^(1/3)), added to goal[0..2].
+void jitter_goal(float* goal, double radius, std::mt19937_64& rng) {
+  double d[3], norm = 0;
+  for (double& x : d) {
+    x = standard_normal(rng);
+    norm += x * x;
+  }
+  norm = std::sqrt(norm);
+  const double r = radius * std::cbrt(uniform01(rng));
+  if (norm == 0) return;
+  for (int i = 0; i < 3; ++i) goal[i] += static_cast<float>(r * d[i] / norm);
+}
+
+}  // namespace
 
 void HerSampler::sample(const EpisodeStore& store, int n, std::mt19937_64& rng, const BatchOut& out) const {
   const EpisodeShape& s = store.shape();
@@ -27,11 +48,25 @@ void HerSampler::sample(const EpisodeStore& store, int n, std::mt19937_64& rng, 
     const bool relabel = uniform01(rng) < future_p_;
     const int future_t = t + 1 + static_cast<int>(uniform01(rng) * (T - t));  // in [t + 1, T]
     const float* goal = relabel ? store.ag(e, future_t) : store.g(e, t);
+    if (options_.actual_goals) {  // its draws only when on, so "future" keeps baselines' stream
+      const bool actual = uniform01(rng) < 0.5;
+      const auto other_e = static_cast<std::int64_t>(rng() % episodes);
+      const int other_t = static_cast<int>(rng() % static_cast<std::uint64_t>(T));
+      if (relabel && actual) goal = store.g(other_e, other_t);
+    }
     std::copy_n(store.o(e, t), s.obs_dim, &out.o[i * s.obs_dim]);
     std::copy_n(store.o(e, t + 1), s.obs_dim, &out.o2[i * s.obs_dim]);
     std::copy_n(store.ag(e, t + 1), s.goal_dim, &out.ag2[i * s.goal_dim]);
     std::copy_n(goal, s.goal_dim, &out.g[i * s.goal_dim]);
     std::copy_n(store.u(e, t), s.action_dim, &out.u[i * s.action_dim]);
+    if (options_.goal_jitter > 0) {
+      const bool jitter = uniform01(rng) < options_.goal_jitter_p;
+      float offset[3] = {0, 0, 0};
+      jitter_goal(offset, options_.goal_jitter, rng);
+      if (jitter) {
+        for (int k = 0; k < std::min(3, s.goal_dim); ++k) out.g[i * s.goal_dim + static_cast<std::size_t>(k)] += offset[k];
+      }
+    }
   }
   reward_(out.ag2, out.g, out.r);
 }

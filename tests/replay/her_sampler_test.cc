@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <set>
 
 #include "replay_test_util.h"
@@ -102,6 +103,82 @@ TEST(HerSamplerTest, TheSameSeedGivesTheSameBatch) {
   EXPECT_EQ(a.o, b.o);
   EXPECT_EQ(a.g, b.g);
   EXPECT_EQ(a.r, b.r);
+}
+
+// futureactual with k = 4: 0.4 future achieved goals, 0.4 desired goals of a uniform stored
+// transition (of 10 episodes, so 1 in 10 of those is the episode's own), 0.2 the own goal.
+TEST(HerSamplerTest, FutureActualTakesHalfTheRelabelledGoalsFromStoredDesiredGoals) {
+  EpisodeStore store(test_shape(), 100000);
+  for (int id = 0; id < 10; ++id) {
+    Episode ep = marked_episode(test_shape(), static_cast<float>(id));
+    for (std::size_t t = 0; t < ep.g.size() / 3; ++t) ep.g[3 * t] = -2.0f - static_cast<float>(id);  // its own goal
+    store.insert(ep);
+  }
+  HerOptions options;
+  options.actual_goals = true;
+  const HerSampler sampler(options, sparse_reward());
+  const int n = 40000;
+  Sampled s(n, test_shape());
+  std::mt19937_64 rng(9);
+  sampler.sample(store, n, rng, s.out());
+  int future = 0, own = 0, other = 0;
+  for (int i = 0; i < n; ++i) {
+    const float episode = s.o[i * 5], g0 = s.g[i * 3];
+    if (g0 >= 0) {
+      ++future;
+      EXPECT_EQ(g0, episode);
+    } else if (g0 == -2.0f - episode) {
+      ++own;
+    } else {
+      ++other;
+      EXPECT_LE(g0, -2.0f);
+      EXPECT_GE(g0, -11.0f);
+    }
+  }
+  EXPECT_NEAR(future / double{n}, 0.4, 0.01);
+  EXPECT_NEAR(own / double{n}, 0.2 + 0.04, 0.01);
+  EXPECT_NEAR(other / double{n}, 0.36, 0.01);
+}
+
+// GER: with probability p a goal moves by a uniform point of the ball of the radius; rewards are
+// those of the moved goals. The marked goals, (-1, -1, -1) or (id, t, 0.5), lie on a grid far
+// coarser than the ball, so each sampled goal tells where it came from.
+TEST(HerSamplerTest, GoalJitterMovesGoalsUniformlyWithinTheBall) {
+  const EpisodeStore store = filled_store(10);
+  HerOptions options;
+  options.goal_jitter = 0.05;
+  options.goal_jitter_p = 0.8;
+  const int n = 20000;
+  Sampled s(n, test_shape());
+  std::mt19937_64 rng(4);
+  HerSampler(options, sparse_reward()).sample(store, n, rng, s.out());
+  int moved = 0, inner = 0;
+  double sum_r = 0, sum_sq[3] = {0, 0, 0};
+  for (int i = 0; i < n; ++i) {
+    const float* g = &s.g[i * 3];
+    const double origin[3] = {std::round(g[0]), std::round(g[1]), g[2] > 0 ? 0.5 : -1.0};
+    double d2 = 0, d[3];
+    for (int k = 0; k < 3; ++k) {
+      d[k] = double{g[k]} - origin[k];
+      d2 += d[k] * d[k];
+    }
+    const double r = std::sqrt(d2);
+    EXPECT_LE(r, 0.05 + 1e-5);
+    if (r > 1e-6) {
+      ++moved;
+      sum_r += r;
+      inner += r < 0.05 * std::cbrt(0.5);  // half the ball's volume
+      for (int k = 0; k < 3; ++k) sum_sq[k] += d[k] * d[k];
+    }
+    float expected;
+    envs::compute_reward(std::span<const float>(&s.ag2[i * 3], 3), std::span<const float>(g, 3), std::span(&expected, 1));
+    EXPECT_EQ(s.r[i], expected);
+  }
+  const auto m = static_cast<double>(moved);
+  EXPECT_NEAR(m / n, 0.8, 0.01);
+  EXPECT_NEAR(sum_r / m, 0.75 * 0.05, 0.001);  // E[R U^(1/3)] = 3R/4
+  EXPECT_NEAR(inner / m, 0.5, 0.015);
+  for (double sq : sum_sq) EXPECT_NEAR(sq / m, 0.05 * 0.05 / 5, 0.00003);  // E[x^2] = R^2 / 5 per axis
 }
 
 TEST(HerSamplerTest, RejectsMisSizedOutputAndEmptyStores) {

@@ -33,6 +33,19 @@ replay::RewardFn reward_fn(const envs::TaskSpec& task, envs::RewardType type) {
   };
 }
 
+}  // namespace
+
+replay::HerSampler make_her_sampler(const config::RunConfig& c) {
+  replay::HerOptions o;
+  o.replay_k = c.her.strategy == "none" ? 0 : c.her.replay_k;
+  o.actual_goals = c.her.strategy == "futureactual";
+  o.goal_jitter = c.her.goal_jitter;
+  o.goal_jitter_p = c.her.goal_jitter_p;
+  return replay::HerSampler(o, reward_fn(require_task(c.task), reward_type(c)));
+}
+
+namespace {
+
 std::vector<std::unique_ptr<actor::RolloutWorker>> make_workers(const config::RunConfig& c, const envs::TaskSpec& task,
                                                                 const learner::DdpgConfig& dc, int n,
                                                                 std::uint64_t first_stream) {
@@ -163,7 +176,7 @@ LockstepTrainer::LockstepTrainer(const config::RunConfig& config, std::string ru
       task_(require_task(config.task)),
       ddpg_(ddpg_config(config)),
       store_({task_.obs_dim(), envs::kGoalDim, envs::kActionDim, envs::kMaxEpisodeSteps}, config.replay.capacity),
-      sampler_(config.her.strategy == "none" ? 0 : config.her.replay_k, reward_fn(task_, reward_type(config))),
+      sampler_(make_her_sampler(config)),
       workers_(make_workers(config, task_, ddpg_config(config), config.train.n_actors, kWorkerStreams)),
       sample_rng_(stream_seed(config.seed, kSamplerStream)),
       augmenter_(make_augmenter(config)),

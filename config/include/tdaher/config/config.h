@@ -57,8 +57,10 @@ struct ExploreParams {
 };
 
 struct HerParams {
-  std::string strategy = "future";  // future | none
+  std::string strategy = "future";  // future | futureactual | none
   int replay_k = 4;                 // relabel probability 1 - 1/(1 + k)
+  double goal_jitter = 0;           // GER: radius of the ball a sampled goal may move in (0: off)
+  double goal_jitter_p = 0.8;       // GER: probability that it moves (0.8: 4 jittered copies of 5)
 };
 
 struct ReplayParams {

@@ -1,6 +1,12 @@
 // Hindsight Experience Replay "future" sampling (baselines her/her_sampler.py): a transition
 // (e, t) uniform over the store; with probability future_p its goal is replaced by the achieved
 // goal of a strictly later state t' in [t + 1, T]; rewards are recomputed for the batch.
+// Two options, both off by default (and then the draws are baselines' exactly):
+// - "futureactual" (mrl): half of the relabelled goals are instead the desired goal of a uniform
+//   random transition of the store (another episode's task), so k = 4 gives mrl's
+//   futureactual_2_2 mix: 0.4 future, 0.4 actual, 0.2 the episode's own goal;
+// - goal jitter (GER, Yang et al.): with probability p the goal moves by a uniform point of a
+//   ball of the given radius (the success threshold: 0.05 m) before the rewards are computed.
 #pragma once
 
 #include <functional>
@@ -19,11 +25,19 @@ struct BatchOut {
 // rewards[i] for achieved goals ag (n x 3) against goals g (n x 3): the task's compute_reward.
 using RewardFn = std::function<void(std::span<const float> ag, std::span<const float> g, std::span<float> rewards)>;
 
+struct HerOptions {
+  int replay_k = 4;             // 0 disables relabelling ("none"); otherwise p = 1 - 1 / (1 + k)
+  bool actual_goals = false;    // futureactual: half of the relabelled goals from other episodes
+  double goal_jitter = 0;       // radius of the goal jitter ball (0: none)
+  double goal_jitter_p = 0;     // probability that a sampled goal is jittered
+};
+
 class HerSampler {
  public:
-  // replay_k = 0 disables relabelling ("none"); otherwise future_p = 1 - 1 / (1 + k).
-  HerSampler(int replay_k, RewardFn reward);
+  HerSampler(const HerOptions& options, RewardFn reward);
+  HerSampler(int replay_k, RewardFn reward) : HerSampler(HerOptions{replay_k}, std::move(reward)) {}
 
+  // Probability that a sampled goal is relabelled (future, or actual with futureactual).
   double future_p() const { return future_p_; }
 
   // Fills `out` with n transitions sampled from `store` (which must hold an episode).
@@ -32,6 +46,7 @@ class HerSampler {
 
  private:
   double future_p_;
+  HerOptions options_;
   RewardFn reward_;
 };
 

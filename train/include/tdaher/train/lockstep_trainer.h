@@ -89,6 +89,9 @@ void load_learner_checkpoint(const std::string& path, learner::Ddpg& ddpg);
 // rollouts_per_actor episodes, capped by train.max_env_steps (both schedules stop there).
 std::int64_t budget_env_steps(const config::RunConfig& config);
 
+// The HER sampler a config asks for (strategy, k, futureactual, GER jitter; the task's reward).
+replay::HerSampler make_her_sampler(const config::RunConfig& config);
+
 // The learner's sizes and hyperparameters for a run config.
 learner::DdpgConfig ddpg_config(const config::RunConfig& config);
 
