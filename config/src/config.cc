@@ -53,6 +53,7 @@ std::vector<Field> fields(RunConfig& c) {
       {"ddpg.hidden", &c.ddpg.hidden, 1, 8192, {}, "units per hidden layer"},
       {"ddpg.layers", &c.ddpg.layers, 1, 16, {}, "hidden layers in actor and critic"},
       {"ddpg.layer_norm", &c.ddpg.layer_norm, 0, 0, {}, "LayerNorm before each hidden ReLU, in actor and critic"},
+      {"ddpg.twin_critics", &c.ddpg.twin_critics, 0, 0, {}, "clipped double Q (TD3): two critics learn from the smaller of their targets' values; the actor follows the first"},
       {"ddpg.actor_lr", &c.ddpg.actor_lr, 0, 1, {}, "actor Adam learning rate"},
       {"ddpg.critic_lr", &c.ddpg.critic_lr, 0, 1, {}, "critic Adam learning rate"},
       {"ddpg.polyak", &c.ddpg.polyak, 0, 1, {}, "target <- polyak * target + (1 - polyak) * main"},

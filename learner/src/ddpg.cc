@@ -8,13 +8,14 @@
 namespace tdaher::learner {
 namespace {
 
-// Distinct initialisation streams for the actor and the critic from one config seed.
+// Distinct initialisation streams for the actor and the critics from one config seed.
 constexpr std::uint64_t kCriticSeedOffset = 0x9E3779B97F4A7C15ULL;
+constexpr std::uint64_t kCritic2SeedOffset = 0xD1B54A32D192ED03ULL;
 
-Mlp make_critic(const DdpgConfig& config) {
+Mlp make_critic(const DdpgConfig& config, std::uint64_t seed_offset = kCriticSeedOffset) {
   return Mlp(config.obs_dim + config.goal_dim + config.action_dim,
              std::vector<int>(static_cast<std::size_t>(config.layers), config.hidden), 1,
-             OutputActivation::kIdentity, config.seed + kCriticSeedOffset, detail::hidden_norm(config));
+             OutputActivation::kIdentity, config.seed + seed_offset, detail::hidden_norm(config));
 }
 
 void check_batch(const TransitionBatch& batch, const DdpgConfig& config) {
@@ -68,7 +69,14 @@ Ddpg::Ddpg(const DdpgConfig& config)
       actor_adam_(actor_.num_parameters(), config.actor_lr),
       critic_adam_(critic_.num_parameters(), config.critic_lr),
       obs_normalizer_(config.obs_dim, config.norm_eps, config.norm_clip),
-      goal_normalizer_(config.goal_dim, config.norm_eps, config.norm_clip) {}
+      goal_normalizer_(config.goal_dim, config.norm_eps, config.norm_clip) {
+  if (config.twin_critics) {
+    Mlp critic2 = make_critic(config, kCritic2SeedOffset);
+    Mlp target2 = critic2;
+    Adam adam(critic2.num_parameters(), config.critic_lr);
+    twin_.emplace(TwinCritic{std::move(critic2), std::move(target2), std::move(adam)});
+  }
+}
 
 void Ddpg::act(const float* o, const float* g, int n, float* u) {
   act_inputs_.resize(config_.obs_dim + config_.goal_dim, n);
@@ -105,7 +113,8 @@ UpdateStats Ddpg::update(const TransitionBatch& batch) {
   // TD targets from the target nets at o2 (the goal does not change within a transition).
   detail::write_actor_input(config_, normalization, batch.o2.data(), batch.g.data(), n, inputs_);
   action_rows = target_actor_.forward(observed);  // tanh output = pi_targ / max_u
-  const Eigen::MatrixXf& q_next = target_critic_.forward(inputs_);
+  const Eigen::MatrixXf& q_next1 = target_critic_.forward(inputs_);
+  const Eigen::MatrixXf& q_next = twin_ ? (q_min_ = q_next1.cwiseMin(twin_->target.forward(inputs_))) : q_next1;
   const Eigen::Map<const Eigen::RowVectorXf> rewards(batch.r.data(), n);
   targets_ = (rewards.array() + config_.gamma * q_next.array())
                  .max(-config_.clip_return)
@@ -136,9 +145,16 @@ UpdateStats Ddpg::update(const TransitionBatch& batch) {
   q_grad_ = (2.0f / batch_size) * (q - targets_);
   critic_.zero_grad();
   critic_.backward(q_grad_, nullptr);
+  if (twin_) {
+    const Eigen::MatrixXf& q2 = twin_->critic.forward(inputs_);
+    q_grad_ = (2.0f / batch_size) * (q2 - targets_);
+    twin_->critic.zero_grad();
+    twin_->critic.backward(q_grad_, nullptr);
+  }
 
   actor_adam_.step(actor_.parameters(), actor_.gradients());
   critic_adam_.step(critic_.parameters(), critic_.gradients());
+  if (twin_) twin_->adam.step(twin_->critic.parameters(), twin_->critic.gradients());
   ++num_updates_;
   if (config_.target_update_every > 0 && num_updates_ % config_.target_update_every == 0) update_target();
   return {critic_loss, actor_loss, q_mean};
@@ -147,6 +163,7 @@ UpdateStats Ddpg::update(const TransitionBatch& batch) {
 void Ddpg::update_target() {
   polyak_average(config_.polyak, actor_.parameters(), target_actor_.parameters());
   polyak_average(config_.polyak, critic_.parameters(), target_critic_.parameters());
+  if (twin_) polyak_average(config_.polyak, twin_->critic.parameters(), twin_->target.parameters());
 }
 
 std::vector<float> Ddpg::policy_parameters() const {

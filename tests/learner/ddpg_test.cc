@@ -143,6 +143,48 @@ TEST(DdpgTest, UpdateFollowsBaselinesLossesAndGradientsWithClippedTargets) {
       ddpg.actor(), actor, [&] { return ref.actor_loss(actor, critic); }, "actor parameter");
 }
 
+// Clipped double Q: the target takes the smaller of the two target critics' values; each critic
+// steps on its own loss against that target; the actor's loss is through the first critic.
+TEST(DdpgTest, TwinCriticsLearnFromTheSmallerTargetValue) {
+  DdpgConfig c = small_config();
+  c.twin_critics = true;
+  Ddpg ddpg(c);
+  feed_normalizers(ddpg);
+  ASSERT_NE(ddpg.critic2(), nullptr);
+  EXPECT_NE(params(*ddpg.critic2()), params(ddpg.critic()));  // initialised apart
+  const TransitionBatch batch = random_batch(c, 60, 1);
+  Mlp actor = ddpg.actor(), critic = ddpg.critic(), critic2 = *ddpg.critic2();
+  Mlp target_actor = ddpg.target_actor(), target1 = ddpg.target_critic(), target2 = critic2;  // targets start as copies
+
+  Eigen::MatrixXf next = critic_input(ddpg, batch.o2, batch.g);
+  next.bottomRows(c.action_dim) = target_actor.forward(next.topRows(c.obs_dim + c.goal_dim));
+  const Eigen::RowVectorXf q1 = target1.forward(next).row(0), q2 = target2.forward(next).row(0);
+  ASSERT_TRUE((q1.array() < q2.array()).any() && (q2.array() < q1.array()).any());  // the min picks from both
+  const Eigen::RowVectorXf unclipped = columns(batch.r, 1).row(0) + c.gamma * q1.cwiseMin(q2);
+  Reference ref{c, critic_input(ddpg, batch.o, batch.g), columns(batch.u, c.action_dim) / c.max_u,
+                unclipped.cwiseMax(-c.clip_return).cwiseMin(0.0f)};
+  const double critic_loss = ref.critic_loss(critic);
+  const double actor_loss = ref.actor_loss(actor, critic);
+
+  const UpdateStats stats = ddpg.update(batch);
+  EXPECT_NEAR(stats.critic_loss, critic_loss, 1e-5 * critic_loss);
+  EXPECT_NEAR(stats.actor_loss, actor_loss, 1e-5 * (1 + std::abs(actor_loss)));
+  expect_gradient_matches(ddpg.critic(), critic, [&] { return ref.critic_loss(critic); }, "critic parameter");
+  expect_gradient_matches(*ddpg.critic2(), critic2, [&] { return ref.critic_loss(critic2); }, "second critic parameter");
+  expect_gradient_matches(ddpg.actor(), actor, [&] { return ref.actor_loss(actor, critic); }, "actor parameter");
+
+  // The second critic and its Adam survive a checkpoint: the next update is the same.
+  Ddpg restored(c);
+  std::istringstream in(checkpoint(ddpg));
+  restored.load(in);
+  EXPECT_EQ(checkpoint(restored), checkpoint(ddpg));
+  const TransitionBatch next_batch = random_batch(c, 60, 5);
+  EXPECT_EQ(restored.update(next_batch).critic_loss, ddpg.update(next_batch).critic_loss);
+  EXPECT_EQ(params(*restored.critic2()), params(*ddpg.critic2()));
+  EXPECT_NE(load_error(restored, checkpoint(Ddpg(small_config()))).find("this Ddpg is obs 5, goal 2, action 2, 2 x 32 hidden, twin critics"),
+            std::string::npos);
+}
+
 TEST(DdpgTest, CriticLossFallsOnAFixedBatch) {
   Ddpg ddpg(small_config());
   const TransitionBatch batch = random_batch(ddpg.config(), 64, 2);
@@ -368,12 +410,14 @@ TEST(DdpgTest, LoadRejectsForeignAndMismatchedCheckpoints) {
   foreign[0] = 'X';
   EXPECT_NE(load_error(ddpg, foreign).find("bad magic"), std::string::npos);
   std::string future = bytes;
-  future[8] = 4;  // the little-endian version follows the 8-byte magic
-  EXPECT_NE(load_error(ddpg, future).find("version 4, this build reads versions 1 to 3"), std::string::npos)
+  future[8] = 5;  // the little-endian version follows the 8-byte magic
+  EXPECT_NE(load_error(ddpg, future).find("version 5, this build reads versions 1 to 4"), std::string::npos)
       << load_error(ddpg, future);
-  // Version 2 is version 3 without the checksum; it still loads.
+  // Version 2 is version 4 without the checksum (added in 3) and the twin_critics entry after the
+  // 6 architecture ints (added in 4); it still loads.
   std::string v2 = bytes.substr(0, bytes.size() - 4);
   v2[8] = 2;
+  v2.erase(12 + 6 * 4, 4);
   EXPECT_EQ(load_error(ddpg, v2), "");
   // Version 1 had no layer_norm entry after the 5 architecture ints either; it still loads.
   std::string v1 = v2;

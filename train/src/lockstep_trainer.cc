@@ -153,6 +153,7 @@ learner::DdpgConfig ddpg_config(const config::RunConfig& c) {
   d.hidden = c.ddpg.hidden;
   d.layers = c.ddpg.layers;
   d.layer_norm = c.ddpg.layer_norm;
+  d.twin_critics = c.ddpg.twin_critics;
   d.actor_lr = static_cast<float>(c.ddpg.actor_lr);
   d.critic_lr = static_cast<float>(c.ddpg.critic_lr);
   d.polyak = static_cast<float>(c.ddpg.polyak);

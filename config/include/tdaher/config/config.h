@@ -39,6 +39,7 @@ struct DdpgParams {
   int hidden = 256;
   int layers = 3;
   bool layer_norm = false;  // LayerNorm before each hidden ReLU (mrl's tuned DDPG)
+  bool twin_critics = false;  // clipped double Q (TD3): two critics, the smaller target value
   double actor_lr = 1e-3;
   double critic_lr = 1e-3;
   double polyak = 0.95;

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <istream>
+#include <optional>
 #include <ostream>
 #include <vector>
 
@@ -52,11 +53,12 @@ class Ddpg {
   // (baselines computes both before applying either):
   //   y = clip(r + gamma * Q_targ(o2, g, pi_targ(o2, g)), -clip_return, 0)
   //   critic loss = mean((y - Q(o, g, u))^2)
+  // (with twin_critics, Q_targ = min(Q1_targ, Q2_targ) and both critics take that loss)
   //   actor loss  = -mean(Q(o, g, pi(o, g))) + action_l2 * mean((pi(o, g) / max_u)^2)
   // Then, with config.target_update_every > 0, update_target() after every that-many steps.
   // Throws std::invalid_argument if the batch's arrays do not match its size and the config.
   UpdateStats update(const TransitionBatch& batch);
-  // target = polyak * target + (1 - polyak) * main, for actor and critic.
+  // target = polyak * target + (1 - polyak) * main, for the actor and the critic(s).
   void update_target();
   std::int64_t num_updates() const { return num_updates_; }
 
@@ -64,6 +66,8 @@ class Ddpg {
   const Mlp& critic() const { return critic_; }
   const Mlp& target_actor() const { return target_actor_; }
   const Mlp& target_critic() const { return target_critic_; }
+  // The second critic of twin_critics (nullptr without).
+  const Mlp* critic2() const { return twin_ ? &twin_->critic : nullptr; }
 
   // What actors need to act: see Policy (policy.h) for the layout.
   std::vector<float> policy_parameters() const;
@@ -80,11 +84,17 @@ class Ddpg {
   Adam actor_adam_, critic_adam_;
   Normalizer obs_normalizer_, goal_normalizer_;
   std::int64_t num_updates_ = 0;
+  struct TwinCritic {
+    Mlp critic, target;
+    Adam adam;
+  };
+  std::optional<TwinCritic> twin_;
 
   // Buffers reused across calls, so an update allocates nothing once the batch size is steady.
   Eigen::MatrixXf inputs_;             // (obs + goal + action) x batch: [o_norm; g_norm; u / max_u]
   Eigen::MatrixXf act_inputs_;         // (obs + goal) x n, for act()
   Eigen::MatrixXf targets_;            // 1 x batch, y
+  Eigen::MatrixXf q_min_;              // 1 x batch, min of the twin target critics
   Eigen::MatrixXf q_grad_;             // 1 x batch, d loss / d Q
   Eigen::MatrixXf critic_input_grad_;  // d actor loss / d critic input
   Eigen::MatrixXf actor_output_grad_;  // d actor loss / d tanh output

@@ -13,6 +13,9 @@ struct DdpgConfig {
   int hidden = 256;  // units per hidden layer
   int layers = 3;    // hidden layers, in the actor and in the critic
   bool layer_norm = false;  // LayerNorm before each hidden ReLU, in the actor and the critic
+  // Clipped double Q (TD3's, Fujimoto et al. 2018): two critics regress to one target made with
+  // the smaller of their two target nets' values; the actor follows the first.
+  bool twin_critics = false;
   float actor_lr = 1e-3f;
   float critic_lr = 1e-3f;
   float polyak = 0.95f;  // target = polyak * target + (1 - polyak) * main
