@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
+#include <stdexcept>
+#include <string>
 
 #include "tdaher/envs/random.h"
 
@@ -14,7 +17,17 @@ RolloutWorker::RolloutWorker(const envs::TaskSpec& task, envs::RewardType reward
       exploration_(exploration),
       env_seeds_(seed),
       noise_rng_(seed ^ 0x5deece66dULL),
-      obs_(env_.make_observation()) {}
+      obs_(env_.make_observation()) {
+  if (exploration_.approach_p > 0) {
+    const envs::ObsEntry* grip = task.layout.find("grip_pos");
+    const envs::ObsEntry* object = task.layout.find("object_pos");
+    if (!grip || !object) {
+      throw std::invalid_argument("explore.approach_p needs a task with an object; " + std::string(task.name) + " has none");
+    }
+    grip_offset_ = grip->offset;
+    object_offset_ = object->offset;
+  }
+}
 
 void RolloutWorker::set_policy(std::span<const float> parameters) {
   if (policy_) {
@@ -43,6 +56,27 @@ void RolloutWorker::choose_action(bool explore, const float* o, const float* g, 
   for (int i = 0; i < n; ++i) {
     const float r = max_u * static_cast<float>(uniform(noise_rng_, -1.0, 1.0));
     if (random) u[i] = r;
+  }
+  if (exploration_.approach_p > 0) approach_object(o, u);
+}
+
+// The approach step: the gripper's displacement command toward the object, scaled as a whole to
+// at most max_u (the direction kept), plus noise; the finger command stays as chosen. Its draws
+// happen every exploring step, so the stream does not depend on the state.
+void RolloutWorker::approach_object(const float* o, float* u) {
+  const bool approach = uniform01(noise_rng_) < exploration_.approach_p;
+  std::array<double, 3> noise{}, d{};
+  for (double& x : noise) x = exploration_.noise_eps * standard_normal(noise_rng_);
+  double dist2 = 0, peak = 1;
+  for (int i = 0; i < 3; ++i) {
+    d[i] = static_cast<double>(o[object_offset_ + i]) - o[grip_offset_ + i];
+    dist2 += d[i] * d[i];
+    peak = std::max(peak, std::abs(d[i]) / envs::kActionScale);
+  }
+  if (!approach || dist2 <= kApproachRadius * kApproachRadius) return;
+  const double max_u = policy_config_.max_u;
+  for (int i = 0; i < 3; ++i) {
+    u[i] = static_cast<float>(std::clamp(max_u * (d[i] / envs::kActionScale / peak + noise[i]), -max_u, max_u));
   }
 }
 

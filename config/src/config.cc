@@ -67,6 +67,8 @@ std::vector<Field> fields(RunConfig& c) {
       {"ddpg.clip_obs", &c.ddpg.clip_obs, 0, kInf, {}, "raw observations and goals clipped to +-clip_obs"},
       {"explore.random_eps", &c.explore.random_eps, 0, 1, {}, "probability of a uniformly random action"},
       {"explore.noise_eps", &c.explore.noise_eps, 0, kInf, {}, "Gaussian action noise std (fraction of range)"},
+      {"explore.approach_p", &c.explore.approach_p, 0, 1, {},
+       "per exploring step while the gripper is > 3 cm from the object: probability of a step toward it instead (RHER-style guided exploration; 0: off)"},
       {"her.strategy", &c.her.strategy, 0, 0, {"future", "futureactual", "none"},
        "hindsight relabelling: future; futureactual (half of the relabelled goals are other episodes' desired goals); none"},
       {"her.replay_k", &c.her.replay_k, 0, 1000, {}, "relabel probability 1 - 1/(1 + k)"},

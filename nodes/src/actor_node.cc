@@ -110,7 +110,7 @@ void ActorNode::run() {
   // Async: explore with the newest weights, evaluate at each new round, pause while throttled.
   const auto async_worker = [&](int id) {
     // Seeded by run seed, actor id and pid, so a restarted actor does not replay its episodes.
-    actor::RolloutWorker w(task, reward, dc, {c.explore.random_eps, c.explore.noise_eps},
+    actor::RolloutWorker w(task, reward, dc, {c.explore.random_eps, c.explore.noise_eps, c.explore.approach_p},
                            train::stream_seed(c.seed ^ (static_cast<std::uint64_t>(::getpid()) << 20), static_cast<std::uint64_t>(id)));
     std::uint32_t have = 0;
     bool has_any = false;
@@ -150,7 +150,7 @@ void ActorNode::run() {
   // Lockstep: worker i is the in-process trainer's worker i (same seed stream). With every weights
   // version v: evaluate first when v starts an eval round, then rollouts_per_actor episodes.
   const auto lockstep_worker = [&](int id) {
-    actor::RolloutWorker w(task, reward, dc, {c.explore.random_eps, c.explore.noise_eps},
+    actor::RolloutWorker w(task, reward, dc, {c.explore.random_eps, c.explore.noise_eps, c.explore.approach_p},
                            train::stream_seed(c.seed, train::kWorkerStreams + static_cast<std::uint64_t>(id)));
     std::uint32_t next = 0;  // the version this worker collects for next
     std::uint64_t seq = 0;

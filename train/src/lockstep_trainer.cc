@@ -50,7 +50,7 @@ std::vector<std::unique_ptr<actor::RolloutWorker>> make_workers(const config::Ru
                                                                 const learner::DdpgConfig& dc, int n,
                                                                 std::uint64_t first_stream) {
   std::vector<std::unique_ptr<actor::RolloutWorker>> workers;
-  const actor::Exploration exploration{c.explore.random_eps, c.explore.noise_eps};
+  const actor::Exploration exploration{c.explore.random_eps, c.explore.noise_eps, c.explore.approach_p};
   for (int i = 0; i < n; ++i) {
     workers.push_back(std::make_unique<actor::RolloutWorker>(task, reward_type(c), dc, exploration,
                                                              stream_seed(c.seed, first_stream + i)));

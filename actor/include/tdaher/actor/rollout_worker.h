@@ -18,7 +18,13 @@ namespace tdaher::actor {
 struct Exploration {
   double random_eps = 0.3;  // probability that an action is replaced by a uniform random one
   double noise_eps = 0.2;   // Gaussian std, as a fraction of max_u, added before clipping
+  // Probability, at each exploring step while the gripper is more than kApproachRadius from the
+  // object, that the step moves the gripper toward the object instead (a proportional move plus
+  // the same Gaussian noise, never a random action): RHER's self-guided exploration, with a
+  // scripted reach where RHER uses its learned one. 0: off. Needs a task with an object.
+  double approach_p = 0;
 };
+inline constexpr double kApproachRadius = 0.03;  // m, RHER's
 
 struct EpisodeResult {
   replay::Episode episode;
@@ -49,6 +55,7 @@ class RolloutWorker {
 
  private:
   void choose_action(bool explore, const float* o, const float* g, float* u);
+  void approach_object(const float* o, float* u);
 
   envs::FetchEnv env_;
   learner::DdpgConfig policy_config_;
@@ -57,6 +64,7 @@ class RolloutWorker {
   std::mt19937_64 env_seeds_, noise_rng_;
   envs::Observation obs_;
   std::int64_t env_steps_ = 0;
+  int grip_offset_ = -1, object_offset_ = -1;  // in the observation, for approach_p
 };
 
 }  // namespace tdaher::actor

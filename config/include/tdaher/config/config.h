@@ -55,6 +55,7 @@ struct DdpgParams {
 struct ExploreParams {
   double random_eps = 0.3;  // probability of a uniformly random action
   double noise_eps = 0.2;   // Gaussian std as a fraction of the action range
+  double approach_p = 0;    // RHER-style self-guided exploration with a scripted reach (0: off)
 };
 
 struct HerParams {
