@@ -32,6 +32,8 @@ packages=(
   libplplot-dev plplot-driver-cairo
   # a real terminal for the monitor's test (tests/app/monitor_tmux_test.sh)
   tmux
+  # fuzzing (fuzz/run.sh, in CI): clang with libFuzzer and the sanitizer runtimes
+  clang-14 libclang-rt-14-dev
 )
 
 missing=()

@@ -30,6 +30,12 @@ std::string parameters_problem(const DdpgConfig& config, std::size_t expected, s
   // The tail: obs mean, obs stddev, goal mean, goal stddev.
   const auto obs = static_cast<std::size_t>(config.obs_dim), goal = static_cast<std::size_t>(config.goal_dim);
   const std::size_t tail = expected - 2 * (obs + goal);
+  for (std::size_t i = 0; i < tail; ++i) {
+    if (std::abs(parameters[i]) > kMaxPolicyWeight) {
+      return "actor parameter " + std::to_string(i) + " is " + std::to_string(parameters[i]) + ", beyond +-" +
+             std::to_string(static_cast<int>(kMaxPolicyWeight)) + " (a diverged or forged policy)";
+    }
+  }
   const auto positive = [&](std::size_t from, std::size_t n) {
     for (std::size_t i = from; i < from + n; ++i) {
       if (!(parameters[i] > 0.0f)) return "normaliser stddev (parameter " + std::to_string(i) + ") is not positive";

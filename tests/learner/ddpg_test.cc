@@ -315,6 +315,9 @@ TEST(DdpgTest, UnusablePolicyParametersAreRefusedAndLeaveThePolicyAsItWas) {
   bad.back().params[3] = std::nanf("");
   bad.push_back({flat, "parameter " + std::to_string(flat.size() - 1) + " is not finite"});
   bad.back().params.back() = INFINITY;
+  // Finite but huge (the fuzzer's find: 1e38 overflowed the forward pass into NaN actions).
+  bad.push_back({flat, "actor parameter 5 is " + std::to_string(1e18f) + ", beyond +-10000 (a diverged or forged policy)"});
+  bad.back().params[5] = 1e18f;
   bad.push_back({flat, "normaliser stddev (parameter " + std::to_string(obs_stddev) + ") is not positive"});
   bad.back().params[obs_stddev] = 0.0f;
   bad.push_back({flat, "normaliser stddev (parameter " + std::to_string(goal_stddev) + ") is not positive"});

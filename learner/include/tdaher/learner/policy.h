@@ -15,9 +15,16 @@
 
 namespace tdaher::learner {
 
+// Bound on the magnitude of every actor weight, bias and gain a policy may carry. Trained actors'
+// are O(1); finite values far beyond it (a forged broadcast, a diverged learner) overflow float in
+// the forward pass and give NaN actions. With inputs clipped to +-norm_clip it keeps the default
+// nets' (3 x 256) activations below 1e26.
+inline constexpr float kMaxPolicyWeight = 1e4f;
+
 // What makes `parameters` unusable as a policy of `config`, or "" when nothing does: a size other
-// than Policy::num_parameters(config), a value that is not finite (NaN, +-Inf), or a normaliser
-// stddev that is not positive (the learner's are at least norm_eps; 0 would divide by zero).
+// than Policy::num_parameters(config), a value that is not finite (NaN, +-Inf), an actor parameter
+// beyond +-kMaxPolicyWeight, or a normaliser stddev that is not positive (the learner's are at
+// least norm_eps; 0 would divide by zero).
 std::string policy_parameters_problem(const DdpgConfig& config, std::span<const float> parameters);
 
 class Policy {

@@ -1,0 +1,57 @@
+// Ddpg::load on arbitrary bytes. When the first byte is odd, the rest gets a valid CRC-32
+// appended, so that the fuzzer reaches the parsing behind the checksum. Holds: a rejected file is
+// a std::runtime_error and leaves the learner as it was; an accepted one saves back to a file
+// that loads again, to the same bytes.
+#include <zlib.h>
+
+#include <cstdint>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+#include "fuzz_util.h"
+#include "tdaher/learner/ddpg.h"
+
+namespace {
+
+tdaher::learner::DdpgConfig small() {
+  // The architecture of the seeds fuzz_seeds writes.
+  return {.obs_dim = 5, .goal_dim = 2, .action_dim = 2, .hidden = 4, .layers = 1, .seed = 1};
+}
+
+std::string saved(const tdaher::learner::Ddpg& d) {
+  std::ostringstream out;
+  d.save(out);
+  return out.str();
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  if (size == 0) return 0;
+  std::string bytes(reinterpret_cast<const char*>(data) + 1, size - 1);
+  if (data[0] & 1) {
+    const auto crc = static_cast<std::uint32_t>(
+        crc32(crc32(0L, Z_NULL, 0), reinterpret_cast<const Bytef*>(bytes.data()), static_cast<uInt>(bytes.size())));
+    bytes.append(reinterpret_cast<const char*>(&crc), sizeof crc);
+  }
+  for (const bool twin : {false, true}) {
+    tdaher::learner::DdpgConfig c = small();
+    c.twin_critics = twin;
+    tdaher::learner::Ddpg ddpg(c);
+    const std::string before = saved(ddpg);
+    std::istringstream in(bytes);
+    try {
+      ddpg.load(in);
+    } catch (const std::runtime_error&) {
+      FUZZ_CHECK(saved(ddpg) == before);
+      continue;
+    }
+    const std::string after = saved(ddpg);
+    tdaher::learner::Ddpg again(c);
+    std::istringstream in2(after);
+    again.load(in2);
+    FUZZ_CHECK(saved(again) == after);
+  }
+  return 0;
+}
