@@ -39,7 +39,7 @@ target_compile_options(tdaher_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshad
 
 add_subdirectory(paths)
 add_subdirectory(envs)
-foreach(lib config replay augment learner actor train launch dds console nodes render plot)
+foreach(lib config replay augment learner actor experiment train launch dds console nodes render plot)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${lib}/CMakeLists.txt)
     add_subdirectory(${lib})
   endif()

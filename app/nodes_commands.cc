@@ -13,6 +13,8 @@
 #include "commands.h"
 #include "tdaher/config/config.h"
 #include "tdaher/dds/dds.h"
+#include "tdaher/experiment/run_folder.h"
+#include "tdaher/experiment/schedule.h"
 #include "tdaher/launch/supervisor.h"
 #include "tdaher/nodes/actor_node.h"
 #include "tdaher/nodes/learner_node.h"
@@ -141,7 +143,7 @@ std::string resolve_run_name(const DistributedTrain& opt, const config::RunConfi
   }
   if (run.empty()) run = cfg.dds.run;
   if (run.empty()) {
-    run = opt.run_dir.empty() ? sanitize_run_name(cfg.task + "-seed" + std::to_string(cfg.seed)) : run_name_of_dir(opt.run_dir);
+    run = opt.run_dir.empty() ? sanitize_run_name(experiment::default_run_name(cfg)) : run_name_of_dir(opt.run_dir);
   }
   try {
     dds::check_run_name(run);
@@ -155,7 +157,7 @@ std::string resolve_run_name(const DistributedTrain& opt, const config::RunConfi
 
 int run_distributed_train(const DistributedTrain& opt) {
   const config::RunConfig cfg = config::load(opt.config_path, opt.overrides);  // fail before starting anything
-  const nodes::NodeSchedule s = nodes::node_schedule(cfg);
+  const experiment::NodeSchedule s = experiment::node_schedule(cfg);
   // async: eight actor processes by default, the paper's scale (the epoch size still comes from
   // the config); lockstep: the in-process trainer's train.n_actors workers, one process each
   if (s.lockstep && opt.actors > 0 && opt.actors != s.actors) {

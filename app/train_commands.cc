@@ -10,6 +10,7 @@
 #include "tdaher/config/config.h"
 #include "tdaher/console/progress_line.h"
 #include "tdaher/envs/task.h"
+#include "tdaher/experiment/run_folder.h"
 #include "tdaher/train/lockstep_trainer.h"
 
 namespace tdaher::app {
@@ -32,7 +33,7 @@ void run_train(const TrainOptions& opt) {
     return;
   }
   const config::RunConfig cfg = config::load(opt.config_path, opt.overrides);
-  const std::string run_dir = opt.run_dir.empty() ? "runs/" + cfg.task + "-seed" + std::to_string(cfg.seed) : opt.run_dir;
+  const std::string run_dir = opt.run_dir.empty() ? "runs/" + experiment::default_run_name(cfg) : opt.run_dir;
   const auto& t = cfg.train;
   std::printf("tdaher train (in-process lockstep): %s, seed %llu -> %s\n", cfg.task.c_str(),
               static_cast<unsigned long long>(cfg.seed), run_dir.c_str());
@@ -45,8 +46,8 @@ void run_train(const TrainOptions& opt) {
   std::fflush(stdout);
   train::LockstepTrainer trainer(cfg, run_dir);
   console::ProgressLine bar;  // on a terminal only
-  train::EpochRow last;       // where the running row started
-  const auto on_epoch = [&](const train::EpochRow& r) {
+  experiment::EpochRow last;  // where the running row started
+  const auto on_epoch = [&](const experiment::EpochRow& r) {
     bar.clear();
     std::printf("%6d %10lld %9lld %8.1f %9.3f %10.3f %10.4f %9.3f\n", r.epoch, static_cast<long long>(r.env_steps),
                 static_cast<long long>(r.updates), r.wall_s, r.test_success_rate, r.train_success_rate,
@@ -94,7 +95,7 @@ void add_train_commands(CLI::App& app) {
   eval->callback([run_dir, episodes, json] {
     console::ProgressLine bar;
     const auto start = std::chrono::steady_clock::now();
-    const double rate = train::evaluate_run(*run_dir, *episodes, [&](int done) {
+    const double rate = experiment::evaluate_run(*run_dir, *episodes, [&](int done) {
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       bar.update({"eval", "episode", done, *episodes, s > 0 ? done * envs::kMaxEpisodeSteps / s : -1, -1, s / done * (*episodes - done)});
     });

@@ -4,6 +4,6 @@
 add_library(tdaher_nodes src/common.cc src/actor_node.cc src/replay_node.cc src/learner_node.cc src/monitor.cc)
 add_library(tdaher::nodes ALIAS tdaher_nodes)
 target_include_directories(tdaher_nodes PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(tdaher_nodes PUBLIC tdaher::train tdaher::dds PRIVATE tdaher::console tdaher::launch tdaher_warnings)
+target_link_libraries(tdaher_nodes PUBLIC tdaher::experiment tdaher::dds PRIVATE tdaher::console tdaher::launch tdaher_warnings)
 find_package(Threads REQUIRED)
 target_link_libraries(tdaher_nodes PUBLIC Threads::Threads)

@@ -10,7 +10,7 @@ function(tdaher_add_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
 
-foreach(dir envs config augment replay learner actor train launch dds console nodes render plot app)
+foreach(dir envs config augment replay learner actor experiment train launch dds console nodes render plot app)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

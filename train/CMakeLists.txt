@@ -2,4 +2,4 @@
 add_library(tdaher_train src/lockstep_trainer.cc)
 add_library(tdaher::train ALIAS tdaher_train)
 target_include_directories(tdaher_train PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(tdaher_train PUBLIC tdaher::actor tdaher::augment tdaher::config tdaher::learner tdaher::replay PRIVATE tdaher_warnings)
+target_link_libraries(tdaher_train PUBLIC tdaher::experiment PRIVATE tdaher_warnings)

@@ -11,8 +11,9 @@
 #include <thread>
 
 #include "tdaher/actor/rollout_worker.h"
+#include "tdaher/experiment/builders.h"
+#include "tdaher/experiment/schedule.h"
 #include "tdaher/learner/policy.h"
-#include "tdaher/train/lockstep_trainer.h"
 
 namespace tdaher::nodes {
 namespace {
@@ -35,10 +36,9 @@ ActorNode::ActorNode(NodeOptions options, int first_id, int count)
 
 void ActorNode::run() {
   const config::RunConfig& c = options_.config;
-  const envs::TaskSpec& task = task_of(c);
-  const NodeSchedule sched = node_schedule(c);
-  const learner::DdpgConfig dc = train::ddpg_config(c);
-  const auto reward = c.reward == "dense" ? envs::RewardType::kDense : envs::RewardType::kSparse;
+  const envs::TaskSpec& task = experiment::require_task(c.task);
+  const experiment::NodeSchedule sched = experiment::node_schedule(c);
+  const learner::DdpgConfig dc = experiment::ddpg_config(c);
   if (sched.lockstep && (first_id_ < 0 || first_id_ + count_ > sched.actors)) {
     throw std::invalid_argument("dds.schedule lockstep: actor ids " + std::to_string(first_id_) + ".." +
                                 std::to_string(first_id_ + count_ - 1) + " are outside 0.." +
@@ -110,8 +110,8 @@ void ActorNode::run() {
   // Async: explore with the newest weights, evaluate at each new round, pause while throttled.
   const auto async_worker = [&](int id) {
     // Seeded by run seed, actor id and pid, so a restarted actor does not replay its episodes.
-    actor::RolloutWorker w(task, reward, dc, {c.explore.random_eps, c.explore.noise_eps, c.explore.approach_p},
-                           train::stream_seed(c.seed ^ (static_cast<std::uint64_t>(::getpid()) << 20), static_cast<std::uint64_t>(id)));
+    const auto w = experiment::make_worker(
+        c, experiment::stream_seed(c.seed ^ (static_cast<std::uint64_t>(::getpid()) << 20), static_cast<std::uint64_t>(id)));
     std::uint32_t have = 0;
     bool has_any = false;
     int last_round = 0;
@@ -120,7 +120,7 @@ void ActorNode::run() {
       std::shared_ptr<const dds::PolicyWeights> p = newest();
       if (p && (!has_any || p->version != have)) {
         try {
-          w.set_policy(p->params);
+          w->set_policy(p->params);
         } catch (const std::exception& e) {
           std::fprintf(stderr, "actor %d: ignoring weights %u: %s\n", id, p->version, e.what());
           p = nullptr;
@@ -133,7 +133,7 @@ void ActorNode::run() {
           have = p->version;
           if (round > last_round && round >= 1) {
             last_round = round;
-            evaluate(w, id, have);
+            evaluate(*w, id, have);
           }
         }
       }
@@ -141,7 +141,7 @@ void ActorNode::run() {
         std::this_thread::sleep_for(2ms);
         continue;
       }
-      publish(w.run_episode(/*explore=*/true), id, seq++, have);
+      publish(w->run_episode(/*explore=*/true), id, seq++, have);
       const std::uint32_t newest_version = latest.version.load();
       latest.lag = newest_version > have ? newest_version - have : 0;
     }
@@ -150,8 +150,8 @@ void ActorNode::run() {
   // Lockstep: worker i is the in-process trainer's worker i (same seed stream). With every weights
   // version v: evaluate first when v starts an eval round, then rollouts_per_actor episodes.
   const auto lockstep_worker = [&](int id) {
-    actor::RolloutWorker w(task, reward, dc, {c.explore.random_eps, c.explore.noise_eps, c.explore.approach_p},
-                           train::stream_seed(c.seed, train::kWorkerStreams + static_cast<std::uint64_t>(id)));
+    const auto w = experiment::make_worker(
+        c, experiment::stream_seed(c.seed, experiment::kWorkerStreams + static_cast<std::uint64_t>(id)));
     std::uint32_t next = 0;  // the version this worker collects for next
     std::uint64_t seq = 0;
     while (!stopping(options_)) {
@@ -165,15 +165,15 @@ void ActorNode::run() {
                              "the in-process one\n", id, p->version);
       }
       try {
-        w.set_policy(p->params);
+        w->set_policy(p->params);
       } catch (const std::exception& e) {
         std::fprintf(stderr, "actor %d: ignoring weights %u: %s\n", id, p->version, e.what());
         next = p->version + 1;
         continue;
       }
-      if (p->version > 0 && p->version % per == 0) evaluate(w, id, p->version);
+      if (p->version > 0 && p->version % per == 0) evaluate(*w, id, p->version);
       for (int r = 0; r < sched.rollouts_per_actor && !stopping(options_); ++r) {
-        publish(w.run_episode(/*explore=*/true), id, seq++, p->version);
+        publish(w->run_episode(/*explore=*/true), id, seq++, p->version);
       }
       next = p->version + 1;
       latest.lag = 0;

@@ -9,42 +9,8 @@
 #include <stdexcept>
 
 #include "tdaher/launch/supervisor.h"
-#include "tdaher/train/lockstep_trainer.h"
 
 namespace tdaher::nodes {
-
-NodeSchedule node_schedule(const config::RunConfig& c) {
-  NodeSchedule s;
-  const auto& t = c.train;
-  s.lockstep = c.dds.schedule == "lockstep";
-  s.actors = t.n_actors;
-  s.rollouts_per_actor = t.rollouts_per_actor;
-  // Lockstep publishes v+1 when the cycle's batches were used; with none it would never move on.
-  if (s.lockstep && t.batches_per_cycle < 1) {
-    throw std::invalid_argument("dds.schedule lockstep needs train.batches_per_cycle >= 1");
-  }
-  s.steps_per_episode = envs::kMaxEpisodeSteps;
-  s.cycle_env_steps = static_cast<std::int64_t>(t.n_actors) * t.rollouts_per_actor * s.steps_per_episode;
-  s.epoch_env_steps = s.cycle_env_steps * t.cycles_per_epoch;
-  // The nodes' eval rounds are whole epochs (round = policy version / cycles_per_epoch).
-  if (t.eval_every > 0 && t.eval_every != s.epoch_env_steps) {
-    throw std::invalid_argument("train.eval_every " + std::to_string(t.eval_every) +
-                                " is for --inproc runs: the distributed schedule tests once per epoch (" +
-                                std::to_string(s.epoch_env_steps) + " env steps); fewer cycles_per_epoch test more often");
-  }
-  s.budget_env_steps = train::budget_env_steps(c);  // the in-process trainer's
-  const double cycle_samples = static_cast<double>(t.batches_per_cycle) * t.batch_size;
-  s.samples_per_insert = c.dds.samples_per_insert > 0 ? c.dds.samples_per_insert
-                                                      : std::max(1e-3, cycle_samples / static_cast<double>(s.cycle_env_steps));
-  s.min_replay_size = c.dds.min_replay_size > 0 ? c.dds.min_replay_size : s.cycle_env_steps;
-  // Reverb requires error_buffer >= samples_per_insert; at least one batch must fit too.
-  const double derived = 2 * std::max(cycle_samples, static_cast<double>(t.batch_size));
-  s.error_buffer = std::max({c.dds.error_buffer > 0 ? c.dds.error_buffer : derived, s.samples_per_insert,
-                             static_cast<double>(t.batch_size)});
-  s.updates_per_version = std::max(1, t.batches_per_cycle);
-  s.versions_per_eval = std::max(1, t.cycles_per_epoch);
-  return s;
-}
 
 dds::ParticipantOptions participant_options(const config::RunConfig& c, const std::string& run) {
   dds::ParticipantOptions o;
@@ -56,12 +22,6 @@ dds::ParticipantOptions participant_options(const config::RunConfig& c, const st
   o.interfaces = c.dds.interfaces;
   o.udp_only = c.dds.transport == "udp";
   return o;
-}
-
-const envs::TaskSpec& task_of(const config::RunConfig& c) {
-  const envs::TaskSpec* t = envs::find_task(c.task);
-  if (!t) throw std::invalid_argument("unknown task '" + c.task + "'");
-  return *t;
 }
 
 replay::Episode to_replay_episode(const dds::Episode& m, const std::string& run, const envs::TaskSpec& task) {

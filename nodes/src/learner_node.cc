@@ -12,6 +12,9 @@
 #include <stdexcept>
 
 #include "tdaher/console/progress_line.h"
+#include "tdaher/experiment/builders.h"
+#include "tdaher/experiment/run_folder.h"
+#include "tdaher/experiment/schedule.h"
 #include "tdaher/learner/ddpg.h"
 #include "tdaher/learner/policy.h"
 
@@ -43,7 +46,7 @@ std::filesystem::path state_path(const std::string& run_dir) {
 }
 
 void write_state(const std::string& run_dir, const NodeState& s) {
-  train::write_file_atomically(state_path(run_dir).string(), [&](std::ostream& out) {
+  experiment::write_file_atomically(state_path(run_dir).string(), [&](std::ostream& out) {
     out << "last_version " << s.last_version << "\nenv_steps " << s.env_steps << "\nepisodes " << s.episodes
         << "\nrows " << s.rows << "\n";
   });
@@ -82,9 +85,9 @@ LearnerNode::LearnerNode(NodeOptions options, std::string run_dir, bool resume)
 
 int LearnerNode::run() {
   const config::RunConfig& c = options_.config;
-  const envs::TaskSpec& task = task_of(c);
-  const NodeSchedule sched = node_schedule(c);
-  const learner::DdpgConfig dc = train::ddpg_config(c);
+  const envs::TaskSpec& task = experiment::require_task(c.task);
+  const experiment::NodeSchedule sched = experiment::node_schedule(c);
+  const learner::DdpgConfig dc = experiment::ddpg_config(c);
   learner::Ddpg ddpg(dc);
   EvalRounds rounds(sched.versions_per_eval, sched.lockstep ? sched.actors : options_.expected_actors);
   const auto per = static_cast<std::uint32_t>(sched.versions_per_eval);
@@ -92,9 +95,9 @@ int LearnerNode::run() {
   std::int64_t env_steps = 0, episodes = 0;
   int rows_written = 0;
   NodeState state;
-  const auto checkpoint = std::filesystem::path(run_dir_) / "checkpoints" / "learner.bin";
+  const std::string checkpoint = experiment::learner_checkpoint_path(run_dir_);
   if (resume_ && !run_dir_.empty() && std::filesystem::exists(checkpoint) && std::filesystem::exists(state_path(run_dir_))) {
-    train::load_learner_checkpoint(checkpoint.string(), ddpg);
+    experiment::load_learner_checkpoint(checkpoint, ddpg);
     state = read_state(run_dir_);
     env_steps = state.env_steps;
     episodes = state.episodes;
@@ -110,11 +113,11 @@ int LearnerNode::run() {
                    static_cast<long long>(ddpg.num_updates()), version);
     }
   } else if (!run_dir_.empty()) {
-    train::start_run_dir(run_dir_, c);
+    experiment::start_run_dir(run_dir_, c);
   }
   const auto write_checkpoint = [&] {
     if (run_dir_.empty()) return;
-    train::write_learner_checkpoint(run_dir_, ddpg);
+    experiment::write_learner_checkpoint(run_dir_, ddpg);
     state.env_steps = env_steps;
     state.episodes = episodes;
     state.rows = rows_written;
@@ -177,7 +180,7 @@ int LearnerNode::run() {
 
   const auto write_rows = [&](bool flush) {
     for (const auto& round : rounds.take_complete(flush)) {
-      train::EpochRow row;
+      experiment::EpochRow row;
       row.epoch = round.round - 1;
       const auto v = static_cast<std::uint32_t>(round.round * sched.versions_per_eval);
       auto s_it = steps_at_version.lower_bound(v);
@@ -202,7 +205,7 @@ int LearnerNode::run() {
       row.aug_rejected = st.rejected;
       rows_.push_back(row);
       if (!run_dir_.empty()) {
-        std::ofstream(std::filesystem::path(run_dir_) / "progress.csv", std::ios::app) << train::progress_line(row) << "\n";
+        experiment::append_progress_row(run_dir_, row);
         if (++rows_written % c.train.checkpoint_every == 0) write_checkpoint();
       }
       bar.clear();

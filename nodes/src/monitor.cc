@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "tdaher/experiment/schedule.h"
+
 namespace tdaher::nodes {
 namespace {
 
@@ -30,7 +32,7 @@ Monitor::TestSuccess test_success(const EvalRounds::Round& r, bool complete) {
 
 Monitor::Monitor(MonitorOptions options)
     : options_(std::move(options)),
-      versions_per_eval_(node_schedule(options_.config).versions_per_eval),
+      versions_per_eval_(experiment::node_schedule(options_.config).versions_per_eval),
       participant_(participant_options(options_.config, options_.run)),
       statuses_(participant_.reader<dds::NodeStatus>()),
       evals_(participant_.reader<dds::EvalResult>()) {

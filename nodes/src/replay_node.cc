@@ -12,9 +12,11 @@
 #include <thread>
 #include <utility>
 
+#include "tdaher/experiment/builders.h"
+#include "tdaher/experiment/run_folder.h"
+#include "tdaher/experiment/schedule.h"
 #include "tdaher/replay/her_sampler.h"
 #include "tdaher/replay/rate_limiter.h"
-#include "tdaher/train/lockstep_trainer.h"
 
 namespace tdaher::nodes {
 namespace {
@@ -42,7 +44,7 @@ struct LockstepCycles {
   int batches_left = 0;       // of this cycle's training batches; 0 while collecting
   std::map<std::uint32_t, std::map<std::uint32_t, std::vector<std::pair<replay::Episode, bool>>>> pending;
 
-  bool complete(const NodeSchedule& s) const {
+  bool complete(const experiment::NodeSchedule& s) const {
     const auto it = pending.find(version);
     if (it == pending.end() || it->second.size() != static_cast<std::size_t>(s.actors)) return false;
     for (const auto& [actor, eps] : it->second) {
@@ -70,7 +72,7 @@ std::filesystem::path replay_checkpoint(const std::string& run_dir) {
 void save_replay(const std::string& run_dir, const ReplayState& s, const replay::EpisodeStore& store) {
   const auto path = replay_checkpoint(run_dir);
   std::filesystem::create_directories(path.parent_path());
-  train::write_file_atomically(path.string(), [&](std::ostream& out) {
+  experiment::write_file_atomically(path.string(), [&](std::ostream& out) {
     const std::array<std::int64_t, 4> head{kReplayVersion, s.inserts, s.samples, static_cast<std::int64_t>(s.metrics.size())};
     out.write(kReplayMagic.data(), kReplayMagic.size());
     out.write(reinterpret_cast<const char*>(head.data()), sizeof(head));
@@ -103,17 +105,17 @@ ReplayNode::ReplayNode(NodeOptions options, std::string run_dir, bool resume)
 
 void ReplayNode::run() {
   const config::RunConfig& c = options_.config;
-  const envs::TaskSpec& task = task_of(c);
-  const NodeSchedule sched = node_schedule(c);
+  const envs::TaskSpec& task = experiment::require_task(c.task);
+  const experiment::NodeSchedule sched = experiment::node_schedule(c);
   const replay::EpisodeShape shape{task.obs_dim(), envs::kGoalDim, envs::kActionDim, envs::kMaxEpisodeSteps};
   replay::EpisodeStore store(shape, c.replay.capacity);
-  const replay::HerSampler sampler = train::make_her_sampler(c);
+  const replay::HerSampler sampler = experiment::make_her_sampler(c);
   replay::RateLimiter limiter(sched.samples_per_insert, sched.min_replay_size, sched.error_buffer);
   // The in-process trainer's streams: in lockstep the same draws in the same order.
-  std::mt19937_64 rng(train::stream_seed(c.seed, train::kSamplerStream));
-  std::mt19937_64 augment_rng(train::stream_seed(c.seed, train::kAugmentStream));
-  auto augmenter = train::make_augmenter(c);
-  auto schedule = c.tda.enabled ? train::make_schedule(c.tda) : nullptr;
+  std::mt19937_64 rng(experiment::stream_seed(c.seed, experiment::kSamplerStream));
+  std::mt19937_64 augment_rng(experiment::stream_seed(c.seed, experiment::kAugmentStream));
+  auto augmenter = experiment::make_augmenter(c);
+  auto schedule = c.tda.enabled ? experiment::make_schedule(c.tda) : nullptr;
   EvalRounds rounds(sched.versions_per_eval, sched.lockstep ? sched.actors : options_.expected_actors);
   int rounds_observed = 0;
   LockstepCycles cycles;

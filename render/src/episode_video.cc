@@ -10,8 +10,8 @@
 #include "tdaher/envs/fetch_env.h"
 #include "tdaher/envs/random.h"
 #include "tdaher/envs/scripted.h"
+#include "tdaher/experiment/run_folder.h"
 #include "tdaher/render/video.h"
-#include "tdaher/train/lockstep_trainer.h"
 
 namespace tdaher::render {
 namespace {
@@ -162,11 +162,11 @@ EpisodeVideoSummary render_episodes(const EpisodeVideoOptions& options, const st
   summary.output = options.out.empty() ? default_output(options) : options.out;
 
   // the episode source: the run's test worker, or the rollout command's env and policies
-  std::optional<train::RunPolicy> run;
+  std::optional<experiment::RunPolicy> run;
   std::unique_ptr<ScriptedEpisodes> scripted;
   const envs::FetchEnv* env = nullptr;
   if (options.policy == "checkpoint") {
-    run = train::load_run_policy(options.run_dir, options.seed);
+    run = experiment::load_run_policy(options.run_dir, options.seed);
     env = &run->worker->env();
   } else {
     const std::string name = task_of(options);

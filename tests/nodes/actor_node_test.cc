@@ -10,9 +10,9 @@
 
 #include "dds_test_util.h"
 #include "node_test_util.h"
+#include "tdaher/experiment/builders.h"
 #include "tdaher/learner/ddpg.h"
 #include "tdaher/nodes/actor_node.h"
-#include "tdaher/train/lockstep_trainer.h"
 
 namespace tdaher::nodes {
 namespace {
@@ -45,7 +45,7 @@ TEST(ActorNodeTest, RefusesNonFiniteWeightsAndKeepsItsPolicy) {
     auto weights = p.writer<dds::PolicyWeights>();
     auto episodes = p.reader<dds::Episode>();
     ASSERT_TRUE(weights.wait_for_matched(1, dds::test::kMatchTimeout));
-    learner::Ddpg ddpg(train::ddpg_config(o.config));
+    learner::Ddpg ddpg(experiment::ddpg_config(o.config));
     const std::vector<float> good = ddpg.policy_parameters();
     ASSERT_TRUE(weights.write({run, 1, good}));
     // the worker picks version 1 up between episodes

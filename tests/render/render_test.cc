@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "tdaher/envs/fetch_env.h"
+#include "tdaher/experiment/run_folder.h"
 #include "tdaher/render/episode_video.h"
 #include "tdaher/render/offscreen.h"
 #include "tdaher/render/video.h"
@@ -232,7 +233,7 @@ TEST(EpisodeVideoTest, CheckpointVideoShowsTheEpisodesEvalMeasures) {
   EXPECT_EQ(s.frames, 4 * (envs::kMaxEpisodeSteps + 1));
   EXPECT_EQ(static_cast<int>(decode(s.output).frames.size()), s.frames);
   const double rate = static_cast<double>(std::count(s.success.begin(), s.success.end(), true)) / 4;
-  EXPECT_EQ(rate, train::evaluate_run(o.run_dir, 4));
+  EXPECT_EQ(rate, experiment::evaluate_run(o.run_dir, 4));
   fs::remove_all(dir);
 }
 

@@ -2,11 +2,11 @@
 
 #include <filesystem>
 #include <fstream>
-#include <iterator>
 #include <sstream>
 
 #include <unistd.h>
 
+#include "tdaher/experiment/run_folder.h"
 #include "tdaher/train/lockstep_trainer.h"
 
 namespace tdaher::train {
@@ -38,7 +38,7 @@ TEST(LockstepTrainerTest, LearnsFetchReachWithinTenThousandSteps) {
   const config::RunConfig c = config::load(std::string(TDAHER_CONFIG_DIR) + "/fetch_reach.yaml");
   LockstepTrainer trainer(c, "");
   double best = 0;
-  trainer.run([&](const EpochRow& row) {
+  trainer.run([&](const experiment::EpochRow& row) {
     EXPECT_LE(row.env_steps, 10000);
     best = std::max(best, row.test_success_rate);
   });
@@ -126,7 +126,7 @@ TEST(LockstepTrainerTest, EvalEveryAddsTestRoundsInsideEpochs) {
   two_cycles[2] = "train.cycles_per_epoch=2";
   LockstepTrainer short_epochs(config::from_overrides(two_cycles), "");
   short_epochs.run();
-  const EpochRow& first = short_epochs.rows()[0];
+  const experiment::EpochRow& first = short_epochs.rows()[0];
   EXPECT_EQ(every_400[0].env_steps, first.env_steps);
   EXPECT_EQ(every_400[0].critic_loss, first.critic_loss);
   EXPECT_EQ(every_400[0].train_success_rate, first.train_success_rate);
@@ -145,74 +145,14 @@ TEST(LockstepTrainerTest, WritesTheRunAndEvalLoadsItsCheckpoint) {
   EXPECT_EQ(trainer.rows().back().env_steps, 100);  // the step budget stopped the epoch early
   const config::RunConfig resolved = config::load((dir / "config.yaml").string());
   EXPECT_EQ(resolved.ddpg.hidden, 16);
-  const double rate = evaluate_run(dir.string(), 3);
+  const double rate = experiment::evaluate_run(dir.string(), 3);
   EXPECT_GE(rate, 0.0);
   EXPECT_LE(rate, 1.0);
   // a checkpoint from another network size is refused, not misread
   std::ofstream(dir / "config.yaml") << "ddpg:\n  hidden: 32\n";
-  EXPECT_THROW(evaluate_run(dir.string(), 1), std::runtime_error);
+  EXPECT_THROW(experiment::evaluate_run(dir.string(), 1), std::runtime_error);
   std::filesystem::remove_all(dir);
-  EXPECT_THROW(evaluate_run(dir.string(), 1), std::runtime_error);
-}
-
-// A damaged checkpoint (a flipped byte, cut short, empty) is refused with a message naming the
-// file and what is wrong, never loaded.
-TEST(LockstepTrainerTest, EvalRefusesADamagedCheckpointNamingIt) {
-  const auto dir = temp_run("damaged");
-  LockstepTrainer(config::from_overrides({"train.epochs=1", "train.cycles_per_epoch=1", "train.batches_per_cycle=1",
-                                          "ddpg.hidden=16"}),
-                  dir.string())
-      .run();
-  const auto path = dir / "checkpoints" / "learner.bin";
-  std::string bytes;
-  {
-    std::ifstream in(path, std::ios::binary);
-    bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-  }
-  const auto error_with = [&](const std::string& content) {
-    std::ofstream(path, std::ios::binary | std::ios::trunc) << content;
-    try {
-      evaluate_run(dir.string(), 1);
-    } catch (const std::runtime_error& e) {
-      return std::string(e.what());
-    }
-    return std::string("(loaded)");
-  };
-  std::string flipped = bytes;
-  flipped[bytes.size() / 3] = static_cast<char>(flipped[bytes.size() / 3] ^ 0x01);
-  const std::string name = "refusing the learner checkpoint " + path.string() + ": Ddpg::load: ";
-  EXPECT_EQ(error_with(flipped), name + "checksum mismatch: the file was changed or damaged after it was written");
-  EXPECT_EQ(error_with(bytes.substr(0, bytes.size() - 100)).rfind(name + "stream truncated", 0), 0u);
-  EXPECT_EQ(error_with(""), name + "stream truncated while reading magic");
-  EXPECT_EQ(error_with(bytes), "(loaded)");
-  std::filesystem::remove_all(dir);
-}
-
-// A full disk (the temporary file is /dev/full, where every write fails with ENOSPC) or a missing
-// folder: the error names the file and the reason, the old file stays whole, no temporary is left.
-TEST(LockstepTrainerTest, AFailedCheckpointWriteKeepsTheLastGoodFile) {
-  const auto dir = temp_run("full_disk");
-  std::filesystem::create_directories(dir);
-  const auto path = (dir / "learner.bin").string();
-  write_file_atomically(path, [](std::ostream& out) { out << "good"; });
-  std::filesystem::create_symlink("/dev/full", path + ".tmp");
-  try {
-    write_file_atomically(path, [](std::ostream& out) { out << std::string(1 << 20, 'x'); });
-    ADD_FAILURE() << "a write to a full disk succeeded";
-  } catch (const std::runtime_error& e) {
-    EXPECT_EQ(std::string(e.what()), "cannot write " + path + ": writing " + path + ".tmp failed: No space left on device");
-  }
-  std::ifstream in(path);
-  EXPECT_EQ(std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()), "good");
-  EXPECT_FALSE(std::filesystem::exists(std::filesystem::symlink_status(path + ".tmp")));
-  const std::string missing = (dir / "no_such_folder" / "x.bin").string();
-  try {
-    write_file_atomically(missing, [](std::ostream& out) { out << "x"; });
-    ADD_FAILURE() << "wrote into a missing folder";
-  } catch (const std::runtime_error& e) {
-    EXPECT_EQ(std::string(e.what()), "cannot write " + missing + ": cannot create " + missing + ".tmp: No such file or directory");
-  }
-  std::filesystem::remove_all(dir);
+  EXPECT_THROW(experiment::evaluate_run(dir.string(), 1), std::runtime_error);
 }
 
 // TDA at participation 0 draws from its own random stream only: the run is the HER run.
@@ -262,12 +202,6 @@ TEST(LockstepTrainerTest, TargetUpdateIntervalOfACycleIsTheDefault) {
   }
   // the first cycle's first two steps see the same targets either way; the rest do not
   EXPECT_NE(a.rows()[1].critic_loss, c.rows()[1].critic_loss);
-}
-
-TEST(LockstepTrainerTest, ProgressHasTheDocumentedColumns) {
-  EXPECT_EQ(progress_header(),
-            "epoch,env_steps,episodes,updates,wall_s,test_success_rate,test_mean_return,train_success_rate,"
-            "critic_loss,actor_loss,q_mean,epsilon,aug_fraction,aug_resampled,aug_rejected");
 }
 
 }  // namespace

@@ -3,60 +3,15 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
-#include <cerrno>
-#include <cstdio>
-#include <cstring>
 #include <exception>
-#include <filesystem>
-#include <fstream>
 #include <mutex>
-#include <sstream>
-#include <stdexcept>
 #include <thread>
+
+#include "tdaher/experiment/builders.h"
+#include "tdaher/experiment/schedule.h"
 
 namespace tdaher::train {
 namespace {
-
-const envs::TaskSpec& require_task(const std::string& name) {
-  const envs::TaskSpec* t = envs::find_task(name);
-  if (!t) throw std::invalid_argument("unknown task '" + name + "'; choose one of " + envs::task_names());
-  return *t;
-}
-
-envs::RewardType reward_type(const config::RunConfig& c) {
-  return c.reward == "dense" ? envs::RewardType::kDense : envs::RewardType::kSparse;
-}
-
-replay::RewardFn reward_fn(const envs::TaskSpec& task, envs::RewardType type) {
-  return [&task, type](std::span<const float> ag, std::span<const float> g, std::span<float> r) {
-    envs::compute_reward(ag, g, r, type, static_cast<float>(task.distance_threshold));
-  };
-}
-
-}  // namespace
-
-replay::HerSampler make_her_sampler(const config::RunConfig& c) {
-  replay::HerOptions o;
-  o.replay_k = c.her.strategy == "none" ? 0 : c.her.replay_k;
-  o.actual_goals = c.her.strategy == "futureactual";
-  o.goal_jitter = c.her.goal_jitter;
-  o.goal_jitter_p = c.her.goal_jitter_p;
-  return replay::HerSampler(o, reward_fn(require_task(c.task), reward_type(c)));
-}
-
-namespace {
-
-std::vector<std::unique_ptr<actor::RolloutWorker>> make_workers(const config::RunConfig& c, const envs::TaskSpec& task,
-                                                                const learner::DdpgConfig& dc, int n,
-                                                                std::uint64_t first_stream) {
-  std::vector<std::unique_ptr<actor::RolloutWorker>> workers;
-  const actor::Exploration exploration{c.explore.random_eps, c.explore.noise_eps, c.explore.approach_p};
-  for (int i = 0; i < n; ++i) {
-    workers.push_back(std::make_unique<actor::RolloutWorker>(task, reward_type(c), dc, exploration,
-                                                             stream_seed(c.seed, first_stream + i)));
-  }
-  return workers;
-}
 
 // Calls fn(i) once for each i in [0, n), on up to `threads` threads (this one among them). The
 // first exception thrown is rethrown here once every call has ended.
@@ -89,102 +44,20 @@ int resolve_threads(int configured) {
 
 }  // namespace
 
-// Distinct, well-mixed seeds for the streams of one run (splitmix64 of seed and stream).
-std::uint64_t stream_seed(std::uint64_t seed, std::uint64_t stream) {
-  std::uint64_t z = seed * 0x9e3779b97f4a7c15ULL + stream + 1;
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  return z ^ (z >> 31);
-}
-
-std::string progress_header() {
-  return "epoch,env_steps,episodes,updates,wall_s,test_success_rate,test_mean_return,train_success_rate,"
-         "critic_loss,actor_loss,q_mean,epsilon,aug_fraction,aug_resampled,aug_rejected";
-}
-
-std::string progress_line(const EpochRow& r) {
-  char buf[512];
-  std::snprintf(buf, sizeof(buf), "%d,%lld,%lld,%lld,%.3f,%.6g,%.6g,%.6g,%.9g,%.9g,%.9g,%.6g,%.6g,%lld,%lld", r.epoch,
-                static_cast<long long>(r.env_steps), static_cast<long long>(r.episodes),
-                static_cast<long long>(r.updates), r.wall_s, r.test_success_rate, r.test_mean_return,
-                r.train_success_rate, r.critic_loss, r.actor_loss, r.q_mean, r.epsilon, r.aug_fraction,
-                static_cast<long long>(r.aug_resampled), static_cast<long long>(r.aug_rejected));
-  return buf;
-}
-
-std::unique_ptr<augment::Augmenter> make_augmenter(const config::RunConfig& c) {
-  if (!c.tda.enabled) return nullptr;
-  const config::TdaParams& t = c.tda;
-  augment::TransformRanges r;
-  r.translate = t.translate;
-  r.translate_x = t.translate_x;
-  r.translate_y = t.translate_y;
-  r.translate_z = t.translate_z;
-  r.rotate = t.rotate;
-  r.rotate_max_deg = t.rotate_max_deg;
-  r.pivot_x = t.pivot_x;
-  r.pivot_y = t.pivot_y;
-  r.mirror = t.mirror;
-  r.mirror_y = t.mirror_y;
-  r.mirror_prob = t.mirror_prob;
-  r.max_resample = t.max_resample;
-  const envs::TaskSpec& task = require_task(c.task);
-  return std::make_unique<augment::Augmenter>(task.layout, r, t.copies, reward_fn(task, reward_type(c)));
-}
-
-std::unique_ptr<augment::ParticipationSchedule> make_schedule(const config::TdaParams& t) {
-  if (t.schedule == "constant") return std::make_unique<augment::ConstantSchedule>(t.epsilon);
-  if (t.schedule == "exponential") return std::make_unique<augment::ExponentialSchedule>(t.epsilon, t.decay);
-  return std::make_unique<augment::RewardBasedSchedule>(t.r_target, t.r_threshold, t.n_steps);
-}
-
-std::int64_t budget_env_steps(const config::RunConfig& c) {
-  const auto& t = c.train;
-  const std::int64_t epoch = std::int64_t{t.cycles_per_epoch} * t.n_actors * t.rollouts_per_actor * envs::kMaxEpisodeSteps;
-  return t.max_env_steps > 0 ? std::min(epoch * t.epochs, t.max_env_steps) : epoch * t.epochs;
-}
-
-learner::DdpgConfig ddpg_config(const config::RunConfig& c) {
-  const envs::TaskSpec& task = require_task(c.task);
-  learner::DdpgConfig d;
-  d.obs_dim = task.obs_dim();
-  d.goal_dim = envs::kGoalDim;
-  d.action_dim = envs::kActionDim;
-  d.hidden = c.ddpg.hidden;
-  d.layers = c.ddpg.layers;
-  d.layer_norm = c.ddpg.layer_norm;
-  d.twin_critics = c.ddpg.twin_critics;
-  d.actor_lr = static_cast<float>(c.ddpg.actor_lr);
-  d.critic_lr = static_cast<float>(c.ddpg.critic_lr);
-  d.polyak = static_cast<float>(c.ddpg.polyak);
-  // 0 in the run config is baselines' once per cycle: after every batches_per_cycle-th step (the
-  // learner node's steps per weights version, at least 1).
-  d.target_update_every =
-      c.ddpg.target_update_every > 0 ? c.ddpg.target_update_every : std::max(1, c.train.batches_per_cycle);
-  d.gamma = static_cast<float>(c.ddpg.gamma);
-  d.action_l2 = static_cast<float>(c.ddpg.action_l2);
-  d.clip_return = static_cast<float>(c.ddpg.clip_return);
-  d.norm_eps = static_cast<float>(c.ddpg.norm_eps);
-  d.norm_clip = static_cast<float>(c.ddpg.norm_clip);
-  d.clip_obs = static_cast<float>(c.ddpg.clip_obs);
-  d.seed = c.seed;
-  return d;
-}
-
 LockstepTrainer::LockstepTrainer(const config::RunConfig& config, std::string run_dir)
     : config_(config),
       run_dir_(std::move(run_dir)),
-      task_(require_task(config.task)),
-      ddpg_(ddpg_config(config)),
+      task_(experiment::require_task(config.task)),
+      ddpg_(experiment::ddpg_config(config)),
       store_({task_.obs_dim(), envs::kGoalDim, envs::kActionDim, envs::kMaxEpisodeSteps}, config.replay.capacity),
-      sampler_(make_her_sampler(config)),
-      workers_(make_workers(config, task_, ddpg_config(config), config.train.n_actors, kWorkerStreams)),
-      sample_rng_(stream_seed(config.seed, kSamplerStream)),
-      augmenter_(make_augmenter(config)),
-      schedule_(config.tda.enabled ? make_schedule(config.tda) : nullptr),
-      augment_rng_(stream_seed(config.seed, kAugmentStream)),
+      sampler_(experiment::make_her_sampler(config)),
+      workers_(experiment::make_workers(config, config.train.n_actors, experiment::kWorkerStreams)),
+      sample_rng_(experiment::stream_seed(config.seed, experiment::kSamplerStream)),
+      augmenter_(experiment::make_augmenter(config)),
+      schedule_(config.tda.enabled ? experiment::make_schedule(config.tda) : nullptr),
+      augment_rng_(experiment::stream_seed(config.seed, experiment::kAugmentStream)),
       rollout_threads_(resolve_threads(config.train.rollout_threads)) {
-  if (!run_dir_.empty()) start_run_dir(run_dir_, config_);
+  if (!run_dir_.empty()) experiment::start_run_dir(run_dir_, config_);
 }
 
 // baselines her/ddpg.py store_episode: the normaliser sees HER-relabelled transitions of the new
@@ -244,11 +117,11 @@ void LockstepTrainer::run_cycle(double* train_successes, double* stats_sum) {
   }
 }
 
-void LockstepTrainer::run(const std::function<void(const EpochRow&)>& on_epoch,
+void LockstepTrainer::run(const std::function<void(const experiment::EpochRow&)>& on_epoch,
                           const std::function<void(const CycleDone&)>& on_cycle) {
   const auto start = std::chrono::steady_clock::now();
   const auto& t = config_.train;
-  const std::int64_t budget = budget_env_steps(config_);
+  const std::int64_t budget = experiment::budget_env_steps(config_);
   for (int epoch = 0; epoch < t.epochs; ++epoch) {
     RowStart from = start_row();
     bool budget_spent = false;
@@ -261,9 +134,9 @@ void LockstepTrainer::run(const std::function<void(const EpochRow&)>& on_epoch,
       const bool epoch_end = c + 1 == t.cycles_per_epoch || budget_spent;
       const bool round_due = t.eval_every > 0 && env_steps_ / t.eval_every > steps_before / t.eval_every;
       if (!epoch_end && !round_due) continue;
-      const EpochRow row = finish_row(epoch, from, start);
+      const experiment::EpochRow row = finish_row(epoch, from, start);
       if (!run_dir_.empty() && epoch_end && ((epoch + 1) % t.checkpoint_every == 0 || epoch + 1 == t.epochs || budget_spent)) {
-        write_learner_checkpoint(run_dir_, ddpg_);
+        experiment::write_learner_checkpoint(run_dir_, ddpg_);
       }
       if (on_epoch) on_epoch(row);
       from = start_row();
@@ -283,8 +156,8 @@ LockstepTrainer::RowStart LockstepTrainer::start_row() {
   return from;
 }
 
-EpochRow LockstepTrainer::finish_row(int epoch, const RowStart& from, std::chrono::steady_clock::time_point start) {
-  EpochRow row;
+experiment::EpochRow LockstepTrainer::finish_row(int epoch, const RowStart& from, std::chrono::steady_clock::time_point start) {
+  experiment::EpochRow row;
   row.epoch = epoch;
   row.epsilon = from.epsilon;
   row.env_steps = env_steps_;
@@ -309,9 +182,7 @@ EpochRow LockstepTrainer::finish_row(int epoch, const RowStart& from, std::chron
   }
   row.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   rows_.push_back(row);
-  if (!run_dir_.empty()) {
-    std::ofstream(std::filesystem::path(run_dir_) / "progress.csv", std::ios::app) << progress_line(row) << "\n";
-  }
+  if (!run_dir_.empty()) experiment::append_progress_row(run_dir_, row);
   return row;
 }
 
@@ -327,74 +198,6 @@ TestResult LockstepTrainer::evaluate(int episodes_per_worker) {
   result.success_rate /= n;
   result.mean_return /= n;
   return result;
-}
-
-void start_run_dir(const std::string& run_dir, const config::RunConfig& config) {
-  std::filesystem::create_directories(std::filesystem::path(run_dir) / "checkpoints");
-  std::ofstream(std::filesystem::path(run_dir) / "config.yaml") << config::to_yaml(config);
-  std::ofstream(std::filesystem::path(run_dir) / "progress.csv") << progress_header() << "\n";
-}
-
-void write_file_atomically(const std::string& path, const std::function<void(std::ostream&)>& write) {
-  const std::string tmp = path + ".tmp";
-  // On any failure the temporary goes and `path` keeps its last good contents.
-  const auto fail = [&](const std::string& what, int err) {
-    std::error_code ignored;
-    std::filesystem::remove(tmp, ignored);
-    throw std::runtime_error("cannot write " + path + ": " + what + ": " + std::strerror(err));
-  };
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) fail("cannot create " + tmp, errno);
-    errno = 0;
-    write(out);
-    out.flush();  // a full disk shows here, with errno ENOSPC
-    if (!out) fail("writing " + tmp + " failed", errno != 0 ? errno : EIO);
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) fail("renaming " + tmp + " over it failed", ec.value());
-}
-
-void load_learner_checkpoint(const std::string& path, learner::Ddpg& ddpg) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error("cannot open the learner checkpoint " + path);
-  try {
-    ddpg.load(in);
-  } catch (const std::exception& e) {
-    throw std::runtime_error("refusing the learner checkpoint " + path + ": " + e.what());
-  }
-}
-
-void write_learner_checkpoint(const std::string& run_dir, const learner::Ddpg& ddpg) {
-  const auto path = std::filesystem::path(run_dir) / "checkpoints" / "learner.bin";
-  write_file_atomically(path.string(), [&](std::ostream& out) { ddpg.save(out); });
-}
-
-RunPolicy load_run_policy(const std::string& run_dir, std::optional<std::uint64_t> seed) {
-  const auto dir = std::filesystem::path(run_dir);
-  const auto config_path = dir / "config.yaml";
-  const auto checkpoint = dir / "checkpoints" / "learner.bin";
-  if (!std::filesystem::exists(config_path)) throw std::runtime_error("no run at '" + run_dir + "': " + config_path.string() + " is missing");
-  if (!std::filesystem::exists(checkpoint)) throw std::runtime_error("run '" + run_dir + "' has no checkpoint yet (" + checkpoint.string() + ")");
-  RunPolicy run{config::load(config_path.string()), nullptr};
-  config::RunConfig c = run.config;
-  if (seed) c.seed = *seed;
-  learner::Ddpg ddpg(ddpg_config(c));
-  load_learner_checkpoint(checkpoint.string(), ddpg);
-  run.worker = std::move(make_workers(c, require_task(c.task), ddpg_config(c), 1, kEvalStream)[0]);
-  run.worker->set_policy(ddpg.policy_parameters());
-  return run;
-}
-
-double evaluate_run(const std::string& run_dir, int episodes, const std::function<void(int)>& on_episode) {
-  RunPolicy run = load_run_policy(run_dir);
-  double successes = 0;
-  for (int i = 0; i < episodes; ++i) {
-    successes += run.worker->run_episode(/*explore=*/false).success;
-    if (on_episode) on_episode(i + 1);
-  }
-  return successes / episodes;
 }
 
 }  // namespace tdaher::train

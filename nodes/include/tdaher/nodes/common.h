@@ -1,6 +1,7 @@
-// What the distributed nodes share: their options, the schedule derived from a run config
-// (publish and eval cadence, budget, and the async rate limiter), and the conversions between the
-// algorithm's structs and the wire's. docs/distributed.md describes both schedules:
+// What the distributed nodes share: their options, the conversions between the algorithm's
+// structs and the wire's, and the eval rounds. The numbers the schedules run on (publish and eval
+// cadence, budget, the async rate limiter) are experiment::node_schedule's (experiment/schedule.h);
+// docs/distributed.md describes both schedules:
 //  - both: the learner publishes PolicyWeights version 0 at start and v+1 after every
 //    train.batches_per_cycle updates (one "cycle"); an "eval round" k is reached when a weights
 //    version v with v / train.cycles_per_epoch = k >= 1 is first seen; each actor worker then runs
@@ -12,7 +13,7 @@
 //  - lockstep (dds.schedule: lockstep): the in-process trainer's order. Actor worker i (of
 //    train.n_actors) runs train.rollouts_per_actor episodes with every version v; the replay inserts
 //    cycle v's episodes in actor-id order once all are in, then serves the normaliser batch and
-//    exactly batches_per_cycle batches; the random streams are the trainer's (train::stream_seed).
+//    exactly batches_per_cycle batches; the random streams are the trainer's (experiment::stream_seed).
 #pragma once
 
 #include <atomic>
@@ -37,27 +38,7 @@ struct NodeOptions {
   bool verbose = true;              // log to stderr
 };
 
-// The numbers the schedule runs on, all derived from the config.
-struct NodeSchedule {
-  bool lockstep = false;              // dds.schedule
-  int actors = 1;                     // lockstep: train.n_actors workers, ids 0 .. actors - 1
-  int rollouts_per_actor = 1;         // lockstep: episodes per worker per version
-  int steps_per_episode = 50;
-  std::int64_t cycle_env_steps = 0;   // train.n_actors x rollouts_per_actor x T
-  std::int64_t epoch_env_steps = 0;   // cycles_per_epoch x cycle_env_steps
-  std::int64_t budget_env_steps = 0;  // epochs x epoch_env_steps, capped by max_env_steps
-  double samples_per_insert = 0;      // async: the rate limiter
-  std::int64_t min_replay_size = 0;
-  double error_buffer = 0;
-  int updates_per_version = 1;        // batches_per_cycle (>= 1)
-  int versions_per_eval = 1;          // cycles_per_epoch
-};
-// Throws std::invalid_argument for a config the schedule cannot run (lockstep without updates).
-NodeSchedule node_schedule(const config::RunConfig& config);
-
 dds::ParticipantOptions participant_options(const config::RunConfig& config, const std::string& run);
-
-const envs::TaskSpec& task_of(const config::RunConfig& config);
 
 // Checks a received Episode against the run and task (run name, dims, steps, sizes, finite
 // values) and converts it. Throws std::invalid_argument saying what is wrong.

@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "tdaher/nodes/common.h"
-#include "tdaher/train/lockstep_trainer.h"
+#include "tdaher/experiment/run_folder.h"
 
 namespace tdaher::nodes {
 
@@ -25,13 +25,13 @@ class LearnerNode {
   LearnerNode(NodeOptions options, std::string run_dir, bool resume = false);
   // Returns 0 when the budget was reached, 1 when stopped early by options.stop.
   int run();
-  const std::vector<train::EpochRow>& rows() const { return rows_; }
+  const std::vector<experiment::EpochRow>& rows() const { return rows_; }
 
  private:
   NodeOptions options_;
   std::string run_dir_;
   bool resume_ = false;
-  std::vector<train::EpochRow> rows_;
+  std::vector<experiment::EpochRow> rows_;
 };
 
 }  // namespace tdaher::nodes

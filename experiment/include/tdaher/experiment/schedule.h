@@ -1,0 +1,37 @@
+// The numbers a run's schedule runs on, all derived from its config: the env-step budget where
+// both the in-process trainer and the distributed run stop, and the distributed schedule's cadence
+// (cycle and epoch sizes, updates per weights version, versions per eval round, the async rate
+// limiter's parameters). docs/distributed.md describes the two distributed schedules (async,
+// lockstep) that run on them.
+#pragma once
+
+#include <cstdint>
+
+#include "tdaher/config/config.h"
+
+namespace tdaher::experiment {
+
+// Where a run ends, in training env steps: train.epochs epochs of cycles_per_epoch x n_actors x
+// rollouts_per_actor episodes, capped by train.max_env_steps (both schedules stop there).
+std::int64_t budget_env_steps(const config::RunConfig& config);
+
+// The numbers the distributed schedule runs on.
+struct NodeSchedule {
+  bool lockstep = false;              // dds.schedule
+  int actors = 1;                     // lockstep: train.n_actors workers, ids 0 .. actors - 1
+  int rollouts_per_actor = 1;         // lockstep: episodes per worker per version
+  int steps_per_episode = 50;
+  std::int64_t cycle_env_steps = 0;   // train.n_actors x rollouts_per_actor x T
+  std::int64_t epoch_env_steps = 0;   // cycles_per_epoch x cycle_env_steps
+  std::int64_t budget_env_steps = 0;  // epochs x epoch_env_steps, capped by max_env_steps
+  double samples_per_insert = 0;      // async: the rate limiter
+  std::int64_t min_replay_size = 0;
+  double error_buffer = 0;
+  int updates_per_version = 1;        // batches_per_cycle (>= 1)
+  int versions_per_eval = 1;          // cycles_per_epoch
+};
+// Throws std::invalid_argument for a config the schedule cannot run (lockstep without updates,
+// train.eval_every other than an epoch).
+NodeSchedule node_schedule(const config::RunConfig& config);
+
+}  // namespace tdaher::experiment

@@ -1,0 +1,107 @@
+#include "tdaher/experiment/builders.h"
+
+#include <algorithm>
+#include <span>
+#include <stdexcept>
+
+namespace tdaher::experiment {
+
+// Distinct, well-mixed seeds for the streams of one run (splitmix64 of seed and stream).
+std::uint64_t stream_seed(std::uint64_t seed, std::uint64_t stream) {
+  std::uint64_t z = seed * 0x9e3779b97f4a7c15ULL + stream + 1;
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+
+const envs::TaskSpec& require_task(const std::string& name) {
+  const envs::TaskSpec* t = envs::find_task(name);
+  if (!t) throw std::invalid_argument("unknown task '" + name + "'; choose one of " + envs::task_names());
+  return *t;
+}
+
+envs::RewardType reward_type(const config::RunConfig& c) {
+  return c.reward == "dense" ? envs::RewardType::kDense : envs::RewardType::kSparse;
+}
+
+replay::RewardFn reward_fn(const envs::TaskSpec& task, envs::RewardType type) {
+  return [&task, type](std::span<const float> ag, std::span<const float> g, std::span<float> r) {
+    envs::compute_reward(ag, g, r, type, static_cast<float>(task.distance_threshold));
+  };
+}
+
+replay::HerSampler make_her_sampler(const config::RunConfig& c) {
+  replay::HerOptions o;
+  o.replay_k = c.her.strategy == "none" ? 0 : c.her.replay_k;
+  o.actual_goals = c.her.strategy == "futureactual";
+  o.goal_jitter = c.her.goal_jitter;
+  o.goal_jitter_p = c.her.goal_jitter_p;
+  return replay::HerSampler(o, reward_fn(require_task(c.task), reward_type(c)));
+}
+
+std::unique_ptr<augment::Augmenter> make_augmenter(const config::RunConfig& c) {
+  if (!c.tda.enabled) return nullptr;
+  const config::TdaParams& t = c.tda;
+  augment::TransformRanges r;
+  r.translate = t.translate;
+  r.translate_x = t.translate_x;
+  r.translate_y = t.translate_y;
+  r.translate_z = t.translate_z;
+  r.rotate = t.rotate;
+  r.rotate_max_deg = t.rotate_max_deg;
+  r.pivot_x = t.pivot_x;
+  r.pivot_y = t.pivot_y;
+  r.mirror = t.mirror;
+  r.mirror_y = t.mirror_y;
+  r.mirror_prob = t.mirror_prob;
+  r.max_resample = t.max_resample;
+  const envs::TaskSpec& task = require_task(c.task);
+  return std::make_unique<augment::Augmenter>(task.layout, r, t.copies, reward_fn(task, reward_type(c)));
+}
+
+std::unique_ptr<augment::ParticipationSchedule> make_schedule(const config::TdaParams& t) {
+  if (t.schedule == "constant") return std::make_unique<augment::ConstantSchedule>(t.epsilon);
+  if (t.schedule == "exponential") return std::make_unique<augment::ExponentialSchedule>(t.epsilon, t.decay);
+  return std::make_unique<augment::RewardBasedSchedule>(t.r_target, t.r_threshold, t.n_steps);
+}
+
+learner::DdpgConfig ddpg_config(const config::RunConfig& c) {
+  const envs::TaskSpec& task = require_task(c.task);
+  learner::DdpgConfig d;
+  d.obs_dim = task.obs_dim();
+  d.goal_dim = envs::kGoalDim;
+  d.action_dim = envs::kActionDim;
+  d.hidden = c.ddpg.hidden;
+  d.layers = c.ddpg.layers;
+  d.layer_norm = c.ddpg.layer_norm;
+  d.twin_critics = c.ddpg.twin_critics;
+  d.actor_lr = static_cast<float>(c.ddpg.actor_lr);
+  d.critic_lr = static_cast<float>(c.ddpg.critic_lr);
+  d.polyak = static_cast<float>(c.ddpg.polyak);
+  // 0 in the run config is baselines' once per cycle: after every batches_per_cycle-th step (the
+  // learner node's steps per weights version, at least 1).
+  d.target_update_every =
+      c.ddpg.target_update_every > 0 ? c.ddpg.target_update_every : std::max(1, c.train.batches_per_cycle);
+  d.gamma = static_cast<float>(c.ddpg.gamma);
+  d.action_l2 = static_cast<float>(c.ddpg.action_l2);
+  d.clip_return = static_cast<float>(c.ddpg.clip_return);
+  d.norm_eps = static_cast<float>(c.ddpg.norm_eps);
+  d.norm_clip = static_cast<float>(c.ddpg.norm_clip);
+  d.clip_obs = static_cast<float>(c.ddpg.clip_obs);
+  d.seed = c.seed;
+  return d;
+}
+
+std::unique_ptr<actor::RolloutWorker> make_worker(const config::RunConfig& c, std::uint64_t seed) {
+  const actor::Exploration exploration{c.explore.random_eps, c.explore.noise_eps, c.explore.approach_p};
+  return std::make_unique<actor::RolloutWorker>(require_task(c.task), reward_type(c), ddpg_config(c), exploration, seed);
+}
+
+std::vector<std::unique_ptr<actor::RolloutWorker>> make_workers(const config::RunConfig& c, int n,
+                                                                std::uint64_t first_stream) {
+  std::vector<std::unique_ptr<actor::RolloutWorker>> workers;
+  for (int i = 0; i < n; ++i) workers.push_back(make_worker(c, stream_seed(c.seed, first_stream + static_cast<std::uint64_t>(i))));
+  return workers;
+}
+
+}  // namespace tdaher::experiment

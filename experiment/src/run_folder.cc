@@ -1,0 +1,108 @@
+#include "tdaher/experiment/run_folder.h"
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+
+#include "tdaher/experiment/builders.h"
+
+namespace tdaher::experiment {
+
+std::string progress_header() {
+  return "epoch,env_steps,episodes,updates,wall_s,test_success_rate,test_mean_return,train_success_rate,"
+         "critic_loss,actor_loss,q_mean,epsilon,aug_fraction,aug_resampled,aug_rejected";
+}
+
+std::string progress_line(const EpochRow& r) {
+  char buf[512];
+  std::snprintf(buf, sizeof(buf), "%d,%lld,%lld,%lld,%.3f,%.6g,%.6g,%.6g,%.9g,%.9g,%.9g,%.6g,%.6g,%lld,%lld", r.epoch,
+                static_cast<long long>(r.env_steps), static_cast<long long>(r.episodes),
+                static_cast<long long>(r.updates), r.wall_s, r.test_success_rate, r.test_mean_return,
+                r.train_success_rate, r.critic_loss, r.actor_loss, r.q_mean, r.epsilon, r.aug_fraction,
+                static_cast<long long>(r.aug_resampled), static_cast<long long>(r.aug_rejected));
+  return buf;
+}
+
+std::string default_run_name(const config::RunConfig& config) {
+  return config.task + "-seed" + std::to_string(config.seed);
+}
+
+void start_run_dir(const std::string& run_dir, const config::RunConfig& config) {
+  std::filesystem::create_directories(std::filesystem::path(run_dir) / "checkpoints");
+  std::ofstream(std::filesystem::path(run_dir) / "config.yaml") << config::to_yaml(config);
+  std::ofstream(std::filesystem::path(run_dir) / "progress.csv") << progress_header() << "\n";
+}
+
+void append_progress_row(const std::string& run_dir, const EpochRow& row) {
+  std::ofstream(std::filesystem::path(run_dir) / "progress.csv", std::ios::app) << progress_line(row) << "\n";
+}
+
+void write_file_atomically(const std::string& path, const std::function<void(std::ostream&)>& write) {
+  const std::string tmp = path + ".tmp";
+  // On any failure the temporary goes and `path` keeps its last good contents.
+  const auto fail = [&](const std::string& what, int err) {
+    std::error_code ignored;
+    std::filesystem::remove(tmp, ignored);
+    throw std::runtime_error("cannot write " + path + ": " + what + ": " + std::strerror(err));
+  };
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) fail("cannot create " + tmp, errno);
+    errno = 0;
+    write(out);
+    out.flush();  // a full disk shows here, with errno ENOSPC
+    if (!out) fail("writing " + tmp + " failed", errno != 0 ? errno : EIO);
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) fail("renaming " + tmp + " over it failed", ec.value());
+}
+
+std::string learner_checkpoint_path(const std::string& run_dir) {
+  return (std::filesystem::path(run_dir) / "checkpoints" / "learner.bin").string();
+}
+
+void write_learner_checkpoint(const std::string& run_dir, const learner::Ddpg& ddpg) {
+  write_file_atomically(learner_checkpoint_path(run_dir), [&](std::ostream& out) { ddpg.save(out); });
+}
+
+void load_learner_checkpoint(const std::string& path, learner::Ddpg& ddpg) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot open the learner checkpoint " + path);
+  try {
+    ddpg.load(in);
+  } catch (const std::exception& e) {
+    throw std::runtime_error("refusing the learner checkpoint " + path + ": " + e.what());
+  }
+}
+
+RunPolicy load_run_policy(const std::string& run_dir, std::optional<std::uint64_t> seed) {
+  const auto config_path = std::filesystem::path(run_dir) / "config.yaml";
+  const std::string checkpoint = learner_checkpoint_path(run_dir);
+  if (!std::filesystem::exists(config_path)) throw std::runtime_error("no run at '" + run_dir + "': " + config_path.string() + " is missing");
+  if (!std::filesystem::exists(checkpoint)) throw std::runtime_error("run '" + run_dir + "' has no checkpoint yet (" + checkpoint + ")");
+  RunPolicy run{config::load(config_path.string()), nullptr};
+  config::RunConfig c = run.config;
+  if (seed) c.seed = *seed;
+  learner::Ddpg ddpg(ddpg_config(c));
+  load_learner_checkpoint(checkpoint, ddpg);
+  run.worker = make_worker(c, stream_seed(c.seed, kEvalStream));
+  run.worker->set_policy(ddpg.policy_parameters());
+  return run;
+}
+
+double evaluate_run(const std::string& run_dir, int episodes, const std::function<void(int)>& on_episode) {
+  RunPolicy run = load_run_policy(run_dir);
+  double successes = 0;
+  for (int i = 0; i < episodes; ++i) {
+    successes += run.worker->run_episode(/*explore=*/false).success;
+    if (on_episode) on_episode(i + 1);
+  }
+  return successes / episodes;
+}
+
+}  // namespace tdaher::experiment

@@ -1,0 +1,50 @@
+#include "tdaher/experiment/schedule.h"
+
+#include <algorithm>
+#include <stdexcept>
+#include <string>
+
+#include "tdaher/envs/task.h"
+
+namespace tdaher::experiment {
+
+std::int64_t budget_env_steps(const config::RunConfig& c) {
+  const auto& t = c.train;
+  const std::int64_t epoch = std::int64_t{t.cycles_per_epoch} * t.n_actors * t.rollouts_per_actor * envs::kMaxEpisodeSteps;
+  return t.max_env_steps > 0 ? std::min(epoch * t.epochs, t.max_env_steps) : epoch * t.epochs;
+}
+
+NodeSchedule node_schedule(const config::RunConfig& c) {
+  NodeSchedule s;
+  const auto& t = c.train;
+  s.lockstep = c.dds.schedule == "lockstep";
+  s.actors = t.n_actors;
+  s.rollouts_per_actor = t.rollouts_per_actor;
+  // Lockstep publishes v+1 when the cycle's batches were used; with none it would never move on.
+  if (s.lockstep && t.batches_per_cycle < 1) {
+    throw std::invalid_argument("dds.schedule lockstep needs train.batches_per_cycle >= 1");
+  }
+  s.steps_per_episode = envs::kMaxEpisodeSteps;
+  s.cycle_env_steps = static_cast<std::int64_t>(t.n_actors) * t.rollouts_per_actor * s.steps_per_episode;
+  s.epoch_env_steps = s.cycle_env_steps * t.cycles_per_epoch;
+  // The nodes' eval rounds are whole epochs (round = policy version / cycles_per_epoch).
+  if (t.eval_every > 0 && t.eval_every != s.epoch_env_steps) {
+    throw std::invalid_argument("train.eval_every " + std::to_string(t.eval_every) +
+                                " is for --inproc runs: the distributed schedule tests once per epoch (" +
+                                std::to_string(s.epoch_env_steps) + " env steps); fewer cycles_per_epoch test more often");
+  }
+  s.budget_env_steps = budget_env_steps(c);  // the in-process trainer's
+  const double cycle_samples = static_cast<double>(t.batches_per_cycle) * t.batch_size;
+  s.samples_per_insert = c.dds.samples_per_insert > 0 ? c.dds.samples_per_insert
+                                                      : std::max(1e-3, cycle_samples / static_cast<double>(s.cycle_env_steps));
+  s.min_replay_size = c.dds.min_replay_size > 0 ? c.dds.min_replay_size : s.cycle_env_steps;
+  // Reverb requires error_buffer >= samples_per_insert; at least one batch must fit too.
+  const double derived = 2 * std::max(cycle_samples, static_cast<double>(t.batch_size));
+  s.error_buffer = std::max({c.dds.error_buffer > 0 ? c.dds.error_buffer : derived, s.samples_per_insert,
+                             static_cast<double>(t.batch_size)});
+  s.updates_per_version = std::max(1, t.batches_per_cycle);
+  s.versions_per_eval = std::max(1, t.cycles_per_epoch);
+  return s;
+}
+
+}  // namespace tdaher::experiment

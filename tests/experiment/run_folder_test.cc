@@ -1,0 +1,89 @@
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <string>
+
+#include <unistd.h>
+
+#include "tdaher/experiment/builders.h"
+#include "tdaher/experiment/run_folder.h"
+
+namespace tdaher::experiment {
+namespace {
+
+std::filesystem::path temp_run(const std::string& name) {
+  auto dir = std::filesystem::temp_directory_path() / ("tdaher_experiment_test_" + std::to_string(::getpid()) + "_" + name);
+  std::filesystem::remove_all(dir);
+  return dir;
+}
+
+// A damaged checkpoint (a flipped byte, cut short, empty) is refused with a message naming the
+// file and what is wrong, never loaded.
+TEST(RunFolderTest, EvalRefusesADamagedCheckpointNamingIt) {
+  const auto dir = temp_run("damaged");
+  const config::RunConfig c = config::from_overrides({"ddpg.hidden=16"});
+  start_run_dir(dir.string(), c);
+  write_learner_checkpoint(dir.string(), learner::Ddpg(ddpg_config(c)));
+  const auto path = dir / "checkpoints" / "learner.bin";
+  std::string bytes;
+  {
+    std::ifstream in(path, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  const auto error_with = [&](const std::string& content) {
+    std::ofstream(path, std::ios::binary | std::ios::trunc) << content;
+    try {
+      evaluate_run(dir.string(), 1);
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string("(loaded)");
+  };
+  std::string flipped = bytes;
+  flipped[bytes.size() / 3] = static_cast<char>(flipped[bytes.size() / 3] ^ 0x01);
+  const std::string name = "refusing the learner checkpoint " + path.string() + ": Ddpg::load: ";
+  EXPECT_EQ(error_with(flipped), name + "checksum mismatch: the file was changed or damaged after it was written");
+  EXPECT_EQ(error_with(bytes.substr(0, bytes.size() - 100)).rfind(name + "stream truncated", 0), 0u);
+  EXPECT_EQ(error_with(""), name + "stream truncated while reading magic");
+  EXPECT_EQ(error_with(bytes), "(loaded)");
+  std::filesystem::remove_all(dir);
+}
+
+// A full disk (the temporary file is /dev/full, where every write fails with ENOSPC) or a missing
+// folder: the error names the file and the reason, the old file stays whole, no temporary is left.
+TEST(RunFolderTest, AFailedCheckpointWriteKeepsTheLastGoodFile) {
+  const auto dir = temp_run("full_disk");
+  std::filesystem::create_directories(dir);
+  const auto path = (dir / "learner.bin").string();
+  write_file_atomically(path, [](std::ostream& out) { out << "good"; });
+  std::filesystem::create_symlink("/dev/full", path + ".tmp");
+  try {
+    write_file_atomically(path, [](std::ostream& out) { out << std::string(1 << 20, 'x'); });
+    ADD_FAILURE() << "a write to a full disk succeeded";
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()), "cannot write " + path + ": writing " + path + ".tmp failed: No space left on device");
+  }
+  std::ifstream in(path);
+  EXPECT_EQ(std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()), "good");
+  EXPECT_FALSE(std::filesystem::exists(std::filesystem::symlink_status(path + ".tmp")));
+  const std::string missing = (dir / "no_such_folder" / "x.bin").string();
+  try {
+    write_file_atomically(missing, [](std::ostream& out) { out << "x"; });
+    ADD_FAILURE() << "wrote into a missing folder";
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()), "cannot write " + missing + ": cannot create " + missing + ".tmp: No such file or directory");
+  }
+  std::filesystem::remove_all(dir);
+}
+
+TEST(RunFolderTest, ProgressHasTheDocumentedColumns) {
+  EXPECT_EQ(progress_header(),
+            "epoch,env_steps,episodes,updates,wall_s,test_success_rate,test_mean_return,train_success_rate,"
+            "critic_loss,actor_loss,q_mean,epsilon,aug_fraction,aug_resampled,aug_rejected");
+}
+
+
+}  // namespace
+}  // namespace tdaher::experiment
