@@ -120,7 +120,9 @@ bool Supervisor::restart_or_give_up(std::size_t i, int status) {
   s.startup_failures = failed && lived < options_.startup_window ? s.startup_failures + 1 : 0;
   std::erase_if(s.recent_restarts, [&](auto t) { return now - t >= options_.restart_window; });
   char why[256] = {};
-  if (s.startup_failures >= options_.max_startup_failures) {
+  if (WIFEXITED(status) && WEXITSTATUS(status) == kExitStopRun) {
+    std::snprintf(why, sizeof why, "%s stopped the run (exit code %d: not to be restarted)", c.name.c_str(), kExitStopRun);
+  } else if (s.startup_failures >= options_.max_startup_failures) {
     std::snprintf(why, sizeof why, "%s failed at start-up %d times in a row (%s, %.1f s after its start)",
                   c.name.c_str(), s.startup_failures, describe_status(status).c_str(), seconds(lived));
   } else if (static_cast<int>(s.recent_restarts.size()) >= options_.max_restarts) {

@@ -1,5 +1,6 @@
 #include "tdaher/learner/ddpg.h"
 
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
@@ -152,6 +153,13 @@ UpdateStats Ddpg::update(const TransitionBatch& batch) {
     twin_->critic.backward(q_grad_, nullptr);
   }
 
+  const auto finite = [](std::span<const float> v) {
+    return Eigen::Map<const Eigen::ArrayXf>(v.data(), static_cast<Eigen::Index>(v.size())).isFinite().all();
+  };
+  if (!std::isfinite(critic_loss) || !std::isfinite(actor_loss) || !finite(actor_.gradients()) ||
+      !finite(critic_.gradients()) || (twin_ && !finite(twin_->critic.gradients()))) {
+    return {critic_loss, actor_loss, q_mean, /*skipped=*/true};
+  }
   actor_adam_.step(actor_.parameters(), actor_.gradients());
   critic_adam_.step(critic_.parameters(), critic_.gradients());
   if (twin_) twin_->adam.step(twin_->critic.parameters(), twin_->critic.gradients());

@@ -17,11 +17,16 @@
 #include "tdaher/experiment/schedule.h"
 #include "tdaher/learner/ddpg.h"
 #include "tdaher/learner/policy.h"
+#include "tdaher/launch/supervisor.h"
 
 namespace tdaher::nodes {
 namespace {
 
 using namespace std::chrono_literals;
+
+// Batches in a row that may be dropped (malformed, non-finite) or give a skipped update before
+// the learner stops the run instead of waiting on data that does not come good.
+constexpr int kMaxBadBatchesInARow = 100;
 using Clock = std::chrono::steady_clock;
 
 // Update statistics accumulated per eval round (the round the weights version is in).
@@ -171,6 +176,7 @@ int LearnerNode::run() {
   bool budget_reached = false;
   auto budget_time = Clock::now();
   std::int64_t dropped = 0;
+  int bad_in_a_row = 0;  // batches dropped or updates skipped since the last good update
 
   if (options_.verbose) {
     std::fprintf(stderr, "learner: run %s, budget %lld env steps, epoch %lld env steps, weights every %d updates\n",
@@ -215,6 +221,15 @@ int LearnerNode::run() {
       std::fflush(stdout);
     }
   };
+  // Nothing of them reached the nets, so the checkpoint on disk is the last good state: keep it.
+  const auto stop_after_bad_batches = [&] {
+    write_rows(true);
+    std::fprintf(stderr,
+                 "learner: stopping the run: %d batches in a row were malformed or gave non-finite losses or "
+                 "gradients (the replay's data or the learner diverged); the last good checkpoint is %s\n",
+                 bad_in_a_row, experiment::learner_checkpoint_path(run_dir_).c_str());
+    return launch::kExitStopRun;
+  };
 
   while (!stopping(options_)) {
     // A restarted replay knows nothing of the credits its predecessor held: grant them anew.
@@ -242,6 +257,7 @@ int LearnerNode::run() {
       if (!valid) {
         if (batch.request_seq != 0) outstanding = std::max<std::int64_t>(0, outstanding - 1);
         if (++dropped <= 10 && options_.verbose) std::fprintf(stderr, "learner: dropped a malformed or non-finite batch\n");
+        if (++bad_in_a_row >= kMaxBadBatchesInARow) return stop_after_bad_batches();
         continue;
       }
       if (batch.request_seq == 0) {  // normaliser batch: new episodes' HER transitions
@@ -261,6 +277,12 @@ int LearnerNode::run() {
           tb.o2.swap(batch.o2);
           tb.r.swap(batch.r);
           const learner::UpdateStats s = ddpg.update(tb);  // updates the targets at their interval
+          if (s.skipped) {  // a non-finite loss or gradient: nothing changed
+            ++dropped;
+            if (++bad_in_a_row >= kMaxBadBatchesInARow) return stop_after_bad_batches();
+            continue;
+          }
+          bad_in_a_row = 0;
           RoundStats& st = stats[static_cast<int>(version / static_cast<std::uint32_t>(sched.versions_per_eval))];
           st.critic += s.critic_loss;
           st.actor += s.actor_loss;

@@ -137,6 +137,26 @@ TEST(SupervisorTest, AChildThatStartedWellIsNotAStartUpFailure) {
   std::remove(mark.c_str());
 }
 
+// kExitStopRun is a child's own verdict that going on is pointless: no restart, whatever the
+// budgets, and the run ends with the child's last lines.
+TEST(SupervisorTest, AChildExitingWithStopRunIsNotRestarted) {
+  const std::string log = ::testing::TempDir() + "supervisor_stop_" + std::to_string(::getpid()) + ".log";
+  std::remove(log.c_str());
+  Supervisor sup({{"learner", {"sh", "-c", "sleep 0.3; echo 'learner: stopping the run: 100 batches in a row'; exit " +
+                                               std::to_string(kExitStopRun)}, log, true, true},
+                  {"actor", {"sleep", "30"}, "", true, false}},
+                 {.poll = 5ms, .restart_delay = 5ms, .stop_grace = 500ms, .startup_window = 100ms,
+                  .max_startup_failures = 3, .max_restarts = 100});
+  sup.start();
+  EXPECT_EQ(sup.run(), 1);
+  EXPECT_EQ(sup.state(0).restarts, 0);
+  EXPECT_EQ(sup.state(1).pid, -1);
+  const std::string& why = sup.failure();
+  EXPECT_NE(why.find("learner stopped the run (exit code 70: not to be restarted)"), std::string::npos) << why;
+  EXPECT_NE(why.find("learner: stopping the run: 100 batches in a row"), std::string::npos) << why;
+  std::remove(log.c_str());
+}
+
 TEST(SupervisorTest, DescribesExitStatuses) {
   EXPECT_EQ(describe_status(3 << 8), "exit code 3");
   EXPECT_EQ(describe_status(SIGKILL), "signal 9 (Killed)");

@@ -185,6 +185,25 @@ TEST(DdpgTest, TwinCriticsLearnFromTheSmallerTargetValue) {
             std::string::npos);
 }
 
+// A step whose loss is not finite (here: a NaN action in the batch) is not taken: nothing of the
+// learner changes; the next good batch steps as if the bad one had never come.
+TEST(DdpgTest, ANonFiniteStepIsSkippedAndChangesNothing) {
+  const DdpgConfig c = small_config();
+  Ddpg ddpg(c), reference(c);
+  TransitionBatch bad = random_batch(c, 16, 8);
+  bad.u[3] = std::nanf("");
+  const std::string before = checkpoint(ddpg);
+  const UpdateStats s = ddpg.update(bad);
+  EXPECT_TRUE(s.skipped);
+  EXPECT_FALSE(std::isfinite(s.critic_loss));
+  EXPECT_EQ(ddpg.num_updates(), 0);
+  EXPECT_EQ(checkpoint(ddpg), before);
+  const TransitionBatch good = random_batch(c, 16, 9);
+  EXPECT_FALSE(ddpg.update(good).skipped);
+  reference.update(good);
+  EXPECT_EQ(checkpoint(ddpg), checkpoint(reference));
+}
+
 TEST(DdpgTest, CriticLossFallsOnAFixedBatch) {
   Ddpg ddpg(small_config());
   const TransitionBatch batch = random_batch(ddpg.config(), 64, 2);

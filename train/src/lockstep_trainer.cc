@@ -5,6 +5,8 @@
 #include <chrono>
 #include <exception>
 #include <mutex>
+#include <stdexcept>
+#include <string>
 #include <thread>
 
 #include "tdaher/experiment/builders.h"
@@ -111,6 +113,15 @@ void LockstepTrainer::run_cycle(double* train_successes, double* stats_sum) {
     sampler_.sample(store_, B, sample_rng_, out);
     if (augmenter_) augmenter_->apply(schedule_->epsilon(), out, augment_rng_);
     const learner::UpdateStats s = ddpg_.update(batch_);  // updates the targets at their interval
+    if (s.skipped) {  // a non-finite loss or gradient: the learner has diverged if it goes on
+      if (++skipped_in_a_row_ >= kMaxSkippedUpdatesInARow) {
+        throw std::runtime_error(std::to_string(skipped_in_a_row_) +
+                                 " updates in a row had non-finite losses or gradients: the learner diverged; "
+                                 "stopping (the last checkpoint written is the last good one)");
+      }
+      continue;
+    }
+    skipped_in_a_row_ = 0;
     stats_sum[0] += s.critic_loss;
     stats_sum[1] += s.actor_loss;
     stats_sum[2] += s.q_mean;

@@ -53,6 +53,11 @@ struct SupervisorOptions {
 // its first start), for its status reports.
 inline constexpr const char* kRestartsVariable = "TDAHER_RESTARTS";
 
+// A child that exits with this code has found that going on is pointless (e.g. the learner after
+// too many non-finite batches in a row): it is not restarted, and the run ends with its message.
+// 70 is sysexits.h's EX_SOFTWARE.
+inline constexpr int kExitStopRun = 70;
+
 // "exit code 3" or "signal 9 (Killed)" for a waitpid status.
 std::string describe_status(int status);
 

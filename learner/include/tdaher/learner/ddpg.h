@@ -29,6 +29,7 @@ struct UpdateStats {
   float critic_loss;  // mean((y - Q(o, g, u))^2)
   float actor_loss;   // -mean(Q(o, g, pi)) + action_l2 * mean((pi / max_u)^2)
   float q_mean;       // mean Q(o, g, u) over the batch, before the step
+  bool skipped = false;  // a loss or a gradient was not finite: nothing was changed
 };
 
 class Ddpg {
@@ -56,6 +57,8 @@ class Ddpg {
   // (with twin_critics, Q_targ = min(Q1_targ, Q2_targ) and both critics take that loss)
   //   actor loss  = -mean(Q(o, g, pi(o, g))) + action_l2 * mean((pi(o, g) / max_u)^2)
   // Then, with config.target_update_every > 0, update_target() after every that-many steps.
+  // A step whose losses or gradients are not finite (NaN, Inf) is not taken: the nets, the Adams
+  // and num_updates() stay as they were, and the stats say `skipped`.
   // Throws std::invalid_argument if the batch's arrays do not match its size and the config.
   UpdateStats update(const TransitionBatch& batch);
   // target = polyak * target + (1 - polyak) * main, for the actor and the critic(s).
