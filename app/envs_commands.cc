@@ -94,13 +94,18 @@ void run_rollout(const RolloutOptions& opt) {
     nlohmann::json out = {{"task", task.name},          {"policy", opt.policy},
                           {"episodes", opt.episodes},   {"seed", opt.seed},
                           {"success_rate", success_rate}, {"mean_return", mean_return},
-                          {"env_steps", steps},         {"env_steps_per_s", steps_per_s}};
+                          {"env_steps", steps},         {"env_steps_per_s", steps_per_s},
+                          {"sim_warnings", env.sim_warnings()}};
     std::cout << out.dump(2) << "\n";
   } else {
     std::printf("%s, %s policy, %d episodes from seed %llu\n", std::string(task.name).c_str(),
                 opt.policy.c_str(), opt.episodes, static_cast<unsigned long long>(opt.seed));
     std::printf("  success rate  %.3f\n  mean return   %.2f\n  env steps/s   %.0f\n", success_rate,
                 mean_return, steps_per_s);
+    if (env.sim_warnings() > 0) {
+      std::printf("  MuJoCo warnings %lld (the simulation went unstable; last: %s)\n",
+                  static_cast<long long>(env.sim_warnings()), env.last_sim_warning().c_str());
+    }
   }
 }
 

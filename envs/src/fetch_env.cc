@@ -132,7 +132,26 @@ void FetchEnv::reset(Observation* obs) {
   mj_forward(model_, data_);
   sample_goal();
   episode_step_ = 0;
+  warnings_seen_ = 0;  // mj_resetData cleared MuJoCo's counts
   write_observation(obs);
+}
+
+// MuJoCo counts each warning kind in d->warning[] until a reset; an unstable state (a bad qpos,
+// qvel or qacc) is also reset by MuJoCo itself, which clears the counts and then counts that one
+// warning. New warnings since the last look are whatever the sum has grown by (all of it after
+// such a reset).
+void FetchEnv::count_warnings() {
+  std::int64_t sum = 0;
+  for (int i = 0; i < mjNWARNING; ++i) {
+    sum += data_->warning[i].number;
+    if (data_->warning[i].number > 0) last_warning_kind_ = i;
+  }
+  const std::int64_t added = sum >= warnings_seen_ ? sum - warnings_seen_ : sum;
+  if (added > 0) {
+    sim_warnings_ += added;
+    last_warning_ = mju_warningText(last_warning_kind_, static_cast<std::size_t>(data_->warning[last_warning_kind_].lastinfo));
+  }
+  warnings_seen_ = sum;
 }
 
 void FetchEnv::sample_object() {
@@ -171,6 +190,7 @@ StepResult FetchEnv::step(std::span<const double> action, Observation* obs) {
   }
   set_action(a);
   for (int i = 0; i < kSubsteps; ++i) mj_step(model_, data_);
+  count_warnings();
   if (spec_.block_gripper) {
     // fingers are pinned shut; qvel is left alone, as in the original
     data_->qpos[r_finger_qpos_] = 0.0;

@@ -264,6 +264,28 @@ TEST(FetchEnvTest, FindsTasksByNameAndRejectsUnknownOnes) {
   EXPECT_EQ(all_tasks().size(), 4u);
 }
 
+// A numerically broken state is not silent: MuJoCo's warning (here a NaN velocity, which MuJoCo
+// answers by resetting the simulation) is counted by step() with its text.
+TEST(FetchEnvTest, CountsMuJoCoWarningsOfUnstableSteps) {
+  FetchEnv env(*find_task("FetchPush"));
+  Observation obs = env.make_observation();
+  env.reset(1, &obs);
+  const std::array<double, kActionDim> still{0, 0, 0, 0};
+  for (int t = 0; t < 5; ++t) env.step(still, &obs);
+  EXPECT_EQ(env.sim_warnings(), 0);
+  EXPECT_EQ(env.last_sim_warning(), "");
+  env.data()->qvel[3] = std::nan("");
+  env.step(still, &obs);
+  EXPECT_GE(env.sim_warnings(), 1);
+  EXPECT_NE(env.last_sim_warning().find("QVEL at DOF 3"), std::string::npos) << env.last_sim_warning();
+  const std::int64_t after = env.sim_warnings();
+  env.step(still, &obs);  // MuJoCo reset the state: stable again, nothing new
+  EXPECT_EQ(env.sim_warnings(), after);
+  env.reset(2, &obs);
+  env.step(still, &obs);
+  EXPECT_EQ(env.sim_warnings(), after);  // the count is the env's, across episodes
+}
+
 TEST(FetchEnvTest, StepRewardMatchesComputeReward) {
   FetchEnv env(task("FetchPush"));
   Observation obs = env.make_observation();

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cstdio>
 #include <exception>
 #include <mutex>
 #include <stdexcept>
@@ -156,6 +157,25 @@ void LockstepTrainer::run(const std::function<void(const experiment::EpochRow&)>
   }
 }
 
+// An unstable simulation must say so: MuJoCo's warnings of every worker's env (training and test
+// episodes) since the previous row, on stderr.
+void LockstepTrainer::report_sim_warnings(const experiment::EpochRow& row) {
+  std::int64_t total = 0;
+  const std::string* last = nullptr;
+  for (const auto& w : workers_) {
+    total += w->env().sim_warnings();
+    if (w->env().sim_warnings() > 0) last = &w->env().last_sim_warning();
+  }
+  if (total > sim_warnings_reported_) {
+    std::fprintf(stderr,
+                 "warning: epoch %d, %lld env steps: MuJoCo reported %lld simulation warnings since the last row "
+                 "(%lld in all; last: %s)\n",
+                 row.epoch, static_cast<long long>(row.env_steps), static_cast<long long>(total - sim_warnings_reported_),
+                 static_cast<long long>(total), last ? last->c_str() : "");
+  }
+  sim_warnings_reported_ = total;
+}
+
 LockstepTrainer::RowStart LockstepTrainer::start_row() {
   RowStart from;
   from.updates = ddpg_.num_updates();
@@ -192,6 +212,7 @@ experiment::EpochRow LockstepTrainer::finish_row(int epoch, const RowStart& from
     schedule_->observe(config_.tda.metric == "test_return" ? test.mean_return : test.success_rate);
   }
   row.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  report_sim_warnings(row);
   rows_.push_back(row);
   if (!run_dir_.empty()) experiment::append_progress_row(run_dir_, row);
   return row;

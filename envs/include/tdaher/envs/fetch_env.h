@@ -67,6 +67,10 @@ class FetchEnv {
                       std::span<double> rewards) const;
 
   int episode_step() const { return episode_step_; }
+  // MuJoCo warnings raised by step() since construction (an unstable simulation: bad qacc or
+  // qvel, too many contacts, ...), and the text of the latest ("" before any).
+  std::int64_t sim_warnings() const { return sim_warnings_; }
+  const std::string& last_sim_warning() const { return last_warning_; }
   const double* initial_gripper_xpos() const { return initial_gripper_xpos_; }
   double height_offset() const { return height_offset_; }
 
@@ -85,12 +89,17 @@ class FetchEnv {
   void sample_object();
   void sample_goal();
   void write_observation(Observation* obs);
+  void count_warnings();
 
   const TaskSpec& spec_;
   RewardType reward_type_;
   mjModel_* model_ = nullptr;
   mjData_* data_ = nullptr;
   std::mt19937_64 rng_;
+
+  std::int64_t sim_warnings_ = 0, warnings_seen_ = 0;
+  int last_warning_kind_ = 0;
+  std::string last_warning_;
 
   // ids and addresses resolved once
   int grip_site_ = -1, object_site_ = -1, gripper_body_ = -1, mocap_id_ = -1;

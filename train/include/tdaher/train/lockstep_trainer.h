@@ -65,6 +65,7 @@ class LockstepTrainer {
   // Takes the test round, moves the participation schedule, appends the row to progress.csv.
   experiment::EpochRow finish_row(int epoch, const RowStart& from, std::chrono::steady_clock::time_point start);
   void run_cycle(double* train_successes, double* stats_sum);
+  void report_sim_warnings(const experiment::EpochRow& row);
   // Every worker runs `episodes_per_worker` episodes with the current policy, the workers on
   // rollout_threads_ threads at once; the results per worker, in worker order.
   std::vector<std::vector<actor::EpisodeResult>> run_workers(bool explore, int episodes_per_worker);
@@ -89,6 +90,7 @@ class LockstepTrainer {
   // Updates in a row that Ddpg skipped (non-finite) before the run stops with an error.
   static constexpr int kMaxSkippedUpdatesInARow = 100;
   int skipped_in_a_row_ = 0;
+  std::int64_t sim_warnings_reported_ = 0;  // MuJoCo warnings of the workers' envs already reported
 };
 
 }  // namespace tdaher::train
