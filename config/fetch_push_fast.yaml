@@ -1,0 +1,63 @@
+# FetchPush in the few-env-steps regime (docs/results/efficiency.md): TDAHER as
+# config/fetch_push.yaml, but 2 workers x 1 episode per cycle (100 env steps) and 80 updates of
+# batch 256 per cycle: 0.8 updates per env step, the same sampled transitions per env step as the
+# paper-scale config (204.8) in 16x as many, 8x smaller updates. An epoch is 50 cycles = 5,000 env
+# steps with a test round of 20 episodes. 0.8 test success at 100k and 105k env steps on seeds 0
+# and 1, not by 120k on seed 2 (0.35), against 200k on each seed for config/fetch_push.yaml; the
+# learner time to 0.8 is about the same (80,000 x 6.8 ms against 10,000 x 53 ms).
+task: FetchPush
+seed: 0
+train:
+  epochs: 40
+  cycles_per_epoch: 50
+  n_actors: 2
+  rollouts_per_actor: 1
+  batches_per_cycle: 80
+  batch_size: 256
+  n_test_rollouts: 10
+  max_env_steps: 200000
+ddpg:
+  hidden: 256
+  layers: 3
+  actor_lr: 0.001
+  critic_lr: 0.001
+  polyak: 0.95
+  # Target nets updated every 10 gradient steps (after mrl's target_network_update_freq 10), not
+  # once per 40-step cycle as in baselines: the one change of the settings search that sped HER up
+  # on Push (docs/results/her.md).
+  target_update_every: 10
+  gamma: 0.98
+  action_l2: 1.0
+  clip_return: 50
+explore:
+  random_eps: 0.3
+  noise_eps: 0.2
+her:
+  strategy: future
+  replay_k: 4
+replay:
+  capacity: 1000000
+# Transformed data augmentation: on by default for Push, where it reached 0.8 test success at
+# 373k env steps (mean of 3 seeds) against 440k, 480k and > 600k for the three HER seeds with the
+# same settings, with target_update_every 0; with 10 (this file), 0.8 at 200k on each of 3 seeds
+# against 320k, 400k and 400k for HER with the same learner (docs/results/tda.md).
+# Plain HER: --set tda.enabled=false.
+tda:
+  enabled: true
+  copies: 1
+  translate: true
+  translate_x: 0.05
+  translate_y: 0.05
+  translate_z: 0.0
+  rotate: true
+  rotate_max_deg: 15
+  pivot_x: 1.3
+  pivot_y: 0.75
+  mirror: true
+  mirror_y: 0.7441
+  mirror_prob: 0.5
+  schedule: reward
+  metric: test_success
+  r_target: 0.7
+  r_threshold: 0.0
+  n_steps: 10
