@@ -1,2 +1,3 @@
 tdaher_add_test(train_test SOURCES lockstep_trainer_test.cc LIBS tdaher::train)
-target_compile_definitions(train_test PRIVATE TDAHER_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
+target_compile_definitions(train_test PRIVATE TDAHER_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config"
+  TDAHER_TRAIN_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")

@@ -18,9 +18,9 @@ std::filesystem::path temp_run(const std::string& name) {
   return dir;
 }
 
-// progress.csv without the wall_s column (the only one that depends on the machine).
-std::string progress_without_wall_time(const std::filesystem::path& run) {
-  std::ifstream in(run / "progress.csv");
+// A progress.csv file without its wall_s column (the only one that depends on the machine).
+std::string without_wall_time(const std::filesystem::path& csv) {
+  std::ifstream in(csv);
   std::string line, out;
   while (std::getline(in, line)) {
     std::vector<std::string> cols;
@@ -33,10 +33,15 @@ std::string progress_without_wall_time(const std::filesystem::path& run) {
   return out;
 }
 
-// The README's claim: FetchReach reaches >= 0.9 test success within 10,000 env steps.
-TEST(LockstepTrainerTest, LearnsFetchReachWithinTenThousandSteps) {
+std::string progress_without_wall_time(const std::filesystem::path& run) { return without_wall_time(run / "progress.csv"); }
+
+// The README's claim: FetchReach reaches >= 0.9 test success within 10,000 env steps. And the run
+// is the one recorded before the refactors of the data path (data/fetch_reach_seed0_rows.csv, the
+// rows of docs/results/data/reach/her_seed0.csv): every change since must leave them as they were.
+TEST(LockstepTrainerTest, LearnsFetchReachWithinTenThousandStepsWithTheRecordedRows) {
   const config::RunConfig c = config::load(std::string(TDAHER_CONFIG_DIR) + "/fetch_reach.yaml");
-  LockstepTrainer trainer(c, "");
+  const auto dir = temp_run("reach_seed0");
+  LockstepTrainer trainer(c, dir.string());
   double best = 0;
   trainer.run([&](const experiment::EpochRow& row) {
     EXPECT_LE(row.env_steps, 10000);
@@ -45,6 +50,9 @@ TEST(LockstepTrainerTest, LearnsFetchReachWithinTenThousandSteps) {
   EXPECT_GE(trainer.rows().back().test_success_rate, 0.9);
   EXPECT_EQ(trainer.rows().back().env_steps, 10000);
   EXPECT_EQ(trainer.rows().back().updates, 10 * 10 * 40);
+  EXPECT_EQ(progress_without_wall_time(dir),
+            without_wall_time(std::filesystem::path(TDAHER_TRAIN_TEST_DATA) / "fetch_reach_seed0_rows.csv"));
+  std::filesystem::remove_all(dir);
 }
 
 TEST(LockstepTrainerTest, TheSameSeedReproducesProgressCsv) {
