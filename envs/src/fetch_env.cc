@@ -149,7 +149,7 @@ void FetchEnv::count_warnings() {
   const std::int64_t added = sum >= warnings_seen_ ? sum - warnings_seen_ : sum;
   if (added > 0) {
     sim_warnings_ += added;
-    last_warning_ = mju_warningText(last_warning_kind_, static_cast<std::size_t>(data_->warning[last_warning_kind_].lastinfo));
+    last_warning_ = mju_warningText(last_warning_kind_, data_->warning[last_warning_kind_].lastinfo);
   }
   warnings_seen_ = sum;
 }
