@@ -199,12 +199,22 @@ class Loader {
     check_no_key_twice(root_, "");
   }
 
+  // A key's name; YAML also allows a mapping or a list as a key ("? [a, b]: 1"), which no config
+  // key is (the fuzzer's first find here: yaml-cpp's bad conversion escaped the loader).
+  std::string key_name(const YAML::Node& key, const std::string& prefix) const {
+    if (!key.IsScalar()) {
+      throw ConfigError(file_ + ": a key " + (prefix.empty() ? "at the top level" : "under '" + prefix.substr(0, prefix.size() - 1) + "'") +
+                        " is a mapping or a list (line " + std::to_string(key.Mark().line + 1) + "), not a name");
+    }
+    return key.Scalar();
+  }
+
   // YAML leaves a key given twice to the parser (yaml-cpp keeps both, and a lookup sees the
   // first): refused, so that the value that counts is never a guess.
   void check_no_key_twice(const YAML::Node& node, const std::string& prefix) const {
     std::set<std::string> seen;
     for (const auto& kv : node) {
-      const std::string path = prefix + kv.first.as<std::string>();
+      const std::string path = prefix + key_name(kv.first, prefix);
       if (!seen.insert(path).second) throw ConfigError(file_ + ": key '" + path + "' is given twice");
       if (kv.second.IsMap()) check_no_key_twice(kv.second, path + ".");
     }
@@ -237,7 +247,7 @@ class Loader {
 
   void check_keys(const YAML::Node& node, const std::string& prefix) {
     for (const auto& kv : node) {
-      const std::string path = prefix + kv.first.as<std::string>();
+      const std::string path = prefix + key_name(kv.first, prefix);
       if (find(path)) continue;
       if (has_children(path)) {
         if (!kv.second.IsMap()) throw ConfigError(file_ + ": key '" + path + "' expects a mapping of keys");
@@ -317,7 +327,10 @@ class Loader {
         if (node.Scalar().find_first_of(".eE") != std::string::npos &&
             node.Scalar().find_first_not_of("0123456789+-.eE") == std::string::npos) {
           const double d = node.as<double>();
-          if (d != std::floor(d)) throw ConfigError(bad);
+          // range first: casting a double beyond T's range (1e300) is undefined behaviour
+          if (d != std::floor(d) || d < f.lo || d > f.hi || d >= static_cast<double>(std::numeric_limits<T>::max())) {
+            throw ConfigError(bad);
+          }
           *out = static_cast<T>(d);
         } else {
           *out = node.as<T>();

@@ -48,8 +48,26 @@ TEST(ConfigTest, AnEmptyFileAndAKeyGivenTwiceAreErrors) {
   EXPECT_EQ(error_of("task: FetchReach\n"), "(no error)");
 }
 
+// An exponent beyond the key's type is refused before any cast (a double above the integer's
+// range does not convert: undefined behaviour, the sanitizers' kind of find).
+TEST(ConfigTest, ExponentsBeyondAnIntegersRangeAreErrors) {
+  EXPECT_THROW(from_overrides({"seed=1e300"}), ConfigError);
+  EXPECT_THROW(from_overrides({"train.epochs=1e300"}), ConfigError);
+  EXPECT_THROW(from_overrides({"train.max_env_steps=1e19"}), ConfigError);
+  EXPECT_EQ(from_overrides({"seed=1e6"}).seed, 1000000u);
+}
+
+// The fuzzer's find: YAML's complex keys ("? [a, b]") made yaml-cpp's conversion error escape.
+TEST(ConfigTest, AKeyThatIsAMappingOrAListIsAnError) {
+  EXPECT_NE(error_of("task: FetchReach\n? [a, b]\n: 1\n").find(": a key at the top level is a mapping or a list (line 2), not a name"),
+            std::string::npos)
+      << error_of("task: FetchReach\n? [a, b]\n: 1\n");
+  EXPECT_NE(error_of("train:\n  ? {x: 1}\n  : 3\n").find("a key under 'train' is a mapping or a list"), std::string::npos)
+      << error_of("train:\n  ? {x: 1}\n  : 3\n");
+}
+
 TEST(ConfigTest, ShippedConfigsLoad) {
-  for (const char* name : {"fetch_reach", "fetch_push", "fetch_slide", "fetch_pick_and_place"}) {
+  for (const char* name : {"fetch_reach", "fetch_push", "fetch_push_fast", "fetch_slide", "fetch_pick_and_place"}) {
     const RunConfig c = load(std::string(TDAHER_CONFIG_DIR) + "/" + name + ".yaml");
     EXPECT_EQ(c.her.strategy, "future") << name;
     EXPECT_EQ(c.her.replay_k, 4) << name;
