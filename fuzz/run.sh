@@ -6,8 +6,11 @@
 # Each finding, once fixed, goes to fuzz/regressions/NAME/ (replayed before fuzzing) and into a
 # unit test of the code it broke.
 #   fuzz/run.sh [SECONDS]      (CI runs 20 s each; a long run: fuzz/run.sh 3600)
+# The mutations follow FUZZ_SEED (default 1: a CI run tries the same sequence of inputs each time,
+# as far as its seconds reach; FUZZ_SEED=0 takes a random seed, as a long run should).
 set -euo pipefail
 seconds=${1:-20}
+fuzz_seed=${FUZZ_SEED:-1}
 cd "$(dirname "$0")/.."
 cmake --preset fuzz > /dev/null
 cmake --build --preset fuzz
@@ -25,7 +28,7 @@ for name in config learner_checkpoint replay_checkpoint episode policy_weights; 
     fi
   fi
   echo "fuzz: $name for ${seconds}s"
-  if ! build-fuzz/bin/fuzz_$name -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
+  if ! build-fuzz/bin/fuzz_$name -seed="$fuzz_seed" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
         -artifact_prefix="build-fuzz/findings/$name/" "$scratch/$name" "fuzz/corpus/$name" \
         > "build-fuzz/findings/$name/log.txt" 2>&1; then
     failed+=("$name")
