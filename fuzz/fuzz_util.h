@@ -4,6 +4,8 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <sstream>
+#include <string>
 
 #define FUZZ_CHECK(cond)                                                               \
   do {                                                                                 \
@@ -12,3 +14,11 @@
       std::abort();                                                                    \
     }                                                                                  \
   } while (0)
+
+// What x.save() writes (a Ddpg or an EpisodeStore): the bytes a loaded state must reproduce.
+template <class T>
+std::string saved(const T& x) {
+  std::ostringstream out;
+  x.save(out);
+  return out.str();
+}

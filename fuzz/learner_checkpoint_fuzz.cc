@@ -19,11 +19,6 @@ tdaher::learner::DdpgConfig small() {
   return {.obs_dim = 5, .goal_dim = 2, .action_dim = 2, .hidden = 4, .layers = 1, .seed = 1};
 }
 
-std::string saved(const tdaher::learner::Ddpg& d) {
-  std::ostringstream out;
-  d.save(out);
-  return out.str();
-}
 
 }  // namespace
 

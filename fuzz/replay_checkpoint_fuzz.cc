@@ -8,16 +8,6 @@
 #include "fuzz_util.h"
 #include "tdaher/replay/episode_store.h"
 
-namespace {
-
-std::string saved(const tdaher::replay::EpisodeStore& s) {
-  std::ostringstream out;
-  s.save(out);
-  return out.str();
-}
-
-}  // namespace
-
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   // The shape and capacity of the seeds fuzz_seeds writes.
   tdaher::replay::EpisodeStore store({5, 3, 4, 3}, 4 * 3);

@@ -51,6 +51,7 @@ FetchEnv::FetchEnv(const TaskSpec& spec, RewardType reward_type, const std::stri
   model_ = mj_loadXML(path.c_str(), nullptr, error, sizeof(error));
   if (!model_) throw EnvError("cannot load MJCF '" + path + "': " + error);
   data_ = mj_makeData(model_);
+  warnings_seen_.assign(mjNWARNING, 0);
 
   try {
     grip_site_ = require_id(model_, mjOBJ_SITE, "robot0:grip", path);
@@ -132,26 +133,24 @@ void FetchEnv::reset(Observation* obs) {
   mj_forward(model_, data_);
   sample_goal();
   episode_step_ = 0;
-  warnings_seen_ = 0;  // mj_resetData cleared MuJoCo's counts
+  std::fill(warnings_seen_.begin(), warnings_seen_.end(), 0);  // mj_resetData cleared MuJoCo's counts
   write_observation(obs);
 }
 
 // MuJoCo counts each warning kind in d->warning[] until a reset; an unstable state (a bad qpos,
 // qvel or qacc) is also reset by MuJoCo itself, which clears the counts and then counts that one
-// warning. New warnings since the last look are whatever the sum has grown by (all of it after
-// such a reset).
+// warning. A kind's new warnings since the last look are what its count has grown by (all of it
+// after such a reset); the latest text is that of a kind that grew in this step.
 void FetchEnv::count_warnings() {
-  std::int64_t sum = 0;
   for (int i = 0; i < mjNWARNING; ++i) {
-    sum += data_->warning[i].number;
-    if (data_->warning[i].number > 0) last_warning_kind_ = i;
+    const int n = data_->warning[i].number, seen = warnings_seen_[static_cast<std::size_t>(i)];
+    const int added = n >= seen ? n - seen : n;
+    if (added > 0) {
+      sim_warnings_ += added;
+      last_warning_ = mju_warningText(i, data_->warning[i].lastinfo);
+    }
+    warnings_seen_[static_cast<std::size_t>(i)] = n;
   }
-  const std::int64_t added = sum >= warnings_seen_ ? sum - warnings_seen_ : sum;
-  if (added > 0) {
-    sim_warnings_ += added;
-    last_warning_ = mju_warningText(last_warning_kind_, data_->warning[last_warning_kind_].lastinfo);
-  }
-  warnings_seen_ = sum;
 }
 
 void FetchEnv::sample_object() {

@@ -23,10 +23,6 @@ namespace tdaher::nodes {
 namespace {
 
 using namespace std::chrono_literals;
-
-// Batches in a row that may be dropped (malformed, non-finite) or give a skipped update before
-// the learner stops the run instead of waiting on data that does not come good.
-constexpr int kMaxBadBatchesInARow = 100;
 using Clock = std::chrono::steady_clock;
 
 // Update statistics accumulated per eval round (the round the weights version is in).
@@ -257,7 +253,7 @@ int LearnerNode::run() {
       if (!valid) {
         if (batch.request_seq != 0) outstanding = std::max<std::int64_t>(0, outstanding - 1);
         if (++dropped <= 10 && options_.verbose) std::fprintf(stderr, "learner: dropped a malformed or non-finite batch\n");
-        if (++bad_in_a_row >= kMaxBadBatchesInARow) return stop_after_bad_batches();
+        if (++bad_in_a_row >= experiment::kMaxBadUpdatesInARow) return stop_after_bad_batches();
         continue;
       }
       if (batch.request_seq == 0) {  // normaliser batch: new episodes' HER transitions
@@ -279,7 +275,7 @@ int LearnerNode::run() {
           const learner::UpdateStats s = ddpg.update(tb);  // updates the targets at their interval
           if (s.skipped) {  // a non-finite loss or gradient: nothing changed
             ++dropped;
-            if (++bad_in_a_row >= kMaxBadBatchesInARow) return stop_after_bad_batches();
+            if (++bad_in_a_row >= experiment::kMaxBadUpdatesInARow) return stop_after_bad_batches();
             continue;
           }
           bad_in_a_row = 0;

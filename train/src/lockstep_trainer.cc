@@ -115,7 +115,7 @@ void LockstepTrainer::run_cycle(double* train_successes, double* stats_sum) {
     if (augmenter_) augmenter_->apply(schedule_->epsilon(), out, augment_rng_);
     const learner::UpdateStats s = ddpg_.update(batch_);  // updates the targets at their interval
     if (s.skipped) {  // a non-finite loss or gradient: the learner has diverged if it goes on
-      if (++skipped_in_a_row_ >= kMaxSkippedUpdatesInARow) {
+      if (++skipped_in_a_row_ >= experiment::kMaxBadUpdatesInARow) {
         throw std::runtime_error(std::to_string(skipped_in_a_row_) +
                                  " updates in a row had non-finite losses or gradients: the learner diverged; "
                                  "stopping (the last checkpoint written is the last good one)");

@@ -68,7 +68,8 @@ class FetchEnv {
 
   int episode_step() const { return episode_step_; }
   // MuJoCo warnings raised by step() since construction (an unstable simulation: bad qacc or
-  // qvel, too many contacts, ...), and the text of the latest ("" before any).
+  // qvel, too many contacts, ...), and the text of one raised by the latest step that raised any
+  // ("" before any).
   std::int64_t sim_warnings() const { return sim_warnings_; }
   const std::string& last_sim_warning() const { return last_warning_; }
   const double* initial_gripper_xpos() const { return initial_gripper_xpos_; }
@@ -97,8 +98,8 @@ class FetchEnv {
   mjData_* data_ = nullptr;
   std::mt19937_64 rng_;
 
-  std::int64_t sim_warnings_ = 0, warnings_seen_ = 0;
-  int last_warning_kind_ = 0;
+  std::int64_t sim_warnings_ = 0;
+  std::vector<int> warnings_seen_;  // per MuJoCo warning kind, as counted at the last look
   std::string last_warning_;
 
   // ids and addresses resolved once

@@ -11,6 +11,11 @@
 
 namespace tdaher::experiment {
 
+// Updates in a row that may be skipped (a non-finite loss or gradient) or, in the learner node,
+// batches dropped as malformed, before the learner stops the run instead of waiting on data that
+// does not come good (both schedules).
+inline constexpr int kMaxBadUpdatesInARow = 100;
+
 // Where a run ends, in training env steps: train.epochs epochs of cycles_per_epoch x n_actors x
 // rollouts_per_actor episodes, capped by train.max_env_steps (both schedules stop there).
 std::int64_t budget_env_steps(const config::RunConfig& config);

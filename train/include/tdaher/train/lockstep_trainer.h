@@ -87,9 +87,7 @@ class LockstepTrainer {
   std::vector<experiment::EpochRow> rows_;
   std::int64_t env_steps_ = 0, episodes_ = 0;
   int rollout_threads_ = 1;
-  // Updates in a row that Ddpg skipped (non-finite) before the run stops with an error.
-  static constexpr int kMaxSkippedUpdatesInARow = 100;
-  int skipped_in_a_row_ = 0;
+  int skipped_in_a_row_ = 0;  // updates Ddpg skipped since the last one it took
   std::int64_t sim_warnings_reported_ = 0;  // MuJoCo warnings of the workers' envs already reported
 };
 
