@@ -7,6 +7,7 @@
 #include <string>
 
 #include "tdaher/envs/random.h"
+#include "tdaher/learner/relay.h"
 
 namespace tdaher::actor {
 
@@ -18,14 +19,21 @@ RolloutWorker::RolloutWorker(const envs::TaskSpec& task, envs::RewardType reward
       env_seeds_(seed),
       noise_rng_(seed ^ 0x5deece66dULL),
       obs_(env_.make_observation()) {
-  if (exploration_.approach_p > 0) {
+  if (exploration_.approach_p > 0 || exploration_.relay) {
     const envs::ObsEntry* grip = task.layout.find("grip_pos");
     const envs::ObsEntry* object = task.layout.find("object_pos");
     if (!grip || !object) {
-      throw std::invalid_argument("explore.approach_p needs a task with an object; " + std::string(task.name) + " has none");
+      throw std::invalid_argument(std::string(exploration_.relay ? "her.relay" : "explore.approach_p") +
+                                  " needs a task with an object; " + std::string(task.name) + " has none");
     }
     grip_offset_ = grip->offset;
     object_offset_ = object->offset;
+  }
+  const int goal_input = exploration_.relay ? learner::relay::kInputGoalDim : envs::kGoalDim;
+  if (policy_config_.goal_dim != goal_input) {
+    throw std::invalid_argument("RolloutWorker: the policy's goal input has " + std::to_string(policy_config_.goal_dim) +
+                                " values; " + (exploration_.relay ? "a relay policy" : "this task") + " needs " +
+                                std::to_string(goal_input));
   }
 }
 
@@ -39,9 +47,19 @@ void RolloutWorker::set_policy(std::span<const float> parameters) {
 
 // baselines: u = pi + noise_eps * max_u * N(0, 1), clipped; then with probability random_eps
 // u is replaced by a uniform action. Both draws happen every step to keep the streams aligned.
+// With relay, the policy acts on [0 | g], or on [object | 0] at a relay step (its draw every
+// exploring step; none when relay is off, so the stream is the one above).
 void RolloutWorker::choose_action(bool explore, const float* o, const float* g, float* u) {
   const int n = envs::kActionDim;
   const float max_u = policy_config_.max_u;
+  bool reach = false;
+  float relay_goal[learner::relay::kInputGoalDim];
+  if (exploration_.relay) {
+    reach = explore && uniform01(noise_rng_) < exploration_.relay_p && far_from_object(o);
+    learner::relay::widen_goals(reach ? learner::relay::Task::kReach : learner::relay::Task::kGoal,
+                                reach ? o + object_offset_ : g, 1, relay_goal);
+    g = relay_goal;
+  }
   if (policy_) {
     policy_->act(o, g, 1, u);
   } else {
@@ -52,7 +70,7 @@ void RolloutWorker::choose_action(bool explore, const float* o, const float* g, 
     const auto noise = static_cast<float>(exploration_.noise_eps * standard_normal(noise_rng_));
     u[i] = std::clamp(u[i] + noise * max_u, -max_u, max_u);
   }
-  const bool random = uniform01(noise_rng_) < exploration_.random_eps || !policy_;
+  const bool random = (uniform01(noise_rng_) < exploration_.random_eps && !reach) || !policy_;
   for (int i = 0; i < n; ++i) {
     const float r = max_u * static_cast<float>(uniform(noise_rng_, -1.0, 1.0));
     if (random) u[i] = r;
@@ -78,6 +96,15 @@ void RolloutWorker::approach_object(const float* o, float* u) {
   for (int i = 0; i < 3; ++i) {
     u[i] = static_cast<float>(std::clamp(max_u * (d[i] / envs::kActionScale / peak + noise[i]), -max_u, max_u));
   }
+}
+
+bool RolloutWorker::far_from_object(const float* o) const {
+  double dist2 = 0;
+  for (int i = 0; i < 3; ++i) {
+    const double d = static_cast<double>(o[object_offset_ + i]) - o[grip_offset_ + i];
+    dist2 += d * d;
+  }
+  return dist2 > kApproachRadius * kApproachRadius;
 }
 
 EpisodeResult RolloutWorker::run_episode(bool explore, const StepObserver& observe) {

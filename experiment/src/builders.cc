@@ -4,6 +4,8 @@
 #include <span>
 #include <stdexcept>
 
+#include "tdaher/learner/relay.h"
+
 namespace tdaher::experiment {
 
 // Distinct, well-mixed seeds for the streams of one run (splitmix64 of seed and stream).
@@ -69,7 +71,10 @@ learner::DdpgConfig ddpg_config(const config::RunConfig& c) {
   const envs::TaskSpec& task = require_task(c.task);
   learner::DdpgConfig d;
   d.obs_dim = task.obs_dim();
-  d.goal_dim = envs::kGoalDim;
+  if (c.her.relay && !task.layout.find("object_pos")) {
+    throw std::invalid_argument("her.relay needs a task with an object; " + c.task + " has none");
+  }
+  d.goal_dim = c.her.relay ? learner::relay::kInputGoalDim : envs::kGoalDim;
   d.action_dim = envs::kActionDim;
   d.hidden = c.ddpg.hidden;
   d.layers = c.ddpg.layers;
@@ -93,7 +98,8 @@ learner::DdpgConfig ddpg_config(const config::RunConfig& c) {
 }
 
 std::unique_ptr<actor::RolloutWorker> make_worker(const config::RunConfig& c, std::uint64_t seed) {
-  const actor::Exploration exploration{c.explore.random_eps, c.explore.noise_eps, c.explore.approach_p};
+  const actor::Exploration exploration{c.explore.random_eps, c.explore.noise_eps, c.explore.approach_p, c.her.relay,
+                                       c.explore.relay_p};
   return std::make_unique<actor::RolloutWorker>(require_task(c.task), reward_type(c), ddpg_config(c), exploration, seed);
 }
 

@@ -33,6 +33,9 @@ NodeSchedule node_schedule(const config::RunConfig& c) {
                                 " is for --inproc runs: the distributed schedule tests once per epoch (" +
                                 std::to_string(s.epoch_env_steps) + " env steps); fewer cycles_per_epoch test more often");
   }
+  if (c.her.relay) {
+    throw std::invalid_argument("her.relay is for --inproc runs: the replay and learner nodes serve and learn the task's batches only");
+  }
   s.budget_env_steps = budget_env_steps(c);  // the in-process trainer's
   const double cycle_samples = static_cast<double>(t.batches_per_cycle) * t.batch_size;
   s.samples_per_insert = c.dds.samples_per_insert > 0 ? c.dds.samples_per_insert

@@ -3,8 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <stdexcept>
+
+#include "tdaher/learner/ddpg.h"
+#include "tdaher/learner/relay.h"
 
 namespace tdaher::actor {
 namespace {
@@ -64,6 +68,67 @@ TEST(RolloutWorkerTest, ApproachStepsBringTheGripperToTheObject) {
 TEST(RolloutWorkerTest, ApproachNeedsATaskWithAnObject) {
   const envs::TaskSpec& reach = task("FetchReach");
   EXPECT_THROW(RolloutWorker(reach, envs::RewardType::kSparse, policy_config(reach), {0.3, 0.2, 0.5}, 1),
+               std::invalid_argument);
+}
+
+learner::DdpgConfig relay_config(const envs::TaskSpec& t) {
+  learner::DdpgConfig dc = policy_config(t);
+  dc.goal_dim = learner::relay::kInputGoalDim;
+  dc.hidden = 32;
+  return dc;
+}
+
+// A relay worker's policy acts on [0 | g] in test episodes; when exploring with relay_p 1 it acts
+// on [object | 0] at every step while the gripper is far from the object, and there the random
+// actions (random_eps 1 here) never replace it.
+TEST(RolloutWorkerTest, RelayPolicyActsOnTheTaskGoalInTestsAndReachesForTheObjectWhenExploring) {
+  const envs::TaskSpec& push = task("FetchPush");
+  const learner::DdpgConfig dc = relay_config(push);
+  learner::Ddpg ddpg(dc);
+  const std::vector<float> params = ddpg.policy_parameters();
+  learner::Policy reference(dc, params);
+  const int od = push.obs_dim(), grip = push.layout.find("grip_pos")->offset, obj = push.layout.find("object_pos")->offset;
+  const auto expected = [&](const float* o, const float* g3, learner::relay::Task t) {
+    float g6[learner::relay::kInputGoalDim];
+    learner::relay::widen_goals(t, g3, 1, g6);
+    std::array<float, envs::kActionDim> u{};
+    reference.act(o, g6, 1, u.data());
+    return u;
+  };
+  RolloutWorker test(push, envs::RewardType::kSparse, dc, {0.3, 0.2, 0.0, /*relay=*/true, 0.5}, 3);
+  test.set_policy(params);
+  const replay::Episode e = test.run_episode(false).episode;
+  for (int t = 0; t < envs::kMaxEpisodeSteps; ++t) {
+    const float* o = &e.o[static_cast<std::size_t>(t * od)];
+    const auto u = expected(o, &e.g[static_cast<std::size_t>(t * 3)], learner::relay::Task::kGoal);
+    for (int i = 0; i < envs::kActionDim; ++i) EXPECT_EQ(e.u[static_cast<std::size_t>(t * 4 + i)], u[static_cast<std::size_t>(i)]);
+  }
+  RolloutWorker explore(push, envs::RewardType::kSparse, dc, {/*random_eps=*/1.0, /*noise_eps=*/0.0, 0.0, true, /*relay_p=*/1.0}, 3);
+  explore.set_policy(params);
+  int far_steps = 0;
+  for (int episode = 0; episode < 3; ++episode) {
+    const replay::Episode x = explore.run_episode(true).episode;
+    for (int t = 0; t < envs::kMaxEpisodeSteps; ++t) {
+      const float* o = &x.o[static_cast<std::size_t>(t * od)];
+      double d2 = 0;
+      for (int i = 0; i < 3; ++i) d2 += std::pow(double{o[obj + i]} - o[grip + i], 2);
+      if (d2 <= kApproachRadius * kApproachRadius) continue;
+      ++far_steps;
+      const auto u = expected(o, o + obj, learner::relay::Task::kReach);
+      for (int i = 0; i < envs::kActionDim; ++i) EXPECT_EQ(x.u[static_cast<std::size_t>(t * 4 + i)], u[static_cast<std::size_t>(i)]);
+    }
+  }
+  EXPECT_GT(far_steps, 100);
+}
+
+TEST(RolloutWorkerTest, RelayNeedsAnObjectAndAWideGoalInput) {
+  const envs::TaskSpec& reach = task("FetchReach");
+  const envs::TaskSpec& push = task("FetchPush");
+  EXPECT_THROW(RolloutWorker(reach, envs::RewardType::kSparse, relay_config(reach), {0.3, 0.2, 0.0, true, 0.5}, 1),
+               std::invalid_argument);
+  EXPECT_THROW(RolloutWorker(push, envs::RewardType::kSparse, policy_config(push), {0.3, 0.2, 0.0, true, 0.5}, 1),
+               std::invalid_argument);
+  EXPECT_THROW(RolloutWorker(push, envs::RewardType::kSparse, relay_config(push), {0.3, 0.2, 0.0, false, 0.5}, 1),
                std::invalid_argument);
 }
 

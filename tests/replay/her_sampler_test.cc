@@ -181,6 +181,43 @@ TEST(HerSamplerTest, GoalJitterMovesGoalsUniformlyWithinTheBall) {
   for (double sq : sum_sq) EXPECT_NEAR(sq / m, 0.05 * 0.05 / 5, 0.00003);  // E[x^2] = R^2 / 5 per axis
 }
 
+// The reach batch of RHER's relay: the achieved goal is the gripper (here o[0..2] = (id, t, 0.25)),
+// the goal the object at t (ag[t] = (id, t, 0.5)) or, relabelled, the gripper at a future t'.
+TEST(HerSamplerTest, ReachBatchesTakeTheGripperAsAchievedGoalAndTheObjectOrAFutureGripperAsGoal) {
+  const EpisodeStore store = filled_store(10);
+  const HerSampler sampler(4, sparse_reward());
+  const int n = 20000;
+  Sampled s(n, test_shape());
+  std::mt19937_64 rng(5);
+  sampler.sample_reach(store, n, rng, /*grip_offset=*/0, s.out());
+  int relabelled = 0, reached = 0;
+  for (int i = 0; i < n; ++i) {
+    const float episode = s.o[i * 5], t = s.o[i * 5 + 1];
+    EXPECT_EQ(s.o2[i * 5 + 1], t + 1);
+    EXPECT_EQ(s.u[i * 4 + 1], t);
+    // achieved: the gripper of the next state
+    EXPECT_EQ(s.ag2[i * 3], episode);
+    EXPECT_EQ(s.ag2[i * 3 + 1], t + 1);
+    EXPECT_EQ(s.ag2[i * 3 + 2], 0.25f);
+    EXPECT_EQ(s.g[i * 3], episode);
+    if (s.g[i * 3 + 2] == 0.5f) {  // the object at t
+      EXPECT_EQ(s.g[i * 3 + 1], t);
+      EXPECT_EQ(s.r[i], -1.0f);
+      continue;
+    }
+    ++relabelled;
+    EXPECT_EQ(s.g[i * 3 + 2], 0.25f);  // a gripper position
+    const float future_t = s.g[i * 3 + 1];
+    EXPECT_GE(future_t, t + 1);
+    EXPECT_LE(future_t, 50.0f);
+    EXPECT_EQ(s.r[i], future_t == t + 1 ? 0.0f : -1.0f);
+    reached += s.r[i] == 0.0f;
+  }
+  EXPECT_NEAR(relabelled / static_cast<double>(n), 0.8, 0.01);
+  EXPECT_GT(reached, 0);
+  EXPECT_THROW(sampler.sample_reach(store, n, rng, /*grip_offset=*/3, s.out()), std::invalid_argument);
+}
+
 TEST(HerSamplerTest, RejectsMisSizedOutputAndEmptyStores) {
   const HerSampler sampler(4, sparse_reward());
   Sampled s(10, test_shape());

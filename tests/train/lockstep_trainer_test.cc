@@ -163,6 +163,32 @@ TEST(LockstepTrainerTest, WritesTheRunAndEvalLoadsItsCheckpoint) {
   EXPECT_THROW(experiment::evaluate_run(dir.string(), 1), std::runtime_error);
 }
 
+// RHER's relay: a reach update after each task update, on a 6-wide goal input; reproducible, and
+// its checkpoint is what eval loads.
+TEST(LockstepTrainerTest, RelayTakesAReachUpdateAfterEachTaskUpdate) {
+  const auto dir = temp_run("relay");
+  const std::vector<std::string> relay = {"task=FetchPush", "train.epochs=1", "train.cycles_per_epoch=2",
+                                          "train.n_actors=1", "train.rollouts_per_actor=1", "train.batches_per_cycle=3",
+                                          "train.n_test_rollouts=2", "ddpg.hidden=32", "tda.enabled=true",
+                                          "her.relay=true"};
+  LockstepTrainer a(config::from_overrides(relay), dir.string()), b(config::from_overrides(relay), "");
+  a.run();
+  b.run();
+  EXPECT_EQ(a.ddpg().config().goal_dim, 6);
+  EXPECT_EQ(a.rows().back().updates, 2 * 3 * 2);
+  EXPECT_EQ(a.rows().back().critic_loss, b.rows().back().critic_loss);
+  EXPECT_EQ(a.rows().back().q_mean, b.rows().back().q_mean);
+  auto plain = relay;
+  plain.back() = "her.relay=false";
+  LockstepTrainer c(config::from_overrides(plain), "");
+  c.run();
+  EXPECT_EQ(c.rows().back().updates, 3 * 2);
+  const double rate = experiment::evaluate_run(dir.string(), 2);
+  EXPECT_GE(rate, 0.0);
+  EXPECT_LE(rate, 1.0);
+  std::filesystem::remove_all(dir);
+}
+
 // TDA at participation 0 draws from its own random stream only: the run is the HER run.
 TEST(LockstepTrainerTest, TdaAtZeroParticipationIsExactlyHer) {
   const std::vector<std::string> base = {"task=FetchPush", "train.epochs=2", "train.cycles_per_epoch=2",

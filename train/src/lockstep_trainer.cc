@@ -12,6 +12,7 @@
 
 #include "tdaher/experiment/builders.h"
 #include "tdaher/experiment/schedule.h"
+#include "tdaher/learner/relay.h"
 
 namespace tdaher::train {
 namespace {
@@ -60,6 +61,7 @@ LockstepTrainer::LockstepTrainer(const config::RunConfig& config, std::string ru
       schedule_(config.tda.enabled ? experiment::make_schedule(config.tda) : nullptr),
       augment_rng_(experiment::stream_seed(config.seed, experiment::kAugmentStream)),
       rollout_threads_(resolve_threads(config.train.rollout_threads)) {
+  if (config_.her.relay) grip_offset_ = task_.layout.find("grip_pos")->offset;  // ddpg_config checked the task
   if (!run_dir_.empty()) experiment::start_run_dir(run_dir_, config_);
 }
 
@@ -73,6 +75,11 @@ void LockstepTrainer::update_normalizer(const std::vector<replay::Episode>& epis
   std::vector<float> o(N * task_.obs_dim()), g(N * envs::kGoalDim), u(N * envs::kActionDim),
       o2(N * task_.obs_dim()), ag2(N * envs::kGoalDim), r(N);
   sampler_.sample(recent, n, sample_rng_, {o, g, u, o2, ag2, r});
+  if (config_.her.relay) {  // the reach half's statistics: those of the object positions
+    std::vector<float> joined(N * learner::relay::kInputGoalDim);
+    learner::relay::join_goals(ag2.data(), g.data(), n, joined.data());
+    g = std::move(joined);
+  }
   ddpg_.update_normalizers(o.data(), g.data(), n);
 }
 
@@ -102,31 +109,45 @@ void LockstepTrainer::run_cycle(double* train_successes, double* stats_sum) {
 
   const int B = config_.train.batch_size;
   const auto NB = static_cast<std::size_t>(B);
+  const bool relay = config_.her.relay;
   batch_.size = B;
   batch_.o.resize(NB * task_.obs_dim());
   batch_.o2.resize(NB * task_.obs_dim());
-  batch_.g.resize(NB * envs::kGoalDim);
+  batch_.g.resize(NB * static_cast<std::size_t>(ddpg_.config().goal_dim));
   batch_.u.resize(NB * envs::kActionDim);
   batch_.r.resize(NB);
   ag2_.resize(NB * envs::kGoalDim);
+  if (relay) goals_.resize(NB * envs::kGoalDim);
+  const replay::BatchOut out{batch_.o, relay ? std::span<float>(goals_) : std::span<float>(batch_.g), batch_.u,
+                             batch_.o2, ag2_, batch_.r};
   for (int b = 0; b < config_.train.batches_per_cycle; ++b) {
-    const replay::BatchOut out{batch_.o, batch_.g, batch_.u, batch_.o2, ag2_, batch_.r};
     sampler_.sample(store_, B, sample_rng_, out);
-    if (augmenter_) augmenter_->apply(schedule_->epsilon(), out, augment_rng_);
-    const learner::UpdateStats s = ddpg_.update(batch_);  // updates the targets at their interval
-    if (s.skipped) {  // a non-finite loss or gradient: the learner has diverged if it goes on
-      if (++skipped_in_a_row_ >= experiment::kMaxBadUpdatesInARow) {
-        throw std::runtime_error(std::to_string(skipped_in_a_row_) +
-                                 " updates in a row had non-finite losses or gradients: the learner diverged; "
-                                 "stopping (the last checkpoint written is the last good one)");
-      }
-      continue;
-    }
-    skipped_in_a_row_ = 0;
-    stats_sum[0] += s.critic_loss;
-    stats_sum[1] += s.actor_loss;
-    stats_sum[2] += s.q_mean;
+    learn_from(out, /*reach=*/false, stats_sum);
+    if (!relay) continue;
+    sampler_.sample_reach(store_, B, sample_rng_, grip_offset_, out);  // RHER: a reach batch after each
+    learn_from(out, /*reach=*/true, stats_sum);
   }
+}
+
+void LockstepTrainer::learn_from(const replay::BatchOut& sampled, bool reach, double* stats_sum) {
+  if (augmenter_) augmenter_->apply(schedule_->epsilon(), sampled, augment_rng_);
+  if (config_.her.relay) {
+    learner::relay::widen_goals(reach ? learner::relay::Task::kReach : learner::relay::Task::kGoal, goals_.data(),
+                                batch_.size, batch_.g.data());
+  }
+  const learner::UpdateStats s = ddpg_.update(batch_);  // updates the targets at their interval
+  if (s.skipped) {  // a non-finite loss or gradient: the learner has diverged if it goes on
+    if (++skipped_in_a_row_ >= experiment::kMaxBadUpdatesInARow) {
+      throw std::runtime_error(std::to_string(skipped_in_a_row_) +
+                               " updates in a row had non-finite losses or gradients: the learner diverged; "
+                               "stopping (the last checkpoint written is the last good one)");
+    }
+    return;
+  }
+  skipped_in_a_row_ = 0;
+  stats_sum[0] += s.critic_loss;
+  stats_sum[1] += s.actor_loss;
+  stats_sum[2] += s.q_mean;
 }
 
 void LockstepTrainer::run(const std::function<void(const experiment::EpochRow&)>& on_epoch,

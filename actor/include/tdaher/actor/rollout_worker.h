@@ -23,6 +23,12 @@ struct Exploration {
   // the same Gaussian noise, never a random action): RHER's self-guided exploration, with a
   // scripted reach where RHER uses its learned one. 0: off. Needs a task with an object.
   double approach_p = 0;
+  // RHER's relay (learner/relay.h, her.relay): the policy's goal input is [reach goal | task goal].
+  // Test episodes act on the task; at each exploring step while the gripper is more than
+  // kApproachRadius from the object, with probability relay_p the policy acts on the reach goal
+  // (the object) instead, with the Gaussian noise but never a random action. Needs an object.
+  bool relay = false;
+  double relay_p = 0.5;
 };
 inline constexpr double kApproachRadius = 0.03;  // m, RHER's
 
@@ -56,6 +62,7 @@ class RolloutWorker {
  private:
   void choose_action(bool explore, const float* o, const float* g, float* u);
   void approach_object(const float* o, float* u);
+  bool far_from_object(const float* o) const;
 
   envs::FetchEnv env_;
   learner::DdpgConfig policy_config_;
@@ -64,7 +71,7 @@ class RolloutWorker {
   std::mt19937_64 env_seeds_, noise_rng_;
   envs::Observation obs_;
   std::int64_t env_steps_ = 0;
-  int grip_offset_ = -1, object_offset_ = -1;  // in the observation, for approach_p
+  int grip_offset_ = -1, object_offset_ = -1;  // in the observation, for approach_p and relay
 };
 
 }  // namespace tdaher::actor

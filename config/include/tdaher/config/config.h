@@ -56,6 +56,7 @@ struct ExploreParams {
   double random_eps = 0.3;  // probability of a uniformly random action
   double noise_eps = 0.2;   // Gaussian std as a fraction of the action range
   double approach_p = 0;    // RHER-style self-guided exploration with a scripted reach (0: off)
+  double relay_p = 0.5;     // her.relay: probability of a reach-policy step while far from the object
 };
 
 struct HerParams {
@@ -63,6 +64,7 @@ struct HerParams {
   int replay_k = 4;                 // relabel probability 1 - 1/(1 + k)
   double goal_jitter = 0;           // GER: radius of the ball a sampled goal may move in (0: off)
   double goal_jitter_p = 0.8;       // GER: probability that it moves (0.8: 4 jittered copies of 5)
+  bool relay = false;               // RHER's relay: the nets also learn to reach the object
 };
 
 struct ReplayParams {

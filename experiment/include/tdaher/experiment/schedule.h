@@ -36,7 +36,7 @@ struct NodeSchedule {
   int versions_per_eval = 1;          // cycles_per_epoch
 };
 // Throws std::invalid_argument for a config the schedule cannot run (lockstep without updates,
-// train.eval_every other than an epoch).
+// train.eval_every other than an epoch, her.relay: --inproc options).
 NodeSchedule node_schedule(const config::RunConfig& config);
 
 }  // namespace tdaher::experiment

@@ -44,7 +44,16 @@ class HerSampler {
   // Throws std::invalid_argument if the output spans are not sized for n.
   void sample(const EpisodeStore& store, int n, std::mt19937_64& rng, const BatchOut& out) const;
 
+  // RHER's reach batch (learner/relay.h): the same draws of (e, t) and relabelling, for the
+  // sub-task "gripper to the object". The achieved goal is the gripper position, obs[grip_offset
+  // .. + 2]: ag2 is that of o2; the goal is the object position ag at t, or, relabelled, the
+  // gripper position at the future t'. Rewards from the same reward function; jitter as sample().
+  void sample_reach(const EpisodeStore& store, int n, std::mt19937_64& rng, int grip_offset, const BatchOut& out) const;
+
  private:
+  void check(const EpisodeStore& store, int n, const BatchOut& out) const;
+  void jitter(std::mt19937_64& rng, int goal_dim, float* goal) const;
+
   double future_p_;
   HerOptions options_;
   RewardFn reward_;

@@ -65,6 +65,8 @@ class LockstepTrainer {
   // Takes the test round, moves the participation schedule, appends the row to progress.csv.
   experiment::EpochRow finish_row(int epoch, const RowStart& from, std::chrono::steady_clock::time_point start);
   void run_cycle(double* train_successes, double* stats_sum);
+  // Augments the sampled batch, widens its goals for a relay policy, takes one update.
+  void learn_from(const replay::BatchOut& sampled, bool reach, double* stats_sum);
   void report_sim_warnings(const experiment::EpochRow& row);
   // Every worker runs `episodes_per_worker` episodes with the current policy, the workers on
   // rollout_threads_ threads at once; the results per worker, in worker order.
@@ -84,6 +86,10 @@ class LockstepTrainer {
   std::mt19937_64 augment_rng_;  // its own stream, so TDA off leaves every other draw unchanged
   learner::TransitionBatch batch_;
   std::vector<float> ag2_;  // achieved goals of the sampled next states (reward input)
+  // her.relay: the sampled goals (3 per row), widened into batch_.g (6 per row); and where the
+  // gripper position is in the observation (the reach batch's achieved goal).
+  std::vector<float> goals_;
+  int grip_offset_ = -1;
   std::vector<experiment::EpochRow> rows_;
   std::int64_t env_steps_ = 0, episodes_ = 0;
   int rollout_threads_ = 1;
