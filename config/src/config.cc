@@ -77,7 +77,7 @@ std::vector<Field> fields(RunConfig& c) {
       {"her.goal_jitter", &c.her.goal_jitter, 0, 1, {}, "GER: radius (m) of the uniform ball a sampled goal moves in (0: off)"},
       {"her.goal_jitter_p", &c.her.goal_jitter_p, 0, 1, {}, "GER: probability that a sampled goal is jittered"},
       {"her.relay", &c.her.relay, 0, 0, {},
-       "--inproc: RHER's relay: the nets also learn the sub-task 'gripper to the object' (one more update per batch, on a reach batch), and exploration uses it (explore.relay_p)"},
+       "RHER's relay: the nets also learn the sub-task 'gripper to the object' (one more update per batch, on a reach batch), and exploration uses it (explore.relay_p)"},
       {"replay.capacity", &c.replay.capacity, 50, 1e10, {}, "replay buffer size in transitions"},
       {"tda.enabled", &c.tda.enabled, 0, 0, {}, "transformed data augmentation on (off: plain HER)"},
       {"tda.copies", &c.tda.copies, 1, 1000, {}, "m: augmented with probability eps m / (1 + eps m)"},

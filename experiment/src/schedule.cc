@@ -33,11 +33,10 @@ NodeSchedule node_schedule(const config::RunConfig& c) {
                                 " is for --inproc runs: the distributed schedule tests once per epoch (" +
                                 std::to_string(s.epoch_env_steps) + " env steps); fewer cycles_per_epoch test more often");
   }
-  if (c.her.relay) {
-    throw std::invalid_argument("her.relay is for --inproc runs: the replay and learner nodes serve and learn the task's batches only");
-  }
   s.budget_env_steps = budget_env_steps(c);  // the in-process trainer's
-  const double cycle_samples = static_cast<double>(t.batches_per_cycle) * t.batch_size;
+  // her.relay: a reach batch after each task batch, so twice the batches and updates.
+  const int updates_per_batch = c.her.relay ? 2 : 1;
+  const double cycle_samples = static_cast<double>(t.batches_per_cycle) * updates_per_batch * t.batch_size;
   s.samples_per_insert = c.dds.samples_per_insert > 0 ? c.dds.samples_per_insert
                                                       : std::max(1e-3, cycle_samples / static_cast<double>(s.cycle_env_steps));
   s.min_replay_size = c.dds.min_replay_size > 0 ? c.dds.min_replay_size : s.cycle_env_steps;
@@ -45,7 +44,7 @@ NodeSchedule node_schedule(const config::RunConfig& c) {
   const double derived = 2 * std::max(cycle_samples, static_cast<double>(t.batch_size));
   s.error_buffer = std::max({c.dds.error_buffer > 0 ? c.dds.error_buffer : derived, s.samples_per_insert,
                              static_cast<double>(t.batch_size)});
-  s.updates_per_version = std::max(1, t.batches_per_cycle);
+  s.updates_per_version = std::max(1, t.batches_per_cycle) * updates_per_batch;
   s.versions_per_eval = std::max(1, t.cycles_per_epoch);
   return s;
 }

@@ -246,7 +246,7 @@ int LearnerNode::run() {
     if (batches.take(batch, 20ms)) {
       const auto n = static_cast<std::size_t>(batch.size);
       const bool valid = batch.run == options_.run && batch.obs_dim == static_cast<std::uint32_t>(task.obs_dim()) &&
-                         batch.o.size() == n * task.obs_dim() && batch.g.size() == n * envs::kGoalDim &&
+                         batch.o.size() == n * task.obs_dim() && batch.g.size() == n * static_cast<std::size_t>(dc.goal_dim) &&
                          batch.u.size() == n * envs::kActionDim && batch.o2.size() == batch.o.size() &&
                          batch.r.size() == n && n > 0 && all_finite(batch.o) && all_finite(batch.g) &&
                          all_finite(batch.u) && all_finite(batch.o2) && all_finite(batch.r);  // a NaN would spread through every weight

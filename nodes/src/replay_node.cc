@@ -12,6 +12,7 @@
 #include <thread>
 #include <utility>
 
+#include "tdaher/experiment/batch_source.h"
 #include "tdaher/experiment/builders.h"
 #include "tdaher/experiment/run_folder.h"
 #include "tdaher/experiment/schedule.h"
@@ -24,15 +25,15 @@ namespace {
 using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
 
-void size_batch(dds::Batch& b, int n, const envs::TaskSpec& task, std::vector<float>& ag2) {
+void size_batch(dds::Batch& b, int n, const envs::TaskSpec& task, int goal_dim, std::vector<float>& ag2) {
   const auto N = static_cast<std::size_t>(n);
   b.size = static_cast<std::uint32_t>(n);
   b.obs_dim = static_cast<std::uint32_t>(task.obs_dim());
-  b.goal_dim = envs::kGoalDim;
+  b.goal_dim = static_cast<std::uint32_t>(goal_dim);
   b.action_dim = envs::kActionDim;
   b.o.resize(N * task.obs_dim());
   b.o2.resize(N * task.obs_dim());
-  b.g.resize(N * envs::kGoalDim);
+  b.g.resize(N * static_cast<std::size_t>(goal_dim));
   b.u.resize(N * envs::kActionDim);
   b.r.resize(N);
   ag2.resize(N * envs::kGoalDim);
@@ -109,12 +110,12 @@ void ReplayNode::run() {
   const experiment::NodeSchedule sched = experiment::node_schedule(c);
   const replay::EpisodeShape shape{task.obs_dim(), envs::kGoalDim, envs::kActionDim, envs::kMaxEpisodeSteps};
   replay::EpisodeStore store(shape, c.replay.capacity);
-  const replay::HerSampler sampler = experiment::make_her_sampler(c);
+  experiment::BatchSource source(c);
+  const int goal_dim = source.goal_input_dim();
   replay::RateLimiter limiter(sched.samples_per_insert, sched.min_replay_size, sched.error_buffer);
   // The in-process trainer's streams: in lockstep the same draws in the same order.
   std::mt19937_64 rng(experiment::stream_seed(c.seed, experiment::kSamplerStream));
   std::mt19937_64 augment_rng(experiment::stream_seed(c.seed, experiment::kAugmentStream));
-  auto augmenter = experiment::make_augmenter(c);
   auto schedule = c.tda.enabled ? experiment::make_schedule(c.tda) : nullptr;
   EvalRounds rounds(sched.versions_per_eval, sched.lockstep ? sched.actors : options_.expected_actors);
   int rounds_observed = 0;
@@ -279,11 +280,9 @@ void ReplayNode::run() {
     const float eps = schedule ? static_cast<float>(schedule->epsilon()) : 0.0f;
     // 3. The normaliser batch for the fresh episodes (HER-relabelled, T per episode).
     if (!fresh.empty() && learner_matched) {
-      replay::EpisodeStore recent(shape, static_cast<std::int64_t>(fresh.size()) * shape.steps);
-      for (const auto& e : fresh) recent.insert(e);
       const int n = static_cast<int>(fresh.size()) * shape.steps;
-      size_batch(batch, n, task, ag2);
-      sampler.sample(recent, n, rng, {batch.o, batch.g, batch.u, batch.o2, ag2, batch.r});
+      size_batch(batch, n, task, goal_dim, ag2);
+      source.normalizer_batch(fresh, rng, {batch.o, batch.g, batch.u, batch.o2, ag2, batch.r});
       batch.run = options_.run;
       batch.request_seq = 0;
       batch.epsilon = eps;
@@ -302,13 +301,11 @@ void ReplayNode::run() {
       return sched.lockstep ? cycles.batches_left > 0 : store.size_episodes() > 0 && limiter.can_sample(B);
     };
     while (credits > 0 && learner_matched && fresh.empty() && may_sample()) {
-      size_batch(batch, B, task, ag2);
-      const replay::BatchOut out{batch.o, batch.g, batch.u, batch.o2, ag2, batch.r};
-      sampler.sample(store, B, rng, out);
+      size_batch(batch, B, task, goal_dim, ag2);
       batch.augmented = batch.resampled = batch.rejected = 0;
-      if (augmenter) {
-        augmenter->reset_counts();
-        augmenter->apply(eps, out, augment_rng);
+      if (augment::Augmenter* augmenter = source.augmenter()) augmenter->reset_counts();
+      source.next(store, eps, rng, augment_rng, {batch.o, batch.g, batch.u, batch.o2, ag2, batch.r});
+      if (const augment::Augmenter* augmenter = source.augmenter()) {
         const auto& n = augmenter->counts();
         batch.augmented = static_cast<std::uint32_t>(n.augmented);
         batch.resampled = static_cast<std::uint32_t>(n.resampled);

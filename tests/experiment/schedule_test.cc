@@ -20,9 +20,17 @@ TEST(NodeScheduleTest, DerivesTheCadenceFromTheConfig) {
   EXPECT_EQ(s.versions_per_eval, 50);
 }
 
+// her.relay: a reach batch after each task batch.
+TEST(NodeScheduleTest, RelayDoublesTheBatchesAndUpdatesOfACycle) {
+  const NodeSchedule s = node_schedule(config::from_overrides(
+      {"task=FetchPush", "her.relay=true", "train.n_actors=2", "train.rollouts_per_actor=1", "train.batches_per_cycle=80",
+       "train.batch_size=256"}));
+  EXPECT_EQ(s.updates_per_version, 160);
+  EXPECT_DOUBLE_EQ(s.samples_per_insert, 160.0 * 256 / 100);
+}
+
 // What only the in-process trainer does is refused with a message, not run differently.
 TEST(NodeScheduleTest, RefusesInProcessOnlyOptions) {
-  EXPECT_THROW(node_schedule(config::from_overrides({"task=FetchPush", "her.relay=true"})), std::invalid_argument);
   EXPECT_THROW(node_schedule(config::from_overrides({"train.eval_every=1000"})), std::invalid_argument);
   EXPECT_THROW(node_schedule(config::from_overrides({"dds.schedule=lockstep", "train.batches_per_cycle=0"})),
                std::invalid_argument);

@@ -132,9 +132,10 @@ const std::vector<std::string> kLockstepSets = {
 
 // extra_sets go to both runs (e.g. a learner setting whose distributed code path differs).
 void expect_lockstep_reproduces_inproc(const std::string& vendor, int domain,
-                                       const std::vector<std::string>& extra_sets = {}) {
-  Scratch scratch("lockstep_" + vendor, domain);
-  const std::string config = TDAHER_CONFIG_DIR "/fetch_reach.yaml";
+                                       const std::vector<std::string>& extra_sets = {},
+                                       const std::string& config_file = "fetch_reach.yaml") {
+  Scratch scratch("lockstep_" + vendor + "_" + std::to_string(domain), domain);
+  const std::string config = TDAHER_CONFIG_DIR "/" + config_file;
   std::vector<std::string> inproc = {"train", "--config", config, "--inproc", "--run-dir", (scratch.dir / "inproc").string()};
   inproc.insert(inproc.end(), kLockstepSets.begin(), kLockstepSets.end());
   inproc.insert(inproc.end(), extra_sets.begin(), extra_sets.end());
@@ -167,6 +168,16 @@ TEST(LockstepOverDds, ReproducesTheInProcessTrainerWithFastDds) {
 
 TEST(LockstepOverDds, ReproducesTheInProcessTrainerWithCycloneDds) {
   expect_lockstep_reproduces_inproc("cyclonedds", 103);
+}
+
+// RHER's relay: the replay node serves task and reach batches in turn, the learner takes twice the
+// updates per version, the actors explore with the reach goal; FetchPush in 3 epochs of 400 steps.
+TEST(LockstepOverDds, ReproducesTheInProcessRelayTrainerWithFastDds) {
+  expect_lockstep_reproduces_inproc("fastdds", 117,
+                                    {"--set", "her.relay=true", "--set", "train.epochs=3", "--set", "train.cycles_per_epoch=4",
+                                     "--set", "train.batches_per_cycle=4", "--set", "train.batch_size=64", "--set",
+                                     "ddpg.hidden=32"},
+                                    "fetch_push_fast.yaml");
 }
 
 // Replay and learner on Fast DDS, two actor workers on Cyclone DDS: every Episode, EvalResult and

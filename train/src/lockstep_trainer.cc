@@ -12,7 +12,6 @@
 
 #include "tdaher/experiment/builders.h"
 #include "tdaher/experiment/schedule.h"
-#include "tdaher/learner/relay.h"
 
 namespace tdaher::train {
 namespace {
@@ -54,33 +53,23 @@ LockstepTrainer::LockstepTrainer(const config::RunConfig& config, std::string ru
       task_(experiment::require_task(config.task)),
       ddpg_(experiment::ddpg_config(config)),
       store_({task_.obs_dim(), envs::kGoalDim, envs::kActionDim, envs::kMaxEpisodeSteps}, config.replay.capacity),
-      sampler_(experiment::make_her_sampler(config)),
+      source_(config),
       workers_(experiment::make_workers(config, config.train.n_actors, experiment::kWorkerStreams)),
       sample_rng_(experiment::stream_seed(config.seed, experiment::kSamplerStream)),
-      augmenter_(experiment::make_augmenter(config)),
       schedule_(config.tda.enabled ? experiment::make_schedule(config.tda) : nullptr),
       augment_rng_(experiment::stream_seed(config.seed, experiment::kAugmentStream)),
       rollout_threads_(resolve_threads(config.train.rollout_threads)) {
-  if (config_.her.relay) grip_offset_ = task_.layout.find("grip_pos")->offset;  // ddpg_config checked the task
   if (!run_dir_.empty()) experiment::start_run_dir(run_dir_, config_);
 }
 
 // baselines her/ddpg.py store_episode: the normaliser sees HER-relabelled transitions of the new
 // episodes only (T per episode), clipped like the learner's inputs.
 void LockstepTrainer::update_normalizer(const std::vector<replay::Episode>& episodes) {
-  replay::EpisodeStore recent(store_.shape(), static_cast<std::int64_t>(episodes.size()) * envs::kMaxEpisodeSteps);
-  for (const replay::Episode& e : episodes) recent.insert(e);
-  const int n = static_cast<int>(episodes.size()) * envs::kMaxEpisodeSteps;
-  const auto N = static_cast<std::size_t>(n);
-  std::vector<float> o(N * task_.obs_dim()), g(N * envs::kGoalDim), u(N * envs::kActionDim),
-      o2(N * task_.obs_dim()), ag2(N * envs::kGoalDim), r(N);
-  sampler_.sample(recent, n, sample_rng_, {o, g, u, o2, ag2, r});
-  if (config_.her.relay) {  // the reach half's statistics: those of the object positions
-    std::vector<float> joined(N * learner::relay::kInputGoalDim);
-    learner::relay::join_goals(ag2.data(), g.data(), n, joined.data());
-    g = std::move(joined);
-  }
-  ddpg_.update_normalizers(o.data(), g.data(), n);
+  const auto N = episodes.size() * envs::kMaxEpisodeSteps;
+  std::vector<float> o(N * task_.obs_dim()), g(N * static_cast<std::size_t>(source_.goal_input_dim())),
+      u(N * envs::kActionDim), o2(N * task_.obs_dim()), ag2(N * envs::kGoalDim), r(N);
+  source_.normalizer_batch(episodes, sample_rng_, {o, g, u, o2, ag2, r});
+  ddpg_.update_normalizers(o.data(), g.data(), static_cast<int>(N));
 }
 
 std::vector<std::vector<actor::EpisodeResult>> LockstepTrainer::run_workers(bool explore, int episodes_per_worker) {
@@ -109,32 +98,22 @@ void LockstepTrainer::run_cycle(double* train_successes, double* stats_sum) {
 
   const int B = config_.train.batch_size;
   const auto NB = static_cast<std::size_t>(B);
-  const bool relay = config_.her.relay;
   batch_.size = B;
   batch_.o.resize(NB * task_.obs_dim());
   batch_.o2.resize(NB * task_.obs_dim());
-  batch_.g.resize(NB * static_cast<std::size_t>(ddpg_.config().goal_dim));
+  batch_.g.resize(NB * static_cast<std::size_t>(source_.goal_input_dim()));
   batch_.u.resize(NB * envs::kActionDim);
   batch_.r.resize(NB);
   ag2_.resize(NB * envs::kGoalDim);
-  if (relay) goals_.resize(NB * envs::kGoalDim);
-  const replay::BatchOut out{batch_.o, relay ? std::span<float>(goals_) : std::span<float>(batch_.g), batch_.u,
-                             batch_.o2, ag2_, batch_.r};
-  for (int b = 0; b < config_.train.batches_per_cycle; ++b) {
-    sampler_.sample(store_, B, sample_rng_, out);
-    learn_from(out, /*reach=*/false, stats_sum);
-    if (!relay) continue;
-    sampler_.sample_reach(store_, B, sample_rng_, grip_offset_, out);  // RHER: a reach batch after each
-    learn_from(out, /*reach=*/true, stats_sum);
+  const replay::BatchOut out{batch_.o, batch_.g, batch_.u, batch_.o2, ag2_, batch_.r};
+  const double eps = schedule_ ? schedule_->epsilon() : 0.0;
+  for (int b = 0; b < config_.train.batches_per_cycle * source_.updates_per_batch(); ++b) {
+    source_.next(store_, eps, sample_rng_, augment_rng_, out);
+    learn(stats_sum);
   }
 }
 
-void LockstepTrainer::learn_from(const replay::BatchOut& sampled, bool reach, double* stats_sum) {
-  if (augmenter_) augmenter_->apply(schedule_->epsilon(), sampled, augment_rng_);
-  if (config_.her.relay) {
-    learner::relay::widen_goals(reach ? learner::relay::Task::kReach : learner::relay::Task::kGoal, goals_.data(),
-                                batch_.size, batch_.g.data());
-  }
+void LockstepTrainer::learn(double* stats_sum) {
   const learner::UpdateStats s = ddpg_.update(batch_);  // updates the targets at their interval
   if (s.skipped) {  // a non-finite loss or gradient: the learner has diverged if it goes on
     if (++skipped_in_a_row_ >= experiment::kMaxBadUpdatesInARow) {
@@ -201,9 +180,9 @@ LockstepTrainer::RowStart LockstepTrainer::start_row() {
   RowStart from;
   from.updates = ddpg_.num_updates();
   from.episodes = episodes_;
-  if (augmenter_) {
+  if (augment::Augmenter* a = source_.augmenter()) {
     from.epsilon = schedule_->epsilon();
-    augmenter_->reset_counts();
+    a->reset_counts();
   }
   return from;
 }
@@ -225,8 +204,8 @@ experiment::EpochRow LockstepTrainer::finish_row(int epoch, const RowStart& from
   const TestResult test = evaluate(config_.train.n_test_rollouts);
   row.test_success_rate = test.success_rate;
   row.test_mean_return = test.mean_return;
-  if (augmenter_) {
-    const augment::AugmentCounts& n = augmenter_->counts();
+  if (augment::Augmenter* a = source_.augmenter()) {
+    const augment::AugmentCounts& n = a->counts();
     row.aug_fraction = n.sampled ? static_cast<double>(n.augmented) / static_cast<double>(n.sampled) : 0.0;
     row.aug_resampled = n.resampled;
     row.aug_rejected = n.rejected;

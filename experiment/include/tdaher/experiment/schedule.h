@@ -32,11 +32,11 @@ struct NodeSchedule {
   double samples_per_insert = 0;      // async: the rate limiter
   std::int64_t min_replay_size = 0;
   double error_buffer = 0;
-  int updates_per_version = 1;        // batches_per_cycle (>= 1)
+  int updates_per_version = 1;        // batches_per_cycle (>= 1), twice that with her.relay
   int versions_per_eval = 1;          // cycles_per_epoch
 };
 // Throws std::invalid_argument for a config the schedule cannot run (lockstep without updates,
-// train.eval_every other than an epoch, her.relay: --inproc options).
+// train.eval_every other than an epoch).
 NodeSchedule node_schedule(const config::RunConfig& config);
 
 }  // namespace tdaher::experiment

@@ -16,6 +16,7 @@
 #include "tdaher/augment/augmenter.h"
 #include "tdaher/augment/participation.h"
 #include "tdaher/config/config.h"
+#include "tdaher/experiment/batch_source.h"
 #include "tdaher/experiment/run_folder.h"
 #include "tdaher/learner/ddpg.h"
 #include "tdaher/replay/episode_store.h"
@@ -65,8 +66,8 @@ class LockstepTrainer {
   // Takes the test round, moves the participation schedule, appends the row to progress.csv.
   experiment::EpochRow finish_row(int epoch, const RowStart& from, std::chrono::steady_clock::time_point start);
   void run_cycle(double* train_successes, double* stats_sum);
-  // Augments the sampled batch, widens its goals for a relay policy, takes one update.
-  void learn_from(const replay::BatchOut& sampled, bool reach, double* stats_sum);
+  // One update on batch_ (a skipped one counts toward kMaxBadUpdatesInARow, then throws).
+  void learn(double* stats_sum);
   void report_sim_warnings(const experiment::EpochRow& row);
   // Every worker runs `episodes_per_worker` episodes with the current policy, the workers on
   // rollout_threads_ threads at once; the results per worker, in worker order.
@@ -78,18 +79,13 @@ class LockstepTrainer {
   const envs::TaskSpec& task_;
   learner::Ddpg ddpg_;
   replay::EpisodeStore store_;
-  replay::HerSampler sampler_;
+  experiment::BatchSource source_;  // HER + TDA (+ relay) batches, as the replay node makes them
   std::vector<std::unique_ptr<actor::RolloutWorker>> workers_;
   std::mt19937_64 sample_rng_;
-  std::unique_ptr<augment::Augmenter> augmenter_;
   std::unique_ptr<augment::ParticipationSchedule> schedule_;
   std::mt19937_64 augment_rng_;  // its own stream, so TDA off leaves every other draw unchanged
   learner::TransitionBatch batch_;
   std::vector<float> ag2_;  // achieved goals of the sampled next states (reward input)
-  // her.relay: the sampled goals (3 per row), widened into batch_.g (6 per row); and where the
-  // gripper position is in the observation (the reach batch's achieved goal).
-  std::vector<float> goals_;
-  int grip_offset_ = -1;
   std::vector<experiment::EpochRow> rows_;
   std::int64_t env_steps_ = 0, episodes_ = 0;
   int rollout_threads_ = 1;
