@@ -18,6 +18,7 @@
 #include "tdaher/launch/supervisor.h"
 #include "tdaher/nodes/actor_node.h"
 #include "tdaher/nodes/learner_node.h"
+#include "tdaher/nodes/monitor.h"
 #include "tdaher/nodes/replay_node.h"
 
 namespace tdaher::app {
@@ -153,6 +154,25 @@ std::string resolve_run_name(const DistributedTrain& opt, const config::RunConfi
   return run;
 }
 
+// Nodes report NodeStatus once a second; listening this long (discovery included) hears a live
+// run's nodes on either vendor.
+constexpr auto kLiveRunListen = std::chrono::milliseconds(2500);
+
+// Two runs of one name on one domain would share every topic: each would take the other's
+// episodes, weights and eval results. Refused before anything starts if a node of `run` reports.
+void refuse_a_live_run(const config::RunConfig& cfg, const std::string& run) {
+  nodes::Monitor monitor({cfg, run});
+  const auto until = std::chrono::steady_clock::now() + kLiveRunListen;
+  while (monitor.nodes_seen() == 0 && std::chrono::steady_clock::now() < until) monitor.poll(std::chrono::milliseconds(100));
+  const nodes::Monitor::Snapshot snap = monitor.snapshot();
+  if (snap.nodes.empty()) return;
+  const dds::NodeStatus& s = snap.nodes.front().status;
+  throw CLI::ValidationError("--run", "run " + run + " is already running on " + cfg.dds.vendor + " domain " +
+                                          std::to_string(cfg.dds.domain_id) + " (its " + s.role + " on " + s.host +
+                                          ", pid " + std::to_string(s.pid) + ", is reporting); two runs of one name would "
+                                          "share every topic: stop it, or pick another --run, --run-dir or dds.domain_id");
+}
+
 }  // namespace
 
 int run_distributed_train(const DistributedTrain& opt) {
@@ -176,6 +196,7 @@ int run_distributed_train(const DistributedTrain& opt) {
     throw CLI::ValidationError("--resume", "no run to resume in '" + run_dir + "' (" + run_dir +
                                                "/config.yaml is missing); start it without --resume");
   }
+  refuse_a_live_run(cfg, run);
   std::filesystem::create_directories(std::filesystem::path(run_dir) / "logs");
 
   const std::string exe = self_exe();

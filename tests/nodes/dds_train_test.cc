@@ -8,7 +8,9 @@
 //    run goes on to learn and end cleanly (domain 106);
 //  - run names: the README's other-vendor command with the default run name (FetchReach-seed0)
 //    learns on Cyclone DDS (domain 107), a run dir named like mktemp's (a '.') runs on each vendor
-//    (domains 108, 109), and a node that fails at every start ends the run (domain 113).
+//    (domains 108, 109), a second run with a live run's name is refused (domains 118, 119), and a
+//    node that fails at every start ends the run (domain 113);
+//  - RHER's relay in lockstep reproduces --inproc on FetchPush (domain 117).
 #include <gtest/gtest.h>
 #include <fcntl.h>
 #include <signal.h>
@@ -324,6 +326,38 @@ void expect_dotted_run_dir_runs(const std::string& vendor, int domain) {
 
 TEST(RunNames, ADottedRunDirRunsWithFastDds) { expect_dotted_run_dir_runs("fastdds", 108); }
 TEST(RunNames, ADottedRunDirRunsWithCycloneDds) { expect_dotted_run_dir_runs("cyclonedds", 109); }
+
+// A second `train` with a live run's name on its domain is refused before it starts anything (it
+// would share every topic); the live run goes on to its end undisturbed.
+void expect_a_second_run_of_one_name_is_refused(const std::string& vendor, int domain) {
+  Scratch scratch("same_name_" + vendor, domain);
+  const auto args = [&](const std::string& dir) {
+    return std::vector<std::string>{"train", "--config", TDAHER_CONFIG_DIR "/fetch_reach.yaml", "--actors", "2",
+                                    "--run", "twice", "--run-dir", (scratch.dir / dir).string(),
+                                    "--set", "dds.vendor=" + vendor, "--set", "dds.domain_id=" + std::to_string(domain),
+                                    "--set", "train.max_env_steps=4000"};
+  };
+  Process first(args("first"), scratch.dir / "first.out");
+  ASSERT_TRUE(first.started());
+  // Its nodes are up once the learner has written progress.csv's header; then they report.
+  for (int i = 0; i < 600 && !fs::exists(scratch.dir / "first" / "progress.csv"); ++i) std::this_thread::sleep_for(100ms);
+  ASSERT_TRUE(fs::exists(scratch.dir / "first" / "progress.csv")) << read_file(scratch.dir / "first.out");
+  std::this_thread::sleep_for(1s);
+  Process second(args("second"), scratch.dir / "second.out");
+  ASSERT_TRUE(second.started());
+  const int refused = second.wait(60s);
+  const std::string out = read_file(scratch.dir / "second.out");
+  EXPECT_NE(refused, 0) << out;
+  EXPECT_NE(refused, -1) << out;
+  EXPECT_NE(out.find("run twice is already running on " + vendor + " domain " + std::to_string(domain)), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(scratch.dir / "second" / "logs")) << "the refused run started something";
+  ASSERT_EQ(first.wait(240s), 0) << read_file(scratch.dir / "first.out");
+  EXPECT_GE(last_row(scratch.dir / "first" / "progress.csv").first, 4000);
+  std::printf("%s: the second run of one name was refused:\n%s", vendor.c_str(), out.c_str());
+}
+
+TEST(RunNames, ASecondRunOfOneNameIsRefusedWithFastDds) { expect_a_second_run_of_one_name_is_refused("fastdds", 118); }
+TEST(RunNames, ASecondRunOfOneNameIsRefusedWithCycloneDds) { expect_a_second_run_of_one_name_is_refused("cyclonedds", 119); }
 
 // A name no DDS topic can carry is refused before any process starts.
 TEST(RunNames, AnUnmappableNameIsRefusedBeforeAnythingStarts) {
