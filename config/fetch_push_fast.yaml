@@ -1,21 +1,23 @@
-# FetchPush in the few-env-steps regime (docs/results/efficiency.md): TDAHER as
-# config/fetch_push.yaml, but 2 workers x 1 episode per cycle (100 env steps) and 80 updates of
-# batch 256 per cycle: 0.8 updates per env step, the same sampled transitions per env step as the
-# paper-scale config (204.8) in 16x as many, 8x smaller updates. An epoch is 50 cycles = 5,000 env
-# steps with a test round of 20 episodes. 0.8 test success at 100k and 105k env steps on seeds 0
-# and 1, not by 120k on seed 2 (0.35), against 200k on each seed for config/fetch_push.yaml; the
-# learner time to 0.8 is about the same (80,000 x 6.8 ms against 10,000 x 53 ms).
+# FetchPush in the few-env-steps regime (docs/results/efficiency.md): TDAHER with RHER's relay
+# (her.relay: the nets also learn to bring the gripper to the object, and exploration uses that
+# half the time while the gripper is away from it), 2 workers x 1 episode per cycle (100 env steps)
+# and 80 task + 80 reach updates of batch 256 per cycle: 1.6 updates per env step, RHER's ratio.
+# An epoch is 50 cycles = 5,000 env steps with a test round of 20 episodes. 0.8 test success at
+# 30k, 20k and 25k env steps on seeds 0, 1 and 2, against 200k on each seed for
+# config/fetch_push.yaml (the paper's scale) and 100k / 105k / > 120k for this file without the
+# relay (--set her.relay=false: 0.8 updates per env step). The learner does 2x the updates per env
+# step of the paper-scale config, each 8x smaller.
 task: FetchPush
 seed: 0
 train:
-  epochs: 40
+  epochs: 20
   cycles_per_epoch: 50
   n_actors: 2
   rollouts_per_actor: 1
   batches_per_cycle: 80
   batch_size: 256
   n_test_rollouts: 10
-  max_env_steps: 200000
+  max_env_steps: 100000
 ddpg:
   hidden: 256
   layers: 3
@@ -35,6 +37,7 @@ explore:
 her:
   strategy: future
   replay_k: 4
+  relay: true
 replay:
   capacity: 1000000
 # Transformed data augmentation: on by default for Push, where it reached 0.8 test success at
