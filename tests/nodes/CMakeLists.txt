@@ -18,6 +18,14 @@ add_dependencies(dds_train_test tdaher)
 target_compile_definitions(dds_train_test PRIVATE TDAHER_BINARY="$<TARGET_FILE:tdaher>"
   TDAHER_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 
+# Outsiders written with the vendors' own APIs against the IDL attack a run (outsider_test.cc;
+# domains 124, 125).
+tdaher_add_test(outsider_test SOURCES outsider_test.cc LIBS tdaher::idl_fastdds tdaher::idl_cyclone tdaher::dds)
+target_include_directories(outsider_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../dds)
+add_dependencies(outsider_test tdaher)
+target_compile_definitions(outsider_test PRIVATE TDAHER_BINARY="$<TARGET_FILE:tdaher>"
+  TDAHER_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config" TDAHER_PROFILE_DIR="${PROJECT_SOURCE_DIR}/deploy/dds")
+
 # Two hosts on one machine: replay + learner and 2 actors in two network namespaces that the
 # script makes (a veth pair on its own 10.250.N.0/24, unicast peers, UDP only), FetchReach to
 # >= 0.9 in 10,000 env steps, once per vendor (domains 122, 123). Exit 77 (skipped) where

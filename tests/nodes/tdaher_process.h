@@ -1,0 +1,121 @@
+// The tdaher binary as the end-to-end node tests run it: one process with its output in a log
+// file, a scratch folder (and the domain's Fast DDS leftovers) removed at the end, and the rows of
+// the progress.csv it writes.
+#pragma once
+
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <utility>
+#include <vector>
+
+#include "dds_test_util.h"
+#include "node_test_util.h"
+
+extern char** environ;
+
+namespace tdaher::nodes::test {
+
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+
+// One tdaher process, stdout and stderr to `log`, in `cwd` if given; killed (SIGTERM, then
+// SIGKILL) if still running when destroyed.
+class Process {
+ public:
+  Process(const std::vector<std::string>& args, const fs::path& log, const fs::path& cwd = {}) {
+    std::vector<char*> argv;
+    std::vector<std::string> all = {TDAHER_BINARY};
+    all.insert(all.end(), args.begin(), args.end());
+    for (auto& a : all) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    posix_spawn_file_actions_t fa;
+    posix_spawn_file_actions_init(&fa);
+    posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_adddup2(&fa, 1, 2);
+    if (!cwd.empty()) posix_spawn_file_actions_addchdir_np(&fa, cwd.c_str());
+    if (posix_spawn(&pid_, TDAHER_BINARY, &fa, nullptr, argv.data(), environ) != 0) pid_ = -1;
+    posix_spawn_file_actions_destroy(&fa);
+  }
+  ~Process() {
+    if (pid_ <= 0 || exited_) return;
+    ::kill(pid_, SIGTERM);
+    for (int i = 0; i < 100 && !poll(); ++i) std::this_thread::sleep_for(50ms);
+    if (!exited_) {
+      ::kill(pid_, SIGKILL);
+      waitpid(pid_, &status_, 0);
+    }
+  }
+  Process(const Process&) = delete;
+  Process& operator=(const Process&) = delete;
+
+  bool started() const { return pid_ > 0; }
+  pid_t pid() const { return pid_; }
+  // Waits up to `timeout`; the exit code, or -1 when it is still running (or was signalled).
+  int wait(std::chrono::seconds timeout) {
+    const auto end = std::chrono::steady_clock::now() + timeout;
+    while (!poll() && std::chrono::steady_clock::now() < end) std::this_thread::sleep_for(50ms);
+    return exited_ && WIFEXITED(status_) ? WEXITSTATUS(status_) : -1;
+  }
+
+ private:
+  bool poll() {
+    if (!exited_ && waitpid(pid_, &status_, WNOHANG) == pid_) exited_ = true;
+    return exited_;
+  }
+  pid_t pid_ = -1;
+  int status_ = 0;
+  bool exited_ = false;
+};
+
+// A scratch folder removed at the end, with the domain's Fast DDS leftovers.
+struct Scratch {
+  fs::path dir;
+  int domain;
+  Scratch(const std::string& name, int domain_id)
+      : dir(fs::temp_directory_path() / tdaher::dds::test::unique_run(name)), domain(domain_id) {
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+  }
+  ~Scratch() {
+    tdaher::dds::test::remove_leftover_shm(domain);
+    fs::remove_all(dir);
+  }
+};
+
+// progress.csv without its wall_s column (the only one that depends on the machine).
+std::vector<std::string> rows_without_wall_time(const fs::path& csv) {
+  std::vector<std::string> rows;
+  std::istringstream in(read_file(csv.string()));
+  for (std::string line; std::getline(in, line);) {
+    if (line.empty()) continue;
+    std::vector<std::string> cols;
+    std::istringstream fields(line);
+    for (std::string f; std::getline(fields, f, ',');) cols.push_back(f);
+    if (cols.size() > 4) cols.erase(cols.begin() + 4);
+    std::string joined;
+    for (const auto& c : cols) joined += (joined.empty() ? "" : ",") + c;
+    rows.push_back(joined);
+  }
+  return rows;
+}
+
+// The last progress row's (env_steps, test_success_rate), wall_s removed.
+std::pair<long long, double> last_row(const fs::path& csv) {
+  const auto rows = rows_without_wall_time(csv);
+  if (rows.size() < 2) return {-1, -1};
+  std::vector<std::string> f;
+  std::istringstream fields(rows.back());
+  for (std::string x; std::getline(fields, x, ',');) f.push_back(x);
+  return {std::stoll(f.at(1)), std::stod(f.at(4))};
+}
+
+}  // namespace tdaher::nodes::test
