@@ -32,8 +32,24 @@ void jitter_goal(float* goal, double radius, std::mt19937_64& rng) {
 }  // namespace
 
 void HerSampler::sample(const EpisodeStore& store, int n, std::mt19937_64& rng, const BatchOut& out) const {
+  sample_goals(store, n, rng, /*grip_offset=*/-1, out);
+}
+
+void HerSampler::sample_reach(const EpisodeStore& store, int n, std::mt19937_64& rng, int grip_offset,
+                              const BatchOut& out) const {
+  const EpisodeShape& s = store.shape();
+  if (grip_offset < 0 || grip_offset + s.goal_dim > s.obs_dim) {
+    throw std::invalid_argument("HerSampler::sample_reach: the gripper position is not inside the observation");
+  }
+  sample_goals(store, n, rng, grip_offset, out);
+}
+
+// The task (grip_offset < 0) or the reach sub-task: the same draws of (e, t) and relabelling.
+void HerSampler::sample_goals(const EpisodeStore& store, int n, std::mt19937_64& rng, int grip_offset,
+                              const BatchOut& out) const {
   check(store, n, out);
   const EpisodeShape& s = store.shape();
+  const bool reach = grip_offset >= 0;
   const auto N = static_cast<std::size_t>(n);
   const auto episodes = static_cast<std::uint64_t>(store.size_episodes());
   const int T = s.steps;
@@ -43,42 +59,18 @@ void HerSampler::sample(const EpisodeStore& store, int n, std::mt19937_64& rng, 
     // draw both uniforms for every sample so the stream does not depend on the outcome
     const bool relabel = uniform01(rng) < future_p_;
     const int future_t = t + 1 + static_cast<int>(uniform01(rng) * (T - t));  // in [t + 1, T]
-    const float* goal = relabel ? store.ag(e, future_t) : store.g(e, t);
-    if (options_.actual_goals) {  // its draws only when on, so "future" keeps baselines' stream
+    const float* goal = reach ? (relabel ? store.o(e, future_t) + grip_offset : store.ag(e, t))
+                              : (relabel ? store.ag(e, future_t) : store.g(e, t));
+    if (options_.actual_goals && !reach) {  // its draws only when on, so "future" keeps baselines' stream
       const bool actual = uniform01(rng) < 0.5;
       const auto other_e = static_cast<std::int64_t>(rng() % episodes);
       const int other_t = static_cast<int>(rng() % static_cast<std::uint64_t>(T));
       if (relabel && actual) goal = store.g(other_e, other_t);
     }
+    const float* achieved = reach ? store.o(e, t + 1) + grip_offset : store.ag(e, t + 1);
     std::copy_n(store.o(e, t), s.obs_dim, &out.o[i * s.obs_dim]);
     std::copy_n(store.o(e, t + 1), s.obs_dim, &out.o2[i * s.obs_dim]);
-    std::copy_n(store.ag(e, t + 1), s.goal_dim, &out.ag2[i * s.goal_dim]);
-    std::copy_n(goal, s.goal_dim, &out.g[i * s.goal_dim]);
-    std::copy_n(store.u(e, t), s.action_dim, &out.u[i * s.action_dim]);
-    jitter(rng, s.goal_dim, &out.g[i * s.goal_dim]);
-  }
-  reward_(out.ag2, out.g, out.r);
-}
-
-void HerSampler::sample_reach(const EpisodeStore& store, int n, std::mt19937_64& rng, int grip_offset,
-                              const BatchOut& out) const {
-  check(store, n, out);
-  const EpisodeShape& s = store.shape();
-  if (grip_offset < 0 || grip_offset + s.goal_dim > s.obs_dim) {
-    throw std::invalid_argument("HerSampler::sample_reach: the gripper position is not inside the observation");
-  }
-  const auto N = static_cast<std::size_t>(n);
-  const auto episodes = static_cast<std::uint64_t>(store.size_episodes());
-  const int T = s.steps;
-  for (std::size_t i = 0; i < N; ++i) {
-    const auto e = static_cast<std::int64_t>(rng() % episodes);
-    const int t = static_cast<int>(rng() % static_cast<std::uint64_t>(T));
-    const bool relabel = uniform01(rng) < future_p_;
-    const int future_t = t + 1 + static_cast<int>(uniform01(rng) * (T - t));  // in [t + 1, T]
-    const float* goal = relabel ? store.o(e, future_t) + grip_offset : store.ag(e, t);
-    std::copy_n(store.o(e, t), s.obs_dim, &out.o[i * s.obs_dim]);
-    std::copy_n(store.o(e, t + 1), s.obs_dim, &out.o2[i * s.obs_dim]);
-    std::copy_n(store.o(e, t + 1) + grip_offset, s.goal_dim, &out.ag2[i * s.goal_dim]);
+    std::copy_n(achieved, s.goal_dim, &out.ag2[i * s.goal_dim]);
     std::copy_n(goal, s.goal_dim, &out.g[i * s.goal_dim]);
     std::copy_n(store.u(e, t), s.action_dim, &out.u[i * s.action_dim]);
     jitter(rng, s.goal_dim, &out.g[i * s.goal_dim]);

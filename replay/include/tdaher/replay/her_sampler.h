@@ -51,6 +51,7 @@ class HerSampler {
   void sample_reach(const EpisodeStore& store, int n, std::mt19937_64& rng, int grip_offset, const BatchOut& out) const;
 
  private:
+  void sample_goals(const EpisodeStore& store, int n, std::mt19937_64& rng, int grip_offset, const BatchOut& out) const;
   void check(const EpisodeStore& store, int n, const BatchOut& out) const;
   void jitter(std::mt19937_64& rng, int goal_dim, float* goal) const;
 
