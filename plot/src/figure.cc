@@ -181,7 +181,8 @@ PLINT legend_position(const std::vector<Curve>& curves, const Range& x, const Ra
   return position | PL_POSITION_INSIDE;
 }
 
-void draw_legend(const std::vector<Curve>& curves, PLINT position) {
+// Draws the legend with its text at `text_scale`; returns its width as a fraction of the frame's.
+PLFLT draw_legend(const std::vector<Curve>& curves, PLINT position, PLFLT text_scale) {
   const auto n = static_cast<PLINT>(curves.size());
   std::vector<std::string> texts;
   for (const Curve& c : curves) texts.push_back(escaped(c.legend));
@@ -192,17 +193,15 @@ void draw_legend(const std::vector<Curve>& curves, PLINT position) {
   for (PLINT i = 0; i < n; ++i) colours.push_back(kFirstCurve + i % static_cast<PLINT>(kCurveColours.size()));
   PLFLT w = 0, h = 0;
   pllegend(&w, &h, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX, position, 0.02, 0.03, 0.08, kLegendBackground,
-           kGrid, 1, 0, 0, n, opts.data(), 1.0, 0.9, 2.0, 0.0, text_colours.data(), text_ptrs.data(), nullptr, nullptr, nullptr,
+           kGrid, 1, 0, 0, n, opts.data(), 1.0, text_scale, 2.0, 0.0, text_colours.data(), text_ptrs.data(), nullptr, nullptr, nullptr,
            nullptr, colours.data(), styles.data(), widths.data(), nullptr, nullptr, nullptr, nullptr);
+  return w;
 }
 
-}  // namespace
-
-void draw_png(const std::vector<Curve>& curves, const FigureOptions& o) {
-  if (curves.empty()) throw PlotError(o.out + ": nothing to draw (no curves)");
-  check_writable(o.out);
+// One rendering of the figure to o.out with the legend's text at `legend_text_scale`; returns the
+// legend's width as a fraction of the frame's.
+PLFLT render(const std::vector<Curve>& curves, const FigureOptions& o, PLFLT legend_text_scale) {
   const auto [x, y] = axis_ranges(curves, o.unit_y);
-
   plsdev("pngcairo");
   plsfnam(o.out.c_str());
   plspage(0, 0, o.width, o.height, 0, 0);
@@ -224,8 +223,21 @@ void draw_png(const std::vector<Curve>& curves, const FigureOptions& o) {
     draw_mean(curves[i].band, index, kCurveColours[i % kCurveColours.size()]);
   }
   draw_axes(x, y, o);
-  draw_legend(curves, legend_position(curves, x, y));
+  const PLFLT legend_width = draw_legend(curves, legend_position(curves, x, y), legend_text_scale);
   plend();
+  return legend_width;
+}
+
+}  // namespace
+
+void draw_png(const std::vector<Curve>& curves, const FigureOptions& o) {
+  if (curves.empty()) throw PlotError(o.out + ": nothing to draw (no curves)");
+  check_writable(o.out);
+  // PLplot sizes the legend from its text, and long labels push it past the frame; it only says
+  // how wide the legend came out once drawn, so a legend too wide is drawn again, smaller.
+  constexpr PLFLT kTextScale = 0.9, kMaxWidth = 0.95;
+  const PLFLT width = render(curves, o, kTextScale);
+  if (width > kMaxWidth) render(curves, o, kTextScale * kMaxWidth / width * 0.97);
 }
 
 }  // namespace tdaher::plot
