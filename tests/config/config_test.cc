@@ -67,7 +67,7 @@ TEST(ConfigTest, AKeyThatIsAMappingOrAListIsAnError) {
 }
 
 TEST(ConfigTest, ShippedConfigsLoad) {
-  for (const char* name : {"fetch_reach", "fetch_push", "fetch_push_fast", "fetch_slide", "fetch_pick_and_place"}) {
+  for (const char* name : {"fetch_reach", "fetch_push", "fetch_push_fast", "fetch_slide", "fetch_slide_fast", "fetch_pick_and_place", "fetch_pick_and_place_fast"}) {
     const RunConfig c = load(std::string(TDAHER_CONFIG_DIR) + "/" + name + ".yaml");
     EXPECT_EQ(c.her.strategy, "future") << name;
     EXPECT_EQ(c.her.replay_k, 4) << name;
