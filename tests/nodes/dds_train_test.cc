@@ -9,7 +9,8 @@
 //  - run names: the README's other-vendor command with the default run name (FetchReach-seed0)
 //    learns on Cyclone DDS (domain 107), a run dir named like mktemp's (a '.') runs on each vendor
 //    (domains 108, 109), a second run with a live run's name is refused (domains 118, 119), and a
-//    node that fails at every start ends the run (domain 113);
+//    node that fails at every start ends the run and a broken DDS profile is refused before any
+//    node starts (domain 113);
 //  - RHER's relay in lockstep reproduces --inproc on FetchPush (domain 117).
 #include <gtest/gtest.h>
 #include <fcntl.h>
@@ -284,17 +285,16 @@ TEST(RunNames, AnUnmappableNameIsRefusedBeforeAnythingStarts) {
   EXPECT_FALSE(fs::exists(scratch.dir / "run")) << out;
 }
 
-// Every node fails at start-up the same way (here a DDS profile that is not XML): the run ends
-// after three tries of the first node to fail, with its error shown, instead of restarting it
-// forever.
+// A node that fails at every start (here the learner: its run dir's checkpoints/ is a file): the
+// run ends after three tries, with the node's error shown, instead of restarting it forever.
 TEST(StartupFailure, ANodeThatFailsAtEveryStartEndsTheRunWithItsError) {
   Scratch scratch("startup_failure", 113);
-  const fs::path profile = scratch.dir / "broken.xml";
-  std::ofstream(profile) << "this is not XML\n";
+  const fs::path run = scratch.dir / "run";
+  fs::create_directories(run);
+  std::ofstream(run / "checkpoints") << "not a folder\n";
   const auto start = std::chrono::steady_clock::now();
   Process train({"train", "--config", TDAHER_CONFIG_DIR "/fetch_reach.yaml", "--actors", "2", "--run-dir",
-                 (scratch.dir / "run").string(), "--set", "dds.domain_id=113", "--set",
-                 "dds.profile=" + profile.string()},
+                 run.string(), "--set", "dds.domain_id=113"},
                 scratch.dir / "train.out");
   ASSERT_TRUE(train.started());
   const int code = train.wait(120s);
@@ -302,9 +302,27 @@ TEST(StartupFailure, ANodeThatFailsAtEveryStartEndsTheRunWithItsError) {
   const std::string out = read_file(scratch.dir / "train.out");
   EXPECT_EQ(code, 1) << out;
   EXPECT_LT(wall, 60.0) << out;
-  EXPECT_NE(out.find("failed at start-up 3 times in a row"), std::string::npos) << out;
-  EXPECT_NE(out.find("broken.xml"), std::string::npos) << "the node's own error is not shown\n" << out;
+  EXPECT_NE(out.find("learner failed at start-up 3 times in a row"), std::string::npos) << out;
+  EXPECT_NE(out.find("checkpoints"), std::string::npos) << "the node's own error is not shown\n" << out;
   std::printf("a node failing at start-up ended the run in %.1f s:\n%s", wall, out.c_str());
+}
+
+// A DDS profile that is not XML: `train` itself fails on it (its check for a live run of the same
+// name joins the domain first), with the vendor's error, before any node starts.
+TEST(StartupFailure, ABrokenDdsProfileIsRefusedBeforeAnyNodeStarts) {
+  Scratch scratch("broken_profile", 113);
+  const fs::path profile = scratch.dir / "broken.xml";
+  std::ofstream(profile) << "this is not XML\n";
+  Process train({"train", "--config", TDAHER_CONFIG_DIR "/fetch_reach.yaml", "--actors", "2", "--run-dir",
+                 (scratch.dir / "run").string(), "--set", "dds.domain_id=113", "--set",
+                 "dds.profile=" + profile.string()},
+                scratch.dir / "train.out");
+  ASSERT_TRUE(train.started());
+  const int code = train.wait(60s);
+  const std::string out = read_file(scratch.dir / "train.out");
+  EXPECT_EQ(code, 1) << out;
+  EXPECT_NE(out.find("broken.xml"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(scratch.dir / "run" / "logs")) << "a node was started\n" << out;
 }
 
 }  // namespace
