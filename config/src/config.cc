@@ -107,7 +107,7 @@ std::vector<Field> fields(RunConfig& c) {
       {"dds.samples_per_insert", &c.dds.samples_per_insert, 0, 1e6, {}, "sampled per inserted transition (0: as lockstep)"},
       {"dds.min_replay_size", &c.dds.min_replay_size, 0, 1e10, {}, "transitions stored before the first batch (0: one cycle)"},
       {"dds.error_buffer", &c.dds.error_buffer, 0, 1e12, {}, "rate limiter tolerance in samples (0: two cycles)"},
-      {"dds.credits", &c.dds.credits, 1, 32, {}, "batches the learner keeps requested ahead"},
+      {"dds.credits", &c.dds.credits, 1, 1024, {}, "batches the learner keeps requested ahead"},
       {"dds.peers", &c.dds.peers, 0, 0, {}, "unicast discovery peers: the other hosts (multi-host runs)", Format::kIpv4},
       {"dds.interfaces", &c.dds.interfaces, 0, 0, {}, "local addresses DDS may use (empty: the profile's)", Format::kIpv4},
       {"dds.transport", &c.dds.transport, 0, 0, {"shm", "udp"}, "shm: the profile's shared memory + UDP; udp: UDP only"},

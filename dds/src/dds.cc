@@ -78,12 +78,11 @@ QosSpec qos_for(Kind kind) {
     case Kind::kPolicyWeights: return {true, true, false, 1, milliseconds(2000)};
     // Credits bound what is in flight, so these limits are never reached in normal operation.
     case Kind::kBatchRequest: return {true, false, true, 256, milliseconds(1000)};
-    // Keep-last, so that no reader can hold the replay up: with keep-all a reliable reader that
-    // never reads (another program on the domain) fills the writer's history and every write then
-    // blocks, starving the learner. At most dds.credits (<= 32) training batches and a few
-    // normaliser batches are ever in flight, so 64 are never overwritten before the learner has
-    // them (dds_probe.md §3's losses came from bursts deeper than the history).
-    case Kind::kBatch: return {true, false, false, 64, milliseconds(2000)};
+    // Keep-all. Keep-last 64 kept a reader that never reads from stalling the run (a writer that
+    // never blocks; Outsider tests), but in one CI run of Restarts.* a resumed learner then got no
+    // batch for 240 s (cause not established, not seen again in two runs): back to keep-all
+    // until that is understood (issue 15).
+    case Kind::kBatch: return {true, false, true, 64, milliseconds(2000)};
     // Best effort, keep-last: a lost report is replaced by the next. Depth 64 because all nodes
     // share the one unkeyed instance, and a reader must not lose one node's report to another's.
     case Kind::kNodeStatus: return {false, false, false, 64, milliseconds(0)};
