@@ -85,13 +85,12 @@ void RolloutWorker::approach_object(const float* o, float* u) {
   const bool approach = uniform01(noise_rng_) < exploration_.approach_p;
   std::array<double, 3> noise{}, d{};
   for (double& x : noise) x = exploration_.noise_eps * standard_normal(noise_rng_);
-  double dist2 = 0, peak = 1;
+  if (!approach || !far_from_object(o)) return;
+  double peak = 1;
   for (int i = 0; i < 3; ++i) {
     d[i] = static_cast<double>(o[object_offset_ + i]) - o[grip_offset_ + i];
-    dist2 += d[i] * d[i];
     peak = std::max(peak, std::abs(d[i]) / envs::kActionScale);
   }
-  if (!approach || dist2 <= kApproachRadius * kApproachRadius) return;
   const double max_u = policy_config_.max_u;
   for (int i = 0; i < 3; ++i) {
     u[i] = static_cast<float>(std::clamp(max_u * (d[i] / envs::kActionScale / peak + noise[i]), -max_u, max_u));

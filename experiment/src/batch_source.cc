@@ -11,16 +11,8 @@ BatchSource::BatchSource(const config::RunConfig& config)
     : shape_{require_task(config.task).obs_dim(), envs::kGoalDim, envs::kActionDim, envs::kMaxEpisodeSteps},
       sampler_(make_her_sampler(config)),
       augmenter_(make_augmenter(config)),
-      relay_(config.her.relay) {
-  if (relay_) {
-    const envs::ObsLayout& layout = require_task(config.task).layout;
-    const envs::ObsEntry* grip = layout.find("grip_pos");
-    if (!grip || !layout.find("object_pos")) {
-      throw std::invalid_argument("her.relay needs a task with an object; " + config.task + " has none");
-    }
-    grip_offset_ = grip->offset;
-  }
-}
+      relay_(config.her.relay),
+      grip_offset_(relay_ ? relay_grip_offset(config) : -1) {}
 
 int BatchSource::goal_input_dim() const { return relay_ ? learner::relay::kInputGoalDim : envs::kGoalDim; }
 

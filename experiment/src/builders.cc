@@ -67,13 +67,20 @@ std::unique_ptr<augment::ParticipationSchedule> make_schedule(const config::TdaP
   return std::make_unique<augment::RewardBasedSchedule>(t.r_target, t.r_threshold, t.n_steps);
 }
 
+int relay_grip_offset(const config::RunConfig& c) {
+  const envs::ObsLayout& layout = require_task(c.task).layout;
+  const envs::ObsEntry* grip = layout.find("grip_pos");
+  if (!grip || !layout.find("object_pos")) {
+    throw std::invalid_argument("her.relay needs a task with an object; " + c.task + " has none");
+  }
+  return grip->offset;
+}
+
 learner::DdpgConfig ddpg_config(const config::RunConfig& c) {
   const envs::TaskSpec& task = require_task(c.task);
   learner::DdpgConfig d;
   d.obs_dim = task.obs_dim();
-  if (c.her.relay && !task.layout.find("object_pos")) {
-    throw std::invalid_argument("her.relay needs a task with an object; " + c.task + " has none");
-  }
+  if (c.her.relay) relay_grip_offset(c);  // refuses a task without an object
   d.goal_dim = c.her.relay ? learner::relay::kInputGoalDim : envs::kGoalDim;
   d.action_dim = envs::kActionDim;
   d.hidden = c.ddpg.hidden;

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "tdaher/envs/task.h"
+#include "tdaher/experiment/batch_source.h"
 
 namespace tdaher::experiment {
 
@@ -35,8 +36,8 @@ NodeSchedule node_schedule(const config::RunConfig& c) {
   }
   s.budget_env_steps = budget_env_steps(c);  // the in-process trainer's
   // her.relay: a reach batch after each task batch, so twice the batches and updates.
-  const int updates_per_batch = c.her.relay ? 2 : 1;
-  const double cycle_samples = static_cast<double>(t.batches_per_cycle) * updates_per_batch * t.batch_size;
+  const int per_batch = updates_per_batch(c);
+  const double cycle_samples = static_cast<double>(t.batches_per_cycle) * per_batch * t.batch_size;
   s.samples_per_insert = c.dds.samples_per_insert > 0 ? c.dds.samples_per_insert
                                                       : std::max(1e-3, cycle_samples / static_cast<double>(s.cycle_env_steps));
   s.min_replay_size = c.dds.min_replay_size > 0 ? c.dds.min_replay_size : s.cycle_env_steps;
@@ -44,7 +45,7 @@ NodeSchedule node_schedule(const config::RunConfig& c) {
   const double derived = 2 * std::max(cycle_samples, static_cast<double>(t.batch_size));
   s.error_buffer = std::max({c.dds.error_buffer > 0 ? c.dds.error_buffer : derived, s.samples_per_insert,
                              static_cast<double>(t.batch_size)});
-  s.updates_per_version = std::max(1, t.batches_per_cycle) * updates_per_batch;
+  s.updates_per_version = std::max(1, t.batches_per_cycle) * per_batch;
   s.versions_per_eval = std::max(1, t.cycles_per_epoch);
   return s;
 }

@@ -107,7 +107,7 @@ void LockstepTrainer::run_cycle(double* train_successes, double* stats_sum) {
   ag2_.resize(NB * envs::kGoalDim);
   const replay::BatchOut out{batch_.o, batch_.g, batch_.u, batch_.o2, ag2_, batch_.r};
   const double eps = schedule_ ? schedule_->epsilon() : 0.0;
-  for (int b = 0; b < config_.train.batches_per_cycle * source_.updates_per_batch(); ++b) {
+  for (int b = 0; b < config_.train.batches_per_cycle * experiment::updates_per_batch(config_); ++b) {
     source_.next(store_, eps, sample_rng_, augment_rng_, out);
     learn(stats_sum);
   }

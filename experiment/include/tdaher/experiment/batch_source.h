@@ -16,15 +16,15 @@
 
 namespace tdaher::experiment {
 
+// Gradient steps per train.batches_per_cycle batch: 2 with her.relay (task, then reach), else 1.
+inline int updates_per_batch(const config::RunConfig& config) { return config.her.relay ? 2 : 1; }
+
 class BatchSource {
  public:
   explicit BatchSource(const config::RunConfig& config);
 
   // Values per row of the batches' goals: envs::kGoalDim, or 6 with her.relay.
   int goal_input_dim() const;
-  // Gradient steps per train.batches_per_cycle batch: 2 with her.relay (task, then reach), else 1.
-  int updates_per_batch() const { return relay_ ? 2 : 1; }
-
   // The normaliser's batch for fresh episodes (baselines store_episode: T HER-relabelled
   // transitions per episode, so `out` is sized for episodes x T). With her.relay its goal rows are
   // [object position | goal], the statistics each half of the relay input is normalised by.

@@ -44,7 +44,11 @@ replay::HerSampler make_her_sampler(const config::RunConfig& config);
 std::unique_ptr<augment::Augmenter> make_augmenter(const config::RunConfig& config);
 std::unique_ptr<augment::ParticipationSchedule> make_schedule(const config::TdaParams& tda);
 
-// The learner's sizes and hyperparameters for a run config.
+// her.relay: where the gripper position is in the task's observation (the reach sub-task's
+// achieved goal). Throws std::invalid_argument when the task has no object to reach for.
+int relay_grip_offset(const config::RunConfig& config);
+
+// The learner's sizes and hyperparameters for a run config (with her.relay, a 6-wide goal input).
 learner::DdpgConfig ddpg_config(const config::RunConfig& config);
 
 // A rollout worker of the config's task, reward, policy sizes and exploration, seeded with `seed`.

@@ -20,7 +20,6 @@
 #include "tdaher/experiment/run_folder.h"
 #include "tdaher/learner/ddpg.h"
 #include "tdaher/replay/episode_store.h"
-#include "tdaher/replay/her_sampler.h"
 
 namespace tdaher::train {
 
