@@ -10,6 +10,7 @@
 #include "tdaher/config/config.h"
 #include "tdaher/console/progress_line.h"
 #include "tdaher/envs/task.h"
+#include "tdaher/experiment/builders.h"
 #include "tdaher/experiment/run_folder.h"
 #include "tdaher/train/lockstep_trainer.h"
 
@@ -37,9 +38,11 @@ void run_train(const TrainOptions& opt) {
   const auto& t = cfg.train;
   std::printf("tdaher train (in-process lockstep): %s, seed %llu -> %s\n", cfg.task.c_str(),
               static_cast<unsigned long long>(cfg.seed), run_dir.c_str());
-  std::printf("  epoch = %d cycles x %d workers x %d episodes = %d env steps; %d updates of batch %d per cycle\n",
+  std::printf("  epoch = %d cycles x %d workers x %d episodes = %d env steps; %d updates of batch %d per cycle\n"
+              "  threads: %d rollout, %d learner (ddpg.threads)\n",
               t.cycles_per_epoch, t.n_actors, t.rollouts_per_actor,
-              t.cycles_per_epoch * t.n_actors * t.rollouts_per_actor * 50, t.batches_per_cycle, t.batch_size);
+              t.cycles_per_epoch * t.n_actors * t.rollouts_per_actor * 50, t.batches_per_cycle, t.batch_size,
+              experiment::resolve_threads(t.rollout_threads), experiment::resolve_threads(cfg.ddpg.threads));
   if (t.eval_every > 0) std::printf("  a test round (a row) every %lld env steps and at each epoch's end\n", static_cast<long long>(t.eval_every));
   std::printf("%6s %10s %9s %8s %9s %10s %10s %9s\n", "epoch", "env_steps", "updates", "wall_s", "test_succ",
               "train_succ", "critic", "q_mean");

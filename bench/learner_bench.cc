@@ -4,6 +4,7 @@
 // Compare BM_DdpgUpdate's GFLOP/s with BM_EigenGemm*'s at the same batch to see how close the
 // learner runs to the machine's GEMM limit.
 #include <benchmark/benchmark.h>
+#include <immintrin.h>
 
 #include <random>
 #include <vector>
@@ -67,13 +68,15 @@ void set_gflops(benchmark::State& state, double flops_per_iteration) {
       benchmark::Counter(flops_per_iteration * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
 }
 
-// Args: batch size, hidden width, layer norm (0 or 1). The GFLOP counter counts the matrix
+// Args: batch size, hidden width, layer norm (0 or 1), learner threads (DdpgConfig::threads: the
+// batch is cut into that many slices, one per thread). The GFLOP counter counts the matrix
 // products only, so with layer norm it understates the work done.
 void BM_DdpgUpdate(benchmark::State& state) {
   const int batch_size = static_cast<int>(state.range(0));
   DdpgConfig c = kFetchPush;
   c.hidden = static_cast<int>(state.range(1));
   c.layer_norm = state.range(2) != 0;
+  c.threads = static_cast<int>(state.range(3));
   Ddpg ddpg(c);
   const TransitionBatch batch = random_batch(c, batch_size);
   ddpg.update_normalizers(batch.o.data(), batch.g.data(), batch_size);
@@ -85,12 +88,13 @@ void BM_DdpgUpdate(benchmark::State& state) {
   set_gflops(state, update_flops(c, batch_size));
 }
 BENCHMARK(BM_DdpgUpdate)
-    ->ArgNames({"batch", "hidden", "layer_norm"})
-    ->Args({256, kHidden, 0})
-    ->Args({2048, kHidden, 0})
-    ->Args({2048, kHidden, 1})
-    ->Args({2048, 512, 0})
-    ->Args({2048, 512, 1})
+    ->ArgNames({"batch", "hidden", "layer_norm", "threads"})
+    ->ArgsProduct({{256, 2048}, {kHidden}, {0}, {1, 2}})
+    ->Args({2048, kHidden, 1, 1})
+    ->Args({2048, kHidden, 1, 2})
+    ->Args({2048, 512, 0, 1})
+    ->Args({2048, 512, 0, 2})
+    ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 
 // Y = W X, 256 x 256 times 256 x batch: a hidden layer's forward pass (its input gradient is the
@@ -123,6 +127,49 @@ void BM_EigenGemmWeightGradient(benchmark::State& state) {
   set_gflops(state, 2.0 * kHidden * kHidden * static_cast<double>(batch));
 }
 BENCHMARK(BM_EigenGemmWeightGradient)->Arg(256)->Arg(2048)->Unit(benchmark::kMicrosecond);
+
+// The machine's float FMA peak: kChains independent chains of fused multiply-adds on the widest
+// vectors this build targets (AVX-512, else AVX2), enough chains to hide the FMA latency on every
+// FMA unit. Run on one thread and on one thread per core; BM_DdpgUpdate's GFLOP/s over the
+// all-core figure is the learner's fraction of peak.
+#if defined(__AVX512F__)
+using FmaVector = __m512;
+inline FmaVector splat(float x) { return _mm512_set1_ps(x); }
+inline FmaVector fused(FmaVector a, FmaVector b, FmaVector c) { return _mm512_fmadd_ps(a, b, c); }
+inline float first_lane(FmaVector v) { return _mm512_cvtss_f32(v); }
+#elif defined(__FMA__)
+using FmaVector = __m256;
+inline FmaVector splat(float x) { return _mm256_set1_ps(x); }
+inline FmaVector fused(FmaVector a, FmaVector b, FmaVector c) { return _mm256_fmadd_ps(a, b, c); }
+inline float first_lane(FmaVector v) { return _mm256_cvtss_f32(v); }
+#endif
+
+void BM_FmaPeak(benchmark::State& state) {
+#if defined(__AVX512F__) || defined(__FMA__)
+  constexpr int kChains = 16;
+  constexpr int kRepeats = 1024;
+  constexpr double kLanes = sizeof(FmaVector) / sizeof(float);
+  FmaVector acc[kChains];  // NOLINT: a std::array of a vector type drops its alignment attribute
+  for (int c = 0; c < kChains; ++c) acc[c] = splat(static_cast<float>(c));
+  const FmaVector a = splat(0.999999f), b = splat(1e-7f);  // acc * a + b stays bounded
+  for (auto _ : state) {
+    for (int r = 0; r < kRepeats; ++r) {
+      for (FmaVector& v : acc) v = fused(v, a, b);
+    }
+  }
+  float sink = 0;
+  for (const FmaVector& v : acc) sink += first_lane(v);
+  benchmark::DoNotOptimize(sink);
+  // Google Benchmark adds up a counter over the threads and also divides by the real time per
+  // iteration across all of them; per thread's share, the figure is the threads' total FLOP/s.
+  state.counters["GFLOP"] = benchmark::Counter(2.0 * kLanes * kChains * kRepeats * 1e-9 / state.threads(),
+                                               benchmark::Counter::kIsIterationInvariantRate);
+  state.SetLabel(kLanes == 16 ? "AVX-512" : "AVX2");
+#else
+  state.SkipWithError("built without FMA instructions (TDAHER_NATIVE=OFF on a generic x86-64 target)");
+#endif
+}
+BENCHMARK(BM_FmaPeak)->Threads(1)->ThreadPerCpu()->UseRealTime();
 
 }  // namespace
 

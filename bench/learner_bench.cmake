@@ -1,5 +1,36 @@
-# learner_bench: DDPG updates/s at FetchPush sizes, against Eigen's GEMM throughput on the same
-# layer shapes, so the learner's fraction of the machine's GEMM limit can be read off.
+# learner_bench: DDPG updates/s at FetchPush sizes (1 and 2 learner threads), against Eigen's GEMM
+# throughput on the same layer shapes and the machine's FMA peak, so the learner's fraction of
+# the machine's limit can be read off.
 add_executable(learner_bench ${CMAKE_CURRENT_SOURCE_DIR}/learner_bench.cc)
 target_link_libraries(learner_bench PRIVATE tdaher::learner benchmark::benchmark tdaher_warnings
                       tdaher_eigen_gcc12_workaround)
+
+# The same benchmark over two other ways to thread the learner's GEMMs, for the comparison in
+# docs/results/scaling.md (run with DdpgConfig::threads 1 and the library's own threads):
+#  - learner_bench_eigen_omp: Eigen's own OpenMP-parallel GEMM (OMP_NUM_THREADS);
+#  - learner_bench_openblas: Eigen's products handed to OpenBLAS (EIGEN_USE_BLAS;
+#    OPENBLAS_NUM_THREADS), built when Debian's libopenblas-dev is installed.
+find_package(OpenMP REQUIRED)
+get_target_property(learner_dir tdaher_learner SOURCE_DIR)
+get_target_property(learner_sources tdaher_learner SOURCES)
+list(TRANSFORM learner_sources PREPEND ${learner_dir}/)
+function(tdaher_learner_bench_variant name)
+  add_executable(${name} ${CMAKE_CURRENT_SOURCE_DIR}/learner_bench.cc ${learner_sources})
+  target_include_directories(${name} PRIVATE ${learner_dir}/include)
+  target_link_libraries(${name} PRIVATE Eigen3::Eigen ZLIB::ZLIB OpenMP::OpenMP_CXX benchmark::benchmark
+                        tdaher_eigen_gcc12_workaround ${ARGN})
+endfunction()
+tdaher_learner_bench_variant(learner_bench_eigen_omp)
+set(BLA_VENDOR OpenBLAS)
+find_package(BLAS)
+if(BLAS_FOUND)
+  tdaher_learner_bench_variant(learner_bench_openblas ${BLAS_LIBRARIES})
+  target_compile_definitions(learner_bench_openblas PRIVATE EIGEN_USE_BLAS EIGEN_DONT_PARALLELIZE)
+else()
+  message(STATUS "learner_bench_openblas: not built (no OpenBLAS; deploy/setup.sh installs libopenblas-dev)")
+endif()
+find_library(BLIS_LIBRARY blis)
+if(BLIS_LIBRARY)
+  tdaher_learner_bench_variant(learner_bench_blis ${BLIS_LIBRARY})
+  target_compile_definitions(learner_bench_blis PRIVATE EIGEN_USE_BLAS EIGEN_DONT_PARALLELIZE)
+endif()

@@ -34,6 +34,8 @@ packages=(
   tmux
   # fuzzing (fuzz/run.sh, in CI): clang with libFuzzer and the sanitizer runtimes
   clang-14 libclang-rt-14-dev
+  # OpenMP for clang (the learner's threads; GCC's libgomp comes with build-essential)
+  libomp-14-dev
 )
 
 missing=()

@@ -10,8 +10,11 @@ add_library(tdaher_learner
   src/policy.cc)
 add_library(tdaher::learner ALIAS tdaher_learner)
 target_include_directories(tdaher_learner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(tdaher_learner PUBLIC Eigen3::Eigen PRIVATE ZLIB::ZLIB tdaher_warnings)
-# The learner is single-threaded by contract: keep Eigen's GEMM serial even if OpenMP is enabled.
+# Learner threads (DdpgConfig::threads) cut each update's batch into slices that OpenMP's thread
+# pool runs at once; each slice's GEMMs stay serial (Eigen's own GEMM threads reach 1.24x on two
+# cores against the slices' 1.88x: docs/results/scaling.md), so Eigen must not parallelise too.
+find_package(OpenMP REQUIRED)
+target_link_libraries(tdaher_learner PUBLIC Eigen3::Eigen PRIVATE ZLIB::ZLIB OpenMP::OpenMP_CXX tdaher_warnings)
 target_compile_definitions(tdaher_learner PUBLIC EIGEN_DONT_PARALLELIZE)
 
 # GCC 12 reports its own self-initialised `__Y` in avx512fintrin.h's _mm512_undefined_*() as

@@ -50,6 +50,7 @@ std::vector<Field> fields(RunConfig& c) {
       {"train.max_env_steps", &c.train.max_env_steps, 0, 1e12, {}, "stop after this many training env steps (0: no cap)"},
       {"train.checkpoint_every", &c.train.checkpoint_every, 1, 1e6, {}, "epochs between checkpoints"},
       {"train.rollout_threads", &c.train.rollout_threads, 0, 1024, {}, "--inproc: threads stepping the workers' episodes (0: one per core; any count gives the same run)"},
+      {"ddpg.threads", &c.ddpg.threads, 0, 256, {}, "learner threads: each update's batch is split across them (0: one per core; a fixed count reproduces a run)"},
       {"ddpg.hidden", &c.ddpg.hidden, 1, 8192, {}, "units per hidden layer"},
       {"ddpg.layers", &c.ddpg.layers, 1, 16, {}, "hidden layers in actor and critic"},
       {"ddpg.layer_norm", &c.ddpg.layer_norm, 0, 0, {}, "LayerNorm before each hidden ReLU, in actor and critic"},

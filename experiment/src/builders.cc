@@ -1,8 +1,11 @@
 #include "tdaher/experiment/builders.h"
 
+#include <sched.h>
+
 #include <algorithm>
 #include <span>
 #include <stdexcept>
+#include <thread>
 
 #include "tdaher/learner/relay.h"
 
@@ -76,6 +79,13 @@ int relay_grip_offset(const config::RunConfig& c) {
   return grip->offset;
 }
 
+int resolve_threads(int configured) {
+  if (configured > 0) return configured;
+  cpu_set_t cores;
+  if (sched_getaffinity(0, sizeof cores, &cores) == 0) return std::max(1, CPU_COUNT(&cores));
+  return static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+}
+
 learner::DdpgConfig ddpg_config(const config::RunConfig& c) {
   const envs::TaskSpec& task = require_task(c.task);
   learner::DdpgConfig d;
@@ -101,6 +111,7 @@ learner::DdpgConfig ddpg_config(const config::RunConfig& c) {
   d.norm_clip = static_cast<float>(c.ddpg.norm_clip);
   d.clip_obs = static_cast<float>(c.ddpg.clip_obs);
   d.seed = c.seed;
+  d.threads = resolve_threads(c.ddpg.threads);
   return d;
 }
 

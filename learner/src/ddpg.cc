@@ -1,6 +1,8 @@
 #include "tdaher/learner/ddpg.h"
 
+#include <algorithm>
 #include <cmath>
+#include <exception>
 #include <stdexcept>
 #include <string>
 
@@ -12,6 +14,7 @@ namespace {
 // Distinct initialisation streams for the actor and the critics from one config seed.
 constexpr std::uint64_t kCriticSeedOffset = 0x9E3779B97F4A7C15ULL;
 constexpr std::uint64_t kCritic2SeedOffset = 0xD1B54A32D192ED03ULL;
+constexpr int kMaxThreads = 256;
 
 Mlp make_critic(const DdpgConfig& config, std::uint64_t seed_offset = kCriticSeedOffset) {
   return Mlp(config.obs_dim + config.goal_dim + config.action_dim,
@@ -59,6 +62,7 @@ void validate(const DdpgConfig& c) {
   require(c.max_u > 0 && c.clip_return > 0 && c.clip_obs > 0,
           "max_u, clip_return and clip_obs must be positive");
   require(c.norm_eps > 0 && c.norm_clip > 0, "norm_eps and norm_clip must be positive");
+  require(c.threads >= 1 && c.threads <= kMaxThreads, "threads must lie in [1, 256]");
 }
 
 Ddpg::Ddpg(const DdpgConfig& config)
@@ -76,6 +80,15 @@ Ddpg::Ddpg(const DdpgConfig& config)
     Mlp target2 = critic2;
     Adam adam(critic2.num_parameters(), config.critic_lr);
     twin_.emplace(TwinCritic{std::move(critic2), std::move(target2), std::move(adam)});
+  }
+  if (config.threads > 1) Eigen::initParallel();
+  for (int s = 1; s < config.threads; ++s) {
+    Replica r{actor_, critic_, target_actor_, target_critic_, std::nullopt, std::nullopt, {}};
+    if (twin_) {
+      r.critic2 = twin_->critic;
+      r.target_critic2 = twin_->target;
+    }
+    replicas_.push_back(std::move(r));
   }
 }
 
@@ -99,59 +112,132 @@ void Ddpg::update_normalizers(const float* o, const float* g, int n) {
   goal_normalizer_.recompute_stats();
 }
 
-UpdateStats Ddpg::update(const TransitionBatch& batch) {
-  check_batch(batch, config_);
-  const int n = batch.size;
+Ddpg::SliceNets Ddpg::own_nets() {
+  return {actor_, critic_, target_actor_, target_critic_, twin_ ? &twin_->critic : nullptr,
+          twin_ ? &twin_->target : nullptr};
+}
+
+Ddpg::SliceSums Ddpg::slice_gradients(SliceNets nets, SliceBuffers& b, const TransitionBatch& batch,
+                                      int begin, int end) const {
+  const int n = end - begin;
   const int obs_goal = config_.obs_dim + config_.goal_dim;
-  const auto batch_size = static_cast<float>(n);
+  const auto batch_size = static_cast<float>(batch.size);  // every row's loss is weighted by 1 / it
   const auto actions = static_cast<float>(config_.action_dim);
-  inputs_.resize(obs_goal + config_.action_dim, n);
-  auto observed = inputs_.topRows(obs_goal);
-  auto action_rows = inputs_.bottomRows(config_.action_dim);
+  const auto obs_offset = static_cast<std::size_t>(begin) * static_cast<std::size_t>(config_.obs_dim);
+  const float* o = batch.o.data() + obs_offset;
+  const float* o2 = batch.o2.data() + obs_offset;
+  const float* g = batch.g.data() + static_cast<std::size_t>(begin) * static_cast<std::size_t>(config_.goal_dim);
+  const float* u = batch.u.data() + static_cast<std::size_t>(begin) * static_cast<std::size_t>(config_.action_dim);
+  b.inputs.resize(obs_goal + config_.action_dim, n);
+  auto observed = b.inputs.topRows(obs_goal);
+  auto action_rows = b.inputs.bottomRows(config_.action_dim);
   const detail::InputNormalization normalization =
       input_normalization(obs_normalizer_, goal_normalizer_);
+  SliceSums sums;
 
   // TD targets from the target nets at o2 (the goal does not change within a transition).
-  detail::write_actor_input(config_, normalization, batch.o2.data(), batch.g.data(), n, inputs_);
-  action_rows = target_actor_.forward(observed);  // tanh output = pi_targ / max_u
-  const Eigen::MatrixXf& q_next1 = target_critic_.forward(inputs_);
-  const Eigen::MatrixXf& q_next = twin_ ? (q_min_ = q_next1.cwiseMin(twin_->target.forward(inputs_))) : q_next1;
-  const Eigen::Map<const Eigen::RowVectorXf> rewards(batch.r.data(), n);
-  targets_ = (rewards.array() + config_.gamma * q_next.array())
-                 .max(-config_.clip_return)
-                 .min(0.0f)
-                 .matrix();
+  detail::write_actor_input(config_, normalization, o2, g, n, b.inputs);
+  action_rows = nets.target_actor.forward(observed);  // tanh output = pi_targ / max_u
+  const Eigen::MatrixXf& q_next1 = nets.target_critic.forward(b.inputs);
+  const Eigen::MatrixXf& q_next =
+      nets.target_critic2 ? (b.q_min = q_next1.cwiseMin(nets.target_critic2->forward(b.inputs))) : q_next1;
+  const Eigen::Map<const Eigen::RowVectorXf> rewards(batch.r.data() + begin, n);
+  b.targets = (rewards.array() + config_.gamma * q_next.array())
+                  .max(-config_.clip_return)
+                  .min(0.0f)
+                  .matrix();
 
   // Actor gradient through the critic as it is now. The critic sees pi / max_u, which is the
   // actor net's tanh output itself, so d loss / d output needs no max_u factor.
-  detail::write_actor_input(config_, normalization, batch.o.data(), batch.g.data(), n, inputs_);
-  const Eigen::MatrixXf& pi = actor_.forward(observed);
+  detail::write_actor_input(config_, normalization, o, g, n, b.inputs);
+  const Eigen::MatrixXf& pi = nets.actor.forward(observed);
   action_rows = pi;
-  const Eigen::MatrixXf& q_pi = critic_.forward(inputs_);
-  const float actor_loss =
-      -q_pi.mean() + config_.action_l2 * pi.squaredNorm() / (batch_size * actions);
-  q_grad_.setConstant(1, n, -1.0f / batch_size);
-  critic_.backward_input(q_grad_, critic_input_grad_);
-  actor_output_grad_ = critic_input_grad_.bottomRows(config_.action_dim) +
-                       (2.0f * config_.action_l2 / (batch_size * actions)) * pi;
-  actor_.zero_grad();
-  actor_.backward(actor_output_grad_, nullptr);
+  sums.q_pi = nets.critic.forward(b.inputs).sum();
+  sums.pi_squared = pi.squaredNorm();
+  b.q_grad.setConstant(1, n, -1.0f / batch_size);
+  nets.critic.backward_input(b.q_grad, b.critic_input_grad);
+  b.actor_output_grad = b.critic_input_grad.bottomRows(config_.action_dim) +
+                        (2.0f * config_.action_l2 / (batch_size * actions)) * pi;
+  nets.actor.zero_grad();
+  nets.actor.backward(b.actor_output_grad, nullptr);
 
   // Critic gradient on the stored actions.
-  action_rows =
-      Eigen::Map<const Eigen::MatrixXf>(batch.u.data(), config_.action_dim, n) / config_.max_u;
-  const Eigen::MatrixXf& q = critic_.forward(inputs_);
-  const float q_mean = q.mean();
-  const float critic_loss = (q - targets_).squaredNorm() / batch_size;
-  q_grad_ = (2.0f / batch_size) * (q - targets_);
-  critic_.zero_grad();
-  critic_.backward(q_grad_, nullptr);
-  if (twin_) {
-    const Eigen::MatrixXf& q2 = twin_->critic.forward(inputs_);
-    q_grad_ = (2.0f / batch_size) * (q2 - targets_);
-    twin_->critic.zero_grad();
-    twin_->critic.backward(q_grad_, nullptr);
+  action_rows = Eigen::Map<const Eigen::MatrixXf>(u, config_.action_dim, n) / config_.max_u;
+  const Eigen::MatrixXf& q = nets.critic.forward(b.inputs);
+  sums.q = q.sum();
+  sums.squared_error = (q - b.targets).squaredNorm();
+  b.q_grad = (2.0f / batch_size) * (q - b.targets);
+  nets.critic.zero_grad();
+  nets.critic.backward(b.q_grad, nullptr);
+  if (nets.critic2) {
+    const Eigen::MatrixXf& q2 = nets.critic2->forward(b.inputs);
+    b.q_grad = (2.0f / batch_size) * (q2 - b.targets);
+    nets.critic2->zero_grad();
+    nets.critic2->backward(b.q_grad, nullptr);
   }
+  return sums;
+}
+
+Ddpg::SliceSums Ddpg::replica_gradients(Replica& r, const TransitionBatch& batch, int begin, int end) const {
+  r.actor.set_parameters(actor_.parameters());
+  r.critic.set_parameters(critic_.parameters());
+  r.target_actor.set_parameters(target_actor_.parameters());
+  r.target_critic.set_parameters(target_critic_.parameters());
+  if (twin_) {
+    r.critic2->set_parameters(twin_->critic.parameters());
+    r.target_critic2->set_parameters(twin_->target.parameters());
+  }
+  const SliceNets nets{r.actor, r.critic, r.target_actor, r.target_critic,
+                       r.critic2 ? &*r.critic2 : nullptr, r.target_critic2 ? &*r.target_critic2 : nullptr};
+  return slice_gradients(nets, r.buffers, batch, begin, end);
+}
+
+UpdateStats Ddpg::update(const TransitionBatch& batch) {
+  check_batch(batch, config_);
+  const int n = batch.size;
+  const int slices = std::min(config_.threads, n);
+  const auto slice_begin = [&](int s) {
+    return static_cast<int>(static_cast<std::int64_t>(n) * s / slices);
+  };
+
+  // One thread: the whole batch through these nets, outside any OpenMP region. More: slice 0
+  // through these nets and slice s through replica s - 1, on a team of OpenMP threads.
+  std::vector<SliceSums> sums(static_cast<std::size_t>(slices));
+  if (slices == 1) {
+    sums[0] = slice_gradients(own_nets(), buffers_, batch, 0, n);
+  } else {
+    std::vector<std::exception_ptr> errors(static_cast<std::size_t>(slices));
+#pragma omp parallel for num_threads(slices) schedule(static, 1)
+    for (int s = 0; s < slices; ++s) {
+      const auto i = static_cast<std::size_t>(s);
+      try {
+        sums[i] = s == 0 ? slice_gradients(own_nets(), buffers_, batch, 0, slice_begin(1))
+                         : replica_gradients(replicas_[i - 1], batch, slice_begin(s), slice_begin(s + 1));
+      } catch (...) {
+        errors[i] = std::current_exception();
+      }
+    }
+    for (const std::exception_ptr& error : errors) {
+      if (error) std::rethrow_exception(error);
+    }
+  }
+  SliceSums total = sums[0];
+  for (std::size_t s = 1; s < sums.size(); ++s) {
+    const Replica& r = replicas_[s - 1];
+    actor_.add_gradients(r.actor.gradients());
+    critic_.add_gradients(r.critic.gradients());
+    if (twin_) twin_->critic.add_gradients(r.critic2->gradients());
+    total.q_pi += sums[s].q_pi;
+    total.pi_squared += sums[s].pi_squared;
+    total.q += sums[s].q;
+    total.squared_error += sums[s].squared_error;
+  }
+  const auto batch_size = static_cast<float>(n);
+  const float actor_loss = -(total.q_pi / batch_size) +
+                           config_.action_l2 * total.pi_squared /
+                               (batch_size * static_cast<float>(config_.action_dim));
+  const float q_mean = total.q / batch_size;
+  const float critic_loss = total.squared_error / batch_size;
 
   const auto finite = [](std::span<const float> v) {
     return Eigen::Map<const Eigen::ArrayXf>(v.data(), static_cast<Eigen::Index>(v.size())).isFinite().all();

@@ -204,6 +204,59 @@ TEST(DdpgTest, ANonFiniteStepIsSkippedAndChangesNothing) {
   EXPECT_EQ(checkpoint(ddpg), checkpoint(reference));
 }
 
+// With T threads an update cuts its batch into T slices and adds up their gradients: the same
+// step as one thread's up to float rounding (twin critics and layer norm included, and a batch
+// with fewer rows than threads), the same bits for the same T every time, and a checkpoint does
+// not depend on T.
+TEST(DdpgTest, ThreadsSplitTheBatchIntoSlicesAndTakeTheWholeBatchsStep) {
+  for (const bool twin : {false, true}) {
+    DdpgConfig one = small_config();
+    one.twin_critics = twin;
+    one.layer_norm = twin;
+    Ddpg serial(one);
+    feed_normalizers(serial);
+    for (const int threads : {2, 3, 7}) {
+      SCOPED_TRACE("twin critics and layer norm " + std::to_string(twin) + ", " + std::to_string(threads) + " threads");
+      DdpgConfig many = one;
+      many.threads = threads;
+      Ddpg split(many), again(many);
+      std::istringstream start(checkpoint(serial)), start_again(checkpoint(serial));
+      split.load(start);
+      again.load(start_again);
+      Ddpg reference(one);
+      std::istringstream start_reference(checkpoint(serial));
+      reference.load(start_reference);
+      for (int step = 0; step < 6; ++step) {
+        const TransitionBatch batch = random_batch(one, step == 5 ? 2 : 61, 100 + static_cast<std::uint64_t>(step));
+        const UpdateStats a = reference.update(batch), b = split.update(batch);
+        EXPECT_NEAR(b.critic_loss, a.critic_loss, 1e-4 * (1 + std::abs(a.critic_loss)));
+        EXPECT_NEAR(b.actor_loss, a.actor_loss, 1e-4 * (1 + std::abs(a.actor_loss)));
+        EXPECT_NEAR(b.q_mean, a.q_mean, 1e-4 * (1 + std::abs(a.q_mean)));
+        again.update(batch);
+      }
+      EXPECT_EQ(split.num_updates(), 6);
+      EXPECT_EQ(checkpoint(split), checkpoint(again));  // the same T: the same bits
+      const auto close = [](const Mlp& x, const Mlp& y) {
+        const std::vector<float> a = params(x), b = params(y);
+        float worst = 0;
+        for (std::size_t i = 0; i < a.size(); ++i) worst = std::max(worst, std::abs(a[i] - b[i]));
+        return worst;
+      };
+      EXPECT_LT(close(split.actor(), reference.actor()), 1e-4f);
+      EXPECT_LT(close(split.critic(), reference.critic()), 1e-4f);
+      EXPECT_LT(close(split.target_critic(), reference.target_critic()), 1e-4f);
+      if (twin) {
+        EXPECT_LT(close(*split.critic2(), *reference.critic2()), 1e-4f);
+      }
+      EXPECT_GT(close(split.actor(), serial.actor()), 1e-3f);  // and it did learn
+      Ddpg loaded(one);  // a checkpoint written with T threads loads with one
+      std::istringstream in(checkpoint(split));
+      loaded.load(in);
+      EXPECT_EQ(checkpoint(loaded), checkpoint(split));
+    }
+  }
+}
+
 TEST(DdpgTest, CriticLossFallsOnAFixedBatch) {
   Ddpg ddpg(small_config());
   const TransitionBatch batch = random_batch(ddpg.config(), 64, 2);
@@ -470,6 +523,9 @@ TEST(DdpgTest, RejectsBadConfigsAndMalformedBatches) {
   EXPECT_THROW(Ddpg{bad}, std::invalid_argument);
   bad = small_config();
   bad.polyak = 1.5f;
+  EXPECT_THROW(Ddpg{bad}, std::invalid_argument);
+  bad = small_config();
+  bad.threads = 0;
   EXPECT_THROW(Ddpg{bad}, std::invalid_argument);
 
   Ddpg ddpg(small_config());

@@ -44,21 +44,34 @@ TEST(LearnerNoAllocTest, LayerNormMlpForwardAndBackwardOnceWarm) {
   SUCCEED();
 }
 
-TEST(LearnerNoAllocTest, DdpgUpdateAndPolicyActOnceWarm) {
-  const DdpgConfig c{.obs_dim = 10, .goal_dim = 3, .action_dim = 4, .hidden = 32, .layers = 3};
+void ddpg_update_and_policy_act_once_warm(int threads) {
+  const DdpgConfig c{.obs_dim = 10, .goal_dim = 3, .action_dim = 4, .hidden = 32, .layers = 3, .threads = threads};
   Ddpg ddpg(c);
   const TransitionBatch batch = testing::random_batch(c, 16, 3);
   ddpg.update_normalizers(batch.o.data(), batch.g.data(), batch.size);
+  std::vector<float> u(static_cast<std::size_t>(batch.size * c.action_dim));
+  ddpg.act(batch.o.data(), batch.g.data(), batch.size, u.data());
   ddpg.update(batch);
   Policy policy(c, ddpg.policy_parameters());
-  std::vector<float> u(static_cast<std::size_t>(batch.size * c.action_dim));
   policy.act(batch.o.data(), batch.g.data(), batch.size, u.data());
-  ddpg.act(batch.o.data(), batch.g.data(), batch.size, u.data());
   const NoEigenMalloc guard;
   ddpg.update(batch);
   ddpg.update_target();
   policy.act(batch.o.data(), batch.g.data(), batch.size, u.data());
-  ddpg.act(batch.o.data(), batch.g.data(), batch.size, u.data());
+  // Ddpg::act shares the actor's buffers with the first slice of an update, which with more
+  // than one thread has fewer rows than the batch: each switch resizes them.
+  if (threads == 1) ddpg.act(batch.o.data(), batch.g.data(), batch.size, u.data());
+}
+
+TEST(LearnerNoAllocTest, DdpgUpdateAndPolicyActOnceWarm) {
+  ddpg_update_and_policy_act_once_warm(1);
+  SUCCEED();
+}
+
+// With learner threads each slice's nets and buffers are kept too (the slices' copies of the
+// nets take the parameters in place).
+TEST(LearnerNoAllocTest, DdpgUpdateWithThreeLearnerThreadsOnceWarm) {
+  ddpg_update_and_policy_act_once_warm(3);
   SUCCEED();
 }
 

@@ -36,10 +36,12 @@ std::string without_wall_time(const std::filesystem::path& csv) {
 std::string progress_without_wall_time(const std::filesystem::path& run) { return without_wall_time(run / "progress.csv"); }
 
 // The README's claim: FetchReach reaches >= 0.9 test success within 10,000 env steps. And the run
-// is the one recorded before the refactors of the data path (data/fetch_reach_seed0_rows.csv, the
-// rows of docs/results/data/reach/her_seed0.csv): every change since must leave them as they were.
+// with one learner thread is the one recorded before the refactors of the data path
+// (data/fetch_reach_seed0_rows.csv, the rows of docs/results/data/reach/her_seed0.csv): every
+// change since must leave them as they were.
 TEST(LockstepTrainerTest, LearnsFetchReachWithinTenThousandStepsWithTheRecordedRows) {
-  const config::RunConfig c = config::load(std::string(TDAHER_CONFIG_DIR) + "/fetch_reach.yaml");
+  config::RunConfig c = config::load(std::string(TDAHER_CONFIG_DIR) + "/fetch_reach.yaml");
+  c.ddpg.threads = 1;
   const auto dir = temp_run("reach_seed0");
   LockstepTrainer trainer(c, dir.string());
   double best = 0;
@@ -94,6 +96,30 @@ TEST(LockstepTrainerTest, ProgressIsTheSameForAnyNumberOfRolloutThreads) {
     }
     std::filesystem::remove_all(dir);
   }
+}
+
+// ddpg.threads splits each update's batch across learner threads: a fixed count gives the same
+// progress.csv every time and for any number of rollout threads; another count another run (the
+// same up to float rounding, which the rows' digits show).
+TEST(LockstepTrainerTest, AFixedLearnerThreadCountReproducesTheRun) {
+  const auto overrides = std::vector<std::string>{"task=FetchPush", "train.epochs=2", "train.cycles_per_epoch=2",
+                                                  "train.n_actors=2", "train.batches_per_cycle=5",
+                                                  "train.n_test_rollouts=2", "ddpg.hidden=32", "seed=4"};
+  const auto progress = [&](const std::string& learner_threads, const std::string& rollout_threads) {
+    auto o = overrides;
+    o.push_back("ddpg.threads=" + learner_threads);
+    o.push_back("train.rollout_threads=" + rollout_threads);
+    const auto dir = temp_run("learner_threads" + learner_threads + "_" + rollout_threads);
+    LockstepTrainer(config::from_overrides(o), dir.string()).run();
+    const std::string p = progress_without_wall_time(dir);
+    std::filesystem::remove_all(dir);
+    return p;
+  };
+  const std::string two = progress("2", "1");
+  EXPECT_EQ(std::count(two.begin(), two.end(), '\n'), 3) << two;
+  EXPECT_EQ(progress("2", "1"), two);
+  EXPECT_EQ(progress("2", "2"), two);
+  EXPECT_NE(progress("1", "1"), two);
 }
 
 // train.eval_every adds test rounds inside an epoch: a row after the first cycle that reaches

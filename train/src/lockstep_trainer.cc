@@ -41,10 +41,6 @@ void parallel_for(int n, int threads, const std::function<void(int)>& fn) {
   if (error) std::rethrow_exception(error);
 }
 
-int resolve_threads(int configured) {
-  return configured > 0 ? configured : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-}
-
 }  // namespace
 
 LockstepTrainer::LockstepTrainer(const config::RunConfig& config, std::string run_dir)
@@ -58,7 +54,7 @@ LockstepTrainer::LockstepTrainer(const config::RunConfig& config, std::string ru
       sample_rng_(experiment::stream_seed(config.seed, experiment::kSamplerStream)),
       schedule_(config.tda.enabled ? experiment::make_schedule(config.tda) : nullptr),
       augment_rng_(experiment::stream_seed(config.seed, experiment::kAugmentStream)),
-      rollout_threads_(resolve_threads(config.train.rollout_threads)) {
+      rollout_threads_(experiment::resolve_threads(config.train.rollout_threads)) {
   if (!run_dir_.empty()) experiment::start_run_dir(run_dir_, config_);
 }
 

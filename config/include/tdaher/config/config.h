@@ -36,6 +36,10 @@ struct TrainConfig {
 };
 
 struct DdpgParams {
+  // Learner threads: each update's batch is cut into this many slices, one per thread; 0: one
+  // per core. A fixed count reproduces a run (progress.csv); runs with different counts differ
+  // by float rounding; 1 gives the one-thread results.
+  int threads = 0;
   int hidden = 256;
   int layers = 3;
   bool layer_norm = false;  // LayerNorm before each hidden ReLU (mrl's tuned DDPG)

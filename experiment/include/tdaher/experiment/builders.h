@@ -48,7 +48,12 @@ std::unique_ptr<augment::ParticipationSchedule> make_schedule(const config::TdaP
 // achieved goal). Throws std::invalid_argument when the task has no object to reach for.
 int relay_grip_offset(const config::RunConfig& config);
 
-// The learner's sizes and hyperparameters for a run config (with her.relay, a 6-wide goal input).
+// A thread count from the config: `configured` when positive, else the cores this process may
+// run on (its CPU affinity mask).
+int resolve_threads(int configured);
+
+// The learner's sizes and hyperparameters for a run config (with her.relay, a 6-wide goal input;
+// ddpg.threads resolved).
 learner::DdpgConfig ddpg_config(const config::RunConfig& config);
 
 // A rollout worker of the config's task, reward, policy sizes and exploration, seeded with `seed`.

@@ -1,6 +1,7 @@
 // The DDPG + HER learner of baselines (her/ddpg.py): actor pi(o, g) = max_u * tanh(net),
 // critic Q(o, g, u / max_u), polyak-averaged target nets, inputs clipped to ±clip_obs and then
-// normalised by running statistics. Single-threaded; one instance per learner.
+// normalised by running statistics. One instance per learner; with config.threads > 1 an update
+// splits its batch into that many slices whose passes run at once on OpenMP threads (update()).
 #pragma once
 
 #include <cstdint>
@@ -59,6 +60,12 @@ class Ddpg {
   // Then, with config.target_update_every > 0, update_target() after every that-many steps.
   // A step whose losses or gradients are not finite (NaN, Inf) is not taken: the nets, the Adams
   // and num_updates() stay as they were, and the stats say `skipped`.
+  // With config.threads = T > 1 the batch's rows are cut into T contiguous slices; slice 0 runs
+  // through these nets on the calling thread and slice s > 0 through copies of them on a thread
+  // of its own, and the slices' gradients and loss sums are added in slice order. So the step is
+  // the full batch's up to float rounding, and the same T always gives the same bits; T = 1 is
+  // the one-thread computation itself. The threads are OpenMP's pool (kept between updates: a
+  // thread made per update cost more than it saved at batch 256).
   // Throws std::invalid_argument if the batch's arrays do not match its size and the config.
   UpdateStats update(const TransitionBatch& batch);
   // target = polyak * target + (1 - polyak) * main, for the actor and the critic(s).
@@ -93,14 +100,44 @@ class Ddpg {
   };
   std::optional<TwinCritic> twin_;
 
-  // Buffers reused across calls, so an update allocates nothing once the batch size is steady.
-  Eigen::MatrixXf inputs_;             // (obs + goal + action) x batch: [o_norm; g_norm; u / max_u]
-  Eigen::MatrixXf act_inputs_;         // (obs + goal) x n, for act()
-  Eigen::MatrixXf targets_;            // 1 x batch, y
-  Eigen::MatrixXf q_min_;              // 1 x batch, min of the twin target critics
-  Eigen::MatrixXf q_grad_;             // 1 x batch, d loss / d Q
-  Eigen::MatrixXf critic_input_grad_;  // d actor loss / d critic input
-  Eigen::MatrixXf actor_output_grad_;  // d actor loss / d tanh output
+  // Buffers of one slice's passes, reused across calls, so an update allocates nothing once the
+  // batch size is steady (with one thread; OpenMP's own bookkeeping aside).
+  struct SliceBuffers {
+    Eigen::MatrixXf inputs;             // (obs + goal + action) x rows: [o_norm; g_norm; u / max_u]
+    Eigen::MatrixXf targets;            // 1 x rows, y
+    Eigen::MatrixXf q_min;              // 1 x rows, min of the twin target critics
+    Eigen::MatrixXf q_grad;             // 1 x rows, d loss / d Q
+    Eigen::MatrixXf critic_input_grad;  // d actor loss / d critic input
+    Eigen::MatrixXf actor_output_grad;  // d actor loss / d tanh output
+  };
+  // The nets a slice runs through (critic2 and target_critic2 are null without twin critics).
+  struct SliceNets {
+    Mlp &actor, &critic, &target_actor, &target_critic;  // NOLINT: a view, made per slice
+    Mlp *critic2, *target_critic2;
+  };
+  // Sums over a slice's rows, to be divided by the whole batch's size.
+  struct SliceSums {
+    float q_pi = 0, pi_squared = 0, q = 0, squared_error = 0;
+  };
+  // Copies of the nets and the buffers for slice s > 0 (replicas_[s - 1]).
+  struct Replica {
+    Mlp actor, critic, target_actor, target_critic;
+    std::optional<Mlp> critic2, target_critic2;
+    SliceBuffers buffers;
+  };
+
+  SliceNets own_nets();
+  // Sets the nets' gradients (zeroed first) to those of rows [begin, end) of batch, each row's
+  // loss weighted 1 / batch.size; returns the slice's loss sums.
+  SliceSums slice_gradients(SliceNets nets, SliceBuffers& buffers, const TransitionBatch& batch,
+                            int begin, int end) const;
+
+  // The same through a replica, after copying the nets' parameters into it.
+  SliceSums replica_gradients(Replica& replica, const TransitionBatch& batch, int begin, int end) const;
+
+  SliceBuffers buffers_;           // slice 0's
+  std::vector<Replica> replicas_;  // config.threads - 1
+  Eigen::MatrixXf act_inputs_;     // (obs + goal) x n, for act()
 };
 
 }  // namespace tdaher::learner

@@ -28,6 +28,9 @@ struct DdpgConfig {
   float norm_clip = 5.0f;     // normalised inputs are clipped to ±norm_clip
   float clip_obs = 200.0f;    // raw observations and goals are clipped to ±clip_obs first
   std::uint64_t seed = 0;     // network initialisation
+  // Threads of an update: its batch is cut into this many slices, one per thread (Ddpg::update).
+  // A run is reproduced by the same count; 1 is the one-thread computation.
+  int threads = 1;
 };
 
 // Throws std::invalid_argument naming the first field out of range.
