@@ -1,5 +1,6 @@
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -36,18 +37,27 @@ void run_train(const TrainOptions& opt) {
   const config::RunConfig cfg = config::load(opt.config_path, opt.overrides);
   const std::string run_dir = opt.run_dir.empty() ? "runs/" + experiment::default_run_name(cfg) : opt.run_dir;
   const auto& t = cfg.train;
-  std::printf("tdaher train (in-process lockstep): %s, seed %llu -> %s\n", cfg.task.c_str(),
-              static_cast<unsigned long long>(cfg.seed), run_dir.c_str());
+  if (opt.resume && !std::filesystem::exists(train::LockstepTrainer::checkpoint_path(run_dir))) {
+    throw CLI::ValidationError("--resume", "no in-process run to resume in '" + run_dir + "' (" +
+                                               train::LockstepTrainer::checkpoint_path(run_dir) +
+                                               " is missing: a run writes it at its first epoch's end); start it without --resume");
+  }
+  std::printf("tdaher train (in-process lockstep): %s, seed %llu -> %s%s\n", cfg.task.c_str(),
+              static_cast<unsigned long long>(cfg.seed), run_dir.c_str(), opt.resume ? " (resumed)" : "");
   std::printf("  epoch = %d cycles x %d workers x %d episodes = %d env steps; %d updates of batch %d per cycle\n"
               "  threads: %d rollout, %d learner (ddpg.threads)\n",
               t.cycles_per_epoch, t.n_actors, t.rollouts_per_actor,
               t.cycles_per_epoch * t.n_actors * t.rollouts_per_actor * 50, t.batches_per_cycle, t.batch_size,
               experiment::resolve_threads(t.rollout_threads), experiment::resolve_threads(cfg.ddpg.threads));
   if (t.eval_every > 0) std::printf("  a test round (a row) every %lld env steps and at each epoch's end\n", static_cast<long long>(t.eval_every));
+  train::LockstepTrainer trainer(cfg, run_dir, opt.resume);
+  if (opt.resume) {
+    std::printf("  resumed after epoch %d, at %lld env steps\n", trainer.first_epoch() - 1,
+                static_cast<long long>(trainer.env_steps()));
+  }
   std::printf("%6s %10s %9s %8s %9s %10s %10s %9s\n", "epoch", "env_steps", "updates", "wall_s", "test_succ",
               "train_succ", "critic", "q_mean");
   std::fflush(stdout);
-  train::LockstepTrainer trainer(cfg, run_dir);
   console::ProgressLine bar;  // on a terminal only
   experiment::EpochRow last;  // where the running row started
   const auto on_epoch = [&](const experiment::EpochRow& r) {
@@ -84,8 +94,9 @@ void add_train_commands(CLI::App& app) {
   train->add_option("--actors", opt->actors, "Distributed: actor processes (default 8; lockstep: train.n_actors)")
       ->check(CLI::Range(1, 1024));
   train->add_flag("--resume", opt->resume,
-                  "Distributed: continue the run in --run-dir from its last learner checkpoint")
-      ->excludes("--inproc");
+                  "Continue the run in --run-dir from its last checkpoint (--inproc: exactly, from checkpoints/trainer.bin, "
+                  "the config may change only train.epochs, train.max_env_steps and the threads; distributed: from the "
+                  "learner's and the replay's checkpoints)");
   train->callback([opt] { run_train(*opt); });
 
   auto run_dir = std::make_shared<std::string>();

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -137,6 +138,25 @@ EpisodeResult RolloutWorker::run_episode(bool explore, const StepObserver& obser
     if (observe) observe(t + 1, env_, obs_, r.is_success);
   }
   return result;
+}
+
+std::string RolloutWorker::save_streams() const {
+  std::ostringstream out;
+  out << env_seeds_ << ' ' << noise_rng_ << ' ' << env_steps_;
+  return out.str();
+}
+
+void RolloutWorker::load_streams(const std::string& state) {
+  std::istringstream in(state);
+  std::mt19937_64 env_seeds, noise;
+  std::int64_t steps = -1;
+  in >> env_seeds >> noise >> steps;
+  if (in.fail() || steps < 0 || !(in >> std::ws).eof()) {
+    throw std::runtime_error("RolloutWorker::load_streams: not a rollout worker's random streams");
+  }
+  env_seeds_ = env_seeds;
+  noise_rng_ = noise;
+  env_steps_ = steps;
 }
 
 }  // namespace tdaher::actor

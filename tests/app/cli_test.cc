@@ -106,6 +106,34 @@ TEST(CliTest, ResumeWithoutARunIsAnError) {
   EXPECT_FALSE(std::filesystem::exists(dir)) << "the refused run made its folder";
 }
 
+// The user's path of an in-process run over two sessions: train, then --resume with a larger
+// budget; and --resume where no in-process run has checkpointed.
+TEST(CliTest, AnInProcessRunResumesWithALargerBudget) {
+  const std::string dir = ::testing::TempDir() + "tdaher_cli_inproc_resume_" + std::to_string(::getpid());
+  const std::string train = "train --config " TDAHER_SOURCE_DIR "/config/fetch_reach.yaml --inproc --run-dir " + dir +
+                            " --set train.cycles_per_epoch=2 --set train.batches_per_cycle=5 --set train.n_test_rollouts=2";
+  const Result none = run_tdaher(train + " --resume");
+  EXPECT_EQ(none.exit_code, 105) << none.output;
+  EXPECT_NE(none.output.find("no in-process run to resume in '" + dir + "'"), std::string::npos) << none.output;
+  EXPECT_FALSE(std::filesystem::exists(dir)) << "the refused run made its folder";
+
+  const Result first = run_tdaher(train + " --set train.epochs=1");
+  ASSERT_EQ(first.exit_code, 0) << first.output;
+  const Result more = run_tdaher(train + " --set train.epochs=2 --resume");
+  ASSERT_EQ(more.exit_code, 0) << more.output;
+  EXPECT_NE(more.output.find("(resumed)"), std::string::npos) << more.output;
+  EXPECT_NE(more.output.find("resumed after epoch 0, at 200 env steps"), std::string::npos) << more.output;
+  std::ifstream progress(dir + "/progress.csv");
+  std::string line;
+  int lines = 0;
+  while (std::getline(progress, line)) ++lines;
+  EXPECT_EQ(lines, 3);  // the header, epoch 0 of the first run, epoch 1 of the resumed one
+  const Result changed = run_tdaher(train + " --set train.epochs=3 --set ddpg.hidden=64 --resume");
+  EXPECT_NE(changed.exit_code, 0);
+  EXPECT_NE(changed.output.find("cannot resume " + dir + " with ddpg.hidden = 64"), std::string::npos) << changed.output;
+  std::filesystem::remove_all(dir);
+}
+
 TEST(CliTest, RenderHelpAndErrorsAreClear) {
   const Result help = run_tdaher("render --help");
   EXPECT_EQ(help.exit_code, 0) << help.output;

@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 
 #include <unistd.h>
@@ -120,6 +121,86 @@ TEST(LockstepTrainerTest, AFixedLearnerThreadCountReproducesTheRun) {
   EXPECT_EQ(progress("2", "1"), two);
   EXPECT_EQ(progress("2", "2"), two);
   EXPECT_NE(progress("1", "1"), two);
+}
+
+std::string file_bytes(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// A run stopped after its second epoch and resumed from checkpoints/trainer.bin gives the rows
+// and the policy of the same run not stopped: the store, the learner and its Adam, the random
+// streams of the sampler, the augmenter and every worker, and TDA's schedule go on where they
+// were (TDA on, the relay on, two test rounds per epoch). progress.csv keeps its rows up to the
+// checkpoint and config.yaml takes the new budget.
+TEST(LockstepTrainerTest, AResumedRunGivesTheRowsOfTheRunNotStopped) {
+  const std::vector<std::string> overrides{"task=FetchPush", "train.cycles_per_epoch=2", "train.n_actors=2",
+                                           "train.batches_per_cycle=3", "train.n_test_rollouts=2", "ddpg.hidden=32",
+                                           "tda.enabled=true", "tda.r_target=0.05", "her.relay=true",
+                                           "train.eval_every=200", "seed=5"};
+  const auto with = [&](std::vector<std::string> extra) {
+    auto o = overrides;
+    o.insert(o.end(), extra.begin(), extra.end());
+    return config::from_overrides(o);
+  };
+  const auto whole = temp_run("resume_whole"), stopped = temp_run("resume_stopped");
+  LockstepTrainer(with({"train.epochs=3"}), whole.string()).run();
+  LockstepTrainer(with({"train.epochs=2"}), stopped.string()).run();
+  // A row after the checkpoint (as with train.checkpoint_every > 1) is dropped and redone.
+  const std::string two_epochs = file_bytes(stopped / "progress.csv");
+  std::ofstream(stopped / "progress.csv", std::ios::app) << two_epochs.substr(two_epochs.rfind('\n', two_epochs.size() - 2) + 1);
+
+  LockstepTrainer resumed(with({"train.epochs=3"}), stopped.string(), /*resume=*/true);
+  EXPECT_EQ(resumed.first_epoch(), 2);
+  resumed.run();
+  const std::string rows = progress_without_wall_time(whole);
+  EXPECT_EQ(std::count(rows.begin(), rows.end(), '\n'), 1 + 3 * 2);  // two rounds per epoch
+  EXPECT_EQ(progress_without_wall_time(stopped), rows);
+  EXPECT_EQ(file_bytes(stopped / "checkpoints" / "learner.bin"), file_bytes(whole / "checkpoints" / "learner.bin"));
+  EXPECT_EQ(config::load((stopped / "config.yaml").string()).train.epochs, 3);
+  // Nothing left to do: the run ends at once, its rows as they were.
+  LockstepTrainer(with({"train.epochs=3"}), stopped.string(), true).run();
+  EXPECT_EQ(progress_without_wall_time(stopped), rows);
+  for (const auto& d : {whole, stopped}) std::filesystem::remove_all(d);
+}
+
+// What cannot be resumed says why, names the file or the key, and leaves the run dir as it was.
+TEST(LockstepTrainerTest, AResumeThatCannotGoOnIsRefusedWithItsReason) {
+  const std::vector<std::string> overrides{"task=FetchReach", "train.epochs=1", "train.cycles_per_epoch=1",
+                                           "train.n_actors=2", "train.batches_per_cycle=2", "train.n_test_rollouts=1",
+                                           "ddpg.hidden=16"};
+  const auto dir = temp_run("resume_refused");
+  LockstepTrainer(config::from_overrides(overrides), dir.string()).run();
+  const auto checkpoint = std::filesystem::path(LockstepTrainer::checkpoint_path(dir.string()));
+  const std::string good = file_bytes(checkpoint), progress = file_bytes(dir / "progress.csv");
+  const auto refusal = [&](const std::vector<std::string>& extra) {
+    auto o = overrides;
+    o.insert(o.end(), extra.begin(), extra.end());
+    try {
+      LockstepTrainer(config::from_overrides(o), dir.string(), true);
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string("(resumed)");
+  };
+  const auto rewrite = [&](const std::string& bytes) { std::ofstream(checkpoint, std::ios::binary) << bytes; };
+
+  EXPECT_NE(refusal({"ddpg.hidden=32"}).find("ddpg.hidden = 32: the run has 16"), std::string::npos);
+  EXPECT_NE(refusal({"train.n_actors=3"}).find("train.n_actors"), std::string::npos);
+  std::string flipped = good;
+  flipped[flipped.size() / 2] = static_cast<char>(flipped[flipped.size() / 2] ^ 0x5a);
+  rewrite(flipped);
+  EXPECT_NE(refusal({}).find(checkpoint.string() + ": the trainer checkpoint's checksum does not match"), std::string::npos);
+  rewrite(good.substr(0, good.size() - 100));
+  EXPECT_NE(refusal({}).find("cut short"), std::string::npos);
+  rewrite("");
+  EXPECT_NE(refusal({}).find("not a TDAHER trainer checkpoint"), std::string::npos);
+  std::filesystem::remove(checkpoint);
+  EXPECT_NE(refusal({}).find("no trainer checkpoint to resume from"), std::string::npos);
+  EXPECT_EQ(file_bytes(dir / "progress.csv"), progress);
+  rewrite(good);
+  EXPECT_EQ(refusal({"train.epochs=2"}), "(resumed)");
+  std::filesystem::remove_all(dir);
 }
 
 // train.eval_every adds test rounds inside an epoch: a row after the first cycle that reaches

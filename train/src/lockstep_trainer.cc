@@ -5,6 +5,9 @@
 #include <chrono>
 #include <cstdio>
 #include <exception>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <mutex>
 #include <stdexcept>
 #include <string>
@@ -43,7 +46,7 @@ void parallel_for(int n, int threads, const std::function<void(int)>& fn) {
 
 }  // namespace
 
-LockstepTrainer::LockstepTrainer(const config::RunConfig& config, std::string run_dir)
+LockstepTrainer::LockstepTrainer(const config::RunConfig& config, std::string run_dir, bool resume)
     : config_(config),
       run_dir_(std::move(run_dir)),
       task_(experiment::require_task(config.task)),
@@ -55,7 +58,45 @@ LockstepTrainer::LockstepTrainer(const config::RunConfig& config, std::string ru
       schedule_(config.tda.enabled ? experiment::make_schedule(config.tda) : nullptr),
       augment_rng_(experiment::stream_seed(config.seed, experiment::kAugmentStream)),
       rollout_threads_(experiment::resolve_threads(config.train.rollout_threads)) {
-  if (!run_dir_.empty()) experiment::start_run_dir(run_dir_, config_);
+  if (resume) {
+    if (run_dir_.empty()) throw std::invalid_argument("LockstepTrainer: resuming needs a run dir");
+    resume_run_dir();
+  } else if (!run_dir_.empty()) {
+    experiment::start_run_dir(run_dir_, config_);
+  }
+}
+
+void LockstepTrainer::resume_run_dir() {
+  const auto dir = std::filesystem::path(run_dir_);
+  const std::string recorded_path = (dir / "config.yaml").string();
+  if (!std::filesystem::exists(recorded_path)) {
+    throw std::runtime_error("no run to resume in " + run_dir_ + " (" + recorded_path + " is missing)");
+  }
+  const auto recorded = config::field_values(config::load(recorded_path));
+  const auto asked = config::field_values(config_);
+  for (std::size_t i = 0; i < asked.size(); ++i) {
+    const std::string& key = asked[i].first;
+    const bool may_change = std::find_if(std::begin(kResumableKeys), std::end(kResumableKeys),
+                                         [&](const char* k) { return key == k; }) != std::end(kResumableKeys);
+    if (!may_change && asked[i].second != recorded[i].second) {
+      throw std::runtime_error("cannot resume " + run_dir_ + " with " + key + " = " + asked[i].second + ": the run has " +
+                               recorded[i].second + " (" + recorded_path + "); a resumed run may change only its budget "
+                               "(train.epochs, train.max_env_steps) and its threads");
+    }
+  }
+  load_state();
+  // progress.csv: the header and the rows up to the checkpoint (rows of epochs after it are redone).
+  const auto progress = dir / "progress.csv";
+  std::ifstream in(progress);
+  std::string text, line;
+  for (int n = 0; n <= rows_written_ && std::getline(in, line); ++n) text += line + "\n";
+  in.close();
+  if (std::count(text.begin(), text.end(), '\n') != rows_written_ + 1) {
+    throw std::runtime_error(progress.string() + " has fewer rows than its trainer checkpoint (" +
+                             std::to_string(rows_written_) + "); start the run anew without --resume");
+  }
+  experiment::write_file_atomically(progress.string(), [&](std::ostream& out) { out << text; });
+  experiment::write_file_atomically(recorded_path, [&](std::ostream& out) { out << config::to_yaml(config_); });
 }
 
 // baselines her/ddpg.py store_episode: the normaliser sees HER-relabelled transitions of the new
@@ -127,10 +168,13 @@ void LockstepTrainer::learn(double* stats_sum) {
 
 void LockstepTrainer::run(const std::function<void(const experiment::EpochRow&)>& on_epoch,
                           const std::function<void(const CycleDone&)>& on_cycle) {
-  const auto start = std::chrono::steady_clock::now();
+  // A resumed run's wall clock goes on from its checkpoint's.
+  const auto start = std::chrono::steady_clock::now() - std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                                            std::chrono::duration<double>(resumed_wall_s_));
   const auto& t = config_.train;
   const std::int64_t budget = experiment::budget_env_steps(config_);
-  for (int epoch = 0; epoch < t.epochs; ++epoch) {
+  if (t.max_env_steps > 0 && env_steps_ >= t.max_env_steps) return;  // a resumed run whose budget is spent
+  for (int epoch = first_epoch_; epoch < t.epochs; ++epoch) {
     RowStart from = start_row();
     bool budget_spent = false;
     for (int c = 0; c < t.cycles_per_epoch && !budget_spent; ++c) {
@@ -145,6 +189,7 @@ void LockstepTrainer::run(const std::function<void(const experiment::EpochRow&)>
       const experiment::EpochRow row = finish_row(epoch, from, start);
       if (!run_dir_.empty() && epoch_end && ((epoch + 1) % t.checkpoint_every == 0 || epoch + 1 == t.epochs || budget_spent)) {
         experiment::write_learner_checkpoint(run_dir_, ddpg_);
+        save_state(epoch + 1, row.wall_s);
       }
       if (on_epoch) on_epoch(row);
       from = start_row();
@@ -205,11 +250,13 @@ experiment::EpochRow LockstepTrainer::finish_row(int epoch, const RowStart& from
     row.aug_fraction = n.sampled ? static_cast<double>(n.augmented) / static_cast<double>(n.sampled) : 0.0;
     row.aug_resampled = n.resampled;
     row.aug_rejected = n.rejected;
-    schedule_->observe(config_.tda.metric == "test_return" ? test.mean_return : test.success_rate);
+    metrics_observed_.push_back(config_.tda.metric == "test_return" ? test.mean_return : test.success_rate);
+    schedule_->observe(metrics_observed_.back());
   }
   row.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   report_sim_warnings(row);
   rows_.push_back(row);
+  ++rows_written_;
   if (!run_dir_.empty()) experiment::append_progress_row(run_dir_, row);
   return row;
 }

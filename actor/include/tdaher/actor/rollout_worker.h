@@ -59,6 +59,12 @@ class RolloutWorker {
   const envs::FetchEnv& env() const { return env_; }
   std::int64_t env_steps() const { return env_steps_; }
 
+  // Where this worker's random streams (env resets, exploration) and step count are, as text, so
+  // a resumed run goes on with the episodes it would have run. load_streams throws
+  // std::runtime_error on text that is not such a state, and then leaves the worker as it was.
+  std::string save_streams() const;
+  void load_streams(const std::string& state);
+
  private:
   void choose_action(bool explore, const float* o, const float* g, float* u);
   void approach_object(const float* o, float* u);

@@ -39,9 +39,20 @@ struct TestResult {
 
 class LockstepTrainer {
  public:
-  // `run_dir` empty: nothing is written. Otherwise config.yaml, progress.csv and
-  // checkpoints/learner.bin are written there (the folder is created).
-  LockstepTrainer(const config::RunConfig& config, std::string run_dir);
+  // `run_dir` empty: nothing is written. Otherwise config.yaml, progress.csv,
+  // checkpoints/learner.bin (the policy) and checkpoints/trainer.bin (the whole state, for
+  // `resume`) are written there (the folder is created), the checkpoints at each epoch's end
+  // every train.checkpoint_every epochs.
+  // resume: goes on from run_dir's trainer.bin exactly as the run would have gone on (the same
+  // rows follow); progress.csv keeps the rows up to that checkpoint. The config may differ from
+  // run_dir's config.yaml only in kResumableKeys (which it then rewrites). Throws
+  // std::runtime_error naming the file or the key when it cannot resume.
+  LockstepTrainer(const config::RunConfig& config, std::string run_dir, bool resume = false);
+
+  // Config keys a resumed run may change: its budget and its threads.
+  static constexpr const char* kResumableKeys[] = {"train.epochs", "train.max_env_steps", "train.rollout_threads",
+                                                   "ddpg.threads"};
+  static std::string checkpoint_path(const std::string& run_dir);  // run_dir/checkpoints/trainer.bin
 
   // Trains for train.epochs (or until train.max_env_steps); calls on_epoch after each test round
   // (each progress row) and on_cycle after each cycle.
@@ -52,7 +63,10 @@ class LockstepTrainer {
   TestResult evaluate(int episodes_per_worker);
 
   const learner::Ddpg& ddpg() const { return ddpg_; }
+  // The rows this object wrote (a resumed run's earlier rows are in progress.csv only).
   const std::vector<experiment::EpochRow>& rows() const { return rows_; }
+  int first_epoch() const { return first_epoch_; }  // 0, or the epochs a resumed run had done
+  std::int64_t env_steps() const { return env_steps_; }
 
  private:
   // What a progress row counts from: the counters when its first cycle began.
@@ -62,6 +76,10 @@ class LockstepTrainer {
     double train_successes = 0, stats_sum[3] = {0, 0, 0};  // summed over the row's cycles
   };
   RowStart start_row();  // also resets the augmenter's counts
+  // checkpoints/trainer.bin (trainer_checkpoint.cc); load_state only from the constructor.
+  void save_state(int epochs_done, double wall_s) const;
+  void load_state();
+  void resume_run_dir();
   // Takes the test round, moves the participation schedule, appends the row to progress.csv.
   experiment::EpochRow finish_row(int epoch, const RowStart& from, std::chrono::steady_clock::time_point start);
   void run_cycle(double* train_successes, double* stats_sum);
@@ -90,6 +108,10 @@ class LockstepTrainer {
   int rollout_threads_ = 1;
   int skipped_in_a_row_ = 0;  // updates Ddpg skipped since the last one it took
   std::int64_t sim_warnings_reported_ = 0;  // MuJoCo warnings of the workers' envs already reported
+  std::vector<double> metrics_observed_;    // by the participation schedule, in order
+  int rows_written_ = 0;                    // progress rows of the whole run, resumed ones included
+  int first_epoch_ = 0;                     // where run() starts: the epochs a resumed checkpoint had done
+  double resumed_wall_s_ = 0;               // the run's wall seconds at that checkpoint
 };
 
 }  // namespace tdaher::train
