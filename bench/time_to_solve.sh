@@ -17,6 +17,7 @@ while [[ $# -gt 0 && ( "$1" == "--inproc" || "$1" == "--distributed" ) ]]; do mo
 here=$(cd "$(dirname "$0")" && pwd)
 bin=${TDAHER_BIN:-"$here/../build/bin/tdaher"}
 root=${TIME_TO_SOLVE_DIR:-$(mktemp -d)}
+mkdir -p "$root"
 [[ -z "${TIME_TO_SOLVE_DIR:-}" ]] && trap 'rm -rf "$root"' EXIT
 sets=("$@")
 
@@ -45,7 +46,9 @@ for mode in "${modes[@]}"; do
   done
   end=$(date +%s.%N)
   if kill -0 "$pid" 2> /dev/null; then
-    kill -INT "$pid"  # a clean stop: the distributed supervisor stops its children
+    # SIGTERM, not SIGINT: a background child of a script ignores SIGINT. The distributed
+    # supervisor stops its children on it; the in-process trainer just ends.
+    kill -TERM "$pid"
     wait "$pid" || true
   else
     wait "$pid" || { echo "time_to_solve: the $mode run failed; the end of its log:" >&2; tail -5 "$root/$mode.log" >&2; exit 1; }

@@ -17,6 +17,8 @@ packages=(
   zlib1g-dev
   # tests and benchmarks
   googletest libgtest-dev libgmock-dev libbenchmark-dev
+  # the learner benchmark's BLAS comparison (learner_bench_openblas, learner_bench_blis)
+  libopenblas-dev libblis-dev
   # DDS: Fast DDS 2.9 with its IDL generator, Cyclone DDS 0.10 with idlc and tools
   libfastrtps-dev fastddsgen cyclonedds-dev cyclonedds-tools
   # the Debian package: dpkg-shlibdeps computes its Depends (cpack -G DEB)
