@@ -2,5 +2,4 @@
 add_library(tdaher_train src/lockstep_trainer.cc src/trainer_checkpoint.cc)
 add_library(tdaher::train ALIAS tdaher_train)
 target_include_directories(tdaher_train PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-find_package(ZLIB REQUIRED)
-target_link_libraries(tdaher_train PUBLIC tdaher::experiment PRIVATE ZLIB::ZLIB tdaher_warnings)
+target_link_libraries(tdaher_train PUBLIC tdaher::experiment PRIVATE tdaher_warnings)

@@ -16,13 +16,9 @@
 
 #include "binary_io.h"
 #include "tdaher/learner/ddpg.h"
+#include "tdaher/learner/checksum.h"
 
 namespace tdaher::learner {
-namespace {
-
-constexpr std::array<char, 8> kMagic{'T', 'D', 'A', 'H', 'D', 'D', 'P', 'G'};
-constexpr std::uint32_t kVersion = 4;
-constexpr std::uint32_t kFirstChecksummed = 3;
 
 std::uint32_t crc32_of(std::string_view bytes) {
   uLong crc = crc32(0L, Z_NULL, 0);
@@ -33,6 +29,12 @@ std::uint32_t crc32_of(std::string_view bytes) {
   }
   return static_cast<std::uint32_t>(crc);
 }
+
+namespace {
+
+constexpr std::array<char, 8> kMagic{'T', 'D', 'A', 'H', 'D', 'D', 'P', 'G'};
+constexpr std::uint32_t kVersion = 4;
+constexpr std::uint32_t kFirstChecksummed = 3;
 
 using Architecture = std::array<std::int32_t, 7>;
 

@@ -6,8 +6,6 @@
 // replayed into a fresh schedule, exact for every schedule), then as length-prefixed strings the
 // sampler's and the augmenter's random streams, each worker's streams (count first), the learner
 // (Ddpg::save) and the replay (EpisodeStore::save).
-#include <zlib.h>
-
 #include <algorithm>
 #include <array>
 #include <cstdint>
@@ -21,23 +19,16 @@
 #include <string_view>
 #include <vector>
 
+#include "tdaher/learner/checksum.h"
 #include "tdaher/train/lockstep_trainer.h"
 
 namespace tdaher::train {
 namespace {
 
+using learner::crc32_of;
+
 constexpr std::array<char, 8> kMagic{'T', 'D', 'A', 'H', 'T', 'R', 'N', 'R'};
 constexpr std::int64_t kVersion = 1;
-
-std::uint32_t crc32_of(std::string_view bytes) {
-  uLong crc = crc32(0L, Z_NULL, 0);
-  for (std::size_t at = 0; at < bytes.size();) {  // zlib takes at most 4 GiB per call
-    const auto n = static_cast<uInt>(std::min<std::size_t>(bytes.size() - at, 1u << 30));
-    crc = crc32(crc, reinterpret_cast<const Bytef*>(bytes.data() + at), n);
-    at += n;
-  }
-  return static_cast<std::uint32_t>(crc);
-}
 
 template <class T>
 void put(std::ostream& out, T value) {
