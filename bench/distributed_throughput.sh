@@ -83,7 +83,10 @@ if ((!report_only)); then
   gbench replay_bench '^BM_HerSample/' "$out/replay_bench.json"
 fi
 env_rate() { bench_medians "$out/envs_bench.json" items_per_second | awk -v r="BM_EnvStep/$1" '$1 == r { print $2 }'; }
-upd_rate() { bench_medians "$out/learner_bench.json" updates | awk -v r="BM_DdpgUpdate/$1" '$1 == r { print $2 }'; }
+# one learner thread: what one core does (the node's ddpg.threads may use more, on cores the
+# actors share)
+upd_rate() { bench_medians "$out/learner_bench.json" updates |
+  awk -v r="BM_DdpgUpdate/batch:$1/hidden:256/layer_norm:0/threads:1/real_time" '$1 == r { print $2 }'; }
 her_rate() { bench_medians "$out/replay_bench.json" transitions/s | awk -v r="BM_HerSample/$1" '$1 == r { print $2 }'; }
 # the task index of BM_EnvStep/<i> must be the one assumed above
 grep -q '"label": "FetchReach' "$out/envs_bench.json" && grep -q '"label": "FetchPush' "$out/envs_bench.json" ||
