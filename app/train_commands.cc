@@ -37,7 +37,8 @@ void run_train(const TrainOptions& opt) {
   const config::RunConfig cfg = config::load(opt.config_path, opt.overrides);
   const std::string run_dir = opt.run_dir.empty() ? "runs/" + experiment::default_run_name(cfg) : opt.run_dir;
   const auto& t = cfg.train;
-  if (opt.resume && !std::filesystem::exists(train::LockstepTrainer::checkpoint_path(run_dir))) {
+  if (opt.resume && !std::filesystem::exists(train::LockstepTrainer::checkpoint_path(run_dir)) &&
+      !std::filesystem::exists(train::LockstepTrainer::previous_checkpoint_path(run_dir))) {
     throw CLI::ValidationError("--resume", "no in-process run to resume in '" + run_dir + "' (" +
                                                train::LockstepTrainer::checkpoint_path(run_dir) +
                                                " is missing: a run writes it at its first epoch's end); start it without --resume");

@@ -203,6 +203,48 @@ TEST(LockstepTrainerTest, AResumeThatCannotGoOnIsRefusedWithItsReason) {
   std::filesystem::remove_all(dir);
 }
 
+// Two trainer checkpoints are kept: with the newest changed (or missing) a resume goes on from the
+// one before, redoing the epoch after it, and still gives the rows of the run not stopped; with
+// both broken it is refused naming both.
+TEST(LockstepTrainerTest, AResumeFallsBackToThePreviousCheckpoint) {
+  const std::vector<std::string> overrides{"task=FetchPush", "train.cycles_per_epoch=1", "train.n_actors=2",
+                                           "train.batches_per_cycle=2", "train.n_test_rollouts=1", "ddpg.hidden=16",
+                                           "tda.enabled=true", "seed=6"};
+  const auto with = [&](const std::string& epochs) {
+    auto o = overrides;
+    o.push_back("train.epochs=" + epochs);
+    return config::from_overrides(o);
+  };
+  const auto whole = temp_run("fallback_whole"), stopped = temp_run("fallback_stopped");
+  LockstepTrainer(with("3"), whole.string()).run();
+  LockstepTrainer(with("2"), stopped.string()).run();
+  const auto newest = std::filesystem::path(LockstepTrainer::checkpoint_path(stopped.string()));
+  const auto previous = std::filesystem::path(LockstepTrainer::previous_checkpoint_path(stopped.string()));
+  ASSERT_TRUE(std::filesystem::exists(previous));
+  std::string bytes = file_bytes(newest);
+  bytes[bytes.size() / 3] = static_cast<char>(bytes[bytes.size() / 3] ^ 1);
+  std::ofstream(newest, std::ios::binary) << bytes;
+
+  LockstepTrainer resumed(with("3"), stopped.string(), true);
+  EXPECT_EQ(resumed.first_epoch(), 1);  // from the first epoch's checkpoint
+  resumed.run();
+  EXPECT_EQ(progress_without_wall_time(stopped), progress_without_wall_time(whole));
+
+  std::string broken = file_bytes(previous);
+  broken.resize(broken.size() / 2);
+  std::ofstream(previous, std::ios::binary) << broken;
+  std::filesystem::remove(newest);
+  try {
+    LockstepTrainer(with("4"), stopped.string(), true);
+    ADD_FAILURE() << "resumed from a missing and a cut-short checkpoint";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(newest.string() + ": no trainer checkpoint"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("and the previous one, " + previous.string() + ": the trainer checkpoint is cut short"),
+              std::string::npos) << e.what();
+  }
+  for (const auto& d : {whole, stopped}) std::filesystem::remove_all(d);
+}
+
 // train.eval_every adds test rounds inside an epoch: a row after the first cycle that reaches
 // each multiple and one at each epoch's end; eval_every of a whole epoch changes nothing.
 TEST(LockstepTrainerTest, EvalEveryAddsTestRoundsInsideEpochs) {

@@ -1,5 +1,5 @@
-// LockstepTrainer's whole state in RUN_DIR/checkpoints/trainer.bin, so that `train --inproc
-// --resume` goes on with the run it would have run. Layout: the magic, the version (i64), the
+// LockstepTrainer's whole state in RUN_DIR/checkpoints/trainer.bin (and the one before it in
+// trainer.prev.bin), so that `train --inproc --resume` goes on with the run it would have run. Layout: the magic, the version (i64), the
 // payload's size (u64) and its CRC-32 (zlib's, u32), then the payload: the counters (epochs done,
 // env steps, episodes, progress rows, skipped updates in a row, sim warnings reported: i64 each),
 // the last row's wall_s (f64), the metrics the participation schedule observed (count, f64 each:
@@ -8,6 +8,7 @@
 // (Ddpg::save) and the replay (EpisodeStore::save).
 #include <algorithm>
 #include <array>
+#include <cstdio>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
@@ -66,7 +67,7 @@ class Reader {
   }
   bool done() const { return at_ == bytes_.size(); }
   [[noreturn]] void fail(const std::string& why) const {
-    throw std::runtime_error(path_ + ": " + why + "; start the run anew without --resume");
+    throw std::runtime_error(path_ + ": " + why);
   }
 
  private:
@@ -93,6 +94,10 @@ std::string LockstepTrainer::checkpoint_path(const std::string& run_dir) {
   return (std::filesystem::path(run_dir) / "checkpoints" / "trainer.bin").string();
 }
 
+std::string LockstepTrainer::previous_checkpoint_path(const std::string& run_dir) {
+  return (std::filesystem::path(run_dir) / "checkpoints" / "trainer.prev.bin").string();
+}
+
 void LockstepTrainer::save_state(int epochs_done, double wall_s) const {
   std::ostringstream payload;
   for (const std::int64_t v : {static_cast<std::int64_t>(epochs_done), env_steps_, episodes_,
@@ -114,7 +119,10 @@ void LockstepTrainer::save_state(int epochs_done, double wall_s) const {
   store_.save(replay);
   put_string(payload, replay.str());
   const std::string bytes = payload.str();
-  experiment::write_file_atomically(checkpoint_path(run_dir_), [&](std::ostream& out) {
+  // Two are kept: should this one be lost or broken, a resume falls back to the one before.
+  const std::string path = checkpoint_path(run_dir_);
+  if (std::filesystem::exists(path)) std::filesystem::rename(path, previous_checkpoint_path(run_dir_));
+  experiment::write_file_atomically(path, [&](std::ostream& out) {
     out.write(kMagic.data(), kMagic.size());
     put(out, kVersion);
     put<std::uint64_t>(out, bytes.size());
@@ -123,11 +131,14 @@ void LockstepTrainer::save_state(int epochs_done, double wall_s) const {
   });
 }
 
-void LockstepTrainer::load_state() {
-  const std::string path = checkpoint_path(run_dir_);
+namespace {
+
+// The file's whole contents after its framing (magic, version, size, checksum) is checked;
+// throws std::runtime_error naming `path` and what is wrong. `all` keeps the bytes.
+std::string_view checked_payload(const std::string& path, std::string& all) {
   std::ifstream file(path, std::ios::binary);
   if (!file) throw std::runtime_error(path + ": no trainer checkpoint to resume from (has the run finished an epoch?)");
-  const std::string all((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
+  all.assign(std::istreambuf_iterator<char>(file), std::istreambuf_iterator<char>());
   Reader head(all, path);
   if (all.size() < kMagic.size() || !std::equal(kMagic.begin(), kMagic.end(), all.begin())) {
     head.fail("not a TDAHER trainer checkpoint");
@@ -140,6 +151,29 @@ void LockstepTrainer::load_state() {
   const std::string_view bytes = std::string_view(all).substr(header);
   if (bytes.size() != size) head.fail("the trainer checkpoint is cut short or has bytes after its end");
   if (crc32_of(bytes) != crc) head.fail("the trainer checkpoint's checksum does not match: its bytes have changed");
+  return bytes;
+}
+
+}  // namespace
+
+void LockstepTrainer::load_state() {
+  // The newest checkpoint whose framing and checksum hold: trainer.bin, else the one before it.
+  std::string path = checkpoint_path(run_dir_), all;
+  std::string_view bytes;
+  constexpr const char* kAdvice = "; start the run anew without --resume";
+  try {
+    bytes = checked_payload(path, all);
+  } catch (const std::runtime_error& newest) {
+    const std::string previous = previous_checkpoint_path(run_dir_);
+    if (!std::filesystem::exists(previous)) throw std::runtime_error(newest.what() + std::string(kAdvice));
+    try {
+      bytes = checked_payload(previous, all);
+    } catch (const std::runtime_error& also) {
+      throw std::runtime_error(std::string(newest.what()) + "; and the previous one, " + also.what() + kAdvice);
+    }
+    std::fprintf(stderr, "warning: %s; resuming from the previous checkpoint, %s\n", newest.what(), previous.c_str());
+    path = previous;
+  }
 
   // Called only by the constructor: a bad file throws and the trainer is never made.
   Reader r(bytes, path);

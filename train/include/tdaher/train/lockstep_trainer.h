@@ -53,6 +53,9 @@ class LockstepTrainer {
   static constexpr const char* kResumableKeys[] = {"train.epochs", "train.max_env_steps", "train.rollout_threads",
                                                    "ddpg.threads"};
   static std::string checkpoint_path(const std::string& run_dir);  // run_dir/checkpoints/trainer.bin
+  // The checkpoint before it (trainer.prev.bin): a resume falls back to it, with a warning on
+  // stderr, when trainer.bin is missing, cut short or changed.
+  static std::string previous_checkpoint_path(const std::string& run_dir);
 
   // Trains for train.epochs (or until train.max_env_steps); calls on_epoch after each test round
   // (each progress row) and on_cycle after each cycle.
