@@ -146,7 +146,7 @@ TEST(VendorInterop, CycloneActorsTrainWithAFastDdsReplayAndLearner) {
 // last checkpoint (learner: networks, optimiser, normaliser, counters; replay: the buffer, the
 // rate limiter, eps's history), progress.csv goes on without repeating an epoch, and the run
 // reaches its budget, learns and exits 0.
-// DISABLED: flaky on 2 cores (session 8: failed in 1 clean-clone CI run and in 5 of 14 runs by
+// DISABLED: flaky on 2 cores (session 8: failed in 1 clean-clone CI run and in 5 of 17 runs by
 // hand): after the learner's restart the resumed learner sometimes gets normaliser batches but
 // (almost) no training batches, so the actors run past the budget and the test times out or
 // ends below 0.9. Not the learner threads (also with ddpg.threads=1), not the normaliser batch's
