@@ -32,7 +32,7 @@ fail() { echo "FAIL: $*"; echo "--- screen:"; tmux capture-pane -p -t "$session"
 
 # The run dir is mktemp's (a '.' in its name); the monitor finds the run through its config.yaml.
 "$tdaher" train --config "$config" --actors 3 --run-dir "$dir/run" --set dds.domain_id="$domain" \
-  --set train.max_env_steps=100000 > "$dir/train.out" 2>&1 &
+  --set train.max_env_steps=100000 --set train.epochs=1000 > "$dir/train.out" 2>&1 &
 train_pid=$!
 for _ in $(seq 600); do [ -f "$dir/run/config.yaml" ] && break; sleep 0.1; done
 [ -f "$dir/run/config.yaml" ] || fail "the run wrote no config.yaml within 60 s"
