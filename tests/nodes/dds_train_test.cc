@@ -247,21 +247,27 @@ TEST(RunNames, ADottedRunDirRunsWithFastDds) { expect_dotted_run_dir_runs("fastd
 TEST(RunNames, ADottedRunDirRunsWithCycloneDds) { expect_dotted_run_dir_runs("cyclonedds", 109); }
 
 // A second `train` with a live run's name on its domain is refused before it starts anything (it
-// would share every topic); the live run goes on to its end undisturbed.
+// would share every topic); the live run goes on undisturbed. The first run's budget (100 epochs)
+// only bounds a test that fails to stop it: it must still be running when the second one asks,
+// however fast the learner (4,000 env steps once ended before the second run listened).
 void expect_a_second_run_of_one_name_is_refused(const std::string& vendor, int domain) {
   Scratch scratch("same_name_" + vendor, domain);
   const auto args = [&](const std::string& dir) {
     return std::vector<std::string>{"train", "--config", TDAHER_CONFIG_DIR "/fetch_reach.yaml", "--actors", "2",
                                     "--run", "twice", "--run-dir", (scratch.dir / dir).string(),
                                     "--set", "dds.vendor=" + vendor, "--set", "dds.domain_id=" + std::to_string(domain),
-                                    "--set", "train.max_env_steps=4000"};
+                                    "--set", "train.epochs=100", "--set", "train.max_env_steps=100000"};
+  };
+  const fs::path first_csv = scratch.dir / "first" / "progress.csv";
+  const auto rows = [&] {
+    const std::string csv = read_file(first_csv);
+    return std::count(csv.begin(), csv.end(), '\n');
   };
   Process first(args("first"), scratch.dir / "first.out");
   ASSERT_TRUE(first.started());
-  // Its nodes are up once the learner has written progress.csv's header; then they report.
-  for (int i = 0; i < 600 && !fs::exists(scratch.dir / "first" / "progress.csv"); ++i) std::this_thread::sleep_for(100ms);
-  ASSERT_TRUE(fs::exists(scratch.dir / "first" / "progress.csv")) << read_file(scratch.dir / "first.out");
-  std::this_thread::sleep_for(1s);
+  // Its nodes are up and reporting once the learner has written a row.
+  for (int i = 0; i < 1200 && rows() < 2 && first.wait(0s) == -1; ++i) std::this_thread::sleep_for(100ms);
+  ASSERT_GE(rows(), 2) << read_file(scratch.dir / "first.out");
   Process second(args("second"), scratch.dir / "second.out");
   ASSERT_TRUE(second.started());
   const int refused = second.wait(60s);
@@ -270,8 +276,13 @@ void expect_a_second_run_of_one_name_is_refused(const std::string& vendor, int d
   EXPECT_NE(refused, -1) << out;
   EXPECT_NE(out.find("run twice is already running on " + vendor + " domain " + std::to_string(domain)), std::string::npos) << out;
   EXPECT_FALSE(fs::exists(scratch.dir / "second" / "logs")) << "the refused run started something";
-  ASSERT_EQ(first.wait(240s), 0) << read_file(scratch.dir / "first.out");
-  EXPECT_GE(last_row(scratch.dir / "first" / "progress.csv").first, 4000);
+  // undisturbed: still running, and it writes another row after the refusal
+  ASSERT_EQ(first.wait(0s), -1) << "the first run ended before the second was refused\n" << read_file(scratch.dir / "first.out");
+  const auto rows_at_refusal = rows();
+  for (int i = 0; i < 1200 && rows() <= rows_at_refusal && first.wait(0s) == -1; ++i) std::this_thread::sleep_for(100ms);
+  EXPECT_GT(rows(), rows_at_refusal) << read_file(scratch.dir / "first.out");
+  ::kill(first.pid(), SIGTERM);  // a signalled run stops its nodes and exits 0
+  EXPECT_EQ(first.wait(60s), 0) << read_file(scratch.dir / "first.out");
   std::printf("%s: the second run of one name was refused:\n%s", vendor.c_str(), out.c_str());
 }
 

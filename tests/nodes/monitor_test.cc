@@ -258,7 +258,7 @@ void check_monitor_on_a_running_train(const std::string& vendor, int domain, int
   // the budget only bounds a run the test fails to stop; SIGTERM ends it well before
   train = spawn({"train", "--config", TDAHER_CONFIG_DIR "/fetch_reach.yaml", "--actors", std::to_string(actors),
                  "--run", run, "--run-dir", dir, "--set", set_domain, "--set", set_vendor, "--set",
-                 "train.epochs=30", "--set", "train.max_env_steps=30000"},
+                 "train.epochs=1000", "--set", "train.max_env_steps=1000000"},
                 dir + ".out", dir + ".err");
   ASSERT_GT(train, 0);
   const auto start = Clock::now();
