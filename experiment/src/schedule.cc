@@ -15,25 +15,17 @@ std::int64_t budget_env_steps(const config::RunConfig& c) {
   return t.max_env_steps > 0 ? std::min(epoch * t.epochs, t.max_env_steps) : epoch * t.epochs;
 }
 
-NodeSchedule node_schedule(const config::RunConfig& c) {
+namespace {
+
+NodeSchedule derive(const config::RunConfig& c, bool lockstep) {
   NodeSchedule s;
   const auto& t = c.train;
-  s.lockstep = c.dds.schedule == "lockstep";
+  s.lockstep = lockstep;
   s.actors = t.n_actors;
   s.rollouts_per_actor = t.rollouts_per_actor;
-  // Lockstep publishes v+1 when the cycle's batches were used; with none it would never move on.
-  if (s.lockstep && t.batches_per_cycle < 1) {
-    throw std::invalid_argument("dds.schedule lockstep needs train.batches_per_cycle >= 1");
-  }
   s.steps_per_episode = envs::kMaxEpisodeSteps;
   s.cycle_env_steps = static_cast<std::int64_t>(t.n_actors) * t.rollouts_per_actor * s.steps_per_episode;
   s.epoch_env_steps = s.cycle_env_steps * t.cycles_per_epoch;
-  // The nodes' eval rounds are whole epochs (round = policy version / cycles_per_epoch).
-  if (t.eval_every > 0 && t.eval_every != s.epoch_env_steps) {
-    throw std::invalid_argument("train.eval_every " + std::to_string(t.eval_every) +
-                                " is for --inproc runs: the distributed schedule tests once per epoch (" +
-                                std::to_string(s.epoch_env_steps) + " env steps); fewer cycles_per_epoch test more often");
-  }
   s.budget_env_steps = budget_env_steps(c);  // the in-process trainer's
   // her.relay: a reach batch after each task batch, so twice the batches and updates.
   const int per_batch = updates_per_batch(c);
@@ -47,6 +39,30 @@ NodeSchedule node_schedule(const config::RunConfig& c) {
                              static_cast<double>(t.batch_size)});
   s.updates_per_version = std::max(1, t.batches_per_cycle) * per_batch;
   s.versions_per_eval = std::max(1, t.cycles_per_epoch);
+  return s;
+}
+
+}  // namespace
+
+NodeSchedule node_schedule(const config::RunConfig& c) {
+  const NodeSchedule s = derive(c, c.dds.schedule == "lockstep");
+  const auto& t = c.train;
+  // Lockstep publishes v+1 when the cycle's batches were used; with none it would never move on.
+  if (s.lockstep && t.batches_per_cycle < 1) {
+    throw std::invalid_argument("dds.schedule lockstep needs train.batches_per_cycle >= 1");
+  }
+  // The nodes' eval rounds are whole epochs (round = policy version / cycles_per_epoch).
+  if (t.eval_every > 0 && t.eval_every != s.epoch_env_steps) {
+    throw std::invalid_argument("train.eval_every " + std::to_string(t.eval_every) +
+                                " is for --inproc runs: the distributed schedule tests once per epoch (" +
+                                std::to_string(s.epoch_env_steps) + " env steps); fewer cycles_per_epoch test more often");
+  }
+  return s;
+}
+
+NodeSchedule in_process_schedule(const config::RunConfig& c) {
+  NodeSchedule s = derive(c, true);
+  s.updates_per_version = c.train.batches_per_cycle * updates_per_batch(c);  // may be 0 in process
   return s;
 }
 

@@ -1,23 +1,13 @@
 #include "tdaher/nodes/replay_node.h"
 
-#include <unistd.h>
-
-#include <array>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
-#include <map>
-#include <random>
-#include <thread>
 #include <utility>
 
-#include "tdaher/experiment/batch_source.h"
 #include "tdaher/experiment/builders.h"
-#include "tdaher/experiment/run_folder.h"
+#include "tdaher/experiment/replay_service.h"
 #include "tdaher/experiment/schedule.h"
-#include "tdaher/replay/her_sampler.h"
-#include "tdaher/replay/rate_limiter.h"
 
 namespace tdaher::nodes {
 namespace {
@@ -25,78 +15,230 @@ namespace {
 using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
 
-void size_batch(dds::Batch& b, int n, const envs::TaskSpec& task, int goal_dim, std::vector<float>& ag2) {
-  const auto N = static_cast<std::size_t>(n);
-  b.size = static_cast<std::uint32_t>(n);
-  b.obs_dim = static_cast<std::uint32_t>(task.obs_dim());
-  b.goal_dim = static_cast<std::uint32_t>(goal_dim);
-  b.action_dim = envs::kActionDim;
-  b.o.resize(N * task.obs_dim());
-  b.o2.resize(N * task.obs_dim());
-  b.g.resize(N * static_cast<std::size_t>(goal_dim));
-  b.u.resize(N * envs::kActionDim);
-  b.r.resize(N);
-  ag2.resize(N * envs::kGoalDim);
+// One replay node's loop: take from DDS, hand to the replay service, write what it makes to DDS.
+class ReplayLoop {
+ public:
+  ReplayLoop(const NodeOptions& options, const std::string& run_dir, ReplayCounters& counters)
+      : o_(options),
+        c_(options.config),
+        task_(experiment::require_task(c_.task)),
+        sched_(experiment::node_schedule(c_)),
+        service_(c_, sched_),
+        rounds_(sched_.versions_per_eval, sched_.lockstep ? sched_.actors : options.expected_actors),
+        run_dir_(run_dir),
+        counters_(counters),
+        participant_(participant_options(c_, o_.run)),
+        episodes_(participant_.reader<dds::Episode>()),
+        requests_(participant_.reader<dds::BatchRequest>()),
+        evals_(participant_.reader<dds::EvalResult>()),
+        batches_(participant_.writer<dds::Batch>()),
+        status_(participant_.writer<dds::NodeStatus>()) {}
+
+  void resume();
+  void say_hello() const;
+  void run();
+
+ private:
+  bool take_episodes();
+  void accept(const dds::Episode& m);
+  void drop(const dds::Episode& m, const char* why);
+  bool take_requests_and_evals();
+  bool send_normalizer_batch();
+  bool send_training_batches();
+  void fill(const experiment::ReplayBatch& b);
+  void report(bool force);
+  void checkpoint() const;
+
+  const NodeOptions& o_;
+  const config::RunConfig& c_;
+  const envs::TaskSpec& task_;
+  const experiment::NodeSchedule sched_;
+  experiment::ReplayService service_;
+  EvalRounds rounds_;
+  const std::string& run_dir_;
+  ReplayCounters& counters_;
+  std::int64_t inserted_before_ = 0;  // a resumed store's episodes
+  dds::Participant participant_;
+  dds::Reader<dds::Episode> episodes_;
+  dds::Reader<dds::BatchRequest> requests_;
+  dds::Reader<dds::EvalResult> evals_;
+  dds::Writer<dds::Batch> batches_;
+  dds::Writer<dds::NodeStatus> status_;
+  dds::Episode message_;
+  dds::Batch batch_;
+  std::uint64_t request_seq_ = 0;  // the newest request's, stamped on the batches it pays for
+  bool throttled_ = false;
+  Clock::time_point last_status_ = Clock::now() - 10s;
+  std::int64_t inserted_at_status_ = 0;
+};
+
+void ReplayLoop::resume() {
+  const std::string path = experiment::ReplayService::checkpoint_path(run_dir_);
+  if (run_dir_.empty() || !std::filesystem::exists(path)) return;
+  service_.load_file(path);
+  inserted_before_ = service_.store().inserted_episodes();
+  if (o_.verbose) {
+    std::fprintf(stderr, "replay: resumed from %s: %lld transitions, %d eval rounds, eps %.3g\n", path.c_str(),
+                 static_cast<long long>(service_.store().size_transitions()), service_.rounds_observed(), service_.epsilon());
+  }
 }
 
-// Lockstep: the episodes of weights version v, per actor id, until every actor's are in.
-struct LockstepCycles {
-  std::uint32_t version = 0;  // the cycle being collected or served
-  int batches_left = 0;       // of this cycle's training batches; 0 while collecting
-  std::map<std::uint32_t, std::map<std::uint32_t, std::vector<std::pair<replay::Episode, bool>>>> pending;
+void ReplayLoop::say_hello() const {
+  if (!o_.verbose) return;
+  if (sched_.lockstep) {
+    std::fprintf(stderr, "replay: run %s, %s domain %d, lockstep: %d actors x %d episodes per version, %d batches\n",
+                 o_.run.c_str(), c_.dds.vendor.c_str(), c_.dds.domain_id, sched_.actors, sched_.rollouts_per_actor,
+                 sched_.updates_per_version);
+  } else {
+    std::fprintf(stderr, "replay: run %s, %s domain %d, spi %.3g, min size %lld, error buffer %.3g\n", o_.run.c_str(),
+                 c_.dds.vendor.c_str(), c_.dds.domain_id, sched_.samples_per_insert,
+                 static_cast<long long>(sched_.min_replay_size), sched_.error_buffer);
+  }
+}
 
-  bool complete(const experiment::NodeSchedule& s) const {
-    const auto it = pending.find(version);
-    if (it == pending.end() || it->second.size() != static_cast<std::size_t>(s.actors)) return false;
-    for (const auto& [actor, eps] : it->second) {
-      if (eps.size() < static_cast<std::size_t>(s.rollouts_per_actor)) return false;
+void ReplayLoop::drop(const dds::Episode& m, const char* why) {
+  const auto n = ++counters_.dropped;
+  if (o_.verbose && (n <= 10 || n % 1000 == 0)) {
+    std::fprintf(stderr, "replay: dropped episode %llu of actor %u (%lld dropped so far): %s\n",
+                 static_cast<unsigned long long>(m.episode_seq), m.actor_id, static_cast<long long>(n), why);
+  }
+}
+
+void ReplayLoop::accept(const dds::Episode& m) {
+  counters_.received++;
+  try {
+    const auto added = service_.add(to_replay_episode(m, o_.run, task_), {m.actor_id, m.policy_version, m.success});
+    if (added == experiment::ReplayService::Added::kStale) counters_.stale++;
+  } catch (const std::exception& ex) {
+    drop(m, ex.what());
+  }
+}
+
+// Episodes: validated, stored (lockstep: held for their cycle), counted.
+bool ReplayLoop::take_episodes() {
+  bool any = false;
+  for (int i = 0; i < 256 && episodes_.take(message_, 0ms); ++i) {
+    any = true;
+    accept(message_);
+  }
+  return any;
+}
+
+// Credits from the learner; eval rounds, each moving eps (and, every checkpoint_every, a checkpoint).
+bool ReplayLoop::take_requests_and_evals() {
+  bool any = false;
+  for (dds::BatchRequest r; requests_.take(r, 0ms);) {
+    if (r.run != o_.run) continue;
+    service_.grant(r.credits);
+    counters_.credits += r.credits;
+    request_seq_ = r.request_seq;
+    any = true;
+  }
+  for (dds::EvalResult e; evals_.take(e, 0ms);) {
+    if (e.run == o_.run) rounds_.add(e);
+  }
+  for (const auto& round : rounds_.take_complete()) {
+    service_.observe(round.success_rate(), round.mean_return());
+    if (service_.rounds_observed() % c_.train.checkpoint_every == 0) checkpoint();
+  }
+  return any;
+}
+
+void ReplayLoop::fill(const experiment::ReplayBatch& b) {
+  const learner::TransitionBatch& t = b.transitions;
+  batch_.run = o_.run;
+  batch_.size = static_cast<std::uint32_t>(t.size);
+  batch_.obs_dim = static_cast<std::uint32_t>(task_.obs_dim());
+  batch_.goal_dim = static_cast<std::uint32_t>(service_.goal_input_dim());
+  batch_.action_dim = envs::kActionDim;
+  batch_.o = t.o;
+  batch_.g = t.g;
+  batch_.u = t.u;
+  batch_.o2 = t.o2;
+  batch_.r = t.r;
+  batch_.epsilon = b.epsilon;
+}
+
+// The normaliser batch of the fresh episodes, before any training batch that may hold them.
+bool ReplayLoop::send_normalizer_batch() {
+  if (!service_.has_fresh()) return false;
+  const experiment::ReplayBatch& b = service_.normalizer_batch();
+  fill(b);
+  batch_.request_seq = 0;
+  batch_.augmented = static_cast<std::uint32_t>(b.successes);  // normaliser batches: successful episodes
+  batch_.resampled = batch_.rejected = 0;
+  if (batches_.write(batch_)) {
+    service_.normalizer_batch_sent();
+    counters_.norm_batches++;
+  }
+  return true;
+}
+
+// Training batches: one per credit, while the rate limiter (lockstep: the cycle) allows.
+bool ReplayLoop::send_training_batches() {
+  bool any = false;
+  while (service_.may_sample()) {
+    const experiment::ReplayBatch& b = service_.next_batch();
+    fill(b);
+    batch_.request_seq = request_seq_;
+    batch_.augmented = static_cast<std::uint32_t>(b.augmented);
+    batch_.resampled = static_cast<std::uint32_t>(b.resampled);
+    batch_.rejected = static_cast<std::uint32_t>(b.rejected);
+    if (!batches_.write(batch_)) break;  // the learner stopped reading; credits stay
+    service_.batch_sent();
+    counters_.batches++;
+    any = true;
+    // Async: new episodes go to the normaliser before the batches sampled after them.
+    if (!sched_.lockstep && episodes_.matched() > 0) break;
+  }
+  return any;
+}
+
+// NodeStatus once a second, and at once when the actors must pause or may go on.
+void ReplayLoop::report(bool force) {
+  const auto now = Clock::now();
+  if (!force && now - last_status_ <= 1s) return;
+  const double dt = std::chrono::duration<double>(now - last_status_).count();
+  dds::NodeStatus s = status_of_this_node(o_.run, "replay");
+  s.state = throttled_ ? "throttled" : "serving";
+  const std::int64_t ins = counters_.inserted.load();
+  s.episodes_per_s = dt > 0 && dt < 100 ? static_cast<double>(ins - inserted_at_status_) / dt : 0.0;
+  s.env_steps_per_s = s.episodes_per_s * envs::kMaxEpisodeSteps;
+  s.buffer_size = static_cast<std::uint64_t>(service_.store().size_transitions());
+  s.epsilon = static_cast<float>(service_.epsilon());
+  s.dropped = static_cast<std::uint64_t>(counters_.dropped.load());
+  s.episodes = static_cast<std::uint64_t>(ins);
+  (void)status_.write(s);  // best effort
+  inserted_at_status_ = ins;
+  last_status_ = now;
+}
+
+void ReplayLoop::checkpoint() const {
+  if (!run_dir_.empty()) service_.save_file(experiment::ReplayService::checkpoint_path(run_dir_));
+}
+
+void ReplayLoop::run() {
+  while (!stopping(o_)) {
+    bool busy = take_episodes();
+    busy |= take_requests_and_evals();
+    const bool learner_matched = batches_.matched() > 0;
+    if (learner_matched) {
+      service_.start_cycle();  // lockstep: once the cycle's episodes are in
+      busy |= send_normalizer_batch();
+      busy |= send_training_batches();
     }
-    return true;
+    counters_.inserted = service_.store().inserted_episodes() - inserted_before_;
+    const bool was_throttled = throttled_;
+    throttled_ = !service_.accepting_inserts();
+    report(throttled_ != was_throttled);
+    if (!busy && episodes_.take(message_, 2ms)) accept(message_);  // wait for work without spinning
   }
-};
-
-// RUN_DIR/checkpoints/replay.bin: magic, version, the rate limiter's counts, the eval metrics the
-// participation schedule observed (replayed into a fresh schedule on load: exact for every
-// schedule), then the episode store.
-constexpr std::array<char, 8> kReplayMagic{'T', 'D', 'A', 'H', 'R', 'P', 'L', 'Y'};
-constexpr std::int64_t kReplayVersion = 1;
-
-struct ReplayState {
-  std::int64_t inserts = 0, samples = 0;
-  std::vector<double> metrics;
-};
-
-std::filesystem::path replay_checkpoint(const std::string& run_dir) {
-  return std::filesystem::path(run_dir) / "checkpoints" / "replay.bin";
-}
-
-void save_replay(const std::string& run_dir, const ReplayState& s, const replay::EpisodeStore& store) {
-  const auto path = replay_checkpoint(run_dir);
-  std::filesystem::create_directories(path.parent_path());
-  experiment::write_file_atomically(path.string(), [&](std::ostream& out) {
-    const std::array<std::int64_t, 4> head{kReplayVersion, s.inserts, s.samples, static_cast<std::int64_t>(s.metrics.size())};
-    out.write(kReplayMagic.data(), kReplayMagic.size());
-    out.write(reinterpret_cast<const char*>(head.data()), sizeof(head));
-    out.write(reinterpret_cast<const char*>(s.metrics.data()), static_cast<std::streamsize>(s.metrics.size() * sizeof(double)));
-    store.save(out);
-  });
-}
-
-ReplayState load_replay(const std::string& run_dir, replay::EpisodeStore& store) {
-  const auto path = replay_checkpoint(run_dir);
-  std::ifstream in(path, std::ios::binary);
-  std::array<char, 8> magic{};
-  std::array<std::int64_t, 4> head{};
-  in.read(magic.data(), magic.size());
-  in.read(reinterpret_cast<char*>(head.data()), sizeof(head));
-  if (!in || magic != kReplayMagic || head[0] != kReplayVersion || head[3] < 0 || head[3] > (1 << 24)) {
-    throw std::runtime_error(path.string() + " is not a TDAHER replay checkpoint (version 1)");
+  checkpoint();
+  if (o_.verbose) {
+    std::fprintf(stderr, "replay: stopping; %lld episodes inserted, %lld dropped, %lld batches served, ratio %.3g\n",
+                 static_cast<long long>(counters_.inserted.load()), static_cast<long long>(counters_.dropped.load()),
+                 static_cast<long long>(counters_.batches.load()), service_.limiter().ratio());
   }
-  ReplayState s{head[1], head[2], std::vector<double>(static_cast<std::size_t>(head[3]))};
-  in.read(reinterpret_cast<char*>(s.metrics.data()), static_cast<std::streamsize>(s.metrics.size() * sizeof(double)));
-  if (!in) throw std::runtime_error(path.string() + " is cut short");
-  store.load(in);
-  return s;
 }
 
 }  // namespace
@@ -105,244 +247,10 @@ ReplayNode::ReplayNode(NodeOptions options, std::string run_dir, bool resume)
     : options_(std::move(options)), run_dir_(std::move(run_dir)), resume_(resume) {}
 
 void ReplayNode::run() {
-  const config::RunConfig& c = options_.config;
-  const envs::TaskSpec& task = experiment::require_task(c.task);
-  const experiment::NodeSchedule sched = experiment::node_schedule(c);
-  const replay::EpisodeShape shape{task.obs_dim(), envs::kGoalDim, envs::kActionDim, envs::kMaxEpisodeSteps};
-  replay::EpisodeStore store(shape, c.replay.capacity);
-  experiment::BatchSource source(c);
-  const int goal_dim = source.goal_input_dim();
-  replay::RateLimiter limiter(sched.samples_per_insert, sched.min_replay_size, sched.error_buffer);
-  // The in-process trainer's streams: in lockstep the same draws in the same order.
-  std::mt19937_64 rng(experiment::stream_seed(c.seed, experiment::kSamplerStream));
-  std::mt19937_64 augment_rng(experiment::stream_seed(c.seed, experiment::kAugmentStream));
-  auto schedule = c.tda.enabled ? experiment::make_schedule(c.tda) : nullptr;
-  EvalRounds rounds(sched.versions_per_eval, sched.lockstep ? sched.actors : options_.expected_actors);
-  int rounds_observed = 0;
-  LockstepCycles cycles;
-  ReplayState state;  // what a checkpoint holds beside the store
-  if (resume_ && !run_dir_.empty() && std::filesystem::exists(replay_checkpoint(run_dir_))) {
-    state = load_replay(run_dir_, store);
-    limiter.inserted(state.inserts);
-    limiter.sampled(state.samples);
-    for (const double m : state.metrics) {
-      if (schedule) schedule->observe(m);
-    }
-    rounds_observed = static_cast<int>(state.metrics.size());
-    if (options_.verbose) {
-      std::fprintf(stderr, "replay: resumed from %s: %lld transitions, %d eval rounds, eps %.3g\n",
-                   replay_checkpoint(run_dir_).c_str(), static_cast<long long>(store.size_transitions()),
-                   rounds_observed, schedule ? schedule->epsilon() : 0.0);
-    }
-  }
-  const auto checkpoint = [&] {
-    if (run_dir_.empty()) return;
-    state.inserts = limiter.inserts();
-    state.samples = limiter.samples();
-    save_replay(run_dir_, state, store);
-  };
-
-  dds::Participant participant(participant_options(c, options_.run));
-  auto episodes = participant.reader<dds::Episode>();
-  auto requests = participant.reader<dds::BatchRequest>();
-  auto evals = participant.reader<dds::EvalResult>();
-  auto batches = participant.writer<dds::Batch>();
-  auto status_writer = participant.writer<dds::NodeStatus>();
-  if (options_.verbose) {
-    if (sched.lockstep) {
-      std::fprintf(stderr, "replay: run %s, %s domain %d, lockstep: %d actors x %d episodes per version, %d batches\n",
-                   options_.run.c_str(), c.dds.vendor.c_str(), c.dds.domain_id, sched.actors,
-                   sched.rollouts_per_actor, sched.updates_per_version);
-    } else {
-      std::fprintf(stderr, "replay: run %s, %s domain %d, spi %.3g, min size %lld, error buffer %.3g\n",
-                   options_.run.c_str(), c.dds.vendor.c_str(), c.dds.domain_id, sched.samples_per_insert,
-                   static_cast<long long>(sched.min_replay_size), sched.error_buffer);
-    }
-  }
-
-  std::vector<replay::Episode> fresh;  // inserted, not yet sent to the learner's normaliser
-  std::uint32_t fresh_successes = 0;   // of those, episodes that ended in success
-  dds::Episode message;
-  dds::BatchRequest request;
-  dds::EvalResult eval;
-  dds::Batch batch;
-  std::vector<float> ag2;
-  std::int64_t credits = 0;
-  std::uint64_t request_seq = 0;
-  std::int64_t norm_steps_sent = 0;
-  bool throttled = false;
-  auto last_status = Clock::now() - 10s;
-  std::int64_t inserted_at_status = 0;
-  const int B = c.train.batch_size;
-
-  const auto publish_status = [&] {
-    const auto now = Clock::now();
-    const double dt = std::chrono::duration<double>(now - last_status).count();
-    dds::NodeStatus s = status_of_this_node(options_.run, "replay");
-    s.state = throttled ? "throttled" : "serving";
-    const std::int64_t ins = counters_.inserted.load();
-    s.episodes_per_s = dt > 0 && dt < 100 ? static_cast<double>(ins - inserted_at_status) / dt : 0.0;
-    s.env_steps_per_s = s.episodes_per_s * envs::kMaxEpisodeSteps;
-    s.buffer_size = static_cast<std::uint64_t>(store.size_transitions());
-    s.epsilon = schedule ? static_cast<float>(schedule->epsilon()) : 0.0f;
-    s.dropped = static_cast<std::uint64_t>(counters_.dropped.load());
-    s.episodes = static_cast<std::uint64_t>(ins);
-    (void)status_writer.write(s);  // best effort
-    inserted_at_status = ins;
-    last_status = now;
-  };
-
-  const auto drop = [&](const dds::Episode& m, const char* why) {
-    const auto n = ++counters_.dropped;
-    if (options_.verbose && (n <= 10 || n % 1000 == 0)) {
-      std::fprintf(stderr, "replay: dropped episode %llu of actor %u (%lld dropped so far): %s\n",
-                   static_cast<unsigned long long>(m.episode_seq), m.actor_id, static_cast<long long>(n), why);
-    }
-  };
-  // Lockstep: held until every actor's episodes of its version are in (insert_cycle).
-  const auto hold = [&](const dds::Episode& m, replay::Episode e) {
-    if (m.actor_id >= static_cast<std::uint32_t>(sched.actors)) {
-      drop(m, ("actor id out of range: lockstep runs train.n_actors = " + std::to_string(sched.actors) + " workers").c_str());
-      return;
-    }
-    if (m.policy_version < cycles.version || (m.policy_version == cycles.version && cycles.batches_left > 0)) {
-      counters_.stale++;  // a cycle already inserted (e.g. a restarted actor's repeat)
-      return;
-    }
-    auto& mine = cycles.pending[m.policy_version][m.actor_id];
-    if (mine.size() < static_cast<std::size_t>(sched.rollouts_per_actor)) mine.emplace_back(std::move(e), m.success);
-    else counters_.stale++;
-  };
-  const auto insert_cycle = [&] {
-    for (auto& [actor, eps] : cycles.pending[cycles.version]) {  // actor-id order, then as published
-      for (auto& [e, success] : eps) {
-        store.insert(e);
-        fresh.push_back(std::move(e));
-        fresh_successes += success ? 1 : 0;
-        counters_.inserted++;
-      }
-    }
-    cycles.pending.erase(cycles.pending.begin(), cycles.pending.upper_bound(cycles.version));
-    cycles.batches_left = sched.updates_per_version;
-  };
-
-  const auto accept = [&](const dds::Episode& m) {
-    counters_.received++;
-    try {
-      replay::Episode e = to_replay_episode(m, options_.run, task);
-      if (sched.lockstep) {
-        hold(m, std::move(e));
-        return;
-      }
-      store.insert(e);
-      limiter.inserted(shape.steps);
-      fresh.push_back(std::move(e));
-      fresh_successes += m.success ? 1 : 0;
-      counters_.inserted++;
-    } catch (const std::exception& ex) {
-      drop(m, ex.what());
-    }
-  };
-
-  while (!stopping(options_)) {
-    bool busy = false;
-    // 1. Episodes: validate, store, count.
-    for (int i = 0; i < 256 && episodes.take(message, 0ms); ++i) {
-      busy = true;
-      accept(message);
-    }
-    // 2. Credits and eval results.
-    while (requests.take(request, 0ms)) {
-      if (request.run != options_.run) continue;
-      credits += request.credits;
-      counters_.credits += request.credits;
-      request_seq = request.request_seq;
-      busy = true;
-    }
-    while (evals.take(eval, 0ms)) {
-      if (eval.run == options_.run) rounds.add(eval);
-    }
-    for (const auto& round : rounds.take_complete()) {
-      ++rounds_observed;
-      const double metric = c.tda.metric == "test_return" ? round.mean_return() : round.success_rate();
-      if (schedule) schedule->observe(metric);
-      state.metrics.push_back(metric);
-      if (rounds_observed % c.train.checkpoint_every == 0) checkpoint();
-    }
-    const bool learner_matched = batches.matched() > 0;
-    // Lockstep: cycle v starts when all its episodes are in and, at an epoch's first cycle, the
-    // last epoch's eval round has set eps (the in-process trainer observes before the next epoch).
-    if (sched.lockstep && cycles.batches_left == 0 && learner_matched && cycles.complete(sched)) {
-      const bool epoch_start = cycles.version > 0 && cycles.version % static_cast<std::uint32_t>(sched.versions_per_eval) == 0;
-      const int round = static_cast<int>(cycles.version / static_cast<std::uint32_t>(sched.versions_per_eval));
-      if (!schedule || !epoch_start || rounds_observed >= round) insert_cycle();
-    }
-    const float eps = schedule ? static_cast<float>(schedule->epsilon()) : 0.0f;
-    // 3. The normaliser batch for the fresh episodes (HER-relabelled, T per episode).
-    if (!fresh.empty() && learner_matched) {
-      const int n = static_cast<int>(fresh.size()) * shape.steps;
-      size_batch(batch, n, task, goal_dim, ag2);
-      source.normalizer_batch(fresh, rng, {batch.o, batch.g, batch.u, batch.o2, ag2, batch.r});
-      batch.run = options_.run;
-      batch.request_seq = 0;
-      batch.epsilon = eps;
-      batch.augmented = fresh_successes;  // normaliser batches: successful episodes among them
-      batch.resampled = batch.rejected = 0;
-      if (batches.write(batch)) {
-        fresh.clear();
-        fresh_successes = 0;
-        norm_steps_sent += n;
-        counters_.norm_batches++;
-      }
-      busy = true;
-    }
-    // 4. Training batches: one per credit, while the rate limiter (lockstep: the cycle) allows.
-    const auto may_sample = [&] {
-      return sched.lockstep ? cycles.batches_left > 0 : store.size_episodes() > 0 && limiter.can_sample(B);
-    };
-    while (credits > 0 && learner_matched && fresh.empty() && may_sample()) {
-      size_batch(batch, B, task, goal_dim, ag2);
-      batch.augmented = batch.resampled = batch.rejected = 0;
-      if (augment::Augmenter* augmenter = source.augmenter()) augmenter->reset_counts();
-      source.next(store, eps, rng, augment_rng, {batch.o, batch.g, batch.u, batch.o2, ag2, batch.r});
-      if (const augment::Augmenter* augmenter = source.augmenter()) {
-        const auto& n = augmenter->counts();
-        batch.augmented = static_cast<std::uint32_t>(n.augmented);
-        batch.resampled = static_cast<std::uint32_t>(n.resampled);
-        batch.rejected = static_cast<std::uint32_t>(n.rejected);
-      }
-      batch.run = options_.run;
-      batch.request_seq = request_seq;
-      batch.epsilon = eps;
-      if (!batches.write(batch)) break;  // the learner stopped reading; credits stay
-      limiter.sampled(B);
-      --credits;
-      counters_.batches++;
-      busy = true;
-      if (sched.lockstep) {
-        if (--cycles.batches_left == 0) ++cycles.version;
-        continue;
-      }
-      // New episodes go to the normaliser before the batches sampled after them.
-      if (episodes.matched() > 0) break;
-    }
-    // 5. Async: actors pause while inserts run ahead of samples.
-    const bool now_throttled = !sched.lockstep && !limiter.can_insert(shape.steps);
-    if (now_throttled != throttled || Clock::now() - last_status > 1s) {
-      throttled = now_throttled;
-      publish_status();
-    }
-    if (!busy) {
-      // Wait for the next episode (or a credit) without spinning.
-      if (episodes.take(message, 2ms)) accept(message);
-    }
-  }
-  checkpoint();
-  if (options_.verbose) {
-    std::fprintf(stderr, "replay: stopping; %lld episodes inserted, %lld dropped, %lld batches served, ratio %.3g\n",
-                 static_cast<long long>(counters_.inserted.load()), static_cast<long long>(counters_.dropped.load()),
-                 static_cast<long long>(counters_.batches.load()), limiter.ratio());
-  }
+  ReplayLoop loop(options_, run_dir_, counters_);
+  if (resume_) loop.resume();
+  loop.say_hello();
+  loop.run();
 }
 
 }  // namespace tdaher::nodes

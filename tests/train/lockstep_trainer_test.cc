@@ -58,6 +58,21 @@ TEST(LockstepTrainerTest, LearnsFetchReachWithinTenThousandStepsWithTheRecordedR
   std::filesystem::remove_all(dir);
 }
 
+// The first 40,000-step epoch of FetchPush, seed 0, default config (TDA on, batch 2048), with one
+// learner thread: data/fetch_push_seed0_epoch1_rows.csv was recorded before the experiment core's
+// services took over the data path (issue 11), and every change since must leave it as it was.
+// About 2 min on one core.
+TEST(LockstepTrainerTest, TheFirstFetchPushEpochGivesTheRecordedRow) {
+  config::RunConfig c = config::load(std::string(TDAHER_CONFIG_DIR) + "/fetch_push.yaml");
+  c.train.epochs = 1;
+  c.ddpg.threads = 1;
+  const auto dir = temp_run("push_seed0_epoch1");
+  LockstepTrainer(c, dir.string()).run();
+  EXPECT_EQ(progress_without_wall_time(dir),
+            without_wall_time(std::filesystem::path(TDAHER_TRAIN_TEST_DATA) / "fetch_push_seed0_epoch1_rows.csv"));
+  std::filesystem::remove_all(dir);
+}
+
 TEST(LockstepTrainerTest, TheSameSeedReproducesProgressCsv) {
   const auto overrides = std::vector<std::string>{"task=FetchPush", "train.epochs=2", "train.cycles_per_epoch=2",
                                                   "train.n_actors=2", "train.batches_per_cycle=5",

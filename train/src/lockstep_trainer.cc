@@ -51,12 +51,8 @@ LockstepTrainer::LockstepTrainer(const config::RunConfig& config, std::string ru
       run_dir_(std::move(run_dir)),
       task_(experiment::require_task(config.task)),
       ddpg_(experiment::ddpg_config(config)),
-      store_({task_.obs_dim(), envs::kGoalDim, envs::kActionDim, envs::kMaxEpisodeSteps}, config.replay.capacity),
-      source_(config),
+      replay_(config, experiment::in_process_schedule(config)),
       workers_(experiment::make_workers(config, config.train.n_actors, experiment::kWorkerStreams)),
-      sample_rng_(experiment::stream_seed(config.seed, experiment::kSamplerStream)),
-      schedule_(config.tda.enabled ? experiment::make_schedule(config.tda) : nullptr),
-      augment_rng_(experiment::stream_seed(config.seed, experiment::kAugmentStream)),
       rollout_threads_(experiment::resolve_threads(config.train.rollout_threads)) {
   if (resume) {
     if (run_dir_.empty()) throw std::invalid_argument("LockstepTrainer: resuming needs a run dir");
@@ -99,16 +95,6 @@ void LockstepTrainer::resume_run_dir() {
   experiment::write_file_atomically(recorded_path, [&](std::ostream& out) { out << config::to_yaml(config_); });
 }
 
-// baselines her/ddpg.py store_episode: the normaliser sees HER-relabelled transitions of the new
-// episodes only (T per episode), clipped like the learner's inputs.
-void LockstepTrainer::update_normalizer(const std::vector<replay::Episode>& episodes) {
-  const auto N = episodes.size() * envs::kMaxEpisodeSteps;
-  std::vector<float> o(N * task_.obs_dim()), g(N * static_cast<std::size_t>(source_.goal_input_dim())),
-      u(N * envs::kActionDim), o2(N * task_.obs_dim()), ag2(N * envs::kGoalDim), r(N);
-  source_.normalizer_batch(episodes, sample_rng_, {o, g, u, o2, ag2, r});
-  ddpg_.update_normalizers(o.data(), g.data(), static_cast<int>(N));
-}
-
 std::vector<std::vector<actor::EpisodeResult>> LockstepTrainer::run_workers(bool explore, int episodes_per_worker) {
   const std::vector<float> policy = ddpg_.policy_parameters();
   std::vector<std::vector<actor::EpisodeResult>> results(workers_.size());
@@ -120,38 +106,38 @@ std::vector<std::vector<actor::EpisodeResult>> LockstepTrainer::run_workers(bool
   return results;
 }
 
-void LockstepTrainer::run_cycle(double* train_successes, double* stats_sum) {
-  std::vector<replay::Episode> collected;
-  for (auto& worker : run_workers(/*explore=*/true, config_.train.rollouts_per_actor)) {  // in worker order
-    for (actor::EpisodeResult& result : worker) {
-      *train_successes += result.success;
-      collected.push_back(std::move(result.episode));
+// One cycle, as the replay and learner nodes run it in lockstep: every worker's episodes into the
+// replay (in worker order), the normaliser batch of them (baselines store_episode: T HER-relabelled
+// transitions per episode), then the cycle's training batches, each one update.
+void LockstepTrainer::run_cycle(RowStart& row) {
+  const auto results = run_workers(/*explore=*/true, config_.train.rollouts_per_actor);
+  for (std::size_t i = 0; i < results.size(); ++i) {
+    for (const actor::EpisodeResult& result : results[i]) {
+      row.train_successes += result.success;
+      replay_.add(result.episode, {static_cast<std::uint32_t>(i), replay_.cycle_version(), result.success});
     }
   }
-  for (const replay::Episode& e : collected) store_.insert(e);
-  update_normalizer(collected);
-  env_steps_ += static_cast<std::int64_t>(collected.size()) * envs::kMaxEpisodeSteps;
-  episodes_ += static_cast<std::int64_t>(collected.size());
+  if (!replay_.start_cycle()) throw std::logic_error("LockstepTrainer: the replay did not start the cycle");
+  const experiment::ReplayBatch& fresh = replay_.normalizer_batch();
+  ddpg_.update_normalizers(fresh.transitions.o.data(), fresh.transitions.g.data(), fresh.transitions.size);
+  env_steps_ += fresh.episodes * envs::kMaxEpisodeSteps;
+  episodes_ += fresh.episodes;
+  replay_.normalizer_batch_sent();
 
-  const int B = config_.train.batch_size;
-  const auto NB = static_cast<std::size_t>(B);
-  batch_.size = B;
-  batch_.o.resize(NB * task_.obs_dim());
-  batch_.o2.resize(NB * task_.obs_dim());
-  batch_.g.resize(NB * static_cast<std::size_t>(source_.goal_input_dim()));
-  batch_.u.resize(NB * envs::kActionDim);
-  batch_.r.resize(NB);
-  ag2_.resize(NB * envs::kGoalDim);
-  const replay::BatchOut out{batch_.o, batch_.g, batch_.u, batch_.o2, ag2_, batch_.r};
-  const double eps = schedule_ ? schedule_->epsilon() : 0.0;
-  for (int b = 0; b < config_.train.batches_per_cycle * experiment::updates_per_batch(config_); ++b) {
-    source_.next(store_, eps, sample_rng_, augment_rng_, out);
-    learn(stats_sum);
+  replay_.grant(config_.train.batches_per_cycle * experiment::updates_per_batch(config_));
+  while (replay_.may_sample()) {
+    const experiment::ReplayBatch& b = replay_.next_batch();
+    row.offered += b.offered;
+    row.augmented += b.augmented;
+    row.resampled += b.resampled;
+    row.rejected += b.rejected;
+    learn(b.transitions, row);
+    replay_.batch_sent();
   }
 }
 
-void LockstepTrainer::learn(double* stats_sum) {
-  const learner::UpdateStats s = ddpg_.update(batch_);  // updates the targets at their interval
+void LockstepTrainer::learn(const learner::TransitionBatch& batch, RowStart& row) {
+  const learner::UpdateStats s = ddpg_.update(batch);  // updates the targets at their interval
   if (s.skipped) {  // a non-finite loss or gradient: the learner has diverged if it goes on
     if (++skipped_in_a_row_ >= experiment::kMaxBadUpdatesInARow) {
       throw std::runtime_error(std::to_string(skipped_in_a_row_) +
@@ -161,9 +147,9 @@ void LockstepTrainer::learn(double* stats_sum) {
     return;
   }
   skipped_in_a_row_ = 0;
-  stats_sum[0] += s.critic_loss;
-  stats_sum[1] += s.actor_loss;
-  stats_sum[2] += s.q_mean;
+  row.stats_sum[0] += s.critic_loss;
+  row.stats_sum[1] += s.actor_loss;
+  row.stats_sum[2] += s.q_mean;
 }
 
 void LockstepTrainer::run(const std::function<void(const experiment::EpochRow&)>& on_epoch,
@@ -179,7 +165,7 @@ void LockstepTrainer::run(const std::function<void(const experiment::EpochRow&)>
     bool budget_spent = false;
     for (int c = 0; c < t.cycles_per_epoch && !budget_spent; ++c) {
       const std::int64_t steps_before = env_steps_;
-      run_cycle(&from.train_successes, from.stats_sum);
+      run_cycle(from);
       budget_spent = t.max_env_steps > 0 && env_steps_ >= t.max_env_steps;
       const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       if (on_cycle) on_cycle({epoch, c + 1, t.cycles_per_epoch, env_steps_, ddpg_.num_updates(), budget, wall_s});
@@ -217,14 +203,11 @@ void LockstepTrainer::report_sim_warnings(const experiment::EpochRow& row) {
   sim_warnings_reported_ = total;
 }
 
-LockstepTrainer::RowStart LockstepTrainer::start_row() {
+LockstepTrainer::RowStart LockstepTrainer::start_row() const {
   RowStart from;
   from.updates = ddpg_.num_updates();
   from.episodes = episodes_;
-  if (augment::Augmenter* a = source_.augmenter()) {
-    from.epsilon = schedule_->epsilon();
-    a->reset_counts();
-  }
+  from.epsilon = config_.tda.enabled ? replay_.epsilon() : 0.0;
   return from;
 }
 
@@ -245,14 +228,12 @@ experiment::EpochRow LockstepTrainer::finish_row(int epoch, const RowStart& from
   const TestResult test = evaluate(config_.train.n_test_rollouts);
   row.test_success_rate = test.success_rate;
   row.test_mean_return = test.mean_return;
-  if (augment::Augmenter* a = source_.augmenter()) {
-    const augment::AugmentCounts& n = a->counts();
-    row.aug_fraction = n.sampled ? static_cast<double>(n.augmented) / static_cast<double>(n.sampled) : 0.0;
-    row.aug_resampled = n.resampled;
-    row.aug_rejected = n.rejected;
-    metrics_observed_.push_back(config_.tda.metric == "test_return" ? test.mean_return : test.success_rate);
-    schedule_->observe(metrics_observed_.back());
+  if (config_.tda.enabled) {
+    row.aug_fraction = from.offered ? static_cast<double>(from.augmented) / static_cast<double>(from.offered) : 0.0;
+    row.aug_resampled = from.resampled;
+    row.aug_rejected = from.rejected;
   }
+  replay_.observe(test.success_rate, test.mean_return);  // moves eps
   row.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   report_sim_warnings(row);
   rows_.push_back(row);

@@ -38,5 +38,8 @@ struct NodeSchedule {
 // Throws std::invalid_argument for a config the schedule cannot run (lockstep without updates,
 // train.eval_every other than an epoch).
 NodeSchedule node_schedule(const config::RunConfig& config);
+// The in-process trainer's: lockstep, whatever dds.schedule says, with any train.eval_every and
+// train.batches_per_cycle (0: a cycle without updates).
+NodeSchedule in_process_schedule(const config::RunConfig& config);
 
 }  // namespace tdaher::experiment

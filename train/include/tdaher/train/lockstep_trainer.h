@@ -13,13 +13,10 @@
 #include <vector>
 
 #include "tdaher/actor/rollout_worker.h"
-#include "tdaher/augment/augmenter.h"
-#include "tdaher/augment/participation.h"
 #include "tdaher/config/config.h"
-#include "tdaher/experiment/batch_source.h"
+#include "tdaher/experiment/replay_service.h"
 #include "tdaher/experiment/run_folder.h"
 #include "tdaher/learner/ddpg.h"
-#include "tdaher/replay/episode_store.h"
 
 namespace tdaher::train {
 
@@ -77,41 +74,34 @@ class LockstepTrainer {
     std::int64_t updates = 0, episodes = 0;
     double epsilon = 0;
     double train_successes = 0, stats_sum[3] = {0, 0, 0};  // summed over the row's cycles
+    std::int64_t offered = 0, augmented = 0, resampled = 0, rejected = 0;  // TDA's, over the row's batches
   };
-  RowStart start_row();  // also resets the augmenter's counts
+  RowStart start_row() const;
   // checkpoints/trainer.bin (trainer_checkpoint.cc); load_state only from the constructor.
   void save_state(int epochs_done, double wall_s) const;
   void load_state();
   void resume_run_dir();
   // Takes the test round, moves the participation schedule, appends the row to progress.csv.
   experiment::EpochRow finish_row(int epoch, const RowStart& from, std::chrono::steady_clock::time_point start);
-  void run_cycle(double* train_successes, double* stats_sum);
-  // One update on batch_ (a skipped one counts toward kMaxBadUpdatesInARow, then throws).
-  void learn(double* stats_sum);
+  void run_cycle(RowStart& row);
+  // One update (a skipped one counts toward kMaxBadUpdatesInARow, then throws).
+  void learn(const learner::TransitionBatch& batch, RowStart& row);
   void report_sim_warnings(const experiment::EpochRow& row);
   // Every worker runs `episodes_per_worker` episodes with the current policy, the workers on
   // rollout_threads_ threads at once; the results per worker, in worker order.
   std::vector<std::vector<actor::EpisodeResult>> run_workers(bool explore, int episodes_per_worker);
-  void update_normalizer(const std::vector<replay::Episode>& episodes);
 
   config::RunConfig config_;
   std::string run_dir_;
   const envs::TaskSpec& task_;
   learner::Ddpg ddpg_;
-  replay::EpisodeStore store_;
-  experiment::BatchSource source_;  // HER + TDA (+ relay) batches, as the replay node makes them
+  experiment::ReplayService replay_;  // the store, HER + TDA batches and eps, as the replay node has them
   std::vector<std::unique_ptr<actor::RolloutWorker>> workers_;
-  std::mt19937_64 sample_rng_;
-  std::unique_ptr<augment::ParticipationSchedule> schedule_;
-  std::mt19937_64 augment_rng_;  // its own stream, so TDA off leaves every other draw unchanged
-  learner::TransitionBatch batch_;
-  std::vector<float> ag2_;  // achieved goals of the sampled next states (reward input)
   std::vector<experiment::EpochRow> rows_;
   std::int64_t env_steps_ = 0, episodes_ = 0;
   int rollout_threads_ = 1;
   int skipped_in_a_row_ = 0;  // updates Ddpg skipped since the last one it took
   std::int64_t sim_warnings_reported_ = 0;  // MuJoCo warnings of the workers' envs already reported
-  std::vector<double> metrics_observed_;    // by the participation schedule, in order
   int rows_written_ = 0;                    // progress rows of the whole run, resumed ones included
   int first_epoch_ = 0;                     // where run() starts: the epochs a resumed checkpoint had done
   double resumed_wall_s_ = 0;               // the run's wall seconds at that checkpoint
