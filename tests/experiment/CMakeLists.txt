@@ -1,1 +1,1 @@
-tdaher_add_test(experiment_test SOURCES run_folder_test.cc schedule_test.cc LIBS tdaher::experiment)
+tdaher_add_test(experiment_test SOURCES replay_service_test.cc run_folder_test.cc schedule_test.cc LIBS tdaher::experiment)
