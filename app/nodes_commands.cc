@@ -246,9 +246,7 @@ int run_distributed_train(const DistributedTrain& opt) {
                 actors, static_cast<long long>(s.budget_env_steps), static_cast<long long>(s.epoch_env_steps),
                 s.samples_per_insert, logs.c_str());
   }
-  std::printf("%6s %10s %9s %8s %9s %10s %10s %9s\n", "epoch", "env_steps", "updates", "wall_s", "test_succ",
-              "train_succ", "critic", "q_mean");
-  std::fflush(stdout);
+  experiment::print_progress_header();
 
   launch::Supervisor::handle_signals();
   launch::Supervisor sup(children);

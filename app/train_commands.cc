@@ -56,17 +56,12 @@ void run_train(const TrainOptions& opt) {
     std::printf("  resumed after epoch %d, at %lld env steps\n", trainer.first_epoch() - 1,
                 static_cast<long long>(trainer.env_steps()));
   }
-  std::printf("%6s %10s %9s %8s %9s %10s %10s %9s\n", "epoch", "env_steps", "updates", "wall_s", "test_succ",
-              "train_succ", "critic", "q_mean");
-  std::fflush(stdout);
+  experiment::print_progress_header();
   console::ProgressLine bar;  // on a terminal only
   experiment::EpochRow last;  // where the running row started
   const auto on_epoch = [&](const experiment::EpochRow& r) {
     bar.clear();
-    std::printf("%6d %10lld %9lld %8.1f %9.3f %10.3f %10.4f %9.3f\n", r.epoch, static_cast<long long>(r.env_steps),
-                static_cast<long long>(r.updates), r.wall_s, r.test_success_rate, r.train_success_rate,
-                r.critic_loss, r.q_mean);
-    std::fflush(stdout);
+    experiment::print_progress_row(r);
     last = r;
   };
   const auto on_cycle = [&](const train::CycleDone& c) {

@@ -62,6 +62,33 @@ void write_file_atomically(const std::string& path, const std::function<void(std
   if (ec) fail("renaming " + tmp + " over it failed", ec.value());
 }
 
+void print_progress_header() {
+  std::printf("%6s %10s %9s %8s %9s %10s %10s %9s\n", "epoch", "env_steps", "updates", "wall_s", "test_succ",
+              "train_succ", "critic", "q_mean");
+  std::fflush(stdout);
+}
+
+void print_progress_row(const EpochRow& r) {
+  std::printf("%6d %10lld %9lld %8.1f %9.3f %10.3f %10.4f %9.3f\n", r.epoch, static_cast<long long>(r.env_steps),
+              static_cast<long long>(r.updates), r.wall_s, r.test_success_rate, r.train_success_rate, r.critic_loss,
+              r.q_mean);
+  std::fflush(stdout);
+}
+
+void keep_progress_rows(const std::string& run_dir, int rows) {
+  const auto path = std::filesystem::path(run_dir) / "progress.csv";
+  std::ifstream in(path);
+  std::string kept, line;
+  int lines = 0;
+  for (; lines <= rows && std::getline(in, line); ++lines) kept += line + "\n";
+  in.close();
+  if (lines != rows + 1) {
+    throw std::runtime_error(path.string() + " has fewer rows than its checkpoint (" + std::to_string(rows) +
+                             "); start the run anew without --resume");
+  }
+  write_file_atomically(path.string(), [&](std::ostream& out) { out << kept; });
+}
+
 std::string learner_checkpoint_path(const std::string& run_dir) {
   return (std::filesystem::path(run_dir) / "checkpoints" / "learner.bin").string();
 }

@@ -50,8 +50,8 @@ LockstepTrainer::LockstepTrainer(const config::RunConfig& config, std::string ru
     : config_(config),
       run_dir_(std::move(run_dir)),
       task_(experiment::require_task(config.task)),
-      ddpg_(experiment::ddpg_config(config)),
       replay_(config, experiment::in_process_schedule(config)),
+      learner_(config, experiment::in_process_schedule(config)),
       workers_(experiment::make_workers(config, config.train.n_actors, experiment::kWorkerStreams)),
       rollout_threads_(experiment::resolve_threads(config.train.rollout_threads)) {
   if (resume) {
@@ -81,22 +81,12 @@ void LockstepTrainer::resume_run_dir() {
     }
   }
   load_state();
-  // progress.csv: the header and the rows up to the checkpoint (rows of epochs after it are redone).
-  const auto progress = dir / "progress.csv";
-  std::ifstream in(progress);
-  std::string text, line;
-  for (int n = 0; n <= rows_written_ && std::getline(in, line); ++n) text += line + "\n";
-  in.close();
-  if (std::count(text.begin(), text.end(), '\n') != rows_written_ + 1) {
-    throw std::runtime_error(progress.string() + " has fewer rows than its trainer checkpoint (" +
-                             std::to_string(rows_written_) + "); start the run anew without --resume");
-  }
-  experiment::write_file_atomically(progress.string(), [&](std::ostream& out) { out << text; });
+  experiment::keep_progress_rows(run_dir_, rows_written_);
   experiment::write_file_atomically(recorded_path, [&](std::ostream& out) { out << config::to_yaml(config_); });
 }
 
 std::vector<std::vector<actor::EpisodeResult>> LockstepTrainer::run_workers(bool explore, int episodes_per_worker) {
-  const std::vector<float> policy = ddpg_.policy_parameters();
+  const std::vector<float> policy = learner_.ddpg().policy_parameters();
   std::vector<std::vector<actor::EpisodeResult>> results(workers_.size());
   parallel_for(static_cast<int>(workers_.size()), rollout_threads_, [&](int i) {
     actor::RolloutWorker& w = *workers_[static_cast<std::size_t>(i)];
@@ -109,47 +99,30 @@ std::vector<std::vector<actor::EpisodeResult>> LockstepTrainer::run_workers(bool
 // One cycle, as the replay and learner nodes run it in lockstep: every worker's episodes into the
 // replay (in worker order), the normaliser batch of them (baselines store_episode: T HER-relabelled
 // transitions per episode), then the cycle's training batches, each one update.
-void LockstepTrainer::run_cycle(RowStart& row) {
+void LockstepTrainer::run_cycle() {
+  const int row = rows_written_;  // the row the cycle's statistics go to
   const auto results = run_workers(/*explore=*/true, config_.train.rollouts_per_actor);
   for (std::size_t i = 0; i < results.size(); ++i) {
     for (const actor::EpisodeResult& result : results[i]) {
-      row.train_successes += result.success;
       replay_.add(result.episode, {static_cast<std::uint32_t>(i), replay_.cycle_version(), result.success});
     }
   }
   if (!replay_.start_cycle()) throw std::logic_error("LockstepTrainer: the replay did not start the cycle");
   const experiment::ReplayBatch& fresh = replay_.normalizer_batch();
-  ddpg_.update_normalizers(fresh.transitions.o.data(), fresh.transitions.g.data(), fresh.transitions.size);
-  env_steps_ += fresh.episodes * envs::kMaxEpisodeSteps;
-  episodes_ += fresh.episodes;
+  learner_.normalize(fresh.transitions, fresh.episodes, fresh.successes, row);
   replay_.normalizer_batch_sent();
 
   replay_.grant(config_.train.batches_per_cycle * experiment::updates_per_batch(config_));
   while (replay_.may_sample()) {
     const experiment::ReplayBatch& b = replay_.next_batch();
-    row.offered += b.offered;
-    row.augmented += b.augmented;
-    row.resampled += b.resampled;
-    row.rejected += b.rejected;
-    learn(b.transitions, row);
-    replay_.batch_sent();
-  }
-}
-
-void LockstepTrainer::learn(const learner::TransitionBatch& batch, RowStart& row) {
-  const learner::UpdateStats s = ddpg_.update(batch);  // updates the targets at their interval
-  if (s.skipped) {  // a non-finite loss or gradient: the learner has diverged if it goes on
-    if (++skipped_in_a_row_ >= experiment::kMaxBadUpdatesInARow) {
-      throw std::runtime_error(std::to_string(skipped_in_a_row_) +
+    learner_.learn(b.transitions, {b.epsilon, b.offered, b.augmented, b.resampled, b.rejected}, row);
+    if (learner_.diverged()) {
+      throw std::runtime_error(std::to_string(learner_.bad_in_a_row()) +
                                " updates in a row had non-finite losses or gradients: the learner diverged; "
                                "stopping (the last checkpoint written is the last good one)");
     }
-    return;
+    replay_.batch_sent();
   }
-  skipped_in_a_row_ = 0;
-  row.stats_sum[0] += s.critic_loss;
-  row.stats_sum[1] += s.actor_loss;
-  row.stats_sum[2] += s.q_mean;
 }
 
 void LockstepTrainer::run(const std::function<void(const experiment::EpochRow&)>& on_epoch,
@@ -159,26 +132,29 @@ void LockstepTrainer::run(const std::function<void(const experiment::EpochRow&)>
                                                             std::chrono::duration<double>(resumed_wall_s_));
   const auto& t = config_.train;
   const std::int64_t budget = experiment::budget_env_steps(config_);
-  if (t.max_env_steps > 0 && env_steps_ >= t.max_env_steps) return;  // a resumed run whose budget is spent
+  if (t.max_env_steps > 0 && learner_.env_steps() >= t.max_env_steps) return;  // a resumed run whose budget is spent
+  // The eps the row's batches are sampled with: it moves only with a test round, at the row's end.
+  const auto row_epsilon = [&] { return config_.tda.enabled ? replay_.epsilon() : 0.0; };
   for (int epoch = first_epoch_; epoch < t.epochs; ++epoch) {
-    RowStart from = start_row();
+    double epsilon = row_epsilon();
     bool budget_spent = false;
     for (int c = 0; c < t.cycles_per_epoch && !budget_spent; ++c) {
-      const std::int64_t steps_before = env_steps_;
-      run_cycle(from);
-      budget_spent = t.max_env_steps > 0 && env_steps_ >= t.max_env_steps;
+      const std::int64_t steps_before = learner_.env_steps();
+      run_cycle();
+      const std::int64_t env_steps = learner_.env_steps();
+      budget_spent = t.max_env_steps > 0 && env_steps >= t.max_env_steps;
       const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      if (on_cycle) on_cycle({epoch, c + 1, t.cycles_per_epoch, env_steps_, ddpg_.num_updates(), budget, wall_s});
+      if (on_cycle) on_cycle({epoch, c + 1, t.cycles_per_epoch, env_steps, learner_.ddpg().num_updates(), budget, wall_s});
       const bool epoch_end = c + 1 == t.cycles_per_epoch || budget_spent;
-      const bool round_due = t.eval_every > 0 && env_steps_ / t.eval_every > steps_before / t.eval_every;
+      const bool round_due = t.eval_every > 0 && env_steps / t.eval_every > steps_before / t.eval_every;
       if (!epoch_end && !round_due) continue;
-      const experiment::EpochRow row = finish_row(epoch, from, start);
+      const experiment::EpochRow row = finish_row(epoch, epsilon, start);
       if (!run_dir_.empty() && epoch_end && ((epoch + 1) % t.checkpoint_every == 0 || epoch + 1 == t.epochs || budget_spent)) {
-        experiment::write_learner_checkpoint(run_dir_, ddpg_);
+        experiment::write_learner_checkpoint(run_dir_, learner_.ddpg());
         save_state(epoch + 1, row.wall_s);
       }
       if (on_epoch) on_epoch(row);
-      from = start_row();
+      epsilon = row_epsilon();
     }
     if (budget_spent) break;
   }
@@ -203,37 +179,17 @@ void LockstepTrainer::report_sim_warnings(const experiment::EpochRow& row) {
   sim_warnings_reported_ = total;
 }
 
-LockstepTrainer::RowStart LockstepTrainer::start_row() const {
-  RowStart from;
-  from.updates = ddpg_.num_updates();
-  from.episodes = episodes_;
-  from.epsilon = config_.tda.enabled ? replay_.epsilon() : 0.0;
-  return from;
-}
-
-experiment::EpochRow LockstepTrainer::finish_row(int epoch, const RowStart& from, std::chrono::steady_clock::time_point start) {
-  experiment::EpochRow row;
-  row.epoch = epoch;
-  row.epsilon = from.epsilon;
-  row.env_steps = env_steps_;
-  row.episodes = episodes_;
-  row.updates = ddpg_.num_updates();
-  row.train_success_rate = from.train_successes / static_cast<double>(episodes_ - from.episodes);
-  const auto updates = static_cast<double>(ddpg_.num_updates() - from.updates);
-  if (updates > 0) {
-    row.critic_loss = from.stats_sum[0] / updates;
-    row.actor_loss = from.stats_sum[1] / updates;
-    row.q_mean = from.stats_sum[2] / updates;
-  }
+experiment::EpochRow LockstepTrainer::finish_row(int epoch, double epsilon, std::chrono::steady_clock::time_point start) {
+  experiment::EpochRow counts;
+  counts.epoch = epoch;
+  counts.env_steps = learner_.env_steps();
+  counts.episodes = learner_.episodes();
+  counts.updates = learner_.ddpg().num_updates();
   const TestResult test = evaluate(config_.train.n_test_rollouts);
-  row.test_success_rate = test.success_rate;
-  row.test_mean_return = test.mean_return;
-  if (config_.tda.enabled) {
-    row.aug_fraction = from.offered ? static_cast<double>(from.augmented) / static_cast<double>(from.offered) : 0.0;
-    row.aug_resampled = from.resampled;
-    row.aug_rejected = from.rejected;
-  }
-  replay_.observe(test.success_rate, test.mean_return);  // moves eps
+  counts.test_success_rate = test.success_rate;
+  counts.test_mean_return = test.mean_return;
+  replay_.observe(test.success_rate, test.mean_return);  // moves eps for the next row
+  experiment::EpochRow row = learner_.make_row(rows_written_, counts, epsilon);
   row.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   report_sim_warnings(row);
   rows_.push_back(row);

@@ -1,10 +1,10 @@
 // LockstepTrainer's whole state in RUN_DIR/checkpoints/trainer.bin (and the one before it in
 // trainer.prev.bin), so that `train --inproc --resume` goes on with the run it would have run. The
 // file is framed and checksummed (experiment/checked_file.h); its payload: the counters (epochs
-// done, env steps, episodes, progress rows, skipped updates in a row, sim warnings reported: i64
-// each), the last row's wall_s (f64), then as length-prefixed strings each worker's random streams
-// (count first), the learner (Ddpg::save) and the replay service (ReplayService::save: the store,
-// the observed round metrics and the sampler's and augmenter's streams).
+// done, progress rows, sim warnings reported: i64 each), the last row's wall_s (f64), then as
+// length-prefixed strings each worker's random streams (count first), the learner service
+// (LearnerService::save_state: the nets, the env-step count) and the replay service
+// (ReplayService::save: the store, the observed round metrics, the sampler's and augmenter's streams).
 #include <cstdio>
 #include <cstdint>
 #include <filesystem>
@@ -35,17 +35,14 @@ std::string LockstepTrainer::previous_checkpoint_path(const std::string& run_dir
 
 void LockstepTrainer::save_state(int epochs_done, double wall_s) const {
   experiment::PayloadWriter p;
-  for (const std::int64_t v : {static_cast<std::int64_t>(epochs_done), env_steps_, episodes_,
-                               static_cast<std::int64_t>(rows_written_), static_cast<std::int64_t>(skipped_in_a_row_),
+  for (const std::int64_t v : {static_cast<std::int64_t>(epochs_done), static_cast<std::int64_t>(rows_written_),
                                sim_warnings_reported_}) {
     p.put(v);
   }
   p.put(wall_s);
   p.put<std::uint64_t>(workers_.size());
   for (const auto& w : workers_) p.put_string(w->save_streams());
-  std::ostringstream learner;
-  ddpg_.save(learner);
-  p.put_string(learner.str());
+  p.put_string(learner_.save_state());
   p.put_string(replay_.save());
   // Two are kept: should this one be lost or broken, a resume falls back to the one before.
   const std::string path = checkpoint_path(run_dir_);
@@ -84,10 +81,9 @@ void LockstepTrainer::load_state() {
 
   // Called only by the constructor: a bad file throws and the trainer is never made.
   experiment::PayloadReader r(bytes, path);
-  const auto epochs_done = r.get<std::int64_t>(), env_steps = r.get<std::int64_t>(), episodes = r.get<std::int64_t>(),
-             rows = r.get<std::int64_t>(), skipped = r.get<std::int64_t>(), warnings = r.get<std::int64_t>();
+  const auto epochs_done = r.get<std::int64_t>(), rows = r.get<std::int64_t>(), warnings = r.get<std::int64_t>();
   const auto wall_s = r.get<double>();
-  if (epochs_done < 0 || env_steps < 0 || episodes < 0 || rows < 0 || skipped < 0 || warnings < 0 || !(wall_s >= 0)) {
+  if (epochs_done < 0 || rows < 0 || warnings < 0 || !(wall_s >= 0)) {
     r.fail("the trainer checkpoint's counters are out of range");
   }
   if (r.get<std::uint64_t>() != workers_.size()) {
@@ -95,8 +91,7 @@ void LockstepTrainer::load_state() {
   }
   try {
     for (const auto& w : workers_) w->load_streams(r.get_string());
-    std::istringstream learner(r.get_string());
-    ddpg_.load(learner);
+    learner_.load_state(r.get_string(), path);
     replay_.load(r.get_string(), path);
   } catch (const std::runtime_error& e) {
     if (std::string_view(e.what()).starts_with(path)) throw;
@@ -104,10 +99,7 @@ void LockstepTrainer::load_state() {
   }
   if (!r.done()) r.fail("the trainer checkpoint has bytes after its end");
   first_epoch_ = static_cast<int>(epochs_done);
-  env_steps_ = env_steps;
-  episodes_ = episodes;
   rows_written_ = static_cast<int>(rows);
-  skipped_in_a_row_ = static_cast<int>(skipped);
   sim_warnings_reported_ = warnings;
   resumed_wall_s_ = wall_s;
 }

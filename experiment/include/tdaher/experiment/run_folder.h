@@ -40,6 +40,11 @@ struct EpochRow {
 std::string progress_header();
 std::string progress_line(const EpochRow& row);
 
+// The epoch table on stdout, as `train` prints it in both schedules: its header, and one row
+// (flushed, so that a supervisor's or a pipe's reader sees it at once).
+void print_progress_header();
+void print_progress_row(const EpochRow& row);
+
 // The run name (and, under runs/, the run dir) when none is given: TASK-seedN.
 std::string default_run_name(const config::RunConfig& config);
 
@@ -47,6 +52,9 @@ std::string default_run_name(const config::RunConfig& config);
 void start_run_dir(const std::string& run_dir, const config::RunConfig& config);
 // Appends progress_line(row) to run_dir/progress.csv.
 void append_progress_row(const std::string& run_dir, const EpochRow& row);
+// A resumed run: progress.csv keeps its header and first `rows` rows (those after the checkpoint
+// are redone). Throws std::runtime_error when it has fewer.
+void keep_progress_rows(const std::string& run_dir, int rows);
 
 // Writes `path` through `write` into path.tmp, then renames it over `path`: a crash never leaves
 // half a file. On a failure (a full disk, an unwritable folder) path.tmp is removed, `path` keeps

@@ -14,6 +14,7 @@
 
 #include "tdaher/actor/rollout_worker.h"
 #include "tdaher/config/config.h"
+#include "tdaher/experiment/learner_service.h"
 #include "tdaher/experiment/replay_service.h"
 #include "tdaher/experiment/run_folder.h"
 #include "tdaher/learner/ddpg.h"
@@ -62,30 +63,22 @@ class LockstepTrainer {
   // Test success and return over n deterministic episodes per worker with the current policy.
   TestResult evaluate(int episodes_per_worker);
 
-  const learner::Ddpg& ddpg() const { return ddpg_; }
+  const learner::Ddpg& ddpg() const { return learner_.ddpg(); }
   // The rows this object wrote (a resumed run's earlier rows are in progress.csv only).
   const std::vector<experiment::EpochRow>& rows() const { return rows_; }
   int first_epoch() const { return first_epoch_; }  // 0, or the epochs a resumed run had done
-  std::int64_t env_steps() const { return env_steps_; }
+  std::int64_t env_steps() const { return learner_.env_steps(); }
 
  private:
-  // What a progress row counts from: the counters when its first cycle began.
-  struct RowStart {
-    std::int64_t updates = 0, episodes = 0;
-    double epsilon = 0;
-    double train_successes = 0, stats_sum[3] = {0, 0, 0};  // summed over the row's cycles
-    std::int64_t offered = 0, augmented = 0, resampled = 0, rejected = 0;  // TDA's, over the row's batches
-  };
-  RowStart start_row() const;
+
   // checkpoints/trainer.bin (trainer_checkpoint.cc); load_state only from the constructor.
   void save_state(int epochs_done, double wall_s) const;
   void load_state();
   void resume_run_dir();
   // Takes the test round, moves the participation schedule, appends the row to progress.csv.
-  experiment::EpochRow finish_row(int epoch, const RowStart& from, std::chrono::steady_clock::time_point start);
-  void run_cycle(RowStart& row);
-  // One update (a skipped one counts toward kMaxBadUpdatesInARow, then throws).
-  void learn(const learner::TransitionBatch& batch, RowStart& row);
+  // `epsilon`: the participation factor the row's batches were sampled with.
+  experiment::EpochRow finish_row(int epoch, double epsilon, std::chrono::steady_clock::time_point start);
+  void run_cycle();
   void report_sim_warnings(const experiment::EpochRow& row);
   // Every worker runs `episodes_per_worker` episodes with the current policy, the workers on
   // rollout_threads_ threads at once; the results per worker, in worker order.
@@ -94,13 +87,13 @@ class LockstepTrainer {
   config::RunConfig config_;
   std::string run_dir_;
   const envs::TaskSpec& task_;
-  learner::Ddpg ddpg_;
-  experiment::ReplayService replay_;  // the store, HER + TDA batches and eps, as the replay node has them
+  // The services the nodes run, called in one thread: the store, HER + TDA batches and eps; the
+  // nets, their updates and the row statistics (keyed by progress row).
+  experiment::ReplayService replay_;
+  experiment::LearnerService learner_;
   std::vector<std::unique_ptr<actor::RolloutWorker>> workers_;
   std::vector<experiment::EpochRow> rows_;
-  std::int64_t env_steps_ = 0, episodes_ = 0;
   int rollout_threads_ = 1;
-  int skipped_in_a_row_ = 0;  // updates Ddpg skipped since the last one it took
   std::int64_t sim_warnings_reported_ = 0;  // MuJoCo warnings of the workers' envs already reported
   int rows_written_ = 0;                    // progress rows of the whole run, resumed ones included
   int first_epoch_ = 0;                     // where run() starts: the epochs a resumed checkpoint had done

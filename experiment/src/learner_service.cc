@@ -1,0 +1,202 @@
+#include "tdaher/experiment/learner_service.h"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include "tdaher/experiment/builders.h"
+#include "tdaher/experiment/checked_file.h"
+
+namespace tdaher::experiment {
+namespace {
+
+std::filesystem::path state_path(const std::string& run_dir) {
+  return std::filesystem::path(run_dir) / "checkpoints" / "learner_node.txt";
+}
+
+struct NodeState {
+  std::uint32_t last_version = 0;
+  std::int64_t env_steps = 0, episodes = 0;
+  int rows = 0;
+};
+
+NodeState read_state(const std::string& run_dir) {
+  std::ifstream in(state_path(run_dir));
+  NodeState s;
+  std::string key;
+  int seen = 0;
+  for (std::int64_t value; in >> key >> value; ++seen) {
+    if (key == "last_version") s.last_version = static_cast<std::uint32_t>(value);
+    else if (key == "env_steps") s.env_steps = value;
+    else if (key == "episodes") s.episodes = value;
+    else if (key == "rows") s.rows = static_cast<int>(value);
+    else --seen;
+  }
+  if (seen != 4) throw std::runtime_error("cannot resume: " + state_path(run_dir).string() + " is incomplete");
+  return s;
+}
+
+void write_state(const std::string& run_dir, const NodeState& s) {
+  write_file_atomically(state_path(run_dir).string(), [&](std::ostream& out) {
+    out << "last_version " << s.last_version << "\nenv_steps " << s.env_steps << "\nepisodes " << s.episodes
+        << "\nrows " << s.rows << "\n";
+  });
+}
+
+}  // namespace
+
+LearnerService::LearnerService(const config::RunConfig& config, const NodeSchedule& schedule)
+    : config_(config),
+      schedule_(schedule),
+      per_(static_cast<std::uint32_t>(schedule.versions_per_eval)),
+      ddpg_(ddpg_config(config)) {}
+
+void LearnerService::normalize(const learner::TransitionBatch& batch, std::int64_t episodes, std::int64_t successes,
+                               int key) {
+  ddpg_.update_normalizers(batch.o.data(), batch.g.data(), batch.size);
+  env_steps_ += episodes * schedule_.steps_per_episode;
+  episodes_ += episodes;
+  RowStats& st = stats_[key];
+  st.train_episodes += episodes;
+  st.train_successes += successes;
+}
+
+LearnerService::Learned LearnerService::learn(const learner::TransitionBatch& batch, const BatchInfo& info, int key) {
+  const learner::UpdateStats s = ddpg_.update(batch);  // updates the targets at their interval
+  if (s.skipped) {
+    ++bad_in_a_row_;
+    return Learned::kSkipped;
+  }
+  bad_in_a_row_ = 0;
+  RowStats& st = stats_[key];
+  st.critic += s.critic_loss;
+  st.actor += s.actor_loss;
+  st.q += s.q_mean;
+  st.updates += 1;
+  st.epsilon += info.epsilon;
+  st.offered += info.offered;
+  st.augmented += info.augmented;
+  st.resampled += info.resampled;
+  st.rejected += info.rejected;
+  if (schedule_.updates_per_version <= 0 || ddpg_.num_updates() % schedule_.updates_per_version != 0) {
+    return Learned::kUpdated;
+  }
+  ++version_;
+  // Lockstep ends after the cycle that reaches the budget, as the in-process trainer does: that
+  // cycle's policy is the final eval round's (the next round's version).
+  if (schedule_.lockstep && env_steps_ >= schedule_.budget_env_steps) {
+    version_ = (version_ + per_ - 1) / per_ * per_;
+    budget_reached_ = true;
+  }
+  return Learned::kVersionDone;
+}
+
+bool LearnerService::finish_if_budget_spent() {
+  if (schedule_.lockstep || budget_reached_ || env_steps_ < schedule_.budget_env_steps) return false;
+  budget_reached_ = true;
+  ddpg_.update_target();
+  version_ = (version_ / per_ + 1) * per_;
+  return true;
+}
+
+void LearnerService::published() {
+  if (version_ % per_ == 0) at_version_[version_] = {env_steps_, ddpg_.num_updates()};
+}
+
+EpochRow LearnerService::make_row(int key, EpochRow row, std::optional<double> epsilon) {
+  const RowStats st = stats_[key];
+  stats_.erase(key);
+  row.train_success_rate = st.train_episodes ? static_cast<double>(st.train_successes) / static_cast<double>(st.train_episodes)
+                                             : std::nan("");
+  row.epsilon = epsilon.value_or(0.0);
+  if (st.updates > 0) {
+    const auto n = static_cast<double>(st.updates);
+    row.critic_loss = st.critic / n;
+    row.actor_loss = st.actor / n;
+    row.q_mean = st.q / n;
+    if (!epsilon) row.epsilon = st.epsilon / n;
+  }
+  if (config_.tda.enabled) {
+    row.aug_fraction = st.offered ? static_cast<double>(st.augmented) / static_cast<double>(st.offered) : 0.0;
+    row.aug_resampled = st.resampled;
+    row.aug_rejected = st.rejected;
+  }
+  return row;
+}
+
+EpochRow LearnerService::round_row(int round, double test_success_rate, double test_mean_return, double wall_s) {
+  EpochRow row;
+  row.epoch = round - 1;
+  const auto at = at_version_.lower_bound(static_cast<std::uint32_t>(round) * per_);
+  row.env_steps = at != at_version_.end() ? at->second.first : env_steps_;
+  row.updates = at != at_version_.end() ? at->second.second : ddpg_.num_updates();
+  row.episodes = row.env_steps / schedule_.steps_per_episode;
+  row.wall_s = wall_s;
+  row.test_success_rate = test_success_rate;
+  row.test_mean_return = test_mean_return;
+  return make_row(round - 1, row);
+}
+
+std::string LearnerService::save_state() const {
+  PayloadWriter p;
+  p.put(version_);
+  p.put(env_steps_);
+  p.put(episodes_);
+  p.put(static_cast<std::int64_t>(bad_in_a_row_));
+  std::ostringstream ddpg;
+  ddpg_.save(ddpg);
+  p.put_string(ddpg.str());
+  return p.bytes();
+}
+
+void LearnerService::load_state(std::string_view bytes, const std::string& context) {
+  PayloadReader r(bytes, context);
+  const auto version = r.get<std::uint32_t>();
+  const auto env_steps = r.get<std::int64_t>(), episodes = r.get<std::int64_t>(), bad = r.get<std::int64_t>();
+  if (env_steps < 0 || episodes < 0 || bad < 0 || bad > kMaxBadUpdatesInARow) r.fail("the learner's counters are out of range");
+  const std::string ddpg = r.get_string();
+  if (!r.done()) r.fail("the learner state has bytes after its end");
+  try {
+    std::istringstream in(ddpg);
+    ddpg_.load(in);  // all or nothing
+  } catch (const std::runtime_error& e) {
+    r.fail(e.what());
+  }
+  version_ = version;
+  env_steps_ = env_steps;
+  episodes_ = episodes;
+  bad_in_a_row_ = static_cast<int>(bad);
+}
+
+void LearnerService::save(const std::string& run_dir, int rows) {
+  write_learner_checkpoint(run_dir, ddpg_);
+  saved_env_steps_ = env_steps_;
+  saved_episodes_ = episodes_;
+  saved_rows_ = rows;
+  save_last_version(run_dir);
+}
+
+void LearnerService::save_last_version(const std::string& run_dir) const {
+  write_state(run_dir, {version_, saved_env_steps_, saved_episodes_, saved_rows_});
+}
+
+bool LearnerService::can_resume(const std::string& run_dir) {
+  return !run_dir.empty() && std::filesystem::exists(learner_checkpoint_path(run_dir)) &&
+         std::filesystem::exists(state_path(run_dir));
+}
+
+int LearnerService::resume(const std::string& run_dir) {
+  load_learner_checkpoint(learner_checkpoint_path(run_dir), ddpg_);
+  const NodeState s = read_state(run_dir);
+  env_steps_ = saved_env_steps_ = s.env_steps;
+  episodes_ = saved_episodes_ = s.episodes;
+  saved_rows_ = s.rows;
+  // A fresh eval round above every version the previous learner published: actors take the
+  // restored policy at once and evaluate it.
+  version_ = (s.last_version / per_ + 1) * per_;
+  return s.rows;
+}
+
+}  // namespace tdaher::experiment
