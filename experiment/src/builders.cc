@@ -121,11 +121,4 @@ std::unique_ptr<actor::RolloutWorker> make_worker(const config::RunConfig& c, st
   return std::make_unique<actor::RolloutWorker>(require_task(c.task), reward_type(c), ddpg_config(c), exploration, seed);
 }
 
-std::vector<std::unique_ptr<actor::RolloutWorker>> make_workers(const config::RunConfig& c, int n,
-                                                                std::uint64_t first_stream) {
-  std::vector<std::unique_ptr<actor::RolloutWorker>> workers;
-  for (int i = 0; i < n; ++i) workers.push_back(make_worker(c, stream_seed(c.seed, first_stream + static_cast<std::uint64_t>(i))));
-  return workers;
-}
-
 }  // namespace tdaher::experiment

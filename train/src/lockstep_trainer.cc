@@ -52,7 +52,7 @@ LockstepTrainer::LockstepTrainer(const config::RunConfig& config, std::string ru
       task_(experiment::require_task(config.task)),
       replay_(config, experiment::in_process_schedule(config)),
       learner_(config, experiment::in_process_schedule(config)),
-      workers_(experiment::make_workers(config, config.train.n_actors, experiment::kWorkerStreams)),
+      actors_(make_actors(config)),
       rollout_threads_(experiment::resolve_threads(config.train.rollout_threads)) {
   if (resume) {
     if (run_dir_.empty()) throw std::invalid_argument("LockstepTrainer: resuming needs a run dir");
@@ -85,15 +85,24 @@ void LockstepTrainer::resume_run_dir() {
   experiment::write_file_atomically(recorded_path, [&](std::ostream& out) { out << config::to_yaml(config_); });
 }
 
-std::vector<std::vector<actor::EpisodeResult>> LockstepTrainer::run_workers(bool explore, int episodes_per_worker) {
-  const std::vector<float> policy = learner_.ddpg().policy_parameters();
-  std::vector<std::vector<actor::EpisodeResult>> results(workers_.size());
-  parallel_for(static_cast<int>(workers_.size()), rollout_threads_, [&](int i) {
-    actor::RolloutWorker& w = *workers_[static_cast<std::size_t>(i)];
-    w.set_policy(policy);
-    for (int r = 0; r < episodes_per_worker; ++r) results[static_cast<std::size_t>(i)].push_back(w.run_episode(explore));
+// Worker i is actor i of the lockstep schedule: its seed stream, its loop.
+std::vector<std::unique_ptr<experiment::ActorLoop>> LockstepTrainer::make_actors(const config::RunConfig& c) {
+  std::vector<std::unique_ptr<experiment::ActorLoop>> actors;
+  const experiment::NodeSchedule s = experiment::in_process_schedule(c);
+  for (int i = 0; i < c.train.n_actors; ++i) {
+    const auto stream = experiment::kWorkerStreams + static_cast<std::uint64_t>(i);
+    actors.push_back(std::make_unique<experiment::ActorLoop>(c, s, i, experiment::stream_seed(c.seed, stream)));
+  }
+  return actors;
+}
+
+void LockstepTrainer::for_each_actor(const std::function<void(std::size_t, experiment::ActorLoop&)>& fn) {
+  const experiment::PolicyWeights policy{learner_.version(), learner_.ddpg().policy_parameters()};
+  parallel_for(static_cast<int>(actors_.size()), rollout_threads_, [&](int i) {
+    experiment::ActorLoop& a = *actors_[static_cast<std::size_t>(i)];
+    a.set_policy(policy);
+    fn(static_cast<std::size_t>(i), a);
   });
-  return results;
 }
 
 // One cycle, as the replay and learner nodes run it in lockstep: every worker's episodes into the
@@ -101,7 +110,8 @@ std::vector<std::vector<actor::EpisodeResult>> LockstepTrainer::run_workers(bool
 // transitions per episode), then the cycle's training batches, each one update.
 void LockstepTrainer::run_cycle() {
   const int row = rows_written_;  // the row the cycle's statistics go to
-  const auto results = run_workers(/*explore=*/true, config_.train.rollouts_per_actor);
+  std::vector<std::vector<actor::EpisodeResult>> results(actors_.size());
+  for_each_actor([&](std::size_t i, experiment::ActorLoop& a) { results[i] = a.collect(config_.train.rollouts_per_actor); });
   for (std::size_t i = 0; i < results.size(); ++i) {
     for (const actor::EpisodeResult& result : results[i]) {
       replay_.add(result.episode, {static_cast<std::uint32_t>(i), replay_.cycle_version(), result.success});
@@ -165,7 +175,8 @@ void LockstepTrainer::run(const std::function<void(const experiment::EpochRow&)>
 void LockstepTrainer::report_sim_warnings(const experiment::EpochRow& row) {
   std::int64_t total = 0;
   const std::string* last = nullptr;
-  for (const auto& w : workers_) {
+  for (const auto& a : actors_) {
+    const actor::RolloutWorker* w = &a->worker();
     total += w->env().sim_warnings();
     if (w->env().sim_warnings() > 0) last = &w->env().last_sim_warning();
   }
@@ -199,16 +210,17 @@ experiment::EpochRow LockstepTrainer::finish_row(int epoch, double epsilon, std:
 }
 
 TestResult LockstepTrainer::evaluate(int episodes_per_worker) {
+  std::vector<experiment::EvalReport> reports(actors_.size());
+  for_each_actor([&](std::size_t i, experiment::ActorLoop& a) { reports[i] = a.evaluate(episodes_per_worker); });
   TestResult result;
-  for (const auto& worker : run_workers(/*explore=*/false, episodes_per_worker)) {  // sums in worker order
-    for (const actor::EpisodeResult& e : worker) {
-      result.success_rate += e.success;
-      result.mean_return += e.episode_return;
-    }
+  double episodes = 0;
+  for (const experiment::EvalReport& r : reports) {  // sums in worker order, episode by episode
+    result.success_rate += r.successes;
+    for (const double ret : r.returns) result.mean_return += ret;
+    episodes += r.episodes;
   }
-  const auto n = static_cast<double>(workers_.size() * static_cast<std::size_t>(episodes_per_worker));
-  result.success_rate /= n;
-  result.mean_return /= n;
+  result.success_rate /= episodes;
+  result.mean_return /= episodes;
   return result;
 }
 

@@ -40,8 +40,8 @@ void LockstepTrainer::save_state(int epochs_done, double wall_s) const {
     p.put(v);
   }
   p.put(wall_s);
-  p.put<std::uint64_t>(workers_.size());
-  for (const auto& w : workers_) p.put_string(w->save_streams());
+  p.put<std::uint64_t>(actors_.size());
+  for (const auto& a : actors_) p.put_string(a->worker().save_streams());
   p.put_string(learner_.save_state());
   p.put_string(replay_.save());
   // Two are kept: should this one be lost or broken, a resume falls back to the one before.
@@ -86,11 +86,11 @@ void LockstepTrainer::load_state() {
   if (epochs_done < 0 || rows < 0 || warnings < 0 || !(wall_s >= 0)) {
     r.fail("the trainer checkpoint's counters are out of range");
   }
-  if (r.get<std::uint64_t>() != workers_.size()) {
-    r.fail("the trainer checkpoint has another number of workers than train.n_actors = " + std::to_string(workers_.size()));
+  if (r.get<std::uint64_t>() != actors_.size()) {
+    r.fail("the trainer checkpoint has another number of workers than train.n_actors = " + std::to_string(actors_.size()));
   }
   try {
-    for (const auto& w : workers_) w->load_streams(r.get_string());
+    for (const auto& a : actors_) a->worker().load_streams(r.get_string());
     learner_.load_state(r.get_string(), path);
     replay_.load(r.get_string(), path);
   } catch (const std::runtime_error& e) {

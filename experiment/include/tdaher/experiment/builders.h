@@ -58,8 +58,5 @@ learner::DdpgConfig ddpg_config(const config::RunConfig& config);
 
 // A rollout worker of the config's task, reward, policy sizes and exploration, seeded with `seed`.
 std::unique_ptr<actor::RolloutWorker> make_worker(const config::RunConfig& config, std::uint64_t seed);
-// `n` of them, worker i seeded with stream_seed(config.seed, first_stream + i).
-std::vector<std::unique_ptr<actor::RolloutWorker>> make_workers(const config::RunConfig& config, int n,
-                                                                std::uint64_t first_stream);
 
 }  // namespace tdaher::experiment

@@ -14,6 +14,7 @@
 
 #include "tdaher/actor/rollout_worker.h"
 #include "tdaher/config/config.h"
+#include "tdaher/experiment/actor_loop.h"
 #include "tdaher/experiment/learner_service.h"
 #include "tdaher/experiment/replay_service.h"
 #include "tdaher/experiment/run_folder.h"
@@ -80,9 +81,10 @@ class LockstepTrainer {
   experiment::EpochRow finish_row(int epoch, double epsilon, std::chrono::steady_clock::time_point start);
   void run_cycle();
   void report_sim_warnings(const experiment::EpochRow& row);
-  // Every worker runs `episodes_per_worker` episodes with the current policy, the workers on
-  // rollout_threads_ threads at once; the results per worker, in worker order.
-  std::vector<std::vector<actor::EpisodeResult>> run_workers(bool explore, int episodes_per_worker);
+  static std::vector<std::unique_ptr<experiment::ActorLoop>> make_actors(const config::RunConfig& config);
+  // fn(i, actor i) for every actor loop, with the learner's current policy, on rollout_threads_
+  // threads at once (each loop has its own env and random streams).
+  void for_each_actor(const std::function<void(std::size_t, experiment::ActorLoop&)>& fn);
 
   config::RunConfig config_;
   std::string run_dir_;
@@ -91,7 +93,7 @@ class LockstepTrainer {
   // nets, their updates and the row statistics (keyed by progress row).
   experiment::ReplayService replay_;
   experiment::LearnerService learner_;
-  std::vector<std::unique_ptr<actor::RolloutWorker>> workers_;
+  std::vector<std::unique_ptr<experiment::ActorLoop>> actors_;  // worker i: the lockstep schedule's actor i
   std::vector<experiment::EpochRow> rows_;
   int rollout_threads_ = 1;
   std::int64_t sim_warnings_reported_ = 0;  // MuJoCo warnings of the workers' envs already reported

@@ -1,0 +1,105 @@
+// The actor loop: what one actor worker does, without DDS. Given the newest weights (NewestPolicy)
+// it runs exploring episodes into an episode sink and, at each eval round, train.n_test_rollouts
+// deterministic episodes into an eval sink. The in-process trainer calls collect() and evaluate()
+// of its workers' loops itself; each actor node thread calls step() in a loop, and step() is
+// where the two distributed schedules differ:
+//  - async: between episodes take the newest weights; evaluate a round once when its first
+//    version is seen (a (re)started actor only rounds that begin at a version it sees); pause
+//    while the replay says so;
+//  - lockstep: worker i is the in-process trainer's worker i (its seed stream); with every weights
+//    version v: evaluate first when v starts a round, then train.rollouts_per_actor episodes.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <vector>
+
+#include "tdaher/actor/rollout_worker.h"
+#include "tdaher/config/config.h"
+#include "tdaher/experiment/schedule.h"
+
+namespace tdaher::experiment {
+
+// Weights a worker may act with: their version and the policy's parameters (already checked).
+struct PolicyWeights {
+  std::uint32_t version = 0;
+  std::vector<float> params;
+};
+
+// The newest weights an actor process has received, shared by its worker threads.
+class NewestPolicy {
+ public:
+  void offer(PolicyWeights weights);
+  std::shared_ptr<const PolicyWeights> get() const;  // null before the first
+
+ private:
+  mutable std::mutex mu_;
+  std::shared_ptr<const PolicyWeights> newest_;
+};
+
+// One actor's deterministic test rollouts of one weights version.
+struct EvalReport {
+  int actor_id = 0;
+  std::uint32_t policy_version = 0;
+  int episodes = 0, successes = 0;
+  std::vector<double> returns;  // per episode, in order
+  double success_rate() const { return episodes ? static_cast<double>(successes) / episodes : 0.0; }
+  double mean_return() const;
+};
+
+struct ActorSinks {
+  // An exploring episode: the actor id, its per-actor sequence number, the version it acted with.
+  std::function<void(int actor_id, std::uint64_t seq, std::uint32_t version, actor::EpisodeResult episode)> episode;
+  std::function<void(const EvalReport& report)> eval;
+};
+
+class ActorLoop {
+ public:
+  // A worker of the config's task and policy seeded with `seed` (stream_seed of the run's streams).
+  // `verbose`: say on stderr when weights are refused or a lockstep worker joins late.
+  ActorLoop(const config::RunConfig& config, const NodeSchedule& schedule, int actor_id, std::uint64_t seed,
+            bool verbose = false);
+
+  // Acts with `weights` from now on; throws std::invalid_argument for parameters of another size.
+  void set_policy(const PolicyWeights& weights);
+  std::uint32_t version() const { return version_; }
+  // `n` exploring episodes with the current policy, in order.
+  std::vector<actor::EpisodeResult> collect(int n);
+  // `n` deterministic episodes with the current policy (`stop` ends it early: then fewer).
+  EvalReport evaluate(int n, const std::function<bool()>& stop = {});
+
+  // One turn of the node's schedule: takes `newest` when it is new, evaluates when a round starts,
+  // then (unless `paused`, async) runs one exploring episode (lockstep: rollouts_per_actor, once
+  // per version) into `sinks`. False when there was nothing to do (no weights yet, lockstep: no
+  // newer version, async: paused), so the caller may sleep.
+  bool step(const std::shared_ptr<const PolicyWeights>& newest, bool paused, const ActorSinks& sinks,
+            const std::function<bool()>& stop = {});
+  // Versions between the newest seen and the one acted with (async).
+  std::uint32_t lag() const { return lag_; }
+
+  actor::RolloutWorker& worker() { return *worker_; }
+  const actor::RolloutWorker& worker() const { return *worker_; }
+
+ private:
+  bool step_async(const std::shared_ptr<const PolicyWeights>& newest, bool paused, const ActorSinks& sinks,
+                  const std::function<bool()>& stop);
+  bool step_lockstep(const std::shared_ptr<const PolicyWeights>& newest, const ActorSinks& sinks,
+                     const std::function<bool()>& stop);
+  void publish(actor::EpisodeResult episode, const ActorSinks& sinks);
+
+  NodeSchedule schedule_;
+  int n_test_rollouts_;
+  int actor_id_;
+  bool verbose_;
+  std::unique_ptr<actor::RolloutWorker> worker_;
+  bool has_policy_ = false;
+  std::uint32_t version_ = 0;
+  std::uint32_t next_ = 0;  // lockstep: the version collected for next
+  int last_round_ = 0;      // async: the last round evaluated
+  std::uint64_t seq_ = 0;
+  std::uint32_t lag_ = 0;
+};
+
+}  // namespace tdaher::experiment
