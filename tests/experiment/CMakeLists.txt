@@ -1,1 +1,2 @@
-tdaher_add_test(experiment_test SOURCES replay_service_test.cc run_folder_test.cc schedule_test.cc LIBS tdaher::experiment)
+tdaher_add_test(experiment_test SOURCES actor_loop_test.cc learner_service_test.cc replay_service_test.cc run_folder_test.cc
+  schedule_test.cc LIBS tdaher::experiment)
