@@ -135,7 +135,7 @@ nlohmann::json snapshot_json(const Monitor::Snapshot& s, const Target& t) {
     nodes.push_back({{"role", st.role},
                      {"host", st.host},
                      {"pid", st.pid},
-                     {"state", st.state},
+                     {"state", nodes::node_state_text(st)},
                      {"episodes_per_s", st.episodes_per_s},
                      {"env_steps_per_s", st.env_steps_per_s},
                      {"updates_per_s", st.updates_per_s},
@@ -200,7 +200,7 @@ std::string render_table(const Monitor::Snapshot& s, const nlohmann::json& j) {
   for (const auto& n : s.nodes) {
     roles[n.status.role] += 1;
     host_w = std::max(host_w, n.status.host.size());
-    state_w = std::max(state_w, n.status.state.size());
+    state_w = std::max(state_w, nodes::node_state_text(n.status).size());
   }
   std::ostringstream out;
   out << "tdaher monitor: run " << s.run << " on " << dds::vendor_name(s.vendor) << " domain " << s.domain_id << "  "
@@ -235,7 +235,7 @@ std::string render_table(const Monitor::Snapshot& s, const nlohmann::json& j) {
       std::snprintf(actor, sizeof(actor), "%d", st.actor_id);
     }
     std::snprintf(line, sizeof(line), "%-8s %-7s %-*s %8u %8u  %-*s %10s %9llu %8s %7s %9s %7s %6s %4s %8llu  %s\n",
-                  r.c_str(), actor, hw, st.host.c_str(), st.pid, st.restarts, sw, st.state.c_str(),
+                  r.c_str(), actor, hw, st.host.c_str(), st.pid, st.restarts, sw, nodes::node_state_text(st).c_str(),
                   cell(r, "episodes_per_s", "%.1f", st.episodes_per_s).c_str(),
                   static_cast<unsigned long long>(st.episodes),
                   cell(r, "steps", "%.0f", st.env_steps_per_s).c_str(),

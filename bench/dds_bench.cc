@@ -591,7 +591,7 @@ BroadcastResult measure_broadcast(const Options& o) {
       }
       std::this_thread::sleep_until(start + k * period + period / 2);
       const auto t1 = Clock::now();
-      if (!ping.write(dds::BatchRequest{run, 0, 0, static_cast<std::uint64_t>(k)})) {
+      if (!ping.write(dds::BatchRequest{run, 0, static_cast<std::uint64_t>(k)})) {
         std::fprintf(stderr, "dds_bench: ping %d not written\n", k);
       }
       const bool pong = collect_answers(answers, kPingAnswer, msg.version, n, t1, &f, &a, &corrupt);

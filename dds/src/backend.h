@@ -53,6 +53,7 @@ decltype(auto) dispatch(Kind kind, F&& f) {
     case Kind::kBatch: return f(std::type_identity<Batch>{});
     case Kind::kNodeStatus: return f(std::type_identity<NodeStatus>{});
     case Kind::kEvalResult: return f(std::type_identity<EvalResult>{});
+    case Kind::kFlowControl: return f(std::type_identity<FlowControl>{});
   }
   throw Error("tdaher::dds: unknown message kind " + std::to_string(static_cast<int>(kind)));
 }

@@ -66,6 +66,18 @@ std::string topic_prefix(std::string_view run) {
   return prefix;
 }
 
+const char* node_state_name(NodeState state) {
+  switch (state) {
+    case NodeState::kStarting: return "starting";
+    case NodeState::kRunning: return "running";
+    case NodeState::kThrottling: return "throttling";
+    case NodeState::kPaused: return "paused";
+    case NodeState::kFinishing: return "finishing";
+    case NodeState::kStopping: return "stopping";
+  }
+  return "invalid";
+}
+
 namespace detail {
 
 QosSpec qos_for(Kind kind) {
@@ -88,6 +100,8 @@ QosSpec qos_for(Kind kind) {
     case Kind::kNodeStatus: return {false, false, false, 64, milliseconds(0)};
     // Keep-all rather than DESIGN's keep-last: every actor's result counts in the epoch's rate.
     case Kind::kEvalResult: return {true, false, true, 256, milliseconds(1000)};
+    // Only the newest matters; transient-local hands it to late-joining actors.
+    case Kind::kFlowControl: return {true, true, false, 1, milliseconds(1000)};
   }
   throw Error("tdaher::dds: unknown message kind");
 }
@@ -100,6 +114,7 @@ const char* topic_suffix(Kind kind) {
     case Kind::kBatch: return "batches";
     case Kind::kNodeStatus: return "status";
     case Kind::kEvalResult: return "eval";
+    case Kind::kFlowControl: return "flow";
   }
   throw Error("tdaher::dds: unknown message kind");
 }

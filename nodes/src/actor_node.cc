@@ -36,9 +36,9 @@ class ActorProcess {
         participant_(participant_options(c_, o_.run)),
         episodes_(participant_.writer<dds::Episode>()),
         evals_(participant_.writer<dds::EvalResult>()),
-        status_(participant_.writer<dds::NodeStatus>()),
+        heartbeat_(participant_, o_.run, "actor"),
         weights_(participant_.reader<dds::PolicyWeights>()),
-        statuses_(participant_.reader<dds::NodeStatus>()) {}
+        flow_(participant_.reader<dds::FlowControl>()) {}
 
   void run();
 
@@ -49,6 +49,7 @@ class ActorProcess {
   void publish_eval(const experiment::EvalReport& report);
   void take_weights();
   void report();
+  void fill_status(dds::NodeStatus& s, double dt);
 
   const NodeOptions& o_;
   const config::RunConfig& c_;
@@ -60,13 +61,12 @@ class ActorProcess {
   dds::Participant participant_;
   dds::Writer<dds::Episode> episodes_;
   dds::Writer<dds::EvalResult> evals_;
-  dds::Writer<dds::NodeStatus> status_;
+  Heartbeat heartbeat_;
   dds::Reader<dds::PolicyWeights> weights_;
-  dds::Reader<dds::NodeStatus> statuses_;
+  dds::Reader<dds::FlowControl> flow_;
   experiment::NewestPolicy newest_;
   std::atomic<bool> throttled_{false};
   std::atomic<std::uint32_t> version_{0}, lag_{0};
-  Clock::time_point last_status_ = Clock::now();
   std::int64_t episodes_at_status_ = 0;
 };
 
@@ -143,27 +143,26 @@ void ActorProcess::take_weights() {
   newest_.offer({w.version, std::move(w.params)});
 }
 
+void ActorProcess::fill_status(dds::NodeStatus& s, double dt) {
+  s.actor_id = first_id_;
+  s.actor_workers = static_cast<std::uint32_t>(count_);
+  s.state = throttled_ ? dds::NodeState::kPaused : dds::NodeState::kRunning;
+  const std::int64_t n = counters_.episodes.load();
+  s.episodes_per_s = static_cast<double>(n - episodes_at_status_) / dt;
+  s.env_steps_per_s = s.episodes_per_s * envs::kMaxEpisodeSteps;
+  s.weight_version = version_;
+  s.policy_lag = lag_;
+  s.dropped = static_cast<std::uint64_t>(counters_.dropped.load());
+  s.episodes = static_cast<std::uint64_t>(n);
+  episodes_at_status_ = n;
+}
+
 // The replay's flow control, and this node's NodeStatus once a second.
 void ActorProcess::report() {
-  for (dds::NodeStatus s; statuses_.take(s, 0ms);) {
-    if (s.run == o_.run && s.role == "replay") throttled_ = s.state == "throttled";
+  for (dds::FlowControl f; flow_.take(f, 0ms);) {
+    if (f.run == o_.run) throttled_ = !f.accept_episodes;
   }
-  if (Clock::now() - last_status_ <= 1s) return;
-  const double dt = std::chrono::duration<double>(Clock::now() - last_status_).count();
-  dds::NodeStatus me = status_of_this_node(o_.run, "actor");
-  me.actor_id = first_id_;
-  me.actor_workers = static_cast<std::uint32_t>(count_);
-  me.state = throttled_ ? "paused" : "collecting";
-  const std::int64_t n = counters_.episodes.load();
-  me.episodes_per_s = static_cast<double>(n - episodes_at_status_) / dt;
-  me.env_steps_per_s = me.episodes_per_s * envs::kMaxEpisodeSteps;
-  me.weight_version = version_;
-  me.policy_lag = lag_;
-  me.dropped = static_cast<std::uint64_t>(counters_.dropped.load());
-  me.episodes = static_cast<std::uint64_t>(n);
-  (void)status_.write(me);
-  episodes_at_status_ = n;
-  last_status_ = Clock::now();
+  heartbeat_.beat([&](dds::NodeStatus& s, double dt) { fill_status(s, dt); });
 }
 
 void ActorProcess::run() {
@@ -181,6 +180,7 @@ void ActorProcess::run() {
     report();
   }
   for (auto& t : threads) t.join();
+  heartbeat_.stop([&](dds::NodeStatus& s, double dt) { fill_status(s, dt); });
   if (o_.verbose) {
     std::fprintf(stderr, "actor: stopping; %lld episodes, %lld evals, %lld dropped\n",
                  static_cast<long long>(counters_.episodes.load()), static_cast<long long>(counters_.evals.load()),

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <stdexcept>
+#include <utility>
 
 #include "tdaher/launch/supervisor.h"
 
@@ -73,6 +74,37 @@ dds::NodeStatus status_of_this_node(const std::string& run, const std::string& r
 }
 
 bool stopping(const NodeOptions& o) { return o.stop && o.stop->load(); }
+
+std::string node_state_text(const dds::NodeStatus& s) {
+  if (s.state != dds::NodeState::kRunning) return dds::node_state_name(s.state);
+  if (s.role == "replay") return "serving";
+  if (s.role == "learner") return "training";
+  if (s.role == "actor") return "collecting";
+  return "running";
+}
+
+Heartbeat::Heartbeat(dds::Participant& participant, std::string run, std::string role)
+    : writer_(participant.writer<dds::NodeStatus>()),
+      run_(std::move(run)),
+      role_(std::move(role)),
+      last_(std::chrono::steady_clock::now()) {}
+
+void Heartbeat::beat(const Fill& fill, bool now) {
+  const auto t = std::chrono::steady_clock::now();
+  if (!now && t - last_ <= std::chrono::seconds(1)) return;
+  dds::NodeStatus s = status_of_this_node(run_, role_);
+  s.state = dds::NodeState::kRunning;
+  fill(s, std::chrono::duration<double>(t - last_).count());
+  (void)writer_.write(s);  // best effort: the next one replaces a lost one
+  last_ = t;
+}
+
+void Heartbeat::stop(const Fill& fill) {
+  beat([&](dds::NodeStatus& s, double dt) {
+    fill(s, dt);
+    s.state = dds::NodeState::kStopping;
+  }, true);
+}
 
 void EvalRounds::add(const dds::EvalResult& r) {
   const int k = static_cast<int>(r.policy_version / static_cast<std::uint32_t>(per_));

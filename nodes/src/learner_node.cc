@@ -35,7 +35,7 @@ class LearnerLoop {
         evals_(participant_.reader<dds::EvalResult>()),
         requests_(participant_.writer<dds::BatchRequest>()),
         weights_(participant_.writer<dds::PolicyWeights>()),
-        status_(participant_.writer<dds::NodeStatus>()),
+        heartbeat_(participant_, o_.run, "learner"),
         statuses_(participant_.reader<dds::NodeStatus>()) {}
 
   void start(bool resume);
@@ -49,6 +49,7 @@ class LearnerLoop {
   void publish();
   void write_rows(bool flush);
   void report();
+  void fill_status(dds::NodeStatus& s, double dt);
   int stop_after_bad_batches();
 
   const NodeOptions& o_;
@@ -65,7 +66,7 @@ class LearnerLoop {
   dds::Reader<dds::EvalResult> evals_;
   dds::Writer<dds::BatchRequest> requests_;
   dds::Writer<dds::PolicyWeights> weights_;
-  dds::Writer<dds::NodeStatus> status_;
+  Heartbeat heartbeat_;
   dds::Reader<dds::NodeStatus> statuses_;  // the replay's: a new pid is a restart
   dds::Batch batch_;
   learner::TransitionBatch tb_;
@@ -74,8 +75,8 @@ class LearnerLoop {
   std::uint64_t request_seq_ = 0;
   std::int64_t dropped_ = 0, unpublishable_ = 0;
   const Clock::time_point start_ = Clock::now();
-  Clock::time_point budget_time_, last_status_ = Clock::now();
-  std::int64_t updates_at_status_ = 0, steps_at_status_ = 0;
+  Clock::time_point budget_time_;
+  std::int64_t updates_at_status_ = 0, episodes_at_status_ = 0;
   console::ProgressLine bar_;  // when our stdout (the supervisor's) is a terminal
 };
 
@@ -93,7 +94,8 @@ void LearnerLoop::start(bool resume) {
   } else if (!run_dir_.empty()) {
     experiment::start_run_dir(run_dir_, c_);
   }
-  steps_at_status_ = service_.env_steps();
+  episodes_at_status_ = service_.episodes();
+  updates_at_status_ = service_.ddpg().num_updates();
   if (o_.verbose) {
     std::fprintf(stderr, "learner: run %s, budget %lld env steps, epoch %lld env steps, weights every %d updates\n",
                  o_.run.c_str(), static_cast<long long>(sched_.budget_env_steps),
@@ -115,15 +117,20 @@ void LearnerLoop::grant_credits() {
     replay_id_ = id;
   }
   if (service_.budget_reached() || outstanding_ > c_.dds.credits / 2 || requests_.matched() == 0) return;
-  dds::BatchRequest r{o_.run, 0, static_cast<std::uint32_t>(c_.dds.credits - outstanding_), ++request_seq_};
+  dds::BatchRequest r{o_.run, static_cast<std::uint32_t>(c_.dds.credits - outstanding_), ++request_seq_};
   if (requests_.write(r)) outstanding_ += r.credits;
 }
 
-// Shapes match the run, and every value is finite (a NaN would spread through every weight).
+// Shapes match the run, a normaliser batch holds whole episodes (its count is the run's env
+// steps), and every value is finite (a NaN would spread through every weight).
 bool LearnerLoop::valid(const dds::Batch& b) const {
   const auto n = static_cast<std::size_t>(b.size);
   const auto goal_dim = static_cast<std::size_t>(service_.ddpg().config().goal_dim);
-  return b.run == o_.run && b.obs_dim == static_cast<std::uint32_t>(task_.obs_dim()) && n > 0 &&
+  const bool counts_ok =
+      b.kind == dds::BatchKind::kNormalizer
+          ? n == std::size_t{b.episodes} * static_cast<std::size_t>(sched_.steps_per_episode) && b.successes <= b.episodes
+          : b.kind == dds::BatchKind::kTraining && b.episodes == 0 && b.successes == 0 && b.augmented <= b.size;
+  return counts_ok && b.run == o_.run && b.obs_dim == static_cast<std::uint32_t>(task_.obs_dim()) && n > 0 &&
          b.o.size() == n * task_.obs_dim() && b.g.size() == n * goal_dim && b.u.size() == n * envs::kActionDim &&
          b.o2.size() == b.o.size() && b.r.size() == n && all_finite(b.o) && all_finite(b.g) && all_finite(b.u) &&
          all_finite(b.o2) && all_finite(b.r);
@@ -131,7 +138,7 @@ bool LearnerLoop::valid(const dds::Batch& b) const {
 
 void LearnerLoop::take_batch() {
   if (!batches_.take(batch_, 20ms)) return;
-  const bool training = batch_.request_seq != 0;
+  const bool training = batch_.kind == dds::BatchKind::kTraining;
   if (training) outstanding_ = std::max<std::int64_t>(0, outstanding_ - 1);  // a predecessor's credit too
   if (!valid(batch_)) {
     if (++dropped_ <= 10 && o_.verbose) std::fprintf(stderr, "learner: dropped a malformed or non-finite batch\n");
@@ -144,8 +151,8 @@ void LearnerLoop::take_batch() {
   tb_.u.swap(batch_.u);
   tb_.o2.swap(batch_.o2);
   tb_.r.swap(batch_.r);
-  if (!training) {  // the fresh episodes' HER transitions, T per episode; `augmented`: their successes
-    service_.normalize(tb_, batch_.size / sched_.steps_per_episode, batch_.augmented, service_.round_key());
+  if (!training) {  // the fresh episodes' HER transitions, T per episode
+    service_.normalize(tb_, batch_.episodes, batch_.successes, service_.round_key());
   } else if (!service_.budget_reached()) {
     learn();
   }
@@ -198,25 +205,29 @@ void LearnerLoop::write_rows(bool flush) {
   }
 }
 
-// NodeStatus and the progress line, once a second.
-void LearnerLoop::report() {
-  if (Clock::now() - last_status_ <= 1s) return;
-  const double dt = std::chrono::duration<double>(Clock::now() - last_status_).count();
-  const std::int64_t updates = service_.ddpg().num_updates(), steps = service_.env_steps();
-  dds::NodeStatus s = status_of_this_node(o_.run, "learner");
-  s.state = service_.budget_reached() ? "finishing" : "training";
+void LearnerLoop::fill_status(dds::NodeStatus& s, double dt) {
+  const std::int64_t updates = service_.ddpg().num_updates();
+  s.state = service_.budget_reached() ? dds::NodeState::kFinishing : dds::NodeState::kRunning;
   s.updates_per_s = static_cast<double>(updates - updates_at_status_) / dt;
+  s.episodes_per_s = static_cast<double>(service_.episodes() - episodes_at_status_) / dt;
+  s.env_steps_per_s = s.episodes_per_s * sched_.steps_per_episode;
   s.weight_version = service_.version();
   s.dropped = static_cast<std::uint64_t>(dropped_);
   s.episodes = static_cast<std::uint64_t>(service_.episodes());
-  (void)status_.write(s);
-  const double steps_per_s = static_cast<double>(steps - steps_at_status_) / dt;
-  const auto per = static_cast<std::uint32_t>(sched_.versions_per_eval);
-  bar_.update({"epoch " + std::to_string(service_.version() / per), "cycle", service_.version() % per, per, steps_per_s,
-               s.updates_per_s, steps_per_s > 0 ? static_cast<double>(sched_.budget_env_steps - steps) / steps_per_s : -1.0});
   updates_at_status_ = updates;
-  steps_at_status_ = steps;
-  last_status_ = Clock::now();
+  episodes_at_status_ = service_.episodes();
+}
+
+// NodeStatus and the progress line, once a second.
+void LearnerLoop::report() {
+  heartbeat_.beat([&](dds::NodeStatus& s, double dt) {
+    fill_status(s, dt);
+    const auto per = static_cast<std::uint32_t>(sched_.versions_per_eval);
+    const std::int64_t steps = service_.env_steps();
+    bar_.update({"epoch " + std::to_string(service_.version() / per), "cycle", service_.version() % per, per,
+                 s.env_steps_per_s, s.updates_per_s,
+                 s.env_steps_per_s > 0 ? static_cast<double>(sched_.budget_env_steps - steps) / s.env_steps_per_s : -1.0});
+  });
 }
 
 // Nothing of the bad batches reached the nets, so the checkpoint on disk is the last good state: keep it.
@@ -252,6 +263,7 @@ int LearnerLoop::run() {
   }
   write_rows(true);
   if (!run_dir_.empty()) service_.save(run_dir_, rows_written_);
+  heartbeat_.stop([&](dds::NodeStatus& s, double dt) { fill_status(s, dt); });
   if (o_.verbose) {
     std::fprintf(stderr, "learner: done; %lld env steps, %lld updates, weights version %u\n",
                  static_cast<long long>(service_.env_steps()), static_cast<long long>(service_.ddpg().num_updates()),

@@ -32,7 +32,8 @@ class ReplayLoop {
         requests_(participant_.reader<dds::BatchRequest>()),
         evals_(participant_.reader<dds::EvalResult>()),
         batches_(participant_.writer<dds::Batch>()),
-        status_(participant_.writer<dds::NodeStatus>()) {}
+        flow_(participant_.writer<dds::FlowControl>()),
+        heartbeat_(participant_, o_.run, "replay") {}
 
   void resume();
   void say_hello() const;
@@ -46,7 +47,8 @@ class ReplayLoop {
   bool send_normalizer_batch();
   bool send_training_batches();
   void fill(const experiment::ReplayBatch& b);
-  void report(bool force);
+  void report(bool changed);
+  void fill_status(dds::NodeStatus& s, double dt);
   void checkpoint() const;
 
   const NodeOptions& o_;
@@ -63,12 +65,13 @@ class ReplayLoop {
   dds::Reader<dds::BatchRequest> requests_;
   dds::Reader<dds::EvalResult> evals_;
   dds::Writer<dds::Batch> batches_;
-  dds::Writer<dds::NodeStatus> status_;
+  dds::Writer<dds::FlowControl> flow_;
+  Heartbeat heartbeat_;
   dds::Episode message_;
   dds::Batch batch_;
   std::uint64_t request_seq_ = 0;  // the newest request's, stamped on the batches it pays for
   bool throttled_ = false;
-  Clock::time_point last_status_ = Clock::now() - 10s;
+  Clock::time_point last_flow_ = Clock::now() - 10s;
   std::int64_t inserted_at_status_ = 0;
 };
 
@@ -164,9 +167,11 @@ bool ReplayLoop::send_normalizer_batch() {
   if (!service_.has_fresh()) return false;
   const experiment::ReplayBatch& b = service_.normalizer_batch();
   fill(b);
+  batch_.kind = dds::BatchKind::kNormalizer;
   batch_.request_seq = 0;
-  batch_.augmented = static_cast<std::uint32_t>(b.successes);  // normaliser batches: successful episodes
-  batch_.resampled = batch_.rejected = 0;
+  batch_.episodes = static_cast<std::uint32_t>(b.episodes);
+  batch_.successes = static_cast<std::uint32_t>(b.successes);
+  batch_.augmented = batch_.resampled = batch_.rejected = 0;
   if (batches_.write(batch_)) {
     service_.normalizer_batch_sent();
     counters_.norm_batches++;
@@ -180,7 +185,9 @@ bool ReplayLoop::send_training_batches() {
   while (service_.may_sample()) {
     const experiment::ReplayBatch& b = service_.next_batch();
     fill(b);
+    batch_.kind = dds::BatchKind::kTraining;
     batch_.request_seq = request_seq_;
+    batch_.episodes = batch_.successes = 0;
     batch_.augmented = static_cast<std::uint32_t>(b.augmented);
     batch_.resampled = static_cast<std::uint32_t>(b.resampled);
     batch_.rejected = static_cast<std::uint32_t>(b.rejected);
@@ -194,13 +201,8 @@ bool ReplayLoop::send_training_batches() {
   return any;
 }
 
-// NodeStatus once a second, and at once when the actors must pause or may go on.
-void ReplayLoop::report(bool force) {
-  const auto now = Clock::now();
-  if (!force && now - last_status_ <= 1s) return;
-  const double dt = std::chrono::duration<double>(now - last_status_).count();
-  dds::NodeStatus s = status_of_this_node(o_.run, "replay");
-  s.state = throttled_ ? "throttled" : "serving";
+void ReplayLoop::fill_status(dds::NodeStatus& s, double dt) {
+  s.state = throttled_ ? dds::NodeState::kThrottling : dds::NodeState::kRunning;
   const std::int64_t ins = counters_.inserted.load();
   s.episodes_per_s = dt > 0 && dt < 100 ? static_cast<double>(ins - inserted_at_status_) / dt : 0.0;
   s.env_steps_per_s = s.episodes_per_s * envs::kMaxEpisodeSteps;
@@ -208,9 +210,18 @@ void ReplayLoop::report(bool force) {
   s.epsilon = static_cast<float>(service_.epsilon());
   s.dropped = static_cast<std::uint64_t>(counters_.dropped.load());
   s.episodes = static_cast<std::uint64_t>(ins);
-  (void)status_.write(s);  // best effort
   inserted_at_status_ = ins;
-  last_status_ = now;
+}
+
+// The actors' FlowControl at once when they must pause or may go on, and once a second (a
+// reliable, transient-local topic: a late joiner gets the current one); NodeStatus once a second.
+void ReplayLoop::report(bool changed) {
+  if (changed || Clock::now() - last_flow_ > 1s) {
+    const dds::FlowControl f{o_.run, !throttled_, static_cast<std::uint64_t>(service_.limiter().inserts()),
+                             static_cast<std::uint64_t>(service_.limiter().samples())};
+    if (flow_.write(f)) last_flow_ = Clock::now();
+  }
+  heartbeat_.beat([&](dds::NodeStatus& s, double dt) { fill_status(s, dt); }, changed);
 }
 
 void ReplayLoop::checkpoint() const {
@@ -234,6 +245,7 @@ void ReplayLoop::run() {
     if (!busy && episodes_.take(message_, 2ms)) accept(message_);  // wait for work without spinning
   }
   checkpoint();
+  heartbeat_.stop([&](dds::NodeStatus& s, double dt) { fill_status(s, dt); });
   if (o_.verbose) {
     std::fprintf(stderr, "replay: stopping; %lld episodes inserted, %lld dropped, %lld batches served, ratio %.3g\n",
                  static_cast<long long>(counters_.inserted.load()), static_cast<long long>(counters_.dropped.load()),

@@ -146,10 +146,10 @@ void exchange(const ParticipantOptions& o) {
   auto r = b.reader<BatchRequest>();
   ASSERT_TRUE(w.wait_for_matched(1, kMatchTimeout)) << vendor_name(o.vendor);
   ASSERT_TRUE(r.wait_for_matched(1, kMatchTimeout)) << vendor_name(o.vendor);
-  ASSERT_TRUE(w.write(BatchRequest{o.run, 7, 3, 11}));
+  ASSERT_TRUE(w.write(BatchRequest{o.run, 3, 11}));
   BatchRequest got;
   ASSERT_TRUE(r.take(got, kTakeTimeout)) << vendor_name(o.vendor);
-  EXPECT_EQ(got, (BatchRequest{o.run, 7, 3, 11}));
+  EXPECT_EQ(got, (BatchRequest{o.run, 3, 11}));
 }
 
 // udp_only means no shared memory at all: Fast DDS creates no port files, with the profile's

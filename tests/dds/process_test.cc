@@ -70,7 +70,7 @@ TEST(DdsChild, DISABLED_EchoWeights) {
   for (int i = 0; i < kRounds; ++i) {
     ASSERT_TRUE(weights.take(got, 15s)) << "child: no weights in round " << i;
     const bool same = got == make_weights(run, got.version, kMegabyteFloats);
-    ASSERT_TRUE(pong.write(BatchRequest{run, same ? 1u : 0u, got.version, 0}));
+    ASSERT_TRUE(pong.write(BatchRequest{run, got.version, same ? 1u : 0u}));  // credits: the version; seq: same?
   }
   ASSERT_TRUE(pong.wait_for_acks(5s)) << "child: last pong not acknowledged";
 }
@@ -169,7 +169,7 @@ TEST_P(DdsProcess, OneMegabyteWeightsToAnotherProcess) {
       ASSERT_TRUE(pong.take(answer, kTakeTimeout)) << "no answer from the child for weights v" << v;
       ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
       EXPECT_EQ(answer.credits, v);
-      EXPECT_EQ(answer.learner_id, 1u) << "the child received weights v" << v << " with different contents";
+      EXPECT_EQ(answer.request_seq, 1u) << "the child received weights v" << v << " with different contents";
     }
     // Reaped while our reader lives: the child waits for its last pong to be acknowledged.
     guard.pid = -1;

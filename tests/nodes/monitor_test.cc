@@ -48,7 +48,7 @@ dds::NodeStatus status(const std::string& run, const std::string& role, std::uin
   s.role = role;
   s.host = "hostA";
   s.pid = pid;
-  s.state = role == "replay" ? "serving" : role == "learner" ? "training" : "collecting";
+  s.state = dds::NodeState::kRunning;
   s.timestamp_ns = now_ns();
   return s;
 }
@@ -118,13 +118,15 @@ TEST(MonitorTest, KeepsOneEntryPerNodeFlagsStaleOnesAndTracksTheLatestTestSucces
     EXPECT_FALSE(snap.test.has_value());
 
     // a node's next report replaces its last one
-    a301.state = "paused";
+    a301.state = dds::NodeState::kPaused;
     a301.policy_lag = 0;
     ASSERT_TRUE(statuses.write(a301));
     ASSERT_TRUE(eventually([&] { poll_both(); return latest.snapshot().nodes[2].reports == 2; }, 5s));
     snap = latest.snapshot();
     EXPECT_EQ(snap.nodes.size(), 5u);
-    EXPECT_EQ(snap.nodes[2].status.state, "paused");
+    EXPECT_EQ(node_state_text(snap.nodes[2].status), "paused");
+    EXPECT_EQ(node_state_text(snap.nodes[0].status), "serving");
+    EXPECT_EQ(node_state_text(snap.nodes[1].status), "training");
     EXPECT_EQ(snap.nodes[2].status.policy_lag, 0u);
 
     // stale after 5 s without a report: aged by the snapshot's clock

@@ -81,17 +81,22 @@ TEST(ReplayNodeTest, DropsAndCountsMalformedEpisodesAndKeepsServing) {
 
     // Batches only against credits: none has been served yet.
     EXPECT_EQ(node.counters().batches.load(), 0);
-    ASSERT_TRUE(requests.write(dds::BatchRequest{run, 0, 3, 1}));
+    ASSERT_TRUE(requests.write(dds::BatchRequest{run, 3, 1}));
     int training = 0, normaliser_steps = 0;
     dds::Batch b;
     const auto end = std::chrono::steady_clock::now() + 10s;
     while (training < 3 && std::chrono::steady_clock::now() < end) {
       if (!batches.take(b, 100ms)) continue;
       ASSERT_EQ(b.run, run);
-      if (b.request_seq == 0) {
+      if (b.kind == dds::BatchKind::kNormalizer) {
+        EXPECT_EQ(b.size, b.episodes * 50u);
+        EXPECT_EQ(b.request_seq, 0u);
         normaliser_steps += static_cast<int>(b.size);
         continue;
       }
+      ASSERT_EQ(b.kind, dds::BatchKind::kTraining);
+      EXPECT_EQ(b.request_seq, 1u);
+      EXPECT_EQ(b.episodes, 0u);
       ++training;
       EXPECT_EQ(b.size, 32u);
       EXPECT_EQ(b.o.size(), 32u * 10);

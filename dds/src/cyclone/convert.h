@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <limits>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "tdaher/dds/dds.h"
@@ -24,12 +25,13 @@ template <class M, class F> void fields(tdaher_PolicyWeights& c, M& m, F&& f) {
   f(c.run, m.run); f(c.version, m.version); f(c.params, m.params);
 }
 template <class M, class F> void fields(tdaher_BatchRequest& c, M& m, F&& f) {
-  f(c.run, m.run); f(c.learner_id, m.learner_id); f(c.credits, m.credits); f(c.request_seq, m.request_seq);
+  f(c.run, m.run); f(c.credits, m.credits); f(c.request_seq, m.request_seq);
 }
 template <class M, class F> void fields(tdaher_Batch& c, M& m, F&& f) {
-  f(c.run, m.run); f(c.request_seq, m.request_seq); f(c.size, m.size); f(c.obs_dim, m.obs_dim);
-  f(c.goal_dim, m.goal_dim); f(c.action_dim, m.action_dim); f(c.o, m.o); f(c.g, m.g); f(c.u, m.u);
-  f(c.o2, m.o2); f(c.r, m.r); f(c.epsilon, m.epsilon); f(c.augmented, m.augmented);
+  f(c.run, m.run); f(c.kind, m.kind); f(c.request_seq, m.request_seq); f(c.size, m.size);
+  f(c.obs_dim, m.obs_dim); f(c.goal_dim, m.goal_dim); f(c.action_dim, m.action_dim); f(c.o, m.o);
+  f(c.g, m.g); f(c.u, m.u); f(c.o2, m.o2); f(c.r, m.r); f(c.epsilon, m.epsilon);
+  f(c.episodes, m.episodes); f(c.successes, m.successes); f(c.augmented, m.augmented);
   f(c.resampled, m.resampled); f(c.rejected, m.rejected);
 }
 template <class M, class F> void fields(tdaher_NodeStatus& c, M& m, F&& f) {
@@ -44,6 +46,9 @@ template <class M, class F> void fields(tdaher_EvalResult& c, M& m, F&& f) {
   f(c.run, m.run); f(c.actor_id, m.actor_id); f(c.policy_version, m.policy_version);
   f(c.episodes, m.episodes); f(c.success_rate, m.success_rate); f(c.mean_return, m.mean_return);
 }
+template <class M, class F> void fields(tdaher_FlowControl& c, M& m, F&& f) {
+  f(c.run, m.run); f(c.accept_episodes, m.accept_episodes); f(c.inserted, m.inserted); f(c.sampled, m.sampled);
+}
 
 struct ViewField {
   void operator()(char*& c, const std::string& m) const { c = const_cast<char*>(m.c_str()); }
@@ -53,6 +58,9 @@ struct ViewField {
     c._buffer = const_cast<float*>(m.data());
     c._release = false;
   }
+  template <class C, class M>
+    requires std::is_enum_v<C> && std::is_enum_v<M>
+  void operator()(C& c, const M& m) const { c = static_cast<C>(m); }  // the IDL's enums, by value
   template <class S> void operator()(S& c, const S& m) const { c = m; }
 };
 
@@ -61,6 +69,9 @@ struct CopyField {
   void operator()(const dds_sequence_float& c, std::vector<float>& m) const {
     m.assign(c._buffer, c._buffer + c._length);  // reuses m's capacity
   }
+  template <class C, class M>
+    requires std::is_enum_v<C> && std::is_enum_v<M>
+  void operator()(const C& c, M& m) const { m = static_cast<M>(c); }
   template <class S> void operator()(const S& c, S& m) const { m = c; }
 };
 
@@ -79,5 +90,6 @@ template <> struct WireOf<BatchRequest> { using type = tdaher_BatchRequest; stat
 template <> struct WireOf<Batch> { using type = tdaher_Batch; static const dds_topic_descriptor_t* desc() { return &tdaher_Batch_desc; } };
 template <> struct WireOf<NodeStatus> { using type = tdaher_NodeStatus; static const dds_topic_descriptor_t* desc() { return &tdaher_NodeStatus_desc; } };
 template <> struct WireOf<EvalResult> { using type = tdaher_EvalResult; static const dds_topic_descriptor_t* desc() { return &tdaher_EvalResult_desc; } };
+template <> struct WireOf<FlowControl> { using type = tdaher_FlowControl; static const dds_topic_descriptor_t* desc() { return &tdaher_FlowControl_desc; } };
 
 }  // namespace tdaher::dds::cyclone

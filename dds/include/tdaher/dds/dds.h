@@ -44,27 +44,40 @@ struct PolicyWeights {
 
 struct BatchRequest {
   std::string run;
-  std::uint32_t learner_id = 0;
   std::uint32_t credits = 0;
   std::uint64_t request_seq = 0;
   bool operator==(const BatchRequest&) const = default;
 };
 
+// The IDL's enums; a received value outside them is the sender's fault (check before use).
+enum class BatchKind : std::uint32_t { kTraining = 0, kNormalizer = 1 };
+enum class NodeState : std::uint32_t { kStarting = 0, kRunning, kThrottling, kPaused, kFinishing, kStopping };
+// "starting", "running", "throttling", "paused", "finishing", "stopping"; "invalid" outside them.
+const char* node_state_name(NodeState state);
+
 struct Batch {
   std::string run;
+  BatchKind kind = BatchKind::kTraining;
   std::uint64_t request_seq = 0;
   std::uint32_t size = 0;
   std::uint32_t obs_dim = 0, goal_dim = 0, action_dim = 0;
   std::vector<float> o, g, u, o2, r;
   float epsilon = 0.0f;
-  std::uint32_t augmented = 0, resampled = 0, rejected = 0;
+  std::uint32_t episodes = 0, successes = 0;             // normaliser batches
+  std::uint32_t augmented = 0, resampled = 0, rejected = 0;  // training batches
   bool operator==(const Batch&) const = default;
 };
 
+struct FlowControl {
+  std::string run;
+  bool accept_episodes = true;
+  std::uint64_t inserted = 0, sampled = 0;
+  bool operator==(const FlowControl&) const = default;
+};
 struct NodeStatus {
   std::string run, role, host;
   std::uint32_t pid = 0;
-  std::string state;
+  NodeState state = NodeState::kStarting;
   double episodes_per_s = 0.0, env_steps_per_s = 0.0, updates_per_s = 0.0;
   std::uint64_t buffer_size = 0;
   float epsilon = 0.0f;
@@ -139,7 +152,7 @@ void remove_leftover_shm(int domain_id = -1);
 
 namespace detail {
 
-enum class Kind { kEpisode, kPolicyWeights, kBatchRequest, kBatch, kNodeStatus, kEvalResult };
+enum class Kind { kEpisode, kPolicyWeights, kBatchRequest, kBatch, kNodeStatus, kEvalResult, kFlowControl };
 template <class T> struct KindOf;
 template <> struct KindOf<Episode> { static constexpr Kind value = Kind::kEpisode; };
 template <> struct KindOf<PolicyWeights> { static constexpr Kind value = Kind::kPolicyWeights; };
@@ -147,6 +160,7 @@ template <> struct KindOf<BatchRequest> { static constexpr Kind value = Kind::kB
 template <> struct KindOf<Batch> { static constexpr Kind value = Kind::kBatch; };
 template <> struct KindOf<NodeStatus> { static constexpr Kind value = Kind::kNodeStatus; };
 template <> struct KindOf<EvalResult> { static constexpr Kind value = Kind::kEvalResult; };
+template <> struct KindOf<FlowControl> { static constexpr Kind value = Kind::kFlowControl; };
 
 // One vendor DataWriter or DataReader. Samples cross as pointers to the message struct of the
 // endpoint's Kind; Writer<T>/Reader<T> guarantee the match.

@@ -9,7 +9,8 @@
 //    Round k is progress.csv's epoch k - 1;
 //  - async (dds.schedule: async): actors collect freely with the newest weights; the replay holds
 //    sampled / inserted transitions at dds.samples_per_insert with the RateLimiter; while inserts
-//    are ahead it publishes NodeStatus state "throttled", and actors pause until it says "serving";
+//    are ahead its FlowControl says accept_episodes false (NodeStatus state kThrottling), and
+//    actors pause until it says true;
 //  - lockstep (dds.schedule: lockstep): the in-process trainer's order. Actor worker i (of
 //    train.n_actors) runs train.rollouts_per_actor episodes with every version v; the replay inserts
 //    cycle v's episodes in actor-id order once all are in, then serves the normaliser batch and
@@ -17,7 +18,9 @@
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -53,6 +56,26 @@ std::uint64_t now_ns();
 // host, pid, restarts (the supervisor's $TDAHER_RESTARTS, 0 without one) and the timestamp.
 dds::NodeStatus status_of_this_node(const std::string& run, const std::string& role);
 bool stopping(const NodeOptions& options);
+// The state as a user reads it: running is "serving" (replay), "training" (learner) or
+// "collecting" (actor); the others are dds::node_state_name's.
+std::string node_state_text(const dds::NodeStatus& status);
+
+// A node's NodeStatus writer: one report a second (best effort), stamped by status_of_this_node.
+class Heartbeat {
+ public:
+  using Fill = std::function<void(dds::NodeStatus& status, double seconds_since_last)>;
+  Heartbeat(dds::Participant& participant, std::string run, std::string role);
+  // Sends a report when a second has passed since the last (or at once with `now`); `fill`
+  // completes it (its state, rates over seconds_since_last and counters).
+  void beat(const Fill& fill, bool now = false);
+  // The last report, state NodeState::kStopping.
+  void stop(const Fill& fill);
+
+ private:
+  dds::Writer<dds::NodeStatus> writer_;
+  std::string run_, role_;
+  std::chrono::steady_clock::time_point last_;
+};
 
 // Collects EvalResults into rounds (round = policy_version / versions_per_eval), one result per
 // actor per round. A round is complete when `expected` actors reported, or when a later round
