@@ -148,6 +148,7 @@ nlohmann::json snapshot_json(const Monitor::Snapshot& s, const Target& t) {
                      {"actor_workers", st.actor_workers},
                      {"restarts", st.restarts},
                      {"episodes", st.episodes},
+                     {"sim_warnings", st.sim_warnings},
                      {"heartbeat_age_s", n.heartbeat_age_s},
                      {"stale", n.stale},
                      {"reports", n.reports},
@@ -215,7 +216,14 @@ std::string render_table(const Monitor::Snapshot& s, const nlohmann::json& j) {
   }
   out << s.nodes.size() << " nodes" << (parts.empty() ? "" : ":");
   for (std::size_t i = 0; i < parts.size(); ++i) out << (i ? ", " : " ") << parts[i];
-  out << "\n" << test_line(j["latest_test"]) << "\n\n";
+  out << "\n" << test_line(j["latest_test"]) << "\n";
+  std::uint64_t sim_warnings = 0;
+  for (const auto& n : s.nodes) sim_warnings += n.status.sim_warnings;
+  if (sim_warnings > 0) {
+    out << "WARNING: MuJoCo reported " << sim_warnings << " simulation warnings in the actors' envs (an unstable "
+        << "simulation; see the actors' logs)\n";
+  }
+  out << "\n";
   char line[512];
   const int hw = static_cast<int>(host_w), sw = static_cast<int>(state_w);
   // EPISODES/S and EPISODES count episodes; TDA_EPS is the participation factor epsilon; LAG is how

@@ -38,7 +38,8 @@ class ActorProcess {
         evals_(participant_.writer<dds::EvalResult>()),
         heartbeat_(participant_, o_.run, "actor"),
         weights_(participant_.reader<dds::PolicyWeights>()),
-        flow_(participant_.reader<dds::FlowControl>()) {}
+        flow_(participant_.reader<dds::FlowControl>()),
+        sim_warnings_(static_cast<std::size_t>(count)) {}
 
   void run();
 
@@ -67,6 +68,8 @@ class ActorProcess {
   experiment::NewestPolicy newest_;
   std::atomic<bool> throttled_{false};
   std::atomic<std::uint32_t> version_{0}, lag_{0};
+  std::vector<std::atomic<std::int64_t>> sim_warnings_;  // per worker: its env's MuJoCo warnings
+  std::int64_t sim_warnings_reported_ = 0;
   std::int64_t episodes_at_status_ = 0;
 };
 
@@ -123,6 +126,7 @@ void ActorProcess::worker(int id) {
   while (!stopping(o_)) {
     if (!loop.step(newest_.get(), throttled_.load(), sinks, stop)) std::this_thread::sleep_for(sched_.lockstep ? 1ms : 2ms);
     lag_ = loop.lag();
+    sim_warnings_[static_cast<std::size_t>(id - first_id_)] = loop.worker().env().sim_warnings();
   }
 }
 
@@ -155,6 +159,15 @@ void ActorProcess::fill_status(dds::NodeStatus& s, double dt) {
   s.dropped = static_cast<std::uint64_t>(counters_.dropped.load());
   s.episodes = static_cast<std::uint64_t>(n);
   episodes_at_status_ = n;
+  // An unstable simulation says so: in the status, and on stderr (the node's log) as it grows.
+  std::int64_t warnings = 0;
+  for (const auto& w : sim_warnings_) warnings += w.load();
+  s.sim_warnings = static_cast<std::uint64_t>(warnings);
+  if (warnings > sim_warnings_reported_) {
+    std::fprintf(stderr, "actor: warning: MuJoCo reported %lld simulation warnings in the last %.1f s (%lld in all)\n",
+                 static_cast<long long>(warnings - sim_warnings_reported_), dt, static_cast<long long>(warnings));
+    sim_warnings_reported_ = warnings;
+  }
 }
 
 // The replay's flow control, and this node's NodeStatus once a second.

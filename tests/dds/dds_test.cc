@@ -122,7 +122,7 @@ TEST_P(DdsVendor, EveryMessageTypeRoundTrips) {
           {0, 0, -1, 0}, 1.0f, 2, 1, 0, 0, 0};
   round_trip(pub, sub, n);
   NodeStatus s{o.run, "replay", "host-a", 4242, NodeState::kThrottling, 12.5, 625.0, 40.25, 1000000, 0.5f, 31, 2,
-               7, 1700000000123456789ull, 4, 2, 3, 123456789012ull};
+               7, 1700000000123456789ull, 4, 2, 3, 123456789012ull, 17};
   round_trip(pub, sub, s, /*best_effort=*/true);
   round_trip(pub, sub, EvalResult{o.run, 5, 31, 10, 0.7f, -15.5f});
   round_trip(pub, sub, FlowControl{o.run, false, 1234567, 7654321});

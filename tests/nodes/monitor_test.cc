@@ -307,7 +307,11 @@ void check_monitor_on_a_running_train(const std::string& vendor, int domain, int
     EXPECT_NE(std::find(children.begin(), children.end(), pid), children.end()) << "not a child of train: " << n;
     EXPECT_TRUE(alive(pid)) << n;
     EXPECT_FALSE(n["stale"].get<bool>()) << n;
-    EXPECT_FALSE(n["state"].get<std::string>().empty()) << n;
+    const std::string state = n["state"].get<std::string>();
+    EXPECT_TRUE(state == "serving" || state == "throttling" || state == "training" || state == "collecting" ||
+                state == "paused")
+        << n;
+    EXPECT_EQ(n["sim_warnings"].get<std::uint64_t>(), 0u) << "FetchReach's simulation is stable: " << n;
     EXPECT_LT(n["heartbeat_age_s"].get<double>(), 5.0) << n;
   }
   EXPECT_EQ(roles["replay"], 1) << mon.out;

@@ -40,7 +40,7 @@ template <class M, class F> void fields(tdaher_NodeStatus& c, M& m, F&& f) {
   f(c.updates_per_s, m.updates_per_s); f(c.buffer_size, m.buffer_size); f(c.epsilon, m.epsilon);
   f(c.weight_version, m.weight_version); f(c.policy_lag, m.policy_lag); f(c.dropped, m.dropped);
   f(c.timestamp_ns, m.timestamp_ns); f(c.actor_id, m.actor_id); f(c.actor_workers, m.actor_workers);
-  f(c.restarts, m.restarts); f(c.episodes, m.episodes);
+  f(c.restarts, m.restarts); f(c.episodes, m.episodes); f(c.sim_warnings, m.sim_warnings);
 }
 template <class M, class F> void fields(tdaher_EvalResult& c, M& m, F&& f) {
   f(c.run, m.run); f(c.actor_id, m.actor_id); f(c.policy_version, m.policy_version);

@@ -38,6 +38,7 @@ template <class M, class F> void fields(::tdaher::NodeStatus& w, M& m, F&& f) {
   f(w.weight_version(), m.weight_version); f(w.policy_lag(), m.policy_lag);
   f(w.dropped(), m.dropped); f(w.timestamp_ns(), m.timestamp_ns); f(w.actor_id(), m.actor_id);
   f(w.actor_workers(), m.actor_workers); f(w.restarts(), m.restarts); f(w.episodes(), m.episodes);
+  f(w.sim_warnings(), m.sim_warnings);
 }
 template <class M, class F> void fields(::tdaher::EvalResult& w, M& m, F&& f) {
   f(w.run(), m.run); f(w.actor_id(), m.actor_id); f(w.policy_version(), m.policy_version);

@@ -89,6 +89,7 @@ struct NodeStatus {
   std::uint32_t actor_workers = 0;
   std::uint32_t restarts = 0;
   std::uint64_t episodes = 0;
+  std::uint64_t sim_warnings = 0;
   bool operator==(const NodeStatus&) const = default;
 };
 
