@@ -13,27 +13,29 @@
 namespace tdaher::actor {
 
 RolloutWorker::RolloutWorker(const envs::TaskSpec& task, envs::RewardType reward,
-                             const learner::DdpgConfig& policy_config, Exploration exploration, std::uint64_t seed)
+                             const learner::DdpgConfig& policy_config, Exploration exploration, bool relay,
+                             std::uint64_t seed)
     : env_(task, reward),
       policy_config_(policy_config),
       exploration_(exploration),
+      relay_(relay),
       env_seeds_(seed),
       noise_rng_(seed ^ 0x5deece66dULL),
       obs_(env_.make_observation()) {
-  if (exploration_.approach_p > 0 || exploration_.relay) {
+  if (exploration_.approach_p > 0 || relay_) {
     const envs::ObsEntry* grip = task.layout.find("grip_pos");
     const envs::ObsEntry* object = task.layout.find("object_pos");
     if (!grip || !object) {
-      throw std::invalid_argument(std::string(exploration_.relay ? "her.relay" : "explore.approach_p") +
+      throw std::invalid_argument(std::string(relay_ ? "her.relay" : "explore.approach_p") +
                                   " needs a task with an object; " + std::string(task.name) + " has none");
     }
     grip_offset_ = grip->offset;
     object_offset_ = object->offset;
   }
-  const int goal_input = exploration_.relay ? learner::relay::kInputGoalDim : envs::kGoalDim;
+  const int goal_input = relay_ ? learner::relay::kInputGoalDim : envs::kGoalDim;
   if (policy_config_.goal_dim != goal_input) {
     throw std::invalid_argument("RolloutWorker: the policy's goal input has " + std::to_string(policy_config_.goal_dim) +
-                                " values; " + (exploration_.relay ? "a relay policy" : "this task") + " needs " +
+                                " values; " + (relay_ ? "a relay policy" : "this task") + " needs " +
                                 std::to_string(goal_input));
   }
 }
@@ -55,7 +57,7 @@ void RolloutWorker::choose_action(bool explore, const float* o, const float* g, 
   const float max_u = policy_config_.max_u;
   bool reach = false;
   float relay_goal[learner::relay::kInputGoalDim];
-  if (exploration_.relay) {
+  if (relay_) {
     reach = explore && uniform01(noise_rng_) < exploration_.relay_p && far_from_object(o);
     learner::relay::widen_goals(reach ? learner::relay::Task::kReach : learner::relay::Task::kGoal,
                                 reach ? o + object_offset_ : g, 1, relay_goal);

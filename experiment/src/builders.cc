@@ -46,22 +46,8 @@ replay::HerSampler make_her_sampler(const config::RunConfig& c) {
 
 std::unique_ptr<augment::Augmenter> make_augmenter(const config::RunConfig& c) {
   if (!c.tda.enabled) return nullptr;
-  const config::TdaParams& t = c.tda;
-  augment::TransformRanges r;
-  r.translate = t.translate;
-  r.translate_x = t.translate_x;
-  r.translate_y = t.translate_y;
-  r.translate_z = t.translate_z;
-  r.rotate = t.rotate;
-  r.rotate_max_deg = t.rotate_max_deg;
-  r.pivot_x = t.pivot_x;
-  r.pivot_y = t.pivot_y;
-  r.mirror = t.mirror;
-  r.mirror_y = t.mirror_y;
-  r.mirror_prob = t.mirror_prob;
-  r.max_resample = t.max_resample;
   const envs::TaskSpec& task = require_task(c.task);
-  return std::make_unique<augment::Augmenter>(task.layout, r, t.copies, reward_fn(task, reward_type(c)));
+  return std::make_unique<augment::Augmenter>(task.layout, c.tda.ranges, c.tda.copies, reward_fn(task, reward_type(c)));
 }
 
 std::unique_ptr<augment::ParticipationSchedule> make_schedule(const config::TdaParams& t) {
@@ -116,9 +102,8 @@ learner::DdpgConfig ddpg_config(const config::RunConfig& c) {
 }
 
 std::unique_ptr<actor::RolloutWorker> make_worker(const config::RunConfig& c, std::uint64_t seed) {
-  const actor::Exploration exploration{c.explore.random_eps, c.explore.noise_eps, c.explore.approach_p, c.her.relay,
-                                       c.explore.relay_p};
-  return std::make_unique<actor::RolloutWorker>(require_task(c.task), reward_type(c), ddpg_config(c), exploration, seed);
+  return std::make_unique<actor::RolloutWorker>(require_task(c.task), reward_type(c), ddpg_config(c), c.explore, c.her.relay,
+                                                seed);
 }
 
 }  // namespace tdaher::experiment

@@ -46,8 +46,8 @@ Contact watch(const RolloutWorker& w, const replay::Episode& e) {
 // in every episode and the object moves in most: the contact data the early epochs lack.
 TEST(RolloutWorkerTest, ApproachStepsBringTheGripperToTheObject) {
   const envs::TaskSpec& push = task("FetchPush");
-  RolloutWorker random(push, envs::RewardType::kSparse, policy_config(push), {1.0, 0.2, 0.0}, 5);
-  RolloutWorker guided(push, envs::RewardType::kSparse, policy_config(push), {1.0, 0.2, 0.5}, 5);
+  RolloutWorker random(push, envs::RewardType::kSparse, policy_config(push), {1.0, 0.2, 0.0}, false, 5);
+  RolloutWorker guided(push, envs::RewardType::kSparse, policy_config(push), {1.0, 0.2, 0.5}, false, 5);
   int random_reached = 0, guided_reached = 0, random_moved = 0, guided_moved = 0;
   const int episodes = 10;
   for (int i = 0; i < episodes; ++i) {
@@ -67,7 +67,7 @@ TEST(RolloutWorkerTest, ApproachStepsBringTheGripperToTheObject) {
 
 TEST(RolloutWorkerTest, ApproachNeedsATaskWithAnObject) {
   const envs::TaskSpec& reach = task("FetchReach");
-  EXPECT_THROW(RolloutWorker(reach, envs::RewardType::kSparse, policy_config(reach), {0.3, 0.2, 0.5}, 1),
+  EXPECT_THROW(RolloutWorker(reach, envs::RewardType::kSparse, policy_config(reach), {0.3, 0.2, 0.5}, false, 1),
                std::invalid_argument);
 }
 
@@ -95,7 +95,7 @@ TEST(RolloutWorkerTest, RelayPolicyActsOnTheTaskGoalInTestsAndReachesForTheObjec
     reference.act(o, g6, 1, u.data());
     return u;
   };
-  RolloutWorker test(push, envs::RewardType::kSparse, dc, {0.3, 0.2, 0.0, /*relay=*/true, 0.5}, 3);
+  RolloutWorker test(push, envs::RewardType::kSparse, dc, {0.3, 0.2, 0.0, 0.5}, /*relay=*/true, 3);
   test.set_policy(params);
   const replay::Episode e = test.run_episode(false).episode;
   for (int t = 0; t < envs::kMaxEpisodeSteps; ++t) {
@@ -103,7 +103,8 @@ TEST(RolloutWorkerTest, RelayPolicyActsOnTheTaskGoalInTestsAndReachesForTheObjec
     const auto u = expected(o, &e.g[static_cast<std::size_t>(t * 3)], learner::relay::Task::kGoal);
     for (int i = 0; i < envs::kActionDim; ++i) EXPECT_EQ(e.u[static_cast<std::size_t>(t * 4 + i)], u[static_cast<std::size_t>(i)]);
   }
-  RolloutWorker explore(push, envs::RewardType::kSparse, dc, {/*random_eps=*/1.0, /*noise_eps=*/0.0, 0.0, true, /*relay_p=*/1.0}, 3);
+  RolloutWorker explore(push, envs::RewardType::kSparse, dc, {/*random_eps=*/1.0, /*noise_eps=*/0.0, 0.0, /*relay_p=*/1.0}, /*relay=*/true,
+                        3);
   explore.set_policy(params);
   int far_steps = 0;
   for (int episode = 0; episode < 3; ++episode) {
@@ -124,11 +125,11 @@ TEST(RolloutWorkerTest, RelayPolicyActsOnTheTaskGoalInTestsAndReachesForTheObjec
 TEST(RolloutWorkerTest, RelayNeedsAnObjectAndAWideGoalInput) {
   const envs::TaskSpec& reach = task("FetchReach");
   const envs::TaskSpec& push = task("FetchPush");
-  EXPECT_THROW(RolloutWorker(reach, envs::RewardType::kSparse, relay_config(reach), {0.3, 0.2, 0.0, true, 0.5}, 1),
+  EXPECT_THROW(RolloutWorker(reach, envs::RewardType::kSparse, relay_config(reach), {0.3, 0.2, 0.0, 0.5}, true, 1),
                std::invalid_argument);
-  EXPECT_THROW(RolloutWorker(push, envs::RewardType::kSparse, policy_config(push), {0.3, 0.2, 0.0, true, 0.5}, 1),
+  EXPECT_THROW(RolloutWorker(push, envs::RewardType::kSparse, policy_config(push), {0.3, 0.2, 0.0, 0.5}, true, 1),
                std::invalid_argument);
-  EXPECT_THROW(RolloutWorker(push, envs::RewardType::kSparse, relay_config(push), {0.3, 0.2, 0.0, false, 0.5}, 1),
+  EXPECT_THROW(RolloutWorker(push, envs::RewardType::kSparse, relay_config(push), {0.3, 0.2, 0.0, 0.5}, false, 1),
                std::invalid_argument);
 }
 

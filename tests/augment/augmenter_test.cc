@@ -26,7 +26,7 @@ Batch sampled_batch(int n) {
   replay::EpisodeStore store({25, 3, 4, 50}, 20 * 50);
   learner::DdpgConfig dc;
   dc.obs_dim = 25, dc.goal_dim = 3, dc.action_dim = 4;
-  actor::RolloutWorker worker(push(), envs::RewardType::kSparse, dc, {1.0, 0.2}, 3);
+  actor::RolloutWorker worker(push(), envs::RewardType::kSparse, dc, {1.0, 0.2}, false, 3);
   for (int i = 0; i < 20; ++i) store.insert(worker.run_episode(true).episode);
   Batch b(n);
   std::mt19937_64 rng(4);

@@ -11,25 +11,11 @@
 
 #include "tdaher/envs/fetch_env.h"
 #include "tdaher/learner/policy.h"
+#include "tdaher/actor/exploration.h"
 #include "tdaher/replay/episode_store.h"
 
 namespace tdaher::actor {
 
-struct Exploration {
-  double random_eps = 0.3;  // probability that an action is replaced by a uniform random one
-  double noise_eps = 0.2;   // Gaussian std, as a fraction of max_u, added before clipping
-  // Probability, at each exploring step while the gripper is more than kApproachRadius from the
-  // object, that the step moves the gripper toward the object instead (a proportional move plus
-  // the same Gaussian noise, never a random action): RHER's self-guided exploration, with a
-  // scripted reach where RHER uses its learned one. 0: off. Needs a task with an object.
-  double approach_p = 0;
-  // RHER's relay (learner/relay.h, her.relay): the policy's goal input is [reach goal | task goal].
-  // Test episodes act on the task; at each exploring step while the gripper is more than
-  // kApproachRadius from the object, with probability relay_p the policy acts on the reach goal
-  // (the object) instead, with the Gaussian noise but never a random action. Needs an object.
-  bool relay = false;
-  double relay_p = 0.5;
-};
 inline constexpr double kApproachRadius = 0.03;  // m, RHER's
 
 struct EpisodeResult {
@@ -44,9 +30,10 @@ using StepObserver = std::function<void(int t, const envs::FetchEnv& env, const 
 
 class RolloutWorker {
  public:
-  // `seed` drives both the env's resets and the exploration noise of this worker.
+  // `seed` drives both the env's resets and the exploration noise of this worker. `relay`: a
+  // relay policy (her.relay: the goal input is [reach goal | task goal]; needs an object).
   RolloutWorker(const envs::TaskSpec& task, envs::RewardType reward, const learner::DdpgConfig& policy_config,
-                Exploration exploration, std::uint64_t seed);
+                Exploration exploration, bool relay, std::uint64_t seed);
 
   // Replaces the policy with a newer broadcast (Ddpg::policy_parameters()).
   void set_policy(std::span<const float> parameters);
@@ -73,6 +60,7 @@ class RolloutWorker {
   envs::FetchEnv env_;
   learner::DdpgConfig policy_config_;
   Exploration exploration_;
+  bool relay_ = false;
   std::optional<learner::Policy> policy_;
   std::mt19937_64 env_seeds_, noise_rng_;
   envs::Observation obs_;

@@ -10,21 +10,11 @@
 #include <span>
 
 #include "tdaher/augment/transform.h"
+#include "tdaher/augment/transform_ranges.h"
 #include "tdaher/replay/her_sampler.h"
 
 namespace tdaher::augment {
 
-struct TransformRanges {
-  bool translate = true;
-  double translate_x = 0.05, translate_y = 0.05, translate_z = 0.0;  // uniform in +-range (m)
-  bool rotate = true;
-  double rotate_max_deg = 15.0;  // uniform angle in +-range about the vertical through the pivot
-  double pivot_x = 1.3, pivot_y = 0.75;
-  bool mirror = true;
-  double mirror_y = 0.7441;  // the robot's own sagittal plane (base_link y, fetch_envs.md §6.1)
-  double mirror_prob = 0.5;
-  int max_resample = 10;
-};
 
 // Draws mirror (with mirror_prob), then rotation, then translation: T = Tr o Rot o Mir.
 Transform sample_transform(const TransformRanges& ranges, std::mt19937_64& rng);

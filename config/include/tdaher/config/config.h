@@ -9,6 +9,9 @@
 #include <utility>
 #include <vector>
 
+#include "tdaher/actor/exploration.h"
+#include "tdaher/augment/transform_ranges.h"
+
 namespace tdaher::config {
 
 class ConfigError : public std::runtime_error {
@@ -56,12 +59,7 @@ struct DdpgParams {
   double clip_obs = 200.0;
 };
 
-struct ExploreParams {
-  double random_eps = 0.3;  // probability of a uniformly random action
-  double noise_eps = 0.2;   // Gaussian std as a fraction of the action range
-  double approach_p = 0;    // RHER-style self-guided exploration with a scripted reach (0: off)
-  double relay_p = 0.5;     // her.relay: probability of a reach-policy step while far from the object
-};
+// explore: actor::Exploration (actor/exploration.h), the rollout workers' own struct and defaults.
 
 struct HerParams {
   std::string strategy = "future";  // future | futureactual | none
@@ -79,15 +77,7 @@ struct ReplayParams {
 struct TdaParams {
   bool enabled = false;         // off: exactly the HER trainer
   int copies = 1;               // m: a transition is augmented with probability eps m / (1 + eps m)
-  bool translate = true;
-  double translate_x = 0.05, translate_y = 0.05, translate_z = 0.0;  // +-range, m
-  bool rotate = true;
-  double rotate_max_deg = 15.0;  // +-range about the vertical through (pivot_x, pivot_y)
-  double pivot_x = 1.3, pivot_y = 0.75;
-  bool mirror = true;
-  double mirror_y = 0.7441;     // mirror plane y = mirror_y (the robot's own sagittal plane)
-  double mirror_prob = 0.5;
-  int max_resample = 10;        // re-draws when a transformed action leaves [-1, 1]
+  augment::TransformRanges ranges;  // tda.translate ... tda.max_resample: the augmenter's own struct
   std::string schedule = "reward";     // reward (paper's Algorithm 1) | constant | exponential
   std::string metric = "test_success";  // test_success | test_return (what Algorithm 1 watches)
   double r_target = 1.0;        // Algorithm 1: eps reaches 0 when the metric reaches r_target
@@ -125,7 +115,7 @@ struct RunConfig {
   std::string reward = "sparse";  // sparse | dense
   TrainConfig train;
   DdpgParams ddpg;
-  ExploreParams explore;
+  actor::Exploration explore;
   HerParams her;
   ReplayParams replay;
   TdaParams tda;
