@@ -1,6 +1,5 @@
 // `tdaher monitor`: a live table of a distributed run's nodes from their NodeStatus reports, and
 // the latest test success; `--once --json` prints one snapshot for scripts.
-#include <signal.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -22,6 +21,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "tdaher/launch/stop_signals.h"
 #include "tdaher/config/config.h"
 #include "tdaher/dds/dds.h"
 #include "tdaher/nodes/monitor.h"
@@ -31,10 +31,6 @@ namespace {
 
 using nodes::Monitor;
 using Clock = std::chrono::steady_clock;
-
-std::atomic<bool> g_stop{false};
-
-extern "C" void on_monitor_signal(int) { g_stop.store(true); }
 
 struct MonitorArgs {
   std::string config_path, run, run_dir;
@@ -273,7 +269,7 @@ void print(const Monitor::Snapshot& s, const Target& t, bool json, bool live, bo
 // Polls until `until` or a stop signal.
 void collect(Monitor& m, Clock::time_point until) {
   using std::chrono::milliseconds;
-  while (!g_stop.load()) {
+  while (!launch::stop_requested().load()) {
     const auto left = std::chrono::duration_cast<milliseconds>(until - Clock::now());
     if (left <= milliseconds(0)) return;
     m.poll(std::min(left, milliseconds(100)));
@@ -288,7 +284,7 @@ void run_once(Monitor& m, const Target& t, const MonitorArgs& a) {
   collect(m, Clock::now() + seconds(a.wait_s));
   // nodes discovered but not yet heard from (each reports about once a second): a moment more
   const auto extra = Clock::now() + std::chrono::seconds(2);
-  while (!g_stop.load() && m.matched_writers() > m.nodes_seen() && Clock::now() < extra) {
+  while (!launch::stop_requested().load() && m.matched_writers() > m.nodes_seen() && Clock::now() < extra) {
     m.poll(std::chrono::milliseconds(100));
   }
   const Monitor::Snapshot s = m.snapshot();
@@ -306,9 +302,9 @@ void run_once(Monitor& m, const Target& t, const MonitorArgs& a) {
 void run_live(Monitor& m, const Target& t, const MonitorArgs& a) {
   const bool tty = ::isatty(STDOUT_FILENO) == 1;
   auto next = Clock::now() + seconds(std::min(a.interval_s, 1.0));  // the first view once discovery had a moment
-  while (!g_stop.load()) {
+  while (!launch::stop_requested().load()) {
     collect(m, next);
-    if (g_stop.load()) break;
+    if (launch::stop_requested().load()) break;
     print(m.snapshot(), t, a.json, true, tty);
     next += seconds(a.interval_s);
   }
@@ -316,12 +312,7 @@ void run_live(Monitor& m, const Target& t, const MonitorArgs& a) {
 
 void run_monitor(const MonitorArgs& a) {
   const Target t = resolve(a);
-  // SIGINT/SIGTERM end the loop; the Monitor's DDS entities go with it
-  struct sigaction sa {};
-  sa.sa_handler = on_monitor_signal;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
+  launch::stop_on_signals();  // SIGINT/SIGTERM end the loop; the Monitor's DDS entities go with it
   Monitor m({t.config, t.run, a.actors});
   if (a.once) {
     run_once(m, t, a);

@@ -1,5 +1,4 @@
 // The distributed nodes as sub-commands, and `tdaher train` running them under a supervisor.
-#include <signal.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -15,6 +14,7 @@
 #include "tdaher/dds/dds.h"
 #include "tdaher/experiment/run_folder.h"
 #include "tdaher/experiment/schedule.h"
+#include "tdaher/launch/stop_signals.h"
 #include "tdaher/launch/supervisor.h"
 #include "tdaher/nodes/actor_node.h"
 #include "tdaher/nodes/learner_node.h"
@@ -23,19 +23,6 @@
 
 namespace tdaher::app {
 namespace {
-
-std::atomic<bool> g_stop{false};
-
-extern "C" void on_stop_signal(int) { g_stop.store(true); }
-
-// SIGINT/SIGTERM end a node cleanly (its DDS entities, and Fast DDS's /dev/shm files, removed).
-void install_stop_handlers() {
-  struct sigaction sa {};
-  sa.sa_handler = on_stop_signal;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
-}
 
 struct NodeArgs {
   std::string config_path;
@@ -57,7 +44,7 @@ nodes::NodeOptions node_options(const NodeArgs& a) {
   dds::check_run_name(o.run);
   o.config.dds.run = o.run;  // so that the learner's DIR/config.yaml records it
   o.expected_actors = a.actors;
-  o.stop = &g_stop;
+  o.stop = &launch::stop_requested();
   return o;
 }
 
@@ -78,7 +65,7 @@ void add_node_commands(CLI::App& app) {
   actor->add_option("--count", *count, "Rollout workers (threads) in this process")->check(CLI::Range(1, 1024))->capture_default_str();
   actor->add_option("--id", *first_id, "Actor id of the first worker (the others follow)")->check(CLI::NonNegativeNumber)->capture_default_str();
   actor->callback([actor_args, count, first_id] {
-    install_stop_handlers();
+    launch::stop_on_signals();
     nodes::ActorNode node(node_options(*actor_args), *first_id, *count);
     node.run();
   });
@@ -92,7 +79,7 @@ void add_node_commands(CLI::App& app) {
   replay->add_option("--run-dir", *replay_dir, "Checkpoint the buffer to RUN_DIR/checkpoints/replay.bin (default: none)");
   replay->add_flag("--resume", *replay_resume, "Start from RUN_DIR's replay checkpoint if it has one");
   replay->callback([replay_args, replay_dir, replay_resume] {
-    install_stop_handlers();
+    launch::stop_on_signals();
     nodes::ReplayNode node(node_options(*replay_args), *replay_dir, *replay_resume);
     node.run();
   });
@@ -106,7 +93,7 @@ void add_node_commands(CLI::App& app) {
   learner->add_option("--actors", learner_args->actors, "Actor workers of the run (eval rounds)")->capture_default_str();
   learner->add_flag("--resume", *resume, "Continue from RUN_DIR's checkpoint if it has one (else start anew)");
   learner->callback([learner_args, run_dir, resume] {
-    install_stop_handlers();
+    launch::stop_on_signals();
     nodes::LearnerNode node(node_options(*learner_args), *run_dir, *resume);
     const int code = node.run();
     if (code != 0) throw CLI::RuntimeError(code);
@@ -191,7 +178,7 @@ int run_distributed_train(const DistributedTrain& opt) {
   }
   std::string run_dir = opt.run_dir;
   const std::string run = resolve_run_name(opt, cfg);
-  if (run_dir.empty()) run_dir = "runs/" + run;
+  if (run_dir.empty()) run_dir = experiment::default_run_dir(run);
   if (opt.resume && !std::filesystem::exists(std::filesystem::path(run_dir) / "config.yaml")) {
     throw CLI::ValidationError("--resume", "no run to resume in '" + run_dir + "' (" + run_dir +
                                                "/config.yaml is missing); start it without --resume");

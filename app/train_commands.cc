@@ -35,7 +35,7 @@ void run_train(const TrainOptions& opt) {
     return;
   }
   const config::RunConfig cfg = config::load(opt.config_path, opt.overrides);
-  const std::string run_dir = opt.run_dir.empty() ? "runs/" + experiment::default_run_name(cfg) : opt.run_dir;
+  const std::string run_dir = opt.run_dir.empty() ? experiment::default_run_dir(experiment::default_run_name(cfg)) : opt.run_dir;
   const auto& t = cfg.train;
   if (opt.resume && !std::filesystem::exists(train::LockstepTrainer::checkpoint_path(run_dir)) &&
       !std::filesystem::exists(train::LockstepTrainer::previous_checkpoint_path(run_dir))) {

@@ -31,6 +31,8 @@ std::string default_run_name(const config::RunConfig& config) {
   return config.task + "-seed" + std::to_string(config.seed);
 }
 
+std::string default_run_dir(const std::string& run) { return "runs/" + run; }
+
 void start_run_dir(const std::string& run_dir, const config::RunConfig& config) {
   std::filesystem::create_directories(std::filesystem::path(run_dir) / "checkpoints");
   std::ofstream(std::filesystem::path(run_dir) / "config.yaml") << config::to_yaml(config);

@@ -1,5 +1,7 @@
 #include "tdaher/launch/supervisor.h"
 
+#include "tdaher/launch/stop_signals.h"
+
 #include <csignal>
 #include <cstdio>
 #include <cstring>
@@ -16,10 +18,6 @@
 
 namespace tdaher::launch {
 namespace {
-
-volatile std::sig_atomic_t g_signal = 0;
-
-void on_signal(int sig) { g_signal = sig; }
 
 // The last `n` non-empty lines that a log file got from byte `from` on, indented; "" when none.
 std::string tail_of(const std::string& path, std::uintmax_t from, std::size_t n) {
@@ -48,15 +46,9 @@ std::string describe_status(int status) {
   return "wait status " + std::to_string(status);
 }
 
-void Supervisor::handle_signals() {
-  struct sigaction sa {};
-  sa.sa_handler = on_signal;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
-}
+void Supervisor::handle_signals() { stop_on_signals(); }
 
-bool Supervisor::signalled() { return g_signal != 0; }
+bool Supervisor::signalled() { return stop_requested().load(); }
 
 Supervisor::Supervisor(std::vector<ChildSpec> children, SupervisorOptions options)
     : children_(std::move(children)), states_(children_.size()), options_(options) {

@@ -45,8 +45,10 @@ std::string progress_line(const EpochRow& row);
 void print_progress_header();
 void print_progress_row(const EpochRow& row);
 
-// The run name (and, under runs/, the run dir) when none is given: TASK-seedN.
+// The run name when none is given: TASK-seedN.
 std::string default_run_name(const config::RunConfig& config);
+// The run dir of a run named `run` when none is given: runs/RUN, below the working directory.
+std::string default_run_dir(const std::string& run);
 
 // Creates run_dir/checkpoints and writes run_dir/config.yaml (resolved) and progress.csv's header.
 void start_run_dir(const std::string& run_dir, const config::RunConfig& config);
