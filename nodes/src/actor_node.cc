@@ -12,6 +12,7 @@
 #include "tdaher/experiment/actor_loop.h"
 #include "tdaher/experiment/builders.h"
 #include "tdaher/experiment/schedule.h"
+#include "node_base.h"
 #include "tdaher/learner/policy.h"
 
 namespace tdaher::nodes {
@@ -22,18 +23,14 @@ using Clock = std::chrono::steady_clock;
 
 // One actor process: its worker threads each run an experiment::ActorLoop; this thread takes the
 // weights (checked, then offered to the workers) and the replay's flow control from DDS.
-class ActorProcess {
+class ActorProcess : NodeBase {
  public:
   ActorProcess(const NodeOptions& options, int first_id, int count, ActorCounters& counters)
-      : o_(options),
-        c_(options.config),
-        task_(experiment::require_task(c_.task)),
-        sched_(experiment::node_schedule(c_)),
+      : NodeBase(options),
         dc_(experiment::ddpg_config(c_)),
         first_id_(first_id),
         count_(count),
         counters_(counters),
-        participant_(participant_options(c_, o_.run)),
         episodes_(participant_.writer<dds::Episode>()),
         evals_(participant_.writer<dds::EvalResult>()),
         heartbeat_(participant_, o_.run, "actor"),
@@ -52,14 +49,9 @@ class ActorProcess {
   void report();
   void fill_status(dds::NodeStatus& s, double dt);
 
-  const NodeOptions& o_;
-  const config::RunConfig& c_;
-  const envs::TaskSpec& task_;
-  const experiment::NodeSchedule sched_;
   const learner::DdpgConfig dc_;
   const int first_id_, count_;
   ActorCounters& counters_;
-  dds::Participant participant_;
   dds::Writer<dds::Episode> episodes_;
   dds::Writer<dds::EvalResult> evals_;
   Heartbeat heartbeat_;

@@ -8,6 +8,7 @@
 #include "tdaher/experiment/builders.h"
 #include "tdaher/experiment/learner_service.h"
 #include "tdaher/experiment/schedule.h"
+#include "node_base.h"
 #include "tdaher/launch/supervisor.h"
 #include "tdaher/learner/policy.h"
 
@@ -19,18 +20,14 @@ using Clock = std::chrono::steady_clock;
 
 // One learner node's loop: take batches and eval results from DDS, hand them to the learner
 // service, publish the weights and write the rows it makes.
-class LearnerLoop {
+class LearnerLoop : NodeBase {
  public:
   LearnerLoop(const NodeOptions& options, const std::string& run_dir, std::vector<experiment::EpochRow>& rows)
-      : o_(options),
-        c_(options.config),
-        task_(experiment::require_task(c_.task)),
-        sched_(experiment::node_schedule(c_)),
+      : NodeBase(options),
         service_(c_, sched_),
-        rounds_(sched_.versions_per_eval, sched_.lockstep ? sched_.actors : options.expected_actors),
+        rounds_(eval_rounds()),
         run_dir_(run_dir),
         rows_(rows),
-        participant_(participant_options(c_, o_.run)),
         batches_(participant_.reader<dds::Batch>()),
         evals_(participant_.reader<dds::EvalResult>()),
         requests_(participant_.writer<dds::BatchRequest>()),
@@ -52,16 +49,11 @@ class LearnerLoop {
   void fill_status(dds::NodeStatus& s, double dt);
   int stop_after_bad_batches();
 
-  const NodeOptions& o_;
-  const config::RunConfig& c_;
-  const envs::TaskSpec& task_;
-  const experiment::NodeSchedule sched_;
   experiment::LearnerService service_;
   EvalRounds rounds_;
   const std::string& run_dir_;
   std::vector<experiment::EpochRow>& rows_;
   int rows_written_ = 0;
-  dds::Participant participant_;
   dds::Reader<dds::Batch> batches_;
   dds::Reader<dds::EvalResult> evals_;
   dds::Writer<dds::BatchRequest> requests_;

@@ -8,6 +8,7 @@
 #include "tdaher/experiment/builders.h"
 #include "tdaher/experiment/replay_service.h"
 #include "tdaher/experiment/schedule.h"
+#include "node_base.h"
 
 namespace tdaher::nodes {
 namespace {
@@ -16,18 +17,14 @@ using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
 
 // One replay node's loop: take from DDS, hand to the replay service, write what it makes to DDS.
-class ReplayLoop {
+class ReplayLoop : NodeBase {
  public:
   ReplayLoop(const NodeOptions& options, const std::string& run_dir, ReplayCounters& counters)
-      : o_(options),
-        c_(options.config),
-        task_(experiment::require_task(c_.task)),
-        sched_(experiment::node_schedule(c_)),
+      : NodeBase(options),
         service_(c_, sched_),
-        rounds_(sched_.versions_per_eval, sched_.lockstep ? sched_.actors : options.expected_actors),
+        rounds_(eval_rounds()),
         run_dir_(run_dir),
         counters_(counters),
-        participant_(participant_options(c_, o_.run)),
         episodes_(participant_.reader<dds::Episode>()),
         requests_(participant_.reader<dds::BatchRequest>()),
         evals_(participant_.reader<dds::EvalResult>()),
@@ -51,16 +48,11 @@ class ReplayLoop {
   void fill_status(dds::NodeStatus& s, double dt);
   void checkpoint() const;
 
-  const NodeOptions& o_;
-  const config::RunConfig& c_;
-  const envs::TaskSpec& task_;
-  const experiment::NodeSchedule sched_;
   experiment::ReplayService service_;
   EvalRounds rounds_;
   const std::string& run_dir_;
   ReplayCounters& counters_;
   std::int64_t inserted_before_ = 0;  // a resumed store's episodes
-  dds::Participant participant_;
   dds::Reader<dds::Episode> episodes_;
   dds::Reader<dds::BatchRequest> requests_;
   dds::Reader<dds::EvalResult> evals_;
