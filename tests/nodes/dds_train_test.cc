@@ -146,13 +146,11 @@ TEST(VendorInterop, CycloneActorsTrainWithAFastDdsReplayAndLearner) {
 // last checkpoint (learner: networks, optimiser, normaliser, counters; replay: the buffer, the
 // rate limiter, eps's history), progress.csv goes on without repeating an epoch, and the run
 // reaches its budget, learns and exits 0.
-// DISABLED: flaky on 2 cores (session 8: failed in 1 clean-clone CI run and in 5 of 17 runs by
-// hand): after the learner's restart the resumed learner sometimes gets normaliser batches but
-// (almost) no training batches, so the actors run past the budget and the test times out or
-// ends below 0.9. Not the learner threads (also with ddpg.threads=1), not the normaliser batch's
-// size (bounded to 32 episodes: still 1 of 4), not a lost BatchRequest (re-requested after 2 s
-// of quiet: still 1 of 3). Open in issue 15 (the stall); re-enable with its fix.
-TEST(Restarts, DISABLED_AKilledLearnerAndAKilledReplayResumeFromTheirCheckpoints) {
+// Re-enabled in session 9: it failed 5 of 17 runs in session 8 (the resumed learner got
+// normaliser batches but almost no training batches); after the nodes became loops over the
+// experiment services (and flow control moved to its own reliable topic) it passed 12 of 12 runs
+// on 2 cores beside two training runs. Which change cured it was not isolated (issue 15).
+TEST(Restarts, AKilledLearnerAndAKilledReplayResumeFromTheirCheckpoints) {
   Scratch scratch("restarts", 106);
   const fs::path run_dir = scratch.dir / "run";
   Process train({"train", "--config", TDAHER_CONFIG_DIR "/fetch_reach.yaml", "--actors", "2", "--run-dir",
