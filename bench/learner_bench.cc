@@ -19,8 +19,12 @@ using tdaher::learner::Ddpg;
 using tdaher::learner::DdpgConfig;
 using tdaher::learner::TransitionBatch;
 
-constexpr DdpgConfig kFetchPush{.obs_dim = 25, .goal_dim = 3, .action_dim = 4};
-constexpr int kHidden = kFetchPush.hidden;  // 256
+const DdpgConfig kFetchPush = [] {
+  DdpgConfig c;
+  c.obs_dim = 25, c.goal_dim = 3, c.action_dim = 4;
+  return c;
+}();
+const int kHidden = kFetchPush.hidden;  // 256
 
 std::vector<float> uniform(std::size_t n, float low, float high, std::mt19937& rng) {
   std::uniform_real_distribution<float> dist(low, high);

@@ -16,7 +16,9 @@ namespace {
 
 tdaher::learner::DdpgConfig small() {
   // The architecture of the seeds fuzz_seeds writes.
-  return {.obs_dim = 5, .goal_dim = 2, .action_dim = 2, .hidden = 4, .layers = 1, .seed = 1};
+  tdaher::learner::DdpgConfig c;
+  c.obs_dim = 5, c.goal_dim = 2, c.action_dim = 2, c.hidden = 4, c.layers = 1, c.seed = 1;
+  return c;
 }
 
 

@@ -17,7 +17,8 @@ int main(int argc, char** argv) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<float> x(-1, 1);
   for (const bool twin : {false, true}) {
-    tdaher::learner::DdpgConfig c{.obs_dim = 5, .goal_dim = 2, .action_dim = 2, .hidden = 4, .layers = 1, .seed = 1};
+    tdaher::learner::DdpgConfig c;
+    c.obs_dim = 5, c.goal_dim = 2, c.action_dim = 2, c.hidden = 4, c.layers = 1, c.seed = 1;
     c.twin_critics = twin;
     tdaher::learner::Ddpg ddpg(c);
     tdaher::learner::TransitionBatch b;

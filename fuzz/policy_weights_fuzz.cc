@@ -10,7 +10,11 @@
 #include "tdaher/learner/policy.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  const tdaher::learner::DdpgConfig c{.obs_dim = 5, .goal_dim = 2, .action_dim = 2, .hidden = 4, .layers = 1};
+  const tdaher::learner::DdpgConfig c = [] {
+    tdaher::learner::DdpgConfig d;
+    d.obs_dim = 5, d.goal_dim = 2, d.action_dim = 2, d.hidden = 4, d.layers = 1;
+    return d;
+  }();
   const auto need = static_cast<std::size_t>(tdaher::learner::Policy::num_parameters(c));
   // Inputs shorter than a policy are padded with a pattern, so the fuzzer reaches the values check.
   std::vector<float> p(size / sizeof(float) >= need ? size / sizeof(float) : need, 0.5f);

@@ -4,6 +4,8 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <cstdio>
+#include <cstdlib>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -15,7 +17,17 @@ namespace tdaher::config {
 namespace {
 
 using StringList = std::vector<std::string>;
-using Target = std::variant<int*, std::int64_t*, std::uint64_t*, double*, bool*, std::string*, StringList*>;
+using Target = std::variant<int*, std::int64_t*, std::uint64_t*, double*, float*, bool*, std::string*, StringList*>;
+
+// The shortest text that reads back as the same float ("0.001", not "0.00100000005").
+std::string float_text(float v) {
+  char buf[32];
+  for (int digits = 6; digits <= 9; ++digits) {
+    std::snprintf(buf, sizeof buf, "%.*g", digits, static_cast<double>(v));
+    if (std::strtof(buf, nullptr) == v) break;
+  }
+  return buf;
+}
 
 // What each string (or list item) must be, beyond `choices`.
 enum class Format { kAny, kIpv4 };
@@ -123,7 +135,7 @@ std::string type_name(const Target& t) {
         if constexpr (std::is_same_v<T, bool>) return "a boolean";
         else if constexpr (std::is_same_v<T, std::string>) return "a string";
         else if constexpr (std::is_same_v<T, StringList>) return "a list of strings";
-        else if constexpr (std::is_same_v<T, double>) return "a number";
+        else if constexpr (std::is_same_v<T, double> || std::is_same_v<T, float>) return "a number";
         else return "an integer";
       },
       t);
@@ -138,6 +150,7 @@ std::string value_string(const Target& t) {
         if constexpr (std::is_same_v<T, bool>) return *p ? "true" : "false";
         else if constexpr (std::is_same_v<T, std::string>) return p->empty() ? "\"\"" : *p;
         else if constexpr (std::is_same_v<T, StringList>) return std::string("[").append(join(*p)).append("]");
+        else if constexpr (std::is_same_v<T, float>) return float_text(*p);
         else {
           std::ostringstream s;
           s << *p;
@@ -326,6 +339,11 @@ class Loader {
       throw ConfigError(bad);  // lists are read by read_list
     } else if constexpr (std::is_same_v<T, bool>) {
       *out = node.as<bool>();
+    } else if constexpr (std::is_same_v<T, float>) {
+      // read as a double, checked, then rounded once to the float the learner uses
+      const double d = node.as<double>();
+      if (!std::isfinite(d) || d < f.lo || d > f.hi) throw ConfigError(bad);
+      *out = static_cast<float>(d);
     } else {
       // integers must be written as integers: yaml-cpp would truncate "3.5" only for some types
       if constexpr (!std::is_same_v<T, double>) {
@@ -414,7 +432,12 @@ std::string to_yaml(const RunConfig& config) {
       if (!node[keys[i]]) node[keys[i]] = YAML::Node(YAML::NodeType::Map);
       node.reset(node[keys[i]]);  // rebind: operator= would overwrite the parent's value
     }
-    std::visit([&](auto* p) { node[keys.back()] = *p; }, f.target);
+    std::visit(
+        [&](auto* p) {
+          if constexpr (std::is_same_v<std::remove_pointer_t<decltype(p)>, float>) node[keys.back()] = float_text(*p);
+          else node[keys.back()] = *p;
+        },
+        f.target);
     if (std::holds_alternative<StringList*>(f.target)) node[keys.back()].SetStyle(YAML::EmitterStyle::Flow);
   }
   YAML::Emitter out;

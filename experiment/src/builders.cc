@@ -79,23 +79,11 @@ learner::DdpgConfig ddpg_config(const config::RunConfig& c) {
   if (c.her.relay) relay_grip_offset(c);  // refuses a task without an object
   d.goal_dim = c.her.relay ? learner::relay::kInputGoalDim : envs::kGoalDim;
   d.action_dim = envs::kActionDim;
-  d.hidden = c.ddpg.hidden;
-  d.layers = c.ddpg.layers;
-  d.layer_norm = c.ddpg.layer_norm;
-  d.twin_critics = c.ddpg.twin_critics;
-  d.actor_lr = static_cast<float>(c.ddpg.actor_lr);
-  d.critic_lr = static_cast<float>(c.ddpg.critic_lr);
-  d.polyak = static_cast<float>(c.ddpg.polyak);
+  static_cast<learner::DdpgHyperparams&>(d) = c.ddpg;  // the run's hyperparameters, as they are
   // 0 in the run config is baselines' once per cycle: after every batches_per_cycle-th step (the
   // learner node's steps per weights version, at least 1).
   d.target_update_every =
       c.ddpg.target_update_every > 0 ? c.ddpg.target_update_every : std::max(1, c.train.batches_per_cycle);
-  d.gamma = static_cast<float>(c.ddpg.gamma);
-  d.action_l2 = static_cast<float>(c.ddpg.action_l2);
-  d.clip_return = static_cast<float>(c.ddpg.clip_return);
-  d.norm_eps = static_cast<float>(c.ddpg.norm_eps);
-  d.norm_clip = static_cast<float>(c.ddpg.norm_clip);
-  d.clip_obs = static_cast<float>(c.ddpg.clip_obs);
   d.seed = c.seed;
   d.threads = resolve_threads(c.ddpg.threads);
   return d;

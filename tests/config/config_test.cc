@@ -71,7 +71,7 @@ TEST(ConfigTest, ShippedConfigsLoad) {
     const RunConfig c = load(std::string(TDAHER_CONFIG_DIR) + "/" + name + ".yaml");
     EXPECT_EQ(c.her.strategy, "future") << name;
     EXPECT_EQ(c.her.replay_k, 4) << name;
-    EXPECT_DOUBLE_EQ(c.ddpg.gamma, 0.98) << name;
+    EXPECT_FLOAT_EQ(c.ddpg.gamma, 0.98f) << name;
   }
   EXPECT_EQ(load(std::string(TDAHER_CONFIG_DIR) + "/fetch_reach.yaml").train.cycles_per_epoch, 10);
 }
@@ -80,8 +80,8 @@ TEST(ConfigTest, DefaultsAreTheBaselinesHerOnes) {
   const RunConfig c = from_overrides({});
   EXPECT_EQ(c.ddpg.hidden, 256);
   EXPECT_EQ(c.ddpg.layers, 3);
-  EXPECT_DOUBLE_EQ(c.ddpg.polyak, 0.95);
-  EXPECT_DOUBLE_EQ(c.ddpg.clip_return, 50.0);
+  EXPECT_FLOAT_EQ(c.ddpg.polyak, 0.95f);
+  EXPECT_FLOAT_EQ(c.ddpg.clip_return, 50.0f);
   EXPECT_DOUBLE_EQ(c.explore.random_eps, 0.3);
   EXPECT_DOUBLE_EQ(c.explore.noise_eps, 0.2);
   EXPECT_EQ(c.train.batches_per_cycle, 40);
@@ -93,7 +93,7 @@ TEST(ConfigTest, OverridesApplyOnTopOfTheFile) {
   const RunConfig c = load(file.path(), {"train.epochs=3", "ddpg.actor_lr=0.0005", "her.strategy=none", "seed=42"});
   EXPECT_EQ(c.task, "FetchPush");
   EXPECT_EQ(c.train.epochs, 3);
-  EXPECT_DOUBLE_EQ(c.ddpg.actor_lr, 0.0005);
+  EXPECT_FLOAT_EQ(c.ddpg.actor_lr, 0.0005f);
   EXPECT_EQ(c.her.strategy, "none");
   EXPECT_EQ(c.seed, 42u);
 }
@@ -150,7 +150,8 @@ TEST(ConfigTest, ResolvedYamlRoundTrips) {
   TempYaml file(to_yaml(c));
   const RunConfig back = load(file.path());
   EXPECT_EQ(to_yaml(back), to_yaml(c));
-  EXPECT_DOUBLE_EQ(back.ddpg.critic_lr, 0.0003);
+  EXPECT_EQ(back.ddpg.critic_lr, 0.0003f);  // the learner's float, read back exactly
+  EXPECT_NE(to_yaml(c).find("critic_lr: 0.0003\n"), std::string::npos) << "written as typed, not 0.000300000014";
   EXPECT_EQ(back.train.max_env_steps, 12345);
 }
 

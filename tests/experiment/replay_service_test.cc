@@ -157,7 +157,7 @@ TEST(ReplayServiceTest, SaveThenLoadGivesTheSameNextBatch) {
   const config::RunConfig c = push_config({"tda.enabled=true"});
   const NodeSchedule s = node_schedule(c);
   ReplayService a(c, s);
-  for (int e = 0; e < 6; ++e) a.add(episode(0.2f * e, e), {0, 0, e % 2 == 0});
+  for (int e = 0; e < 6; ++e) a.add(episode(0.2f * static_cast<float>(e), static_cast<std::uint64_t>(e)), {0, 0, e % 2 == 0});
   a.normalizer_batch();
   a.normalizer_batch_sent();
   a.observe(0.9, -5.0);

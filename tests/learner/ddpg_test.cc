@@ -20,7 +20,9 @@ using testing::random_batch;
 using testing::uniform;
 
 DdpgConfig small_config() {
-  return {.obs_dim = 5, .goal_dim = 2, .action_dim = 2, .hidden = 32, .layers = 2, .seed = 3};
+  DdpgConfig c;
+  c.obs_dim = 5, c.goal_dim = 2, c.action_dim = 2, c.hidden = 32, c.layers = 2, c.seed = 3;
+  return c;
 }
 
 std::vector<float> params(const Mlp& net) {

@@ -45,7 +45,8 @@ TEST(LearnerNoAllocTest, LayerNormMlpForwardAndBackwardOnceWarm) {
 }
 
 void ddpg_update_and_policy_act_once_warm(int threads) {
-  const DdpgConfig c{.obs_dim = 10, .goal_dim = 3, .action_dim = 4, .hidden = 32, .layers = 3, .threads = threads};
+  DdpgConfig c;
+  c.obs_dim = 10, c.goal_dim = 3, c.action_dim = 4, c.hidden = 32, c.layers = 3, c.threads = threads;
   Ddpg ddpg(c);
   const TransitionBatch batch = testing::random_batch(c, 16, 3);
   ddpg.update_normalizers(batch.o.data(), batch.g.data(), batch.size);

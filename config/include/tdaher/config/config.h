@@ -11,6 +11,7 @@
 
 #include "tdaher/actor/exploration.h"
 #include "tdaher/augment/transform_ranges.h"
+#include "tdaher/learner/ddpg_hyperparams.h"
 
 namespace tdaher::config {
 
@@ -38,25 +39,14 @@ struct TrainConfig {
   int rollout_threads = 0;
 };
 
-struct DdpgParams {
+// ddpg: learner::DdpgHyperparams (learner/ddpg_hyperparams.h), the learner's own struct and
+// defaults, and two values the run derives when they are 0.
+struct DdpgParams : learner::DdpgHyperparams {
   // Learner threads: each update's batch is cut into this many slices, one per thread; 0: one
   // per core. A fixed count reproduces a run (progress.csv); runs with different counts differ
   // by float rounding; 1 gives the one-thread results.
   int threads = 0;
-  int hidden = 256;
-  int layers = 3;
-  bool layer_norm = false;  // LayerNorm before each hidden ReLU (mrl's tuned DDPG)
-  bool twin_critics = false;  // clipped double Q (TD3): two critics, the smaller target value
-  double actor_lr = 1e-3;
-  double critic_lr = 1e-3;
-  double polyak = 0.95;
   int target_update_every = 0;  // updates between target updates; 0: once per cycle (baselines)
-  double gamma = 0.98;        // 1 - 1/T for T = 50
-  double action_l2 = 1.0;
-  double clip_return = 50.0;  // critic targets clipped to [-clip_return, 0]
-  double norm_eps = 0.01;
-  double norm_clip = 5.0;
-  double clip_obs = 200.0;
 };
 
 // explore: actor::Exploration (actor/exploration.h), the rollout workers' own struct and defaults.
