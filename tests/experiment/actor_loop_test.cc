@@ -10,20 +10,27 @@
 namespace tdaher::experiment {
 namespace {
 
-// What an actor loop sent, in order: "e<version>" per episode, "t<version>" per eval report.
+// "e3": an episode acted with version 3; "t3": an eval report of version 3.
+std::string event(char kind, std::uint32_t version) {
+  std::string s(1, kind);
+  s += std::to_string(version);
+  return s;
+}
+
+// What an actor loop sent, in order.
 struct Recorded {
   std::vector<std::string> events;
   std::vector<std::uint64_t> seqs;
   ActorSinks sinks() {
     return {[this](int, std::uint64_t seq, std::uint32_t v, actor::EpisodeResult e) {
               EXPECT_EQ(e.episode.u.size(), 50u * 4u);
-              events.push_back("e" + std::to_string(v));
+              events.push_back(event('e', v));
               seqs.push_back(seq);
             },
             [this](const EvalReport& r) {
               EXPECT_EQ(r.episodes, 2);
               EXPECT_EQ(r.returns.size(), 2u);
-              events.push_back("t" + std::to_string(r.policy_version));
+              events.push_back(event('t', r.policy_version));
             }};
   }
 };
