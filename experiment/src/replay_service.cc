@@ -99,15 +99,13 @@ void ReplayService::size_batch(ReplayBatch& b, int n) const {
   b.ag2.resize(N * envs::kGoalDim);
 }
 
-const ReplayBatch& ReplayService::normalizer_batch() {
-  ReplayBatch& b = normalizer_;
+void ReplayService::normalizer_batch(ReplayBatch& b) {
   size_batch(b, static_cast<int>(fresh_.size()) * shape_.steps);
   learner::TransitionBatch& t = b.transitions;
   source_.normalizer_batch(fresh_, sample_rng_, {t.o, t.g, t.u, t.o2, b.ag2, t.r});
   b.epsilon = static_cast<float>(epsilon());
   b.episodes = static_cast<std::int64_t>(fresh_.size());
   b.successes = fresh_successes_;
-  return b;
 }
 
 void ReplayService::normalizer_batch_sent() {
@@ -121,8 +119,7 @@ bool ReplayService::may_sample() const {
   return store_.size_episodes() > 0 && limiter_.can_sample(config_.train.batch_size);
 }
 
-const ReplayBatch& ReplayService::next_batch() {
-  ReplayBatch& b = training_;
+void ReplayService::next_batch(ReplayBatch& b) {
   size_batch(b, config_.train.batch_size);
   augment::Augmenter* augmenter = source_.augmenter();
   const augment::AugmentCounts before = augmenter ? augmenter->counts() : augment::AugmentCounts{};
@@ -135,7 +132,6 @@ const ReplayBatch& ReplayService::next_batch() {
   b.augmented = after.augmented - before.augmented;
   b.resampled = after.resampled - before.resampled;
   b.rejected = after.rejected - before.rejected;
-  return b;
 }
 
 bool ReplayService::batch_sent() {
@@ -176,7 +172,6 @@ void ReplayService::load(std::string_view bytes, const std::string& context) {
     std::istringstream in(r.get_string());
     store.load(in);
   } catch (const std::runtime_error& e) {
-    if (std::string_view(e.what()).starts_with(context)) throw;
     r.fail(e.what());
   }
   if (!r.done()) r.fail("the replay state has bytes after its end");

@@ -59,7 +59,7 @@ class ActorProcess : NodeBase {
   dds::Reader<dds::FlowControl> flow_;
   experiment::NewestPolicy newest_;
   std::atomic<bool> throttled_{false};
-  std::atomic<std::uint32_t> version_{0}, lag_{0};
+  std::atomic<std::uint32_t> lag_{0};
   std::vector<std::atomic<std::int64_t>> sim_warnings_;  // per worker: its env's MuJoCo warnings
   std::int64_t sim_warnings_reported_ = 0;
   std::int64_t episodes_at_status_ = 0;
@@ -135,7 +135,6 @@ void ActorProcess::take_weights() {
     }
     return;
   }
-  version_ = w.version;
   newest_.offer({w.version, std::move(w.params)});
 }
 
@@ -146,7 +145,8 @@ void ActorProcess::fill_status(dds::NodeStatus& s, double dt) {
   const std::int64_t n = counters_.episodes.load();
   s.episodes_per_s = static_cast<double>(n - episodes_at_status_) / dt;
   s.env_steps_per_s = s.episodes_per_s * envs::kMaxEpisodeSteps;
-  s.weight_version = version_;
+  const auto newest = newest_.get();
+  s.weight_version = newest ? newest->version : 0;
   s.policy_lag = lag_;
   s.dropped = static_cast<std::uint64_t>(counters_.dropped.load());
   s.episodes = static_cast<std::uint64_t>(n);

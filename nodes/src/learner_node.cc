@@ -43,6 +43,7 @@ class LearnerLoop : NodeBase {
   bool valid(const dds::Batch& b) const;
   void take_batch();
   void learn();
+  void budget_reached();
   void publish();
   void write_rows(bool flush);
   void report();
@@ -156,15 +157,18 @@ void LearnerLoop::learn() {
   const auto learned = service_.learn(tb_, info, service_.round_key());
   if (learned == experiment::LearnerService::Learned::kSkipped) ++dropped_;
   if (learned != experiment::LearnerService::Learned::kVersionDone) return;
-  if (service_.budget_reached()) {
-    budget_time_ = Clock::now();
-    if (o_.verbose) {
-      std::fprintf(stderr, "learner: budget reached (%lld env steps, %lld updates); final eval at version %u\n",
-                   static_cast<long long>(service_.env_steps()), static_cast<long long>(service_.ddpg().num_updates()),
-                   service_.version());
-    }
-  }
+  if (service_.budget_reached()) budget_reached();
   publish();
+}
+
+// The budget is spent: the final eval round (its version is the next publication) ends the run.
+void LearnerLoop::budget_reached() {
+  budget_time_ = Clock::now();
+  if (o_.verbose) {
+    std::fprintf(stderr, "learner: budget reached (%lld env steps, %lld updates); final eval at version %u\n",
+                 static_cast<long long>(service_.env_steps()), static_cast<long long>(service_.ddpg().num_updates()),
+                 service_.version());
+  }
 }
 
 // A policy gone NaN is never broadcast: the actors keep the last good one (and say so).
@@ -239,13 +243,8 @@ int LearnerLoop::run() {
     if (service_.diverged()) return stop_after_bad_batches();
     write_rows(false);
     if (service_.finish_if_budget_spent()) {  // async: one more eval round, on the final policy
-      budget_time_ = Clock::now();
+      budget_reached();
       publish();
-      if (o_.verbose) {
-        std::fprintf(stderr, "learner: budget reached (%lld env steps, %lld updates); final eval at version %u\n",
-                     static_cast<long long>(service_.env_steps()), static_cast<long long>(service_.ddpg().num_updates()),
-                     service_.version());
-      }
     }
     if (service_.budget_reached()) {
       const bool final_written = !rows_.empty() && rows_.back().epoch == service_.final_round() - 1;

@@ -43,7 +43,7 @@ class ReplayLoop : NodeBase {
   bool take_requests_and_evals();
   bool send_normalizer_batch();
   bool send_training_batches();
-  void fill(const experiment::ReplayBatch& b);
+  void fill();
   void report(bool changed);
   void fill_status(dds::NodeStatus& s, double dt);
   void checkpoint() const;
@@ -60,6 +60,7 @@ class ReplayLoop : NodeBase {
   dds::Writer<dds::FlowControl> flow_;
   Heartbeat heartbeat_;
   dds::Episode message_;
+  experiment::ReplayBatch made_;  // what the service made; its buffers and batch_'s trade places
   dds::Batch batch_;
   std::uint64_t request_seq_ = 0;  // the newest request's, stamped on the batches it pays for
   bool throttled_ = false;
@@ -139,30 +140,32 @@ bool ReplayLoop::take_requests_and_evals() {
   return any;
 }
 
-void ReplayLoop::fill(const experiment::ReplayBatch& b) {
-  const learner::TransitionBatch& t = b.transitions;
+// made_'s transitions into batch_ by swapping buffers, not copying them: made_ gets batch_'s old
+// ones, of the same sizes, which the service fills next time without allocating.
+void ReplayLoop::fill() {
+  learner::TransitionBatch& t = made_.transitions;
   batch_.run = o_.run;
   batch_.size = static_cast<std::uint32_t>(t.size);
   batch_.obs_dim = static_cast<std::uint32_t>(task_.obs_dim());
   batch_.goal_dim = static_cast<std::uint32_t>(service_.goal_input_dim());
   batch_.action_dim = envs::kActionDim;
-  batch_.o = t.o;
-  batch_.g = t.g;
-  batch_.u = t.u;
-  batch_.o2 = t.o2;
-  batch_.r = t.r;
-  batch_.epsilon = b.epsilon;
+  batch_.o.swap(t.o);
+  batch_.g.swap(t.g);
+  batch_.u.swap(t.u);
+  batch_.o2.swap(t.o2);
+  batch_.r.swap(t.r);
+  batch_.epsilon = made_.epsilon;
 }
 
 // The normaliser batch of the fresh episodes, before any training batch that may hold them.
 bool ReplayLoop::send_normalizer_batch() {
   if (!service_.has_fresh()) return false;
-  const experiment::ReplayBatch& b = service_.normalizer_batch();
-  fill(b);
+  service_.normalizer_batch(made_);
+  fill();
   batch_.kind = dds::BatchKind::kNormalizer;
   batch_.request_seq = 0;
-  batch_.episodes = static_cast<std::uint32_t>(b.episodes);
-  batch_.successes = static_cast<std::uint32_t>(b.successes);
+  batch_.episodes = static_cast<std::uint32_t>(made_.episodes);
+  batch_.successes = static_cast<std::uint32_t>(made_.successes);
   batch_.augmented = batch_.resampled = batch_.rejected = 0;
   if (batches_.write(batch_)) {
     service_.normalizer_batch_sent();
@@ -175,14 +178,14 @@ bool ReplayLoop::send_normalizer_batch() {
 bool ReplayLoop::send_training_batches() {
   bool any = false;
   while (service_.may_sample()) {
-    const experiment::ReplayBatch& b = service_.next_batch();
-    fill(b);
+    service_.next_batch(made_);
+    fill();
     batch_.kind = dds::BatchKind::kTraining;
     batch_.request_seq = request_seq_;
     batch_.episodes = batch_.successes = 0;
-    batch_.augmented = static_cast<std::uint32_t>(b.augmented);
-    batch_.resampled = static_cast<std::uint32_t>(b.resampled);
-    batch_.rejected = static_cast<std::uint32_t>(b.rejected);
+    batch_.augmented = static_cast<std::uint32_t>(made_.augmented);
+    batch_.resampled = static_cast<std::uint32_t>(made_.resampled);
+    batch_.rejected = static_cast<std::uint32_t>(made_.rejected);
     if (!batches_.write(batch_)) break;  // the learner stopped reading; credits stay
     service_.batch_sent();
     counters_.batches++;

@@ -63,7 +63,8 @@ TEST(ReplayServiceTest, LockstepInsertsACycleInActorOrderOnceEveryEpisodeIsIn) {
   // The normaliser batch of the fresh episodes comes first: T transitions each, their successes.
   replay.grant(10);
   EXPECT_FALSE(replay.may_sample());
-  const ReplayBatch& fresh = replay.normalizer_batch();
+  ReplayBatch fresh;
+  replay.normalizer_batch(fresh);
   EXPECT_EQ(fresh.transitions.size, 4 * envs::kMaxEpisodeSteps);
   EXPECT_EQ(fresh.episodes, 4);
   EXPECT_EQ(fresh.successes, 2);
@@ -72,7 +73,9 @@ TEST(ReplayServiceTest, LockstepInsertsACycleInActorOrderOnceEveryEpisodeIsIn) {
   // Exactly batches_per_cycle batches, then the cycle is over whatever the credits left.
   for (int b = 0; b < 3; ++b) {
     ASSERT_TRUE(replay.may_sample()) << b;
-    EXPECT_EQ(replay.next_batch().transitions.size, 16);
+    ReplayBatch b16;
+    replay.next_batch(b16);
+    EXPECT_EQ(b16.transitions.size, 16);
     EXPECT_EQ(replay.batch_sent(), b == 2);
   }
   EXPECT_FALSE(replay.may_sample());
@@ -84,24 +87,27 @@ TEST(ReplayServiceTest, LockstepInsertsACycleInActorOrderOnceEveryEpisodeIsIn) {
 // Async: every episode is stored at once; a training batch needs a credit, no fresh episodes,
 // and the rate limiter's leave; inserts stop being accepted when they run ahead of samples.
 TEST(ReplayServiceTest, AsyncServesAgainstCreditsAndTheRateLimiter) {
+  ReplayBatch scratch;  // batches the test does not look at
   // 2 samples per inserted transition, sampling from 100 transitions (2 episodes), error buffer 64
   const config::RunConfig c = push_config({"dds.samples_per_insert=2", "dds.min_replay_size=100", "dds.error_buffer=64"});
   ReplayService replay(c, node_schedule(c));
   EXPECT_EQ(replay.add(episode(0.0f), {5, 0, false}), Added::kStored);
-  replay.normalizer_batch();
+  replay.normalizer_batch(scratch);
   replay.normalizer_batch_sent();
   replay.grant(100);
   EXPECT_FALSE(replay.may_sample()) << "below min_replay_size";
   EXPECT_TRUE(replay.accepting_inserts());
   replay.add(episode(1.0f), {6, 0, true});
   EXPECT_FALSE(replay.may_sample()) << "the fresh episode is not yet normalised";
-  EXPECT_EQ(replay.normalizer_batch().successes, 1);
+  ReplayBatch fresh;
+  replay.normalizer_batch(fresh);
+  EXPECT_EQ(fresh.successes, 1);
   replay.normalizer_batch_sent();
   // Reverb's SampleToInsertRatio: at min_replay_size the samples may run error_buffer ahead of
   // spi x (inserted - min_size) = 0, i.e. 64 transitions = 4 batches of 16.
   int served = 0;
   while (replay.may_sample() && served < 100) {
-    replay.next_batch();
+    replay.next_batch(scratch);
     replay.batch_sent();
     ++served;
   }
@@ -117,7 +123,7 @@ TEST(ReplayServiceTest, AsyncServesAgainstCreditsAndTheRateLimiter) {
   // 2 x 150 - 64 = 236 passes, 2 x 200 - 64 = 336 does not
   EXPECT_EQ(inserted, 1);
   EXPECT_FALSE(replay.accepting_inserts());
-  replay.normalizer_batch();
+  replay.normalizer_batch(scratch);
   replay.normalizer_batch_sent();
   replay.forget_credits();
   EXPECT_FALSE(replay.may_sample()) << "a new learner's credits only";
@@ -126,6 +132,7 @@ TEST(ReplayServiceTest, AsyncServesAgainstCreditsAndTheRateLimiter) {
 // Each eval round moves eps (reward schedule: it falls once success passes r_target), and in
 // lockstep an epoch's first cycle waits for the previous epoch's round.
 TEST(ReplayServiceTest, EvalRoundsMoveEpsAndGateTheNextEpoch) {
+  ReplayBatch scratch;  // batches the test does not look at
   const config::RunConfig c = push_config({"dds.schedule=lockstep", "tda.enabled=true", "train.cycles_per_epoch=1"});
   ReplayService replay(c, node_schedule(c));
   EXPECT_DOUBLE_EQ(replay.epsilon(), 1.0);
@@ -136,11 +143,12 @@ TEST(ReplayServiceTest, EvalRoundsMoveEpsAndGateTheNextEpoch) {
   };
   cycle(0);
   ASSERT_TRUE(replay.start_cycle());
-  replay.normalizer_batch();
+  replay.normalizer_batch(scratch);
   replay.normalizer_batch_sent();
   replay.grant(3);
   for (int b = 0; b < 3; ++b) {
-    EXPECT_FLOAT_EQ(replay.next_batch().epsilon, 1.0f);
+    replay.next_batch(scratch);
+    EXPECT_FLOAT_EQ(scratch.epsilon, 1.0f);
     replay.batch_sent();
   }
   cycle(1);
@@ -154,15 +162,16 @@ TEST(ReplayServiceTest, EvalRoundsMoveEpsAndGateTheNextEpoch) {
 // A saved service loads into a fresh one that makes the same next batch, and a damaged file is
 // refused with its name and why.
 TEST(ReplayServiceTest, SaveThenLoadGivesTheSameNextBatch) {
+  ReplayBatch scratch;  // batches the test does not look at
   const config::RunConfig c = push_config({"tda.enabled=true"});
   const NodeSchedule s = node_schedule(c);
   ReplayService a(c, s);
   for (int e = 0; e < 6; ++e) a.add(episode(0.2f * static_cast<float>(e), static_cast<std::uint64_t>(e)), {0, 0, e % 2 == 0});
-  a.normalizer_batch();
+  a.normalizer_batch(scratch);
   a.normalizer_batch_sent();
   a.observe(0.9, -5.0);
   a.grant(2);
-  a.next_batch();
+  a.next_batch(scratch);
   a.batch_sent();
   const auto dir = std::filesystem::temp_directory_path() / ("tdaher_replay_service_" + std::to_string(::getpid()));
   const std::string path = ReplayService::checkpoint_path(dir.string());
@@ -175,8 +184,9 @@ TEST(ReplayServiceTest, SaveThenLoadGivesTheSameNextBatch) {
   b.grant(1);
   ASSERT_TRUE(a.may_sample());
   ASSERT_TRUE(b.may_sample());
-  const ReplayBatch& next_a = a.next_batch();
-  const ReplayBatch& next_b = b.next_batch();
+  ReplayBatch next_a, next_b;
+  a.next_batch(next_a);
+  b.next_batch(next_b);
   EXPECT_EQ(next_a.transitions.o, next_b.transitions.o);
   EXPECT_EQ(next_a.transitions.g, next_b.transitions.g);
   EXPECT_EQ(next_a.transitions.r, next_b.transitions.r);

@@ -49,10 +49,10 @@ void parallel_for(int n, int threads, const std::function<void(int)>& fn) {
 LockstepTrainer::LockstepTrainer(const config::RunConfig& config, std::string run_dir, bool resume)
     : config_(config),
       run_dir_(std::move(run_dir)),
-      task_(experiment::require_task(config.task)),
-      replay_(config, experiment::in_process_schedule(config)),
-      learner_(config, experiment::in_process_schedule(config)),
-      actors_(make_actors(config)),
+      schedule_(experiment::in_process_schedule(config)),
+      replay_(config, schedule_),
+      learner_(config, schedule_),
+      actors_(make_actors(config, schedule_)),
       rollout_threads_(experiment::resolve_threads(config.train.rollout_threads)) {
   if (resume) {
     if (run_dir_.empty()) throw std::invalid_argument("LockstepTrainer: resuming needs a run dir");
@@ -86,9 +86,9 @@ void LockstepTrainer::resume_run_dir() {
 }
 
 // Worker i is actor i of the lockstep schedule: its seed stream, its loop.
-std::vector<std::unique_ptr<experiment::ActorLoop>> LockstepTrainer::make_actors(const config::RunConfig& c) {
+std::vector<std::unique_ptr<experiment::ActorLoop>> LockstepTrainer::make_actors(const config::RunConfig& c,
+                                                                              const experiment::NodeSchedule& s) {
   std::vector<std::unique_ptr<experiment::ActorLoop>> actors;
-  const experiment::NodeSchedule s = experiment::in_process_schedule(c);
   for (int i = 0; i < c.train.n_actors; ++i) {
     const auto stream = experiment::kWorkerStreams + static_cast<std::uint64_t>(i);
     actors.push_back(std::make_unique<experiment::ActorLoop>(c, s, i, experiment::stream_seed(c.seed, stream)));
@@ -118,13 +118,15 @@ void LockstepTrainer::run_cycle() {
     }
   }
   if (!replay_.start_cycle()) throw std::logic_error("LockstepTrainer: the replay did not start the cycle");
-  const experiment::ReplayBatch& fresh = replay_.normalizer_batch();
+  experiment::ReplayBatch& fresh = batch_;
+  replay_.normalizer_batch(fresh);
   learner_.normalize(fresh.transitions, fresh.episodes, fresh.successes, row);
   replay_.normalizer_batch_sent();
 
   replay_.grant(config_.train.batches_per_cycle * experiment::updates_per_batch(config_));
   while (replay_.may_sample()) {
-    const experiment::ReplayBatch& b = replay_.next_batch();
+    experiment::ReplayBatch& b = batch_;
+    replay_.next_batch(b);
     learner_.learn(b.transitions, {b.epsilon, b.offered, b.augmented, b.resampled, b.rejected}, row);
     if (learner_.diverged()) {
       throw std::runtime_error(std::to_string(learner_.bad_in_a_row()) +

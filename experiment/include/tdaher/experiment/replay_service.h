@@ -82,16 +82,18 @@ class ReplayService {
 
   // Episodes stored and not yet in a normaliser batch.
   bool has_fresh() const { return !fresh_.empty(); }
-  // The normaliser batch of the fresh episodes (T HER-relabelled transitions each; draws from the
-  // sampler stream). Until normalizer_batch_sent() the episodes stay fresh (a failed send remakes it).
-  const ReplayBatch& normalizer_batch();
+  // The normaliser batch of the fresh episodes into `out` (T HER-relabelled transitions each; draws
+  // from the sampler stream). Until normalizer_batch_sent() the episodes stay fresh (a failed send
+  // remakes it). `out` is the caller's, so that its buffers can go on to the wire without a copy;
+  // they are resized (allocation-free once they have been as large).
+  void normalizer_batch(ReplayBatch& out);
   void normalizer_batch_sent();
 
   // A training batch may be made now: a credit, no fresh episodes, and the rate limiter
   // (lockstep: the cycle's batches left) allows one.
   bool may_sample() const;
-  // The next training batch of train.batch_size; batch_sent() spends its credit and counts it.
-  const ReplayBatch& next_batch();
+  // The next training batch of train.batch_size into `out`; batch_sent() spends its credit and counts it.
+  void next_batch(ReplayBatch& out);
   // True when this ended a lockstep cycle.
   bool batch_sent();
 
@@ -117,7 +119,7 @@ class ReplayService {
  private:
   bool cycle_complete() const;
   void observe_metric(double metric);
-  void size_batch(ReplayBatch& b, int n) const;
+  void size_batch(ReplayBatch& b, int n) const;  // n transitions
 
   config::RunConfig config_;
   NodeSchedule schedule_;
@@ -135,7 +137,6 @@ class ReplayService {
   std::map<std::uint32_t, std::map<std::uint32_t, std::vector<std::pair<replay::Episode, bool>>>> pending_;
   std::uint32_t cycle_version_ = 0;
   int batches_left_ = 0;  // of the cycle being served; 0 while collecting
-  ReplayBatch normalizer_, training_;
 };
 
 }  // namespace tdaher::experiment

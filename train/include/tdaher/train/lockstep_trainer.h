@@ -8,7 +8,6 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
-#include <random>
 #include <string>
 #include <vector>
 
@@ -71,7 +70,6 @@ class LockstepTrainer {
   std::int64_t env_steps() const { return learner_.env_steps(); }
 
  private:
-
   // checkpoints/trainer.bin (trainer_checkpoint.cc); load_state only from the constructor.
   void save_state(int epochs_done, double wall_s) const;
   void load_state();
@@ -81,19 +79,21 @@ class LockstepTrainer {
   experiment::EpochRow finish_row(int epoch, double epsilon, std::chrono::steady_clock::time_point start);
   void run_cycle();
   void report_sim_warnings(const experiment::EpochRow& row);
-  static std::vector<std::unique_ptr<experiment::ActorLoop>> make_actors(const config::RunConfig& config);
+  static std::vector<std::unique_ptr<experiment::ActorLoop>> make_actors(const config::RunConfig& config,
+                                                                        const experiment::NodeSchedule& schedule);
   // fn(i, actor i) for every actor loop, with the learner's current policy, on rollout_threads_
   // threads at once (each loop has its own env and random streams).
   void for_each_actor(const std::function<void(std::size_t, experiment::ActorLoop&)>& fn);
 
   config::RunConfig config_;
   std::string run_dir_;
-  const envs::TaskSpec& task_;
+  const experiment::NodeSchedule schedule_;  // in_process_schedule: lockstep
   // The services the nodes run, called in one thread: the store, HER + TDA batches and eps; the
   // nets, their updates and the row statistics (keyed by progress row).
   experiment::ReplayService replay_;
   experiment::LearnerService learner_;
   std::vector<std::unique_ptr<experiment::ActorLoop>> actors_;  // worker i: the lockstep schedule's actor i
+  experiment::ReplayBatch batch_;  // the cycle's batches, one at a time (its buffers are reused)
   std::vector<experiment::EpochRow> rows_;
   int rollout_threads_ = 1;
   std::int64_t sim_warnings_reported_ = 0;  // MuJoCo warnings of the workers' envs already reported
