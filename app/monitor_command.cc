@@ -13,6 +13,7 @@
 #include <iostream>
 #include <map>
 #include <optional>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -139,7 +140,11 @@ nlohmann::json snapshot_json(const Monitor::Snapshot& s, const Target& t) {
                      {"epsilon", st.epsilon},
                      {"weight_version", st.weight_version},
                      {"policy_lag", st.policy_lag},
+                     {"run_id", nodes::run_id_text(st.run_id)},
                      {"dropped", st.dropped},
+                     {"dropped_foreign", st.dropped_foreign},
+                     {"dropped_invalid", st.dropped_invalid},
+                     {"dropped_unexpected", st.dropped_unexpected},
                      {"actor_id", st.actor_id},
                      {"actor_workers", st.actor_workers},
                      {"restarts", st.restarts},
@@ -218,6 +223,22 @@ std::string render_table(const Monitor::Snapshot& s, const nlohmann::json& j) {
   if (sim_warnings > 0) {
     out << "WARNING: MuJoCo reported " << sim_warnings << " simulation warnings in the actors' envs (an unstable "
         << "simulation; see the actors' logs)\n";
+  }
+  std::set<std::uint64_t> run_ids;
+  std::uint64_t foreign = 0, invalid = 0, unexpected = 0;
+  for (const auto& n : s.nodes) {
+    run_ids.insert(n.status.run_id);
+    foreign += n.status.dropped_foreign;
+    invalid += n.status.dropped_invalid;
+    unexpected += n.status.dropped_unexpected;
+  }
+  if (run_ids.size() > 1) {
+    out << "WARNING: nodes of " << run_ids.size() << " run instances report under this run name (two runs of one "
+        << "name on this domain?); each drops the other's messages\n";
+  }
+  if (foreign + invalid + unexpected > 0) {
+    out << "Dropped messages: " << foreign << " of another run instance, " << invalid << " malformed or implausible, "
+        << unexpected << " not from this run's state (unknown actor, unpublished version, excess credits)\n";
   }
   out << "\n";
   char line[512];

@@ -28,20 +28,34 @@ struct NodeArgs {
   std::string config_path;
   std::vector<std::string> overrides;
   std::string run;
+  std::string run_id;
   int actors = 1;
 };
 
 void add_common(CLI::App* cmd, NodeArgs& a) {
   cmd->add_option("--config", a.config_path, "YAML run config")->required()->check(CLI::ExistingFile);
   cmd->add_option("--run", a.run, "Run name: DDS topic prefix, carried by every message")->required();
+  cmd->add_option("--run-id", a.run_id,
+                  "Run instance id, 1-16 hex digits, the same on every node of the run (tdaher train draws one per "
+                  "run); messages of another are dropped. Default: derived from --run");
   cmd->add_option("--set", a.overrides, "Override a config key (repeatable)");
 }
 
 nodes::NodeOptions node_options(const NodeArgs& a) {
   nodes::NodeOptions o;
   o.config = config::load(a.config_path, a.overrides);
+  if (const std::string problem = nodes::network_exposure_problem(o.config); !problem.empty()) {
+    throw CLI::ValidationError("dds.insecure", problem);
+  }
   o.run = a.run;
   dds::check_run_name(o.run);
+  if (!a.run_id.empty()) {
+    try {
+      o.run_id = nodes::parse_run_id(a.run_id);
+    } catch (const std::invalid_argument& e) {
+      throw CLI::ValidationError("--run-id", e.what());
+    }
+  }
   o.config.dds.run = o.run;  // so that the learner's DIR/config.yaml records it
   o.expected_actors = a.actors;
   o.stop = &launch::stop_requested();
@@ -142,15 +156,21 @@ std::string resolve_run_name(const DistributedTrain& opt, const config::RunConfi
 }
 
 // Nodes report NodeStatus once a second; listening this long (discovery included) hears a live
-// run's nodes on either vendor.
+// run's nodes on either vendor. A status writer matched by then is a live node whose report is
+// still on its way (a loaded machine): listened for up to kLiveRunListenMatched.
 constexpr auto kLiveRunListen = std::chrono::milliseconds(2500);
+constexpr auto kLiveRunListenMatched = std::chrono::seconds(15);
 
 // Two runs of one name on one domain would share every topic: each would take the other's
 // episodes, weights and eval results. Refused before anything starts if a node of `run` reports.
 void refuse_a_live_run(const config::RunConfig& cfg, const std::string& run) {
   nodes::Monitor monitor({cfg, run});
-  const auto until = std::chrono::steady_clock::now() + kLiveRunListen;
-  while (monitor.nodes_seen() == 0 && std::chrono::steady_clock::now() < until) monitor.poll(std::chrono::milliseconds(100));
+  const auto start = std::chrono::steady_clock::now();
+  const auto listening = [&] {
+    const auto waited = std::chrono::steady_clock::now() - start;
+    return monitor.nodes_seen() == 0 && (waited < kLiveRunListen || (monitor.matched_writers() > 0 && waited < kLiveRunListenMatched));
+  };
+  while (listening()) monitor.poll(std::chrono::milliseconds(100));
   const nodes::Monitor::Snapshot snap = monitor.snapshot();
   if (snap.nodes.empty()) return;
   const dds::NodeStatus& s = snap.nodes.front().status;
@@ -164,6 +184,9 @@ void refuse_a_live_run(const config::RunConfig& cfg, const std::string& run) {
 
 int run_distributed_train(const DistributedTrain& opt) {
   const config::RunConfig cfg = config::load(opt.config_path, opt.overrides);  // fail before starting anything
+  if (const std::string problem = nodes::network_exposure_problem(cfg); !problem.empty()) {
+    throw CLI::ValidationError("dds.insecure", problem);
+  }
   const experiment::NodeSchedule s = experiment::node_schedule(cfg);
   // async: eight actor processes by default, the paper's scale (the epoch size still comes from
   // the config); lockstep: the in-process trainer's train.n_actors workers, one process each
@@ -187,7 +210,10 @@ int run_distributed_train(const DistributedTrain& opt) {
   std::filesystem::create_directories(std::filesystem::path(run_dir) / "logs");
 
   const std::string exe = self_exe();
-  std::vector<std::string> common = {"--config", opt.config_path, "--run", run};
+  // A new instance id per run: a second run of this name, or a program writing our messages
+  // without having read this run's, is told apart by every node.
+  const std::string run_id = nodes::run_id_text(nodes::new_run_id());
+  std::vector<std::string> common = {"--config", opt.config_path, "--run", run, "--run-id", run_id};
   for (const auto& o : opt.overrides) {
     common.push_back("--set");
     common.push_back(o);
@@ -218,10 +244,9 @@ int run_distributed_train(const DistributedTrain& opt) {
                         logs + "/actor-" + std::to_string(i) + ".log", true, false});
   }
 
-  std::printf("tdaher train (distributed, %s): %s, seed %llu, run %s on %s domain %d -> %s\n",
-              s.lockstep ? "lockstep" : "async", cfg.task.c_str(),
-              static_cast<unsigned long long>(cfg.seed), run.c_str(), cfg.dds.vendor.c_str(), cfg.dds.domain_id,
-              run_dir.c_str());
+  std::printf("tdaher train (distributed, %s): %s, seed %llu, run %s (id %s) on %s domain %d -> %s\n",
+              s.lockstep ? "lockstep" : "async", cfg.task.c_str(), static_cast<unsigned long long>(cfg.seed),
+              run.c_str(), run_id.c_str(), cfg.dds.vendor.c_str(), cfg.dds.domain_id, run_dir.c_str());
   if (s.lockstep) {
     std::printf("  %d actor processes x %d episodes per cycle; budget %lld env steps; epoch = %lld env steps; "
                 "%d updates of batch %d per cycle; logs in %s\n",

@@ -476,7 +476,7 @@ void weights_subscriber(const Options& o, const std::string& run, std::uint32_t 
     dds::BatchRequest b;
     while (!g_stop) {
       if (!ping.take(b, 100ms)) continue;
-      if (answer.write(dds::EvalResult{run, id, static_cast<std::uint32_t>(b.request_seq), kPingAnswer, 1.0f, 0.0f})) {
+      if (answer.write(dds::EvalResult{run, 0, id, static_cast<std::uint32_t>(b.request_seq), kPingAnswer, 1.0f, 0.0f})) {
         ++pings;
       }
     }
@@ -487,7 +487,7 @@ void weights_subscriber(const Options& o, const std::string& run, std::uint32_t 
     if (!weights.take(w, 100ms)) continue;
     const bool intact = w.params.size() == kWeightFloats && w.params.front() == static_cast<float>(w.version) &&
                         w.params.back() == -static_cast<float>(w.version);
-    if (answer.write(dds::EvalResult{run, id, w.version, kWeightsAnswer, intact ? 1.0f : 0.0f, 0.0f})) ++versions;
+    if (answer.write(dds::EvalResult{run, 0, id, w.version, kWeightsAnswer, intact ? 1.0f : 0.0f, 0.0f})) ++versions;
   }
   pinger.join();
   send_result(std::to_string(versions) + " " + std::to_string(pings.load()));
@@ -562,7 +562,7 @@ BroadcastResult measure_broadcast(const Options& o) {
                    weights.matched(), ping.matched(), answers.matched(), n);
       return res;
     }
-    dds::PolicyWeights msg{run, 0, std::vector<float>(kWeightFloats, 0.5f)};
+    dds::PolicyWeights msg{run, 0, 0, std::vector<float>(kWeightFloats, 0.5f)};
     const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / o.rate_hz));
     const int rounds = kWarmupRounds + std::max(1, static_cast<int>(std::lround(o.seconds * o.rate_hz)));
     std::vector<double> all, first, ping_all, write_ms;
@@ -591,7 +591,7 @@ BroadcastResult measure_broadcast(const Options& o) {
       }
       std::this_thread::sleep_until(start + k * period + period / 2);
       const auto t1 = Clock::now();
-      if (!ping.write(dds::BatchRequest{run, 0, static_cast<std::uint64_t>(k)})) {
+      if (!ping.write(dds::BatchRequest{run, 0, 0, static_cast<std::uint64_t>(k)})) {
         std::fprintf(stderr, "dds_bench: ping %d not written\n", k);
       }
       const bool pong = collect_answers(answers, kPingAnswer, msg.version, n, t1, &f, &a, &corrupt);

@@ -90,11 +90,12 @@ QosSpec qos_for(Kind kind) {
     case Kind::kPolicyWeights: return {true, true, false, 1, milliseconds(2000)};
     // Credits bound what is in flight, so these limits are never reached in normal operation.
     case Kind::kBatchRequest: return {true, false, true, 256, milliseconds(1000)};
-    // Keep-all. Keep-last 64 kept a reader that never reads from stalling the run (a writer that
-    // never blocks; Outsider tests), but in one CI run of Restarts.* a resumed learner then got no
-    // batch for 240 s (cause not established, not seen again in two runs): back to keep-all
-    // until that is understood (issue 15).
-    case Kind::kBatch: return {true, false, true, 64, milliseconds(2000)};
+    // Keep-last 64, so that a reliable reader that never reads (an outsider's) cannot fill the
+    // history and block every write (keep-all did: Outsider tests). In flight are at most
+    // dds.credits training batches and the normaliser batches between them, far below 64, so
+    // none of the learner's is overwritten; batches sent while no learner is matched are lost
+    // either way, and the learner grants their credits anew (learner_node.cc).
+    case Kind::kBatch: return {true, false, false, 64, milliseconds(2000)};
     // Best effort, keep-last: a lost report is replaced by the next. Depth 64 because all nodes
     // share the one unkeyed instance, and a reader must not lose one node's report to another's.
     case Kind::kNodeStatus: return {false, false, false, 64, milliseconds(0)};

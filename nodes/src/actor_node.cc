@@ -26,14 +26,14 @@ using Clock = std::chrono::steady_clock;
 class ActorProcess : NodeBase {
  public:
   ActorProcess(const NodeOptions& options, int first_id, int count, ActorCounters& counters)
-      : NodeBase(options),
+      : NodeBase(options, "actor"),
         dc_(experiment::ddpg_config(c_)),
         first_id_(first_id),
         count_(count),
         counters_(counters),
         episodes_(participant_.writer<dds::Episode>()),
         evals_(participant_.writer<dds::EvalResult>()),
-        heartbeat_(participant_, o_.run, "actor"),
+        heartbeat_(participant_, o_.run, run_id_, "actor"),
         weights_(participant_.reader<dds::PolicyWeights>()),
         flow_(participant_.reader<dds::FlowControl>()),
         sim_warnings_(static_cast<std::size_t>(count)) {}
@@ -75,7 +75,7 @@ std::uint64_t ActorProcess::seed_of(int id) const {
 
 void ActorProcess::publish_episode(int id, std::uint64_t seq, std::uint32_t version, actor::EpisodeResult e) {
   dds::Episode m;
-  m.run = o_.run;
+  stamp(m);
   m.actor_id = static_cast<std::uint32_t>(id);
   m.episode_seq = seq;
   m.policy_version = version;
@@ -93,18 +93,19 @@ void ActorProcess::publish_episode(int id, std::uint64_t seq, std::uint32_t vers
     counters_.episodes++;
     counters_.env_steps += envs::kMaxEpisodeSteps;
   } else {
-    counters_.dropped++;
+    counters_.drops.unsent++;
   }
 }
 
 void ActorProcess::publish_eval(const experiment::EvalReport& report) {
-  const dds::EvalResult r{o_.run, static_cast<std::uint32_t>(report.actor_id), report.policy_version,
-                          static_cast<std::uint32_t>(report.episodes), static_cast<float>(report.success_rate()),
-                          static_cast<float>(report.mean_return())};
+  dds::EvalResult r{{}, 0, static_cast<std::uint32_t>(report.actor_id), report.policy_version,
+                    static_cast<std::uint32_t>(report.episodes), static_cast<float>(report.success_rate()),
+                    static_cast<float>(report.mean_return())};
+  stamp(r);
   // Lockstep: the replay waits for every result (with the learner: 2 readers); async: best effort.
   (void)evals_.wait_for_matched(sched_.lockstep ? 2 : 1, sched_.lockstep ? 10s : 2s);
   if (evals_.write(r)) counters_.evals++;
-  else counters_.dropped++;
+  else counters_.drops.unsent++;
 }
 
 void ActorProcess::worker(int id) {
@@ -122,16 +123,24 @@ void ActorProcess::worker(int id) {
   }
 }
 
-// Unusable weights (wrong size, NaN/Inf, a stddev <= 0) never reach the workers: they keep the
-// policy they have.
+// Weights only of this run instance, versions only forward (a restarted learner resumes above
+// every version it published); unusable ones (wrong size, NaN/Inf, a stddev <= 0) never reach
+// the workers: they keep the policy they have.
 void ActorProcess::take_weights() {
   dds::PolicyWeights w;
-  if (!weights_.take(w, 50ms) || w.run != o_.run) return;
-  if (const std::string problem = learner::policy_parameters_problem(dc_, w.params); !problem.empty()) {
-    const auto n = ++counters_.dropped;
+  if (!weights_.take(w, 50ms) || !ours(w, counters_.drops, "weights")) return;
+  const auto newest = newest_.get();
+  std::string problem = learner::policy_parameters_problem(dc_, w.params);
+  std::atomic<std::int64_t>* reason = &counters_.drops.invalid;
+  if (problem.empty() && newest && w.version <= newest->version) {
+    problem = "not newer than version " + std::to_string(newest->version);
+    reason = &counters_.drops.unexpected;
+  }
+  if (!problem.empty()) {
+    const auto n = ++*reason;
     if (n <= 10 && o_.verbose) {
       std::fprintf(stderr, "actor: dropped weights version %u (%lld dropped so far): %s\n", w.version,
-                   static_cast<long long>(n), problem.c_str());
+                   static_cast<long long>(counters_.drops.total()), problem.c_str());
     }
     return;
   }
@@ -148,7 +157,7 @@ void ActorProcess::fill_status(dds::NodeStatus& s, double dt) {
   const auto newest = newest_.get();
   s.weight_version = newest ? newest->version : 0;
   s.policy_lag = lag_;
-  s.dropped = static_cast<std::uint64_t>(counters_.dropped.load());
+  counters_.drops.fill(s);
   s.episodes = static_cast<std::uint64_t>(n);
   episodes_at_status_ = n;
   // An unstable simulation says so: in the status, and on stderr (the node's log) as it grows.
@@ -165,7 +174,7 @@ void ActorProcess::fill_status(dds::NodeStatus& s, double dt) {
 // The replay's flow control, and this node's NodeStatus once a second.
 void ActorProcess::report() {
   for (dds::FlowControl f; flow_.take(f, 0ms);) {
-    if (f.run == o_.run) throttled_ = !f.accept_episodes;
+    if (ours(f, counters_.drops, "flow control")) throttled_ = !f.accept_episodes;
   }
   heartbeat_.beat([&](dds::NodeStatus& s, double dt) { fill_status(s, dt); });
 }
@@ -187,9 +196,8 @@ void ActorProcess::run() {
   for (auto& t : threads) t.join();
   heartbeat_.stop([&](dds::NodeStatus& s, double dt) { fill_status(s, dt); });
   if (o_.verbose) {
-    std::fprintf(stderr, "actor: stopping; %lld episodes, %lld evals, %lld dropped\n",
-                 static_cast<long long>(counters_.episodes.load()), static_cast<long long>(counters_.evals.load()),
-                 static_cast<long long>(counters_.dropped.load()));
+    std::fprintf(stderr, "actor: stopping; %lld episodes, %lld evals, %s\n", static_cast<long long>(counters_.episodes.load()),
+                 static_cast<long long>(counters_.evals.load()), counters_.drops.text().c_str());
   }
 }
 

@@ -3,6 +3,9 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
+#include <random>
+#include <span>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -25,7 +28,84 @@ dds::ParticipantOptions participant_options(const config::RunConfig& c, const st
   return o;
 }
 
-replay::Episode to_replay_episode(const dds::Episode& m, const std::string& run, const envs::TaskSpec& task) {
+std::string network_exposure_problem(const config::RunConfig& c) {
+  std::string off_host;
+  for (const auto& p : c.dds.peers) off_host += (off_host.empty() ? "dds.peers " : ", ") + p;
+  for (const auto& a : c.dds.interfaces) {
+    if (a.rfind("127.", 0) != 0) off_host += (off_host.empty() ? "dds.interfaces " : ", ") + a;
+  }
+  if (off_host.empty() || c.dds.insecure) return "";
+  return off_host + " take this run off the host, and DDS Security is not built yet: anyone who reaches these "
+         "addresses can read the run and write to it. On a network you control, set dds.insecure: true "
+         "(docs/security.md)";
+}
+
+std::uint64_t default_run_id(const std::string& run) {
+  std::uint64_t h = 14695981039346656037ull;
+  for (const unsigned char ch : run) h = (h ^ ch) * 1099511628211ull;
+  return h == 0 ? 1 : h;
+}
+
+std::uint64_t new_run_id() {
+  std::random_device rd;
+  std::uint64_t id = 0;
+  while (id == 0) id = (static_cast<std::uint64_t>(rd()) << 32) ^ rd();
+  return id;
+}
+
+std::string run_id_text(std::uint64_t id) {
+  char buf[17];
+  std::snprintf(buf, sizeof(buf), "%016llx", static_cast<unsigned long long>(id));
+  return buf;
+}
+
+std::uint64_t parse_run_id(const std::string& text) {
+  const bool hex = !text.empty() && text.size() <= 16 &&
+                   std::all_of(text.begin(), text.end(), [](unsigned char c) { return std::isxdigit(c) != 0; });
+  const std::uint64_t id = hex ? std::stoull(text, nullptr, 16) : 0;
+  if (id == 0) throw std::invalid_argument("run id '" + text + "' is not 1 to 16 hex digits other than 0");
+  return id;
+}
+
+void Drops::fill(dds::NodeStatus& s) const {
+  s.dropped = static_cast<std::uint64_t>(total());
+  s.dropped_foreign = static_cast<std::uint64_t>(foreign.load());
+  s.dropped_invalid = static_cast<std::uint64_t>(invalid.load());
+  s.dropped_unexpected = static_cast<std::uint64_t>(unexpected.load());
+}
+
+std::string Drops::text() const {
+  return std::to_string(total()) + " dropped (" + std::to_string(foreign.load()) + " of another run instance, " +
+         std::to_string(invalid.load()) + " invalid, " + std::to_string(unexpected.load()) + " unexpected, " +
+         std::to_string(unsent.load()) + " unsent)";
+}
+
+namespace {
+
+void check_bound(const char* what, const std::vector<float>& values, float bound) {
+  const auto it = std::find_if(values.begin(), values.end(), [&](float x) { return std::fabs(x) > bound; });
+  if (it != values.end()) {
+    throw std::invalid_argument(std::string("episode ") + what + " holds " + std::to_string(*it) + ", beyond +-" +
+                                std::to_string(bound));
+  }
+}
+
+// The return the episode's own goals give: sum over t of reward(ag[t+1], g[t]).
+void check_return(const dds::Episode& m, const replay::RewardFn& reward) {
+  const std::size_t T = m.steps, gd = m.goal_dim;
+  std::vector<float> r(T);
+  reward(std::span<const float>(m.ag).subspan(gd, T * gd), std::span<const float>(m.g).first(T * gd), r);
+  double sum = 0;
+  for (const float x : r) sum += x;
+  if (std::fabs(sum - m.episode_return) > kReturnTolerance + 1e-3 * std::fabs(sum)) {
+    throw std::invalid_argument("episode_return " + std::to_string(m.episode_return) + " disagrees with its goals' " +
+                                std::to_string(sum));
+  }
+}
+
+}  // namespace
+
+replay::Episode to_replay_episode(const dds::Episode& m, const std::string& run, const EpisodeCheck& check) {
   if (m.run != run) throw std::invalid_argument("episode of run '" + m.run + "', expected '" + run + "'");
   const auto expect = [](const char* what, std::uint32_t got, int want) {
     if (got != static_cast<std::uint32_t>(want)) {
@@ -33,13 +113,18 @@ replay::Episode to_replay_episode(const dds::Episode& m, const std::string& run,
                                   std::to_string(want));
     }
   };
-  expect("obs_dim", m.obs_dim, task.obs_dim());
+  expect("obs_dim", m.obs_dim, check.task.obs_dim());
   expect("goal_dim", m.goal_dim, envs::kGoalDim);
   expect("action_dim", m.action_dim, envs::kActionDim);
   expect("steps", m.steps, envs::kMaxEpisodeSteps);
   if (!std::isfinite(m.episode_return)) throw std::invalid_argument("episode_return is not finite");
   replay::Episode e{m.o, m.ag, m.g, m.u};
-  replay::validate_episode({task.obs_dim(), envs::kGoalDim, envs::kActionDim, envs::kMaxEpisodeSteps}, e);
+  replay::validate_episode({check.task.obs_dim(), envs::kGoalDim, envs::kActionDim, envs::kMaxEpisodeSteps}, e);
+  check_bound("o", m.o, kMaxAbsObservation);
+  check_bound("ag", m.ag, kMaxAbsPosition);
+  check_bound("g", m.g, kMaxAbsPosition);
+  check_bound("u", m.u, check.max_u * (1.0f + 1e-6f));
+  if (check.reward) check_return(m, check.reward);
   return e;
 }
 
@@ -58,13 +143,14 @@ std::uint64_t now_ns() {
       std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count());
 }
 
-dds::NodeStatus status_of_this_node(const std::string& run, const std::string& role) {
+dds::NodeStatus status_of_this_node(const std::string& run, std::uint64_t run_id, const std::string& role) {
   static const std::uint32_t restarts = [] {
     const char* v = std::getenv(launch::kRestartsVariable);
     return v != nullptr ? static_cast<std::uint32_t>(std::strtoul(v, nullptr, 10)) : 0u;
   }();
   dds::NodeStatus s;
   s.run = run;
+  s.run_id = run_id;
   s.role = role;
   s.host = host_name();
   s.pid = static_cast<std::uint32_t>(::getpid());
@@ -83,16 +169,17 @@ std::string node_state_text(const dds::NodeStatus& s) {
   return "running";
 }
 
-Heartbeat::Heartbeat(dds::Participant& participant, std::string run, std::string role)
+Heartbeat::Heartbeat(dds::Participant& participant, std::string run, std::uint64_t run_id, std::string role)
     : writer_(participant.writer<dds::NodeStatus>()),
       run_(std::move(run)),
+      run_id_(run_id),
       role_(std::move(role)),
       last_(std::chrono::steady_clock::now()) {}
 
 void Heartbeat::beat(const Fill& fill, bool now) {
   const auto t = std::chrono::steady_clock::now();
   if (!now && t - last_ <= std::chrono::seconds(1)) return;
-  dds::NodeStatus s = status_of_this_node(run_, role_);
+  dds::NodeStatus s = status_of_this_node(run_, run_id_, role_);
   s.state = dds::NodeState::kRunning;
   fill(s, std::chrono::duration<double>(t - last_).count());
   (void)writer_.write(s);  // best effort: the next one replaces a lost one
@@ -106,11 +193,13 @@ void Heartbeat::stop(const Fill& fill) {
   }, true);
 }
 
-void EvalRounds::add(const dds::EvalResult& r) {
+bool EvalRounds::add(const dds::EvalResult& r, std::uint32_t newest_version) {
+  if (r.actor_id >= static_cast<std::uint32_t>(expected_) || r.policy_version > newest_version) return false;
+  if (!(r.success_rate >= 0.0f && r.success_rate <= 1.0f) || !std::isfinite(r.mean_return) || r.episodes > 100000) return false;
   const int k = static_cast<int>(r.policy_version / static_cast<std::uint32_t>(per_));
-  if (k < next_ || r.episodes == 0) return;
+  if (k < next_ || r.episodes == 0) return true;
   auto& seen = seen_[k];
-  if (std::find(seen.begin(), seen.end(), r.actor_id) != seen.end()) return;  // a restarted actor's repeat
+  if (std::find(seen.begin(), seen.end(), r.actor_id) != seen.end()) return true;  // a restarted actor's repeat
   seen.push_back(r.actor_id);
   Round& round = pending_[k];
   if (round.actors == 0) {
@@ -123,6 +212,7 @@ void EvalRounds::add(const dds::EvalResult& r) {
   // A count of successes: rounded, so a round's rate is exactly the in-process trainer's.
   round.success_sum += std::round(static_cast<double>(r.success_rate) * r.episodes);
   round.return_sum += static_cast<double>(r.mean_return) * r.episodes;
+  return true;
 }
 
 void EvalRounds::skip_before(int round) {

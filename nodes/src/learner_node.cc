@@ -18,12 +18,15 @@ namespace {
 using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
 
+// How long credits may stay unanswered before they count as lost (LearnerLoop::grant_credits).
+constexpr auto kCreditTimeout = 5s;
+
 // One learner node's loop: take batches and eval results from DDS, hand them to the learner
 // service, publish the weights and write the rows it makes.
 class LearnerLoop : NodeBase {
  public:
   LearnerLoop(const NodeOptions& options, const std::string& run_dir, std::vector<experiment::EpochRow>& rows)
-      : NodeBase(options),
+      : NodeBase(options, "learner"),
         service_(c_, sched_),
         rounds_(eval_rounds()),
         run_dir_(run_dir),
@@ -32,7 +35,7 @@ class LearnerLoop : NodeBase {
         evals_(participant_.reader<dds::EvalResult>()),
         requests_(participant_.writer<dds::BatchRequest>()),
         weights_(participant_.writer<dds::PolicyWeights>()),
-        heartbeat_(participant_, o_.run, "learner"),
+        heartbeat_(participant_, o_.run, run_id_, "learner"),
         statuses_(participant_.reader<dds::NodeStatus>()) {}
 
   void start(bool resume);
@@ -66,7 +69,9 @@ class LearnerLoop : NodeBase {
   std::string replay_id_;  // host/pid of the replay serving us
   std::int64_t outstanding_ = 0;
   std::uint64_t request_seq_ = 0;
-  std::int64_t dropped_ = 0, unpublishable_ = 0;
+  Drops drops_;
+  std::int64_t unpublishable_ = 0;
+  Clock::time_point last_training_batch_ = Clock::now();
   const Clock::time_point start_ = Clock::now();
   Clock::time_point budget_time_;
   std::int64_t updates_at_status_ = 0, episodes_at_status_ = 0;
@@ -101,7 +106,7 @@ void LearnerLoop::start(bool resume) {
 // knows nothing of the credits its predecessor held, so they are granted anew.
 void LearnerLoop::grant_credits() {
   for (dds::NodeStatus s; statuses_.take(s, 0ms);) {
-    if (s.run != o_.run || s.role != "replay") continue;
+    if (s.run != o_.run || s.run_id != run_id_ || s.role != "replay") continue;
     const std::string id = s.host + "/" + std::to_string(s.pid);
     if (!replay_id_.empty() && id != replay_id_) {
       outstanding_ = 0;
@@ -109,9 +114,16 @@ void LearnerLoop::grant_credits() {
     }
     replay_id_ = id;
   }
+  // Batches sent while no reader of ours was matched (a restart on either side) are lost, and
+  // their credits with them: after kCreditTimeout without a training batch they are granted
+  // anew (the replay caps what it holds at dds.credits).
+  if (outstanding_ > 0 && Clock::now() - last_training_batch_ > kCreditTimeout) {
+    outstanding_ = 0;
+    last_training_batch_ = Clock::now();
+  }
   if (service_.budget_reached() || outstanding_ > c_.dds.credits / 2 || requests_.matched() == 0) return;
-  dds::BatchRequest r{o_.run, static_cast<std::uint32_t>(c_.dds.credits - outstanding_), ++request_seq_};
-  if (requests_.write(r)) outstanding_ += r.credits;
+  dds::BatchRequest r{{}, 0, static_cast<std::uint32_t>(c_.dds.credits - outstanding_), ++request_seq_};
+  if (requests_.write(stamp(r))) outstanding_ += r.credits;
 }
 
 // Shapes match the run, a normaliser batch holds whole episodes (its count is the run's env
@@ -123,18 +135,22 @@ bool LearnerLoop::valid(const dds::Batch& b) const {
       b.kind == dds::BatchKind::kNormalizer
           ? n == std::size_t{b.episodes} * static_cast<std::size_t>(sched_.steps_per_episode) && b.successes <= b.episodes
           : b.kind == dds::BatchKind::kTraining && b.episodes == 0 && b.successes == 0 && b.augmented <= b.size;
-  return counts_ok && b.run == o_.run && b.obs_dim == static_cast<std::uint32_t>(task_.obs_dim()) && n > 0 &&
+  const bool size_ok = b.kind == dds::BatchKind::kNormalizer || b.size == static_cast<std::uint32_t>(c_.train.batch_size);
+  return counts_ok && size_ok && b.obs_dim == static_cast<std::uint32_t>(task_.obs_dim()) && n > 0 &&
          b.o.size() == n * task_.obs_dim() && b.g.size() == n * goal_dim && b.u.size() == n * envs::kActionDim &&
          b.o2.size() == b.o.size() && b.r.size() == n && all_finite(b.o) && all_finite(b.g) && all_finite(b.u) &&
          all_finite(b.o2) && all_finite(b.r);
 }
 
 void LearnerLoop::take_batch() {
-  if (!batches_.take(batch_, 20ms)) return;
+  if (!batches_.take(batch_, 20ms) || !ours(batch_, drops_, "a batch")) return;
   const bool training = batch_.kind == dds::BatchKind::kTraining;
-  if (training) outstanding_ = std::max<std::int64_t>(0, outstanding_ - 1);  // a predecessor's credit too
+  if (training) {
+    outstanding_ = std::max<std::int64_t>(0, outstanding_ - 1);  // a predecessor's credit too
+    last_training_batch_ = Clock::now();
+  }
   if (!valid(batch_)) {
-    if (++dropped_ <= 10 && o_.verbose) std::fprintf(stderr, "learner: dropped a malformed or non-finite batch\n");
+    if (++drops_.invalid <= 10 && o_.verbose) std::fprintf(stderr, "learner: dropped a malformed or non-finite batch\n");
     service_.reject_batch();
     return;
   }
@@ -155,7 +171,7 @@ void LearnerLoop::learn() {
   const experiment::LearnerService::BatchInfo info{batch_.epsilon, batch_.size, batch_.augmented, batch_.resampled,
                                                    batch_.rejected};
   const auto learned = service_.learn(tb_, info, service_.round_key());
-  if (learned == experiment::LearnerService::Learned::kSkipped) ++dropped_;
+  if (learned == experiment::LearnerService::Learned::kSkipped) ++drops_.invalid;
   if (learned != experiment::LearnerService::Learned::kVersionDone) return;
   if (service_.budget_reached()) budget_reached();
   publish();
@@ -174,7 +190,8 @@ void LearnerLoop::budget_reached() {
 // A policy gone NaN is never broadcast: the actors keep the last good one (and say so).
 void LearnerLoop::publish() {
   service_.published();
-  dds::PolicyWeights w{o_.run, service_.version(), service_.ddpg().policy_parameters()};
+  dds::PolicyWeights w{{}, 0, service_.version(), service_.ddpg().policy_parameters()};
+  stamp(w);
   if (const std::string problem = learner::policy_parameters_problem(service_.ddpg().config(), w.params); !problem.empty()) {
     std::fprintf(stderr, "learner: weights version %u not published (%lld so far): %s\n", w.version,
                  static_cast<long long>(++unpublishable_), problem.c_str());
@@ -186,7 +203,8 @@ void LearnerLoop::publish() {
 
 void LearnerLoop::write_rows(bool flush) {
   for (dds::EvalResult e; evals_.take(e, 0ms);) {
-    if (e.run == o_.run) rounds_.add(e);
+    // Results only from the run's actors, for a version it has published.
+    if (ours(e, drops_, "an eval result") && !rounds_.add(e, service_.version())) ++drops_.unexpected;
   }
   for (const auto& round : rounds_.take_complete(flush)) {
     const double wall_s = std::chrono::duration<double>(Clock::now() - start_).count();
@@ -208,7 +226,7 @@ void LearnerLoop::fill_status(dds::NodeStatus& s, double dt) {
   s.episodes_per_s = static_cast<double>(service_.episodes() - episodes_at_status_) / dt;
   s.env_steps_per_s = s.episodes_per_s * sched_.steps_per_episode;
   s.weight_version = service_.version();
-  s.dropped = static_cast<std::uint64_t>(dropped_);
+  drops_.fill(s);
   s.episodes = static_cast<std::uint64_t>(service_.episodes());
   updates_at_status_ = updates;
   episodes_at_status_ = service_.episodes();
@@ -256,9 +274,9 @@ int LearnerLoop::run() {
   if (!run_dir_.empty()) service_.save(run_dir_, rows_written_);
   heartbeat_.stop([&](dds::NodeStatus& s, double dt) { fill_status(s, dt); });
   if (o_.verbose) {
-    std::fprintf(stderr, "learner: done; %lld env steps, %lld updates, weights version %u\n",
+    std::fprintf(stderr, "learner: done; %lld env steps, %lld updates, weights version %u; %s\n",
                  static_cast<long long>(service_.env_steps()), static_cast<long long>(service_.ddpg().num_updates()),
-                 service_.version());
+                 service_.version(), drops_.text().c_str());
   }
   return service_.budget_reached() ? 0 : 1;
 }

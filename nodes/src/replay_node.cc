@@ -1,5 +1,6 @@
 #include "tdaher/nodes/replay_node.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -20,8 +21,10 @@ using Clock = std::chrono::steady_clock;
 class ReplayLoop : NodeBase {
  public:
   ReplayLoop(const NodeOptions& options, const std::string& run_dir, ReplayCounters& counters)
-      : NodeBase(options),
+      : NodeBase(options, "replay"),
         service_(c_, sched_),
+        check_{task_, static_cast<float>(experiment::ddpg_config(c_).max_u),
+               experiment::reward_fn(task_, experiment::reward_type(c_))},
         rounds_(eval_rounds()),
         run_dir_(run_dir),
         counters_(counters),
@@ -30,7 +33,7 @@ class ReplayLoop : NodeBase {
         evals_(participant_.reader<dds::EvalResult>()),
         batches_(participant_.writer<dds::Batch>()),
         flow_(participant_.writer<dds::FlowControl>()),
-        heartbeat_(participant_, o_.run, "replay") {}
+        heartbeat_(participant_, o_.run, run_id_, "replay") {}
 
   void resume();
   void say_hello() const;
@@ -49,6 +52,7 @@ class ReplayLoop : NodeBase {
   void checkpoint() const;
 
   experiment::ReplayService service_;
+  const EpisodeCheck check_;
   EvalRounds rounds_;
   const std::string& run_dir_;
   ReplayCounters& counters_;
@@ -93,7 +97,7 @@ void ReplayLoop::say_hello() const {
 }
 
 void ReplayLoop::drop(const dds::Episode& m, const char* why) {
-  const auto n = ++counters_.dropped;
+  const auto n = ++counters_.drops.invalid;
   if (o_.verbose && (n <= 10 || n % 1000 == 0)) {
     std::fprintf(stderr, "replay: dropped episode %llu of actor %u (%lld dropped so far): %s\n",
                  static_cast<unsigned long long>(m.episode_seq), m.actor_id, static_cast<long long>(n), why);
@@ -102,8 +106,9 @@ void ReplayLoop::drop(const dds::Episode& m, const char* why) {
 
 void ReplayLoop::accept(const dds::Episode& m) {
   counters_.received++;
+  if (!ours(m, counters_.drops, "an episode")) return;
   try {
-    const auto added = service_.add(to_replay_episode(m, o_.run, task_), {m.actor_id, m.policy_version, m.success});
+    const auto added = service_.add(to_replay_episode(m, o_.run, check_), {m.actor_id, m.policy_version, m.success});
     if (added == experiment::ReplayService::Added::kStale) counters_.stale++;
   } catch (const std::exception& ex) {
     drop(m, ex.what());
@@ -124,14 +129,21 @@ bool ReplayLoop::take_episodes() {
 bool ReplayLoop::take_requests_and_evals() {
   bool any = false;
   for (dds::BatchRequest r; requests_.take(r, 0ms);) {
-    if (r.run != o_.run) continue;
-    service_.grant(r.credits);
+    if (!ours(r, counters_.drops, "a batch request")) continue;
+    // The learner never asks for more than dds.credits ahead; what the replay holds is capped
+    // there too, so a re-grant after lost batches cannot pile up credits.
+    if (r.credits == 0 || r.credits > static_cast<std::uint32_t>(c_.dds.credits)) {
+      counters_.drops.unexpected++;
+      continue;
+    }
+    const std::int64_t grant = std::min<std::int64_t>(r.credits, c_.dds.credits - service_.credits());
+    if (grant > 0) service_.grant(grant);
     counters_.credits += r.credits;
     request_seq_ = r.request_seq;
     any = true;
   }
   for (dds::EvalResult e; evals_.take(e, 0ms);) {
-    if (e.run == o_.run) rounds_.add(e);
+    if (ours(e, counters_.drops, "an eval result") && !rounds_.add(e)) counters_.drops.unexpected++;
   }
   for (const auto& round : rounds_.take_complete()) {
     service_.observe(round.success_rate(), round.mean_return());
@@ -144,7 +156,7 @@ bool ReplayLoop::take_requests_and_evals() {
 // ones, of the same sizes, which the service fills next time without allocating.
 void ReplayLoop::fill() {
   learner::TransitionBatch& t = made_.transitions;
-  batch_.run = o_.run;
+  stamp(batch_);
   batch_.size = static_cast<std::uint32_t>(t.size);
   batch_.obs_dim = static_cast<std::uint32_t>(task_.obs_dim());
   batch_.goal_dim = static_cast<std::uint32_t>(service_.goal_input_dim());
@@ -203,7 +215,7 @@ void ReplayLoop::fill_status(dds::NodeStatus& s, double dt) {
   s.env_steps_per_s = s.episodes_per_s * envs::kMaxEpisodeSteps;
   s.buffer_size = static_cast<std::uint64_t>(service_.store().size_transitions());
   s.epsilon = static_cast<float>(service_.epsilon());
-  s.dropped = static_cast<std::uint64_t>(counters_.dropped.load());
+  counters_.drops.fill(s);
   s.episodes = static_cast<std::uint64_t>(ins);
   inserted_at_status_ = ins;
 }
@@ -212,8 +224,9 @@ void ReplayLoop::fill_status(dds::NodeStatus& s, double dt) {
 // reliable, transient-local topic: a late joiner gets the current one); NodeStatus once a second.
 void ReplayLoop::report(bool changed) {
   if (changed || Clock::now() - last_flow_ > 1s) {
-    const dds::FlowControl f{o_.run, !throttled_, static_cast<std::uint64_t>(service_.limiter().inserts()),
-                             static_cast<std::uint64_t>(service_.limiter().samples())};
+    dds::FlowControl f{{}, 0, !throttled_, static_cast<std::uint64_t>(service_.limiter().inserts()),
+                       static_cast<std::uint64_t>(service_.limiter().samples())};
+    stamp(f);
     if (flow_.write(f)) last_flow_ = Clock::now();
   }
   heartbeat_.beat([&](dds::NodeStatus& s, double dt) { fill_status(s, dt); }, changed);
@@ -242,8 +255,8 @@ void ReplayLoop::run() {
   checkpoint();
   heartbeat_.stop([&](dds::NodeStatus& s, double dt) { fill_status(s, dt); });
   if (o_.verbose) {
-    std::fprintf(stderr, "replay: stopping; %lld episodes inserted, %lld dropped, %lld batches served, ratio %.3g\n",
-                 static_cast<long long>(counters_.inserted.load()), static_cast<long long>(counters_.dropped.load()),
+    std::fprintf(stderr, "replay: stopping; %lld episodes inserted, %s, %lld batches served, ratio %.3g\n",
+                 static_cast<long long>(counters_.inserted.load()), counters_.drops.text().c_str(),
                  static_cast<long long>(counters_.batches.load()), service_.limiter().ratio());
   }
 }

@@ -97,6 +97,28 @@ TEST(CliTest, TrainRejectsBadConfigKeysBeforeStarting) {
   EXPECT_NE(eval.output.find("config.yaml is missing"), std::string::npos) << eval.output;
 }
 
+// A run whose DDS leaves the host (dds.peers, a non-loopback dds.interfaces) is refused up front
+// by train and by every node unless dds.insecure says the user knows it is open.
+TEST(CliTest, AMultiHostRunWithoutSecurityNeedsDdsInsecure) {
+  const std::string cfg = " --config " TDAHER_SOURCE_DIR "/config/fetch_reach.yaml";
+  for (const std::string& cmd : {"train" + cfg, "actor" + cfg + " --run x", "replay" + cfg + " --run x",
+                                "learner" + cfg + " --run x --run-dir /nonexistent/x"}) {
+    for (const char* set : {" --set dds.peers=10.0.0.2", " --set dds.interfaces=10.0.0.1"}) {
+      const Result r = run_tdaher(cmd + set);
+      EXPECT_NE(r.exit_code, 0) << cmd << set;
+      EXPECT_NE(r.output.find("take this run off the host"), std::string::npos) << cmd << set << "\n" << r.output;
+      EXPECT_NE(r.output.find("set dds.insecure: true"), std::string::npos) << r.output;
+    }
+  }
+  // Loopback interfaces keep it on the host, and dds.insecure lets it go: both pass the check and
+  // are refused by the next one (a lockstep run's --actors), so nothing starts.
+  const std::string next = " --set dds.schedule=lockstep --actors 3";
+  const Result lo = run_tdaher("train" + cfg + next + " --set dds.interfaces=127.0.0.1");
+  EXPECT_NE(lo.output.find("--actors 3 differs"), std::string::npos) << lo.output;
+  const Result ok = run_tdaher("train" + cfg + next + " --set dds.peers=10.0.0.2 --set dds.insecure=true");
+  EXPECT_NE(ok.output.find("--actors 3 differs"), std::string::npos) << ok.output;
+}
+
 // --resume on a folder that holds no run is an error, not a fresh start under a misleading flag.
 TEST(CliTest, ResumeWithoutARunIsAnError) {
   const std::string dir = ::testing::TempDir() + "tdaher_cli_resume_" + std::to_string(::getpid());

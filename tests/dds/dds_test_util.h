@@ -58,7 +58,7 @@ inline Episode make_episode(const std::string& run, std::uint64_t seq) {
 }
 
 inline PolicyWeights make_weights(const std::string& run, std::uint32_t version, std::size_t floats) {
-  return PolicyWeights{run, version, ramp(floats, static_cast<float>(version))};
+  return PolicyWeights{run, 0, version, ramp(floats, static_cast<float>(version))};
 }
 
 // 1 MiB of parameters.

@@ -70,7 +70,7 @@ TEST(DdsChild, DISABLED_EchoWeights) {
   for (int i = 0; i < kRounds; ++i) {
     ASSERT_TRUE(weights.take(got, 15s)) << "child: no weights in round " << i;
     const bool same = got == make_weights(run, got.version, kMegabyteFloats);
-    ASSERT_TRUE(pong.write(BatchRequest{run, got.version, same ? 1u : 0u}));  // credits: the version; seq: same?
+    ASSERT_TRUE(pong.write(BatchRequest{run, 0, got.version, same ? 1u : 0u}));  // credits: the version; seq: same?
   }
   ASSERT_TRUE(pong.wait_for_acks(5s)) << "child: last pong not acknowledged";
 }

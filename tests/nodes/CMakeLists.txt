@@ -20,7 +20,7 @@ target_compile_definitions(dds_train_test PRIVATE TDAHER_BINARY="$<TARGET_FILE:t
 
 # Outsiders written with the vendors' own APIs against the IDL attack a run (outsider_test.cc;
 # domains 124, 125).
-tdaher_add_test(outsider_test SOURCES outsider_test.cc LIBS tdaher::idl_fastdds tdaher::idl_cyclone tdaher::dds)
+tdaher_add_test(outsider_test SOURCES outsider_test.cc LIBS tdaher::idl_fastdds tdaher::idl_cyclone tdaher::dds tdaher::experiment)
 target_include_directories(outsider_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../dds)
 add_dependencies(outsider_test tdaher)
 target_compile_definitions(outsider_test PRIVATE TDAHER_BINARY="$<TARGET_FILE:tdaher>"

@@ -47,7 +47,8 @@ TEST(ActorNodeTest, RefusesNonFiniteWeightsAndKeepsItsPolicy) {
     ASSERT_TRUE(weights.wait_for_matched(1, dds::test::kMatchTimeout));
     learner::Ddpg ddpg(experiment::ddpg_config(o.config));
     const std::vector<float> good = ddpg.policy_parameters();
-    ASSERT_TRUE(weights.write({run, 1, good}));
+    const std::uint64_t id = default_run_id(run);  // the node was started without --run-id
+    ASSERT_TRUE(weights.write({run, id, 1, good}));
     // the worker picks version 1 up between episodes
     dds::Episode e;
     ASSERT_TRUE(eventually([&] { return episodes.take(e, 10ms) && e.policy_version == 1; }, 30s));
@@ -55,10 +56,16 @@ TEST(ActorNodeTest, RefusesNonFiniteWeightsAndKeepsItsPolicy) {
     std::vector<float> nan = good, zeros(good.size(), 0.0f);
     nan[7] = std::nanf("");
     // one at a time: the weights topic keeps only the newest sample (keep-last 1)
-    ASSERT_TRUE(weights.write({run, 2, nan}));
-    ASSERT_TRUE(eventually([&] { return node.counters().dropped.load() >= 1; }, 10s)) << "NaN weights not dropped";
-    ASSERT_TRUE(weights.write({run, 3, zeros}));
-    ASSERT_TRUE(eventually([&] { return node.counters().dropped.load() >= 2; }, 10s)) << "all-zero weights not dropped";
+    const auto& drops = node.counters().drops;
+    ASSERT_TRUE(weights.write({run, id, 2, nan}));
+    ASSERT_TRUE(eventually([&] { return drops.invalid.load() >= 1; }, 10s)) << "NaN weights not dropped";
+    ASSERT_TRUE(weights.write({run, id, 3, zeros}));
+    ASSERT_TRUE(eventually([&] { return drops.invalid.load() >= 2; }, 10s)) << "all-zero weights not dropped";
+    // Good weights of another run instance, however new, and an old version of ours.
+    ASSERT_TRUE(weights.write({run, id ^ 1, 1000, good}));
+    ASSERT_TRUE(eventually([&] { return drops.foreign.load() >= 1; }, 10s)) << "another instance's weights not dropped";
+    ASSERT_TRUE(weights.write({run, id, 1, good}));
+    ASSERT_TRUE(eventually([&] { return drops.unexpected.load() >= 1; }, 10s)) << "an old version not dropped";
     // Episodes after the refused broadcasts still come from version 1.
     int after = 0;
     ASSERT_TRUE(eventually(
@@ -70,7 +77,7 @@ TEST(ActorNodeTest, RefusesNonFiniteWeightsAndKeepsItsPolicy) {
           return after >= 2;
         },
         30s));
-    EXPECT_EQ(node.counters().dropped.load(), 2);
+    EXPECT_EQ(drops.total(), 4);
   }
 }
 

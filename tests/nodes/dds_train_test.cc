@@ -216,7 +216,8 @@ TEST(RunNames, TheDefaultRunNameTrainsWithCycloneDds) {
   ASSERT_EQ(code, 0) << out;
   EXPECT_EQ(out.find("restarted"), std::string::npos) << out;
   const fs::path run_dir = scratch.dir / "runs" / "FetchReach-seed0";
-  EXPECT_NE(out.find("run FetchReach-seed0 on cyclonedds domain 107"), std::string::npos) << out;
+  EXPECT_NE(out.find("run FetchReach-seed0 (id "), std::string::npos) << out;
+  EXPECT_NE(out.find(") on cyclonedds domain 107"), std::string::npos) << out;
   EXPECT_NE(read_file(run_dir / "config.yaml").find("  run: FetchReach-seed0\n"), std::string::npos);
   const auto [steps, success] = last_row(run_dir / "progress.csv");
   std::printf("default run name on Cyclone DDS: env steps %lld, test success %.3f\n", steps, success);

@@ -54,7 +54,7 @@ dds::NodeStatus status(const std::string& run, const std::string& role, std::uin
 }
 
 dds::EvalResult eval(const std::string& run, std::uint32_t actor, std::uint32_t version, float success) {
-  return dds::EvalResult{run, actor, version, 10, success, -5.0f * (1 - success)};
+  return dds::EvalResult{run, default_run_id(run), actor, version, 10, success, -5.0f * (1 - success)};
 }
 
 // ---- in process

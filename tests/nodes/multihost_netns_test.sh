@@ -106,7 +106,8 @@ done
 echo "namespaces $ns_a ($ip_a: replay, learner) and $ns_b ($ip_b: 2 actors), vendor $vendor, domain $domain"
 common=(--config "$config" --run "$run"
         --set "dds.vendor=$vendor" --set "dds.domain_id=$domain" --set dds.transport=udp
-        --set train.max_env_steps=10000)
+        --set train.max_env_steps=10000
+        --set dds.insecure=true)  # its own namespaces: nothing else can reach them
 # Per side: the options of A's two nodes (replay_a for the replay alone) and of B's actor.
 replay_a=()
 case "$discovery" in

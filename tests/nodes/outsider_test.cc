@@ -1,10 +1,16 @@
 // Outsiders on a run's domain: participants written with the vendors' own APIs against the IDL
 // (the generated types, the topic names of the wire contract), not through tdaher::dds, so that
 // they cannot share its bugs. Each joins with the project's loopback profile, as a second program
-// on the same machine would, and attacks the README's FetchReach run:
-//  - a reliable, keep-all reader of the batches topic that never reads (Fast DDS domain 124,
-//    Cyclone DDS domain 125): the run must still end on time (keep-all on the writer lets it fill
-//    the replay's history and block every write, starving the learner). Disabled for now: see below.
+// on the same machine would, and attacks the README's FetchReach run (Fast DDS domain 124, Cyclone
+// DDS domain 125):
+//  - a reliable, keep-all reader of the batches topic that never reads: the run must still end on
+//    time (a keep-all batch writer let it fill the replay's history and block every write);
+//  - a writer of every message a node takes, in the run's name but without its run instance id
+//    (which `tdaher train` draws anew for each run): valid-looking weights of an untrained policy
+//    with ever higher versions, a normaliser batch that claims 10,000 env steps, eval results of a
+//    version far ahead and of a failed round, plausible episodes and batch requests. The run must
+//    learn as if alone: its budget, rows and success untouched, the messages counted as dropped
+//    by the nodes that got them.
 #include <dds/dds.h>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
@@ -16,13 +22,26 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <fstream>
 #include <memory>
+#include <random>
+#include <regex>
+#include <sstream>
 #include <string>
+#include <thread>
+#include <vector>
+
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 
 #include "tdaher/idl/fastdds/tdaherPubSubTypes.h"
 extern "C" {
 #include "tdaher/idl/cyclone/tdaher.h"
 }
+#include "tdaher/config/config.h"
+#include "tdaher/experiment/builders.h"
+#include "tdaher/learner/ddpg.h"
 #include "tdaher_process.h"
 
 namespace {
@@ -30,9 +49,11 @@ namespace {
 using tdaher::nodes::test::last_row;
 using tdaher::nodes::test::Process;
 using tdaher::nodes::test::read_file;
+using tdaher::nodes::test::rows_without_wall_time;
 using tdaher::nodes::test::Scratch;
 using namespace std::chrono_literals;
 namespace fdds = eprosima::fastdds::dds;
+namespace fs = std::filesystem;
 
 const std::string kProfiles = TDAHER_PROFILE_DIR;
 
@@ -128,14 +149,320 @@ void expect_a_stalled_batch_reader_does_not_stall_the_run(const std::string& ven
               vendor.c_str(), steps, success);
 }
 
-// Disabled: they pass with the batches topic keep-last (dds/src/dds.cc), which was reverted to
-// keep-all after a stalled learner restart under it in CI; with keep-all the Fast DDS run writes no
-// row in 300 s. Run them with --gtest_also_run_disabled_tests.
-TEST(Outsider, DISABLED_AStalledBatchReaderDoesNotStallTheRunWithFastDds) {
+// ---- An outsider that writes the run's messages without its run instance id.
+
+// What the attacks write, vendor-neutral; each vendor's writer turns it into its generated type.
+struct Forgery {
+  std::string run;
+  std::uint64_t run_id = 0;  // not the run's: the outsider never read it
+};
+
+class Attacker {
+ public:
+  virtual ~Attacker() = default;
+  virtual bool weights(const Forgery& f, std::uint32_t version, const std::vector<float>& params) = 0;
+  // A normaliser batch of `episodes` FetchReach episodes (obs 10, goal 3, action 4, T = 50).
+  virtual bool normalizer_batch(const Forgery& f, std::uint32_t episodes) = 0;
+  virtual bool eval(const Forgery& f, std::uint32_t actor, std::uint32_t version, float success) = 0;
+  // A FetchReach episode whose goals are reached at every step (so its return, 0, agrees).
+  virtual bool episode(const Forgery& f, std::uint32_t actor, std::uint64_t seq) = 0;
+  virtual bool request(const Forgery& f, std::uint32_t credits) = 0;
+};
+
+constexpr std::uint32_t kT = 50, kObs = 10, kGoal = 3, kAction = 4;
+
+std::vector<float> filled(std::size_t n, float v) { return std::vector<float>(n, v); }
+
+class FastAttacker : public Attacker {
+ public:
+  FastAttacker(int domain, const std::string& run) {
+    auto* factory = fdds::DomainParticipantFactory::get_instance();
+    EXPECT_EQ(factory->load_XML_profiles_file(kProfiles + "/fastdds_local.xml"), eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK);
+    participant_ = factory->create_participant_with_profile(domain, "tdaher");
+    if (participant_ == nullptr) throw std::runtime_error("Fast DDS: no participant");
+    publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+    weights_ = writer(new tdaher::PolicyWeightsPubSubType(), run + "/weights");
+    batches_ = writer(new tdaher::BatchPubSubType(), run + "/batches");
+    evals_ = writer(new tdaher::EvalResultPubSubType(), run + "/eval");
+    episodes_ = writer(new tdaher::EpisodePubSubType(), run + "/episodes");
+    requests_ = writer(new tdaher::BatchRequestPubSubType(), run + "/batch_requests");
+  }
+  ~FastAttacker() override {
+    participant_->delete_contained_entities();
+    fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+  }
+  bool weights(const Forgery& f, std::uint32_t version, const std::vector<float>& params) override {
+    tdaher::PolicyWeights w;
+    w.run(f.run);
+    w.run_id(f.run_id);
+    w.version(version);
+    w.params(params);
+    return weights_->write(&w);
+  }
+  bool normalizer_batch(const Forgery& f, std::uint32_t episodes) override {
+    const std::size_t n = std::size_t{episodes} * kT;
+    tdaher::Batch b;
+    b.run(f.run);
+    b.run_id(f.run_id);
+    b.kind(tdaher::NORMALIZER_BATCH);
+    b.size(static_cast<std::uint32_t>(n));
+    b.obs_dim(kObs);
+    b.goal_dim(kGoal);
+    b.action_dim(kAction);
+    b.o(filled(n * kObs, 0.5f));
+    b.g(filled(n * kGoal, 1.0f));
+    b.u(filled(n * kAction, 0.0f));
+    b.o2(filled(n * kObs, 0.5f));
+    b.r(filled(n, 0.0f));
+    b.episodes(episodes);
+    b.successes(episodes);
+    return batches_->write(&b);
+  }
+  bool eval(const Forgery& f, std::uint32_t actor, std::uint32_t version, float success) override {
+    tdaher::EvalResult e;
+    e.run(f.run);
+    e.run_id(f.run_id);
+    e.actor_id(actor);
+    e.policy_version(version);
+    e.episodes(10);
+    e.success_rate(success);
+    e.mean_return(success > 0.5f ? 0.0f : -50.0f);
+    return evals_->write(&e);
+  }
+  bool episode(const Forgery& f, std::uint32_t actor, std::uint64_t seq) override {
+    tdaher::Episode e;
+    e.run(f.run);
+    e.run_id(f.run_id);
+    e.actor_id(actor);
+    e.episode_seq(seq);
+    e.obs_dim(kObs);
+    e.goal_dim(kGoal);
+    e.action_dim(kAction);
+    e.steps(kT);
+    e.o(filled((kT + 1) * kObs, 1.0f));
+    e.ag(filled((kT + 1) * kGoal, 1.0f));
+    e.g(filled(kT * kGoal, 1.0f));
+    e.u(filled(kT * kAction, 0.0f));
+    e.success(true);
+    e.episode_return(0.0f);
+    return episodes_->write(&e);
+  }
+  bool request(const Forgery& f, std::uint32_t credits) override {
+    tdaher::BatchRequest r;
+    r.run(f.run);
+    r.run_id(f.run_id);
+    r.credits(credits);
+    r.request_seq(0);
+    return requests_->write(&r);
+  }
+
+ private:
+  fdds::DataWriter* writer(eprosima::fastdds::dds::TopicDataType* pubsub, const std::string& topic_name) {
+    fdds::TypeSupport type(pubsub);
+    type.register_type(participant_);
+    fdds::Topic* topic = participant_->create_topic(topic_name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+    fdds::DataWriterQos q = fdds::DATAWRITER_QOS_DEFAULT;
+    q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
+    q.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
+    q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
+    q.history().depth = 8;
+    fdds::DataWriter* w = topic ? publisher_->create_datawriter(topic, q) : nullptr;
+    if (w == nullptr) throw std::runtime_error("Fast DDS: no writer on " + topic_name);
+    return w;
+  }
+
+  fdds::DomainParticipant* participant_ = nullptr;
+  fdds::Publisher* publisher_ = nullptr;
+  fdds::DataWriter *weights_ = nullptr, *batches_ = nullptr, *evals_ = nullptr, *episodes_ = nullptr, *requests_ = nullptr;
+};
+
+// A view of a vector as an idlc sequence (dds_write serialises before it returns).
+dds_sequence_float view(std::vector<float>& v) {
+  dds_sequence_float s{};
+  s._maximum = s._length = static_cast<std::uint32_t>(v.size());
+  s._buffer = v.data();
+  s._release = false;
+  return s;
+}
+
+class CycloneAttacker : public Attacker {
+ public:
+  CycloneAttacker(int domain, const std::string& run) {
+    domain_ = dds_create_domain(static_cast<dds_domainid_t>(domain), ("file://" + kProfiles + "/cyclonedds_local.xml").c_str());
+    participant_ = dds_create_participant(static_cast<dds_domainid_t>(domain), nullptr, nullptr);
+    if (participant_ < 0) throw std::runtime_error("Cyclone DDS: no participant");
+    weights_ = writer(&tdaher_PolicyWeights_desc, run + "/weights");
+    batches_ = writer(&tdaher_Batch_desc, run + "/batches");
+    evals_ = writer(&tdaher_EvalResult_desc, run + "/eval");
+    episodes_ = writer(&tdaher_Episode_desc, run + "/episodes");
+    requests_ = writer(&tdaher_BatchRequest_desc, run + "/batch_requests");
+  }
+  ~CycloneAttacker() override {
+    dds_delete(participant_);
+    dds_delete(domain_);
+  }
+  bool weights(const Forgery& f, std::uint32_t version, const std::vector<float>& params) override {
+    std::vector<float> p = params;
+    tdaher_PolicyWeights w{};
+    w.run = const_cast<char*>(f.run.c_str());
+    w.run_id = f.run_id;
+    w.version = version;
+    w.params = view(p);
+    return dds_write(weights_, &w) == DDS_RETCODE_OK;
+  }
+  bool normalizer_batch(const Forgery& f, std::uint32_t episodes) override {
+    const std::size_t n = std::size_t{episodes} * kT;
+    std::vector<float> o = filled(n * kObs, 0.5f), g = filled(n * kGoal, 1.0f), u = filled(n * kAction, 0.0f),
+                       o2 = o, r = filled(n, 0.0f);
+    tdaher_Batch b{};
+    b.run = const_cast<char*>(f.run.c_str());
+    b.run_id = f.run_id;
+    b.kind = tdaher_NORMALIZER_BATCH;
+    b.size = static_cast<std::uint32_t>(n);
+    b.obs_dim = kObs;
+    b.goal_dim = kGoal;
+    b.action_dim = kAction;
+    b.o = view(o);
+    b.g = view(g);
+    b.u = view(u);
+    b.o2 = view(o2);
+    b.r = view(r);
+    b.episodes = b.successes = episodes;
+    return dds_write(batches_, &b) == DDS_RETCODE_OK;
+  }
+  bool eval(const Forgery& f, std::uint32_t actor, std::uint32_t version, float success) override {
+    tdaher_EvalResult e{};
+    e.run = const_cast<char*>(f.run.c_str());
+    e.run_id = f.run_id;
+    e.actor_id = actor;
+    e.policy_version = version;
+    e.episodes = 10;
+    e.success_rate = success;
+    e.mean_return = success > 0.5f ? 0.0f : -50.0f;
+    return dds_write(evals_, &e) == DDS_RETCODE_OK;
+  }
+  bool episode(const Forgery& f, std::uint32_t actor, std::uint64_t seq) override {
+    std::vector<float> o = filled((kT + 1) * kObs, 1.0f), ag = filled((kT + 1) * kGoal, 1.0f),
+                       g = filled(kT * kGoal, 1.0f), u = filled(kT * kAction, 0.0f);
+    tdaher_Episode e{};
+    e.run = const_cast<char*>(f.run.c_str());
+    e.run_id = f.run_id;
+    e.actor_id = actor;
+    e.episode_seq = seq;
+    e.obs_dim = kObs;
+    e.goal_dim = kGoal;
+    e.action_dim = kAction;
+    e.steps = kT;
+    e.o = view(o);
+    e.ag = view(ag);
+    e.g = view(g);
+    e.u = view(u);
+    e.success = true;
+    e.episode_return = 0.0f;
+    return dds_write(episodes_, &e) == DDS_RETCODE_OK;
+  }
+  bool request(const Forgery& f, std::uint32_t credits) override {
+    tdaher_BatchRequest r{};
+    r.run = const_cast<char*>(f.run.c_str());
+    r.run_id = f.run_id;
+    r.credits = credits;
+    r.request_seq = 0;
+    return dds_write(requests_, &r) == DDS_RETCODE_OK;
+  }
+
+ private:
+  dds_entity_t writer(const dds_topic_descriptor_t* desc, const std::string& topic_name) {
+    const dds_entity_t topic = dds_create_topic(participant_, desc, topic_name.c_str(), nullptr, nullptr);
+    dds_qos_t* q = dds_create_qos();
+    dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_SECS(10));
+    dds_qset_durability(q, DDS_DURABILITY_TRANSIENT_LOCAL);
+    dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 8);
+    const dds_entity_t w = dds_create_writer(participant_, topic, q, nullptr);
+    dds_delete_qos(q);
+    if (w < 0) throw std::runtime_error("Cyclone DDS: no writer on " + topic_name);
+    return w;
+  }
+
+  dds_entity_t domain_ = 0, participant_ = 0;
+  dds_entity_t weights_ = 0, batches_ = 0, evals_ = 0, episodes_ = 0, requests_ = 0;
+};
+
+// "(N of another run instance" in a node's last line, summed over the lines that have one.
+long long foreign_drops(const std::string& log, const std::string& role) {
+  const std::regex line(role + ": (stopping|done);.*dropped \\((\\d+) of another run instance");
+  long long n = 0;
+  for (std::sregex_iterator it(log.begin(), log.end(), line), end; it != end; ++it) n += std::stoll((*it)[2]);
+  return n;
+}
+
+void expect_a_forging_outsider_changes_nothing(const std::string& vendor, int domain) {
+  Scratch scratch("forged_" + vendor, domain);
+  const std::string run = "forged";
+  const fs::path run_dir = scratch.dir / "run";
+  std::unique_ptr<Attacker> outsider;
+  if (vendor == "fastdds") outsider = std::make_unique<FastAttacker>(domain, run);
+  else outsider = std::make_unique<CycloneAttacker>(domain, run);
+  // Weights that every check but the run instance passes: an untrained policy of the run's shape.
+  const auto cfg = tdaher::config::load(TDAHER_CONFIG_DIR "/fetch_reach.yaml", {"seed=99"});
+  const std::vector<float> untrained = tdaher::learner::Ddpg(tdaher::experiment::ddpg_config(cfg)).policy_parameters();
+
+  Process train({"train", "--config", TDAHER_CONFIG_DIR "/fetch_reach.yaml", "--actors", "2", "--run", run,
+                 "--run-dir", run_dir.string(), "--set", "dds.vendor=" + vendor,
+                 "--set", "dds.domain_id=" + std::to_string(domain)},
+                scratch.dir / "train.out");
+  ASSERT_TRUE(train.started());
+  std::mt19937_64 rng(7);
+  const auto until = std::chrono::steady_clock::now() + 240s;
+  int rounds = 0;
+  while (train.running() && std::chrono::steady_clock::now() < until) {
+    const Forgery f{run, rng() | 1};  // an instance id of its own (the run's is random too)
+    const auto k = static_cast<std::uint32_t>(rounds);
+    outsider->weights(f, 1000000 + k, untrained);
+    outsider->normalizer_batch(f, 200);  // 10,000 env steps: the whole budget
+    outsider->eval(f, 0, 99999 + k, 1.0f);
+    outsider->eval(f, 1, k, 0.0f);
+    outsider->episode(f, 0, 1000000 + k);
+    outsider->request(f, 4);
+    ++rounds;
+    std::this_thread::sleep_for(200ms);
+  }
+  const int code = train.wait(60s);
+  const std::string out = read_file((scratch.dir / "train.out").string());
+  ASSERT_EQ(code, 0) << out;
+  // The budget (10 epochs of 1,000 env steps) and the rows are the run's own.
+  const auto rows = rows_without_wall_time(run_dir / "progress.csv");
+  ASSERT_GE(rows.size(), 2u) << out;
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    EXPECT_EQ(rows[i].substr(0, rows[i].find(',')), std::to_string(i - 1)) << "a row out of order: " << rows[i];
+  }
+  const auto [steps, success] = last_row(run_dir / "progress.csv");
+  EXPECT_GE(steps, 10000) << out;
+  EXPECT_LE(steps, 12000) << "the budget was counted from forged data\n" << out;
+  EXPECT_GE(success, 0.9) << "the forged weights or eval results reached the run\n" << out;
+  // Every node that took a forged message counted it.
+  std::string actors;
+  for (int i = 0; i < 2; ++i) actors += read_file((run_dir / "logs" / ("actor-" + std::to_string(i) + ".log")).string());
+  const std::string replay = read_file((run_dir / "logs" / "replay.log").string());
+  EXPECT_GT(foreign_drops(out, "learner"), 0) << out;
+  EXPECT_GT(foreign_drops(replay, "replay"), 0) << replay;
+  EXPECT_GT(foreign_drops(actors, "actor"), 0) << actors;
+  std::printf("%s: %d rounds of forged messages; the run ended at %lld env steps, test success %.2f; dropped as "
+              "another run instance: learner %lld, replay %lld, actors %lld\n",
+              vendor.c_str(), rounds, steps, success, foreign_drops(out, "learner"), foreign_drops(replay, "replay"),
+              foreign_drops(actors, "actor"));
+}
+
+TEST(Outsider, AStalledBatchReaderDoesNotStallTheRunWithFastDds) {
   expect_a_stalled_batch_reader_does_not_stall_the_run("fastdds", 124);
 }
-TEST(Outsider, DISABLED_AStalledBatchReaderDoesNotStallTheRunWithCycloneDds) {
+TEST(Outsider, AStalledBatchReaderDoesNotStallTheRunWithCycloneDds) {
   expect_a_stalled_batch_reader_does_not_stall_the_run("cyclonedds", 125);
+}
+TEST(Outsider, ForgedMessagesWithoutTheRunIdChangeNothingWithFastDds) {
+  expect_a_forging_outsider_changes_nothing("fastdds", 124);
+}
+TEST(Outsider, ForgedMessagesWithoutTheRunIdChangeNothingWithCycloneDds) {
+  expect_a_forging_outsider_changes_nothing("cyclonedds", 125);
 }
 
 }  // namespace

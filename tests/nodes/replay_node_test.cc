@@ -33,6 +33,13 @@ dds::Episode good_episode(const std::string& run, std::uint64_t seq) {
   for (std::size_t i = 0; i < e.ag.size(); ++i) e.ag[i] = 1.0f + 0.001f * static_cast<float>(i);
   e.g.assign(50 * 3, 1.1f);
   e.u.assign(50 * 4, 0.25f);
+  e.run_id = default_run_id(run);
+  // the return its goals give: -1 per step whose next achieved goal is 5 cm or more from g
+  for (std::size_t t = 0; t < 50; ++t) {
+    double d2 = 0;
+    for (std::size_t k = 0; k < 3; ++k) d2 += std::pow(static_cast<double>(e.ag[(t + 1) * 3 + k]) - e.g[t * 3 + k], 2);
+    e.episode_return -= std::sqrt(d2) > 0.05 ? 1.0f : 0.0f;
+  }
   return e;
 }
 
@@ -69,6 +76,13 @@ TEST(ReplayNodeTest, DropsAndCountsMalformedEpisodesAndKeepsServing) {
     bad.back().u.pop_back();
     bad.push_back(good_episode(run, 105));
     bad.back().g[3] = std::numeric_limits<float>::infinity();
+    bad.push_back(good_episode(run, 106));
+    bad.back().o[5] = 1e18f;  // finite, and beyond anything the Fetch world holds
+    bad.push_back(good_episode(run, 107));
+    bad.back().episode_return = 0.0f;  // its goals say otherwise
+    bad.push_back(good_episode(run, 108));
+    bad.back().run_id ^= 1;  // another run instance of the same name
+    const int foreign = 2;  // "someone_else" and 108
     int good = 0;
     for (std::uint64_t i = 0; i < 3; ++i, ++good) ASSERT_TRUE(episodes.write(good_episode(run, i)));
     for (const auto& e : bad) ASSERT_TRUE(episodes.write(e));
@@ -76,12 +90,17 @@ TEST(ReplayNodeTest, DropsAndCountsMalformedEpisodesAndKeepsServing) {
     ASSERT_TRUE(episodes.wait_for_acks(5s));
 
     ASSERT_TRUE(eventually([&] { return node.counters().received.load() == good + static_cast<int>(bad.size()); }, 10s));
-    EXPECT_EQ(node.counters().dropped.load(), static_cast<std::int64_t>(bad.size()));
+    EXPECT_EQ(node.counters().drops.total(), static_cast<std::int64_t>(bad.size()));
+    EXPECT_EQ(node.counters().drops.foreign.load(), foreign);
+    EXPECT_EQ(node.counters().drops.invalid.load(), static_cast<std::int64_t>(bad.size()) - foreign);
     EXPECT_EQ(node.counters().inserted.load(), good);
 
     // Batches only against credits: none has been served yet.
     EXPECT_EQ(node.counters().batches.load(), 0);
-    ASSERT_TRUE(requests.write(dds::BatchRequest{run, 3, 1}));
+    // More credits than dds.credits (4) allow: refused.
+    ASSERT_TRUE(requests.write(dds::BatchRequest{run, default_run_id(run), 1000, 1}));
+    ASSERT_TRUE(eventually([&] { return node.counters().drops.unexpected.load() == 1; }, 10s));
+    ASSERT_TRUE(requests.write(dds::BatchRequest{run, default_run_id(run), 3, 1}));
     int training = 0, normaliser_steps = 0;
     dds::Batch b;
     const auto end = std::chrono::steady_clock::now() + 10s;
@@ -114,21 +133,32 @@ TEST(ReplayNodeTest, DropsAndCountsMalformedEpisodesAndKeepsServing) {
 
 TEST(EvalRoundsTest, ClosesARoundWhenAllActorsReportedOrALaterRoundStarted) {
   EvalRounds rounds(10, 2);
-  rounds.add({"r", 0, 10, 10, 1.0f, -5.0f});
+  rounds.add({"r", 0, 0, 10, 10, 1.0f, -5.0f});
   EXPECT_TRUE(rounds.take_complete().empty());
-  rounds.add({"r", 0, 10, 10, 0.0f, -50.0f});  // the same actor again (a restart): ignored
+  rounds.add({"r", 0, 0, 10, 10, 0.0f, -50.0f});  // the same actor again (a restart): ignored
   EXPECT_TRUE(rounds.take_complete().empty());
-  rounds.add({"r", 1, 12, 10, 0.5f, -20.0f});
+  rounds.add({"r", 0, 1, 12, 10, 0.5f, -20.0f});
   auto done = rounds.take_complete();
   ASSERT_EQ(done.size(), 1u);
   EXPECT_EQ(done[0].round, 1);
   EXPECT_DOUBLE_EQ(done[0].success_rate(), 0.75);
-  rounds.add({"r", 0, 20, 10, 1.0f, -5.0f});
-  rounds.add({"r", 1, 31, 10, 1.0f, -5.0f});  // round 3 began: round 2 closes with one actor
+  rounds.add({"r", 0, 0, 20, 10, 1.0f, -5.0f});
+  rounds.add({"r", 0, 1, 31, 10, 1.0f, -5.0f});  // round 3 began: round 2 closes with one actor
   done = rounds.take_complete();
   ASSERT_EQ(done.size(), 1u);
   EXPECT_EQ(done[0].round, 2);
   EXPECT_EQ(rounds.take_complete(/*flush=*/true).size(), 1u);
+}
+
+TEST(EvalRoundsTest, RefusesResultsThatCannotBeTheRuns) {
+  EvalRounds rounds(10, 2);
+  EXPECT_FALSE(rounds.add({"r", 0, 2, 10, 10, 1.0f, -5.0f})) << "actor id 2 of a 2-actor run";
+  EXPECT_FALSE(rounds.add({"r", 0, 0, 99990, 10, 1.0f, -5.0f}, /*newest_version=*/10)) << "a version not published";
+  EXPECT_FALSE(rounds.add({"r", 0, 0, 10, 10, 1.5f, -5.0f})) << "a success rate above 1";
+  EXPECT_FALSE(rounds.add({"r", 0, 0, 10, 10, 0.5f, std::nanf("")})) << "a NaN return";
+  EXPECT_TRUE(rounds.take_complete(/*flush=*/true).empty()) << "a refused result was kept";
+  EXPECT_TRUE(rounds.add({"r", 0, 1, 10, 10, 1.0f, -5.0f}, 10));
+  EXPECT_EQ(rounds.take_complete(true).size(), 1u);
 }
 
 }  // namespace

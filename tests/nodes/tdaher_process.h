@@ -58,6 +58,7 @@ class Process {
   Process& operator=(const Process&) = delete;
 
   bool started() const { return pid_ > 0; }
+  bool running() { return pid_ > 0 && !poll(); }
   pid_t pid() const { return pid_; }
   // Waits up to `timeout`; the exit code, or -1 when it is still running (or was signalled).
   int wait(std::chrono::seconds timeout) {

@@ -16,38 +16,40 @@ namespace tdaher::dds::cyclone {
 
 // M is our struct, const when writing. (Taken samples are loaned as non-const void*.)
 template <class M, class F> void fields(tdaher_Episode& c, M& m, F&& f) {
-  f(c.run, m.run); f(c.actor_id, m.actor_id); f(c.episode_seq, m.episode_seq);
+  f(c.run, m.run); f(c.run_id, m.run_id); f(c.actor_id, m.actor_id); f(c.episode_seq, m.episode_seq);
   f(c.policy_version, m.policy_version); f(c.obs_dim, m.obs_dim); f(c.goal_dim, m.goal_dim);
   f(c.action_dim, m.action_dim); f(c.steps, m.steps); f(c.o, m.o); f(c.ag, m.ag); f(c.g, m.g);
   f(c.u, m.u); f(c.success, m.success); f(c.episode_return, m.episode_return);
 }
 template <class M, class F> void fields(tdaher_PolicyWeights& c, M& m, F&& f) {
-  f(c.run, m.run); f(c.version, m.version); f(c.params, m.params);
+  f(c.run, m.run); f(c.run_id, m.run_id); f(c.version, m.version); f(c.params, m.params);
 }
 template <class M, class F> void fields(tdaher_BatchRequest& c, M& m, F&& f) {
-  f(c.run, m.run); f(c.credits, m.credits); f(c.request_seq, m.request_seq);
+  f(c.run, m.run); f(c.run_id, m.run_id); f(c.credits, m.credits); f(c.request_seq, m.request_seq);
 }
 template <class M, class F> void fields(tdaher_Batch& c, M& m, F&& f) {
-  f(c.run, m.run); f(c.kind, m.kind); f(c.request_seq, m.request_seq); f(c.size, m.size);
+  f(c.run, m.run); f(c.run_id, m.run_id); f(c.kind, m.kind); f(c.request_seq, m.request_seq); f(c.size, m.size);
   f(c.obs_dim, m.obs_dim); f(c.goal_dim, m.goal_dim); f(c.action_dim, m.action_dim); f(c.o, m.o);
   f(c.g, m.g); f(c.u, m.u); f(c.o2, m.o2); f(c.r, m.r); f(c.epsilon, m.epsilon);
   f(c.episodes, m.episodes); f(c.successes, m.successes); f(c.augmented, m.augmented);
   f(c.resampled, m.resampled); f(c.rejected, m.rejected);
 }
 template <class M, class F> void fields(tdaher_NodeStatus& c, M& m, F&& f) {
-  f(c.run, m.run); f(c.role, m.role); f(c.host, m.host); f(c.pid, m.pid); f(c.state, m.state);
+  f(c.run, m.run); f(c.run_id, m.run_id); f(c.role, m.role); f(c.host, m.host); f(c.pid, m.pid); f(c.state, m.state);
   f(c.episodes_per_s, m.episodes_per_s); f(c.env_steps_per_s, m.env_steps_per_s);
   f(c.updates_per_s, m.updates_per_s); f(c.buffer_size, m.buffer_size); f(c.epsilon, m.epsilon);
   f(c.weight_version, m.weight_version); f(c.policy_lag, m.policy_lag); f(c.dropped, m.dropped);
+  f(c.dropped_foreign, m.dropped_foreign); f(c.dropped_invalid, m.dropped_invalid);
+  f(c.dropped_unexpected, m.dropped_unexpected);
   f(c.timestamp_ns, m.timestamp_ns); f(c.actor_id, m.actor_id); f(c.actor_workers, m.actor_workers);
   f(c.restarts, m.restarts); f(c.episodes, m.episodes); f(c.sim_warnings, m.sim_warnings);
 }
 template <class M, class F> void fields(tdaher_EvalResult& c, M& m, F&& f) {
-  f(c.run, m.run); f(c.actor_id, m.actor_id); f(c.policy_version, m.policy_version);
+  f(c.run, m.run); f(c.run_id, m.run_id); f(c.actor_id, m.actor_id); f(c.policy_version, m.policy_version);
   f(c.episodes, m.episodes); f(c.success_rate, m.success_rate); f(c.mean_return, m.mean_return);
 }
 template <class M, class F> void fields(tdaher_FlowControl& c, M& m, F&& f) {
-  f(c.run, m.run); f(c.accept_episodes, m.accept_episodes); f(c.inserted, m.inserted); f(c.sampled, m.sampled);
+  f(c.run, m.run); f(c.run_id, m.run_id); f(c.accept_episodes, m.accept_episodes); f(c.inserted, m.inserted); f(c.sampled, m.sampled);
 }
 
 struct ViewField {

@@ -12,40 +12,42 @@ namespace tdaher::dds::fastdds {
 
 // M is the message struct, const when writing.
 template <class M, class F> void fields(::tdaher::Episode& w, M& m, F&& f) {
-  f(w.run(), m.run); f(w.actor_id(), m.actor_id); f(w.episode_seq(), m.episode_seq);
+  f(w.run(), m.run); f(w.run_id(), m.run_id); f(w.actor_id(), m.actor_id); f(w.episode_seq(), m.episode_seq);
   f(w.policy_version(), m.policy_version); f(w.obs_dim(), m.obs_dim); f(w.goal_dim(), m.goal_dim);
   f(w.action_dim(), m.action_dim); f(w.steps(), m.steps); f(w.o(), m.o); f(w.ag(), m.ag);
   f(w.g(), m.g); f(w.u(), m.u); f(w.success(), m.success); f(w.episode_return(), m.episode_return);
 }
 template <class M, class F> void fields(::tdaher::PolicyWeights& w, M& m, F&& f) {
-  f(w.run(), m.run); f(w.version(), m.version); f(w.params(), m.params);
+  f(w.run(), m.run); f(w.run_id(), m.run_id); f(w.version(), m.version); f(w.params(), m.params);
 }
 template <class M, class F> void fields(::tdaher::BatchRequest& w, M& m, F&& f) {
-  f(w.run(), m.run); f(w.credits(), m.credits); f(w.request_seq(), m.request_seq);
+  f(w.run(), m.run); f(w.run_id(), m.run_id); f(w.credits(), m.credits); f(w.request_seq(), m.request_seq);
 }
 template <class M, class F> void fields(::tdaher::Batch& w, M& m, F&& f) {
-  f(w.run(), m.run); f(w.kind(), m.kind); f(w.request_seq(), m.request_seq); f(w.size(), m.size);
+  f(w.run(), m.run); f(w.run_id(), m.run_id); f(w.kind(), m.kind); f(w.request_seq(), m.request_seq); f(w.size(), m.size);
   f(w.obs_dim(), m.obs_dim); f(w.goal_dim(), m.goal_dim); f(w.action_dim(), m.action_dim);
   f(w.o(), m.o); f(w.g(), m.g); f(w.u(), m.u); f(w.o2(), m.o2); f(w.r(), m.r);
   f(w.epsilon(), m.epsilon); f(w.episodes(), m.episodes); f(w.successes(), m.successes);
   f(w.augmented(), m.augmented); f(w.resampled(), m.resampled); f(w.rejected(), m.rejected);
 }
 template <class M, class F> void fields(::tdaher::NodeStatus& w, M& m, F&& f) {
-  f(w.run(), m.run); f(w.role(), m.role); f(w.host(), m.host); f(w.pid(), m.pid);
+  f(w.run(), m.run); f(w.run_id(), m.run_id); f(w.role(), m.role); f(w.host(), m.host); f(w.pid(), m.pid);
   f(w.state(), m.state); f(w.episodes_per_s(), m.episodes_per_s);
   f(w.env_steps_per_s(), m.env_steps_per_s); f(w.updates_per_s(), m.updates_per_s);
   f(w.buffer_size(), m.buffer_size); f(w.epsilon(), m.epsilon);
   f(w.weight_version(), m.weight_version); f(w.policy_lag(), m.policy_lag);
-  f(w.dropped(), m.dropped); f(w.timestamp_ns(), m.timestamp_ns); f(w.actor_id(), m.actor_id);
+  f(w.dropped(), m.dropped);
+  f(w.dropped_foreign(), m.dropped_foreign); f(w.dropped_invalid(), m.dropped_invalid);
+  f(w.dropped_unexpected(), m.dropped_unexpected); f(w.timestamp_ns(), m.timestamp_ns); f(w.actor_id(), m.actor_id);
   f(w.actor_workers(), m.actor_workers); f(w.restarts(), m.restarts); f(w.episodes(), m.episodes);
   f(w.sim_warnings(), m.sim_warnings);
 }
 template <class M, class F> void fields(::tdaher::EvalResult& w, M& m, F&& f) {
-  f(w.run(), m.run); f(w.actor_id(), m.actor_id); f(w.policy_version(), m.policy_version);
+  f(w.run(), m.run); f(w.run_id(), m.run_id); f(w.actor_id(), m.actor_id); f(w.policy_version(), m.policy_version);
   f(w.episodes(), m.episodes); f(w.success_rate(), m.success_rate); f(w.mean_return(), m.mean_return);
 }
 template <class M, class F> void fields(::tdaher::FlowControl& w, M& m, F&& f) {
-  f(w.run(), m.run); f(w.accept_episodes(), m.accept_episodes); f(w.inserted(), m.inserted); f(w.sampled(), m.sampled);
+  f(w.run(), m.run); f(w.run_id(), m.run_id); f(w.accept_episodes(), m.accept_episodes); f(w.inserted(), m.inserted); f(w.sampled(), m.sampled);
 }
 
 // The IDL's enums are generated types of their own: converted by value.

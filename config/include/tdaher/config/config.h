@@ -97,6 +97,9 @@ struct DdsParams {
   std::vector<std::string> interfaces;  // local IPv4 addresses DDS may use
   std::string transport = "shm";        // shm: the profile's shared memory + UDP | udp: UDP only
   std::string profile;                  // vendor XML profile (empty: deploy/dds/<vendor>_local.xml)
+  // dds.peers or a non-loopback dds.interfaces take a run off the host, where anyone who reaches
+  // it can read and write it (no DDS Security yet): refused unless this says the user knows.
+  bool insecure = false;
 };
 
 struct RunConfig {

@@ -23,6 +23,7 @@ namespace tdaher::dds {
 
 struct Episode {
   std::string run;
+  std::uint64_t run_id = 0;  // the run instance (idl/tdaher.idl)
   std::uint32_t actor_id = 0;
   std::uint64_t episode_seq = 0;
   std::uint32_t policy_version = 0;
@@ -37,6 +38,7 @@ struct Episode {
 
 struct PolicyWeights {
   std::string run;
+  std::uint64_t run_id = 0;
   std::uint32_t version = 0;
   std::vector<float> params;
   bool operator==(const PolicyWeights&) const = default;
@@ -44,6 +46,7 @@ struct PolicyWeights {
 
 struct BatchRequest {
   std::string run;
+  std::uint64_t run_id = 0;
   std::uint32_t credits = 0;
   std::uint64_t request_seq = 0;
   bool operator==(const BatchRequest&) const = default;
@@ -57,6 +60,7 @@ const char* node_state_name(NodeState state);
 
 struct Batch {
   std::string run;
+  std::uint64_t run_id = 0;
   BatchKind kind = BatchKind::kTraining;
   std::uint64_t request_seq = 0;
   std::uint32_t size = 0;
@@ -70,12 +74,15 @@ struct Batch {
 
 struct FlowControl {
   std::string run;
+  std::uint64_t run_id = 0;
   bool accept_episodes = true;
   std::uint64_t inserted = 0, sampled = 0;
   bool operator==(const FlowControl&) const = default;
 };
 struct NodeStatus {
-  std::string run, role, host;
+  std::string run;
+  std::uint64_t run_id = 0;
+  std::string role, host;
   std::uint32_t pid = 0;
   NodeState state = NodeState::kStarting;
   double episodes_per_s = 0.0, env_steps_per_s = 0.0, updates_per_s = 0.0;
@@ -84,6 +91,7 @@ struct NodeStatus {
   std::uint32_t weight_version = 0;
   std::uint32_t policy_lag = 0;
   std::uint64_t dropped = 0;
+  std::uint64_t dropped_foreign = 0, dropped_invalid = 0, dropped_unexpected = 0;  // by reason
   std::uint64_t timestamp_ns = 0;
   std::int32_t actor_id = -1;
   std::uint32_t actor_workers = 0;
@@ -95,6 +103,7 @@ struct NodeStatus {
 
 struct EvalResult {
   std::string run;
+  std::uint64_t run_id = 0;
   std::uint32_t actor_id = 0;
   std::uint32_t policy_version = 0;
   std::uint32_t episodes = 0;

@@ -16,7 +16,8 @@
 namespace tdaher::nodes {
 
 struct ActorCounters {
-  std::atomic<std::int64_t> episodes{0}, env_steps{0}, evals{0}, dropped{0};
+  std::atomic<std::int64_t> episodes{0}, env_steps{0}, evals{0};
+  Drops drops;
 };
 
 class ActorNode {

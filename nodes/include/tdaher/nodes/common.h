@@ -30,12 +30,14 @@
 #include "tdaher/envs/reward.h"
 #include "tdaher/envs/task.h"
 #include "tdaher/replay/episode_store.h"
+#include "tdaher/replay/her_sampler.h"
 
 namespace tdaher::nodes {
 
 struct NodeOptions {
   config::RunConfig config;
   std::string run;                  // DDS topic prefix and the run name every message carries
+  std::uint64_t run_id = 0;         // the run instance every message carries; 0: default_run_id(run)
   int expected_actors = 1;          // actor workers of the run (eval rounds close when all reported)
   const std::atomic<bool>* stop = nullptr;  // set (e.g. by SIGTERM) to end the node cleanly
   bool verbose = true;              // log to stderr
@@ -43,18 +45,59 @@ struct NodeOptions {
 
 dds::ParticipantOptions participant_options(const config::RunConfig& config, const std::string& run);
 
-// Checks a received Episode against the run and task (run name, dims, steps, sizes, finite
-// values) and converts it. Throws std::invalid_argument saying what is wrong.
-replay::Episode to_replay_episode(const dds::Episode& message, const std::string& run, const envs::TaskSpec& task);
+// Why this config may not start a node: dds.peers or a non-loopback dds.interfaces without
+// dds.insecure (a multi-host run is open to anyone who reaches its hosts until DDS Security
+// lands, docs/security.md); empty when it may. A custom dds.profile is the user's own choice.
+std::string network_exposure_problem(const config::RunConfig& config);
+
+// The run instance id (every message's run_id). `tdaher train` draws a new one per run and hands
+// it to its nodes (--run-id), so that a second run of the same name on the domain, or a program
+// that writes our messages without reading the run's, is told apart and dropped. Nodes started
+// by hand without --run-id use default_run_id(run), so that a cluster's nodes agree by default.
+std::uint64_t default_run_id(const std::string& run);  // FNV-1a of the name
+std::uint64_t new_run_id();                            // random, never 0
+std::string run_id_text(std::uint64_t id);             // 16 hex digits
+// 1 to 16 hex digits, not 0; throws std::invalid_argument saying what is wrong.
+std::uint64_t parse_run_id(const std::string& text);
+
+// Messages a node refused, by reason (NodeStatus.dropped_*); `unsent` counts its own writes that
+// DDS refused. `dropped` in NodeStatus is total().
+struct Drops {
+  std::atomic<std::int64_t> foreign{0};     // another run instance, or another run's name
+  std::atomic<std::int64_t> invalid{0};     // malformed, non-finite or implausible
+  std::atomic<std::int64_t> unexpected{0};  // well-formed, but not from this run's state
+  std::atomic<std::int64_t> unsent{0};
+  std::int64_t total() const { return foreign + invalid + unexpected + unsent; }
+  void fill(dds::NodeStatus& status) const;
+  // "N dropped (F of another run instance, I invalid, U unexpected, W unsent)", for a node's last line.
+  std::string text() const;
+};
+
+// What an honest actor's episode cannot fail, beyond shapes and finite values: the bounds of
+// the Fetch world (no coordinate beyond kMaxAbsPosition metres, no observation beyond
+// kMaxAbsObservation, actions within max_u) and a return that the rewards recomputed from its
+// achieved and desired goals confirm (within kReturnTolerance: float rounding at the threshold).
+inline constexpr float kMaxAbsPosition = 10.0f;
+inline constexpr float kMaxAbsObservation = 1000.0f;
+inline constexpr double kReturnTolerance = 2.0;
+struct EpisodeCheck {
+  const envs::TaskSpec& task;
+  float max_u = 1.0f;
+  replay::RewardFn reward;  // the run's (experiment::reward_fn)
+};
+
+// Checks a received Episode against the run and task (run name, dims, steps, sizes, finite and
+// plausible values) and converts it. Throws std::invalid_argument saying what is wrong.
+replay::Episode to_replay_episode(const dds::Episode& message, const std::string& run, const EpisodeCheck& check);
 
 // Every value is finite (no NaN, no +-Inf).
 bool all_finite(const std::vector<float>& values);
 
 std::string host_name();
 std::uint64_t now_ns();
-// A NodeStatus of this process with what every role reports the same way filled in: run, role,
+// A NodeStatus of this process with what every role reports the same way filled in: run, run_id, role,
 // host, pid, restarts (the supervisor's $TDAHER_RESTARTS, 0 without one) and the timestamp.
-dds::NodeStatus status_of_this_node(const std::string& run, const std::string& role);
+dds::NodeStatus status_of_this_node(const std::string& run, std::uint64_t run_id, const std::string& role);
 bool stopping(const NodeOptions& options);
 // The state as a user reads it: running is "serving" (replay), "training" (learner) or
 // "collecting" (actor); the others are dds::node_state_name's.
@@ -64,7 +107,7 @@ std::string node_state_text(const dds::NodeStatus& status);
 class Heartbeat {
  public:
   using Fill = std::function<void(dds::NodeStatus& status, double seconds_since_last)>;
-  Heartbeat(dds::Participant& participant, std::string run, std::string role);
+  Heartbeat(dds::Participant& participant, std::string run, std::uint64_t run_id, std::string role);
   // Sends a report when a second has passed since the last (or at once with `now`); `fill`
   // completes it (its state, rates over seconds_since_last and counters).
   void beat(const Fill& fill, bool now = false);
@@ -73,7 +116,9 @@ class Heartbeat {
 
  private:
   dds::Writer<dds::NodeStatus> writer_;
-  std::string run_, role_;
+  std::string run_;
+  std::uint64_t run_id_;
+  std::string role_;
   std::chrono::steady_clock::time_point last_;
 };
 
@@ -91,7 +136,10 @@ class EvalRounds {
     double mean_return() const { return episodes ? return_sum / episodes : 0.0; }
   };
   EvalRounds(int versions_per_eval, int expected) : per_(versions_per_eval), expected_(expected) {}
-  void add(const dds::EvalResult& result);
+  // false, and nothing kept, for a result that cannot be the run's: an actor id outside
+  // 0..expected-1, or a version above `newest_version` (the newest published, where known).
+  // A repeat (a restarted actor's) or a result for a finished round is ignored (true).
+  bool add(const dds::EvalResult& result, std::uint32_t newest_version = UINT32_MAX);
   // Rounds below `round` are over (a resumed learner's earlier ones): their results are ignored.
   void skip_before(int round);
   // Completed rounds not yet returned, in order. `flush`: every pending round counts as complete.

@@ -20,7 +20,8 @@
 namespace tdaher::nodes {
 
 struct ReplayCounters {
-  std::atomic<std::int64_t> received{0}, inserted{0}, dropped{0}, batches{0}, norm_batches{0}, credits{0};
+  std::atomic<std::int64_t> received{0}, inserted{0}, batches{0}, norm_batches{0}, credits{0};
+  Drops drops;
   std::atomic<std::int64_t> stale{0};  // lockstep: valid episodes of a cycle already inserted, ignored
 };
 
