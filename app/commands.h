@@ -22,6 +22,8 @@ void add_monitor_command(CLI::App& app);
 void add_render_command(CLI::App& app);
 // `tdaher plot`: learning curves of runs, mean ± std over seeds, as a PNG.
 void add_plot_command(CLI::App& app);
+// `tdaher security init`: a run's DDS Security files (CA, identities, signed documents).
+void add_security_command(CLI::App& app);
 
 // The run name `tdaher train` gives a run dir (and `tdaher monitor --run-dir` expects): the dir's
 // last component ("runs/push1/" too), with anything but letters, digits, '_', '-', '.' (what a

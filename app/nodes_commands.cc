@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "commands.h"
@@ -29,6 +30,7 @@ struct NodeArgs {
   std::vector<std::string> overrides;
   std::string run;
   std::string run_id;
+  std::string identity;
   int actors = 1;
 };
 
@@ -38,6 +40,9 @@ void add_common(CLI::App* cmd, NodeArgs& a) {
   cmd->add_option("--run-id", a.run_id,
                   "Run instance id, 1-16 hex digits, the same on every node of the run (tdaher train draws one per "
                   "run); messages of another are dropped. Default: derived from --run");
+  cmd->add_option("--identity", a.identity,
+                  "With dds.security: the certificate this node proves, dds.security.dir/IDENTITY.pem "
+                  "(default: replay, learner, or actor-ID)");
   cmd->add_option("--set", a.overrides, "Override a config key (repeatable)");
 }
 
@@ -57,6 +62,7 @@ nodes::NodeOptions node_options(const NodeArgs& a) {
     }
   }
   o.config.dds.run = o.run;  // so that the learner's DIR/config.yaml records it
+  o.identity = a.identity;
   o.expected_actors = a.actors;
   o.stop = &launch::stop_requested();
   return o;
@@ -80,7 +86,9 @@ void add_node_commands(CLI::App& app) {
   actor->add_option("--id", *first_id, "Actor id of the first worker (the others follow)")->check(CLI::NonNegativeNumber)->capture_default_str();
   actor->callback([actor_args, count, first_id] {
     launch::stop_on_signals();
-    nodes::ActorNode node(node_options(*actor_args), *first_id, *count);
+    nodes::NodeOptions o = node_options(*actor_args);
+    if (o.identity.empty()) o.identity = "actor-" + std::to_string(*first_id);
+    nodes::ActorNode node(std::move(o), *first_id, *count);
     node.run();
   });
 

@@ -36,10 +36,10 @@ set(CPACK_DEBIAN_PACKAGE_SECTION science)
 set(CPACK_DEBIAN_PACKAGE_MAINTAINER "${TDAHER_PACKAGE_MAINTAINER}")
 # Depends: computed by dpkg-shlibdeps (dpkg-dev) from the libraries the binary links, plus
 # adduser for the postinst's system user, plplot-driver-cairo (the pngcairo driver `tdaher plot`
-# draws with) and Mesa's EGL and DRI drivers (`tdaher render`'s OpenGL): each is loaded at run
-# time, so dpkg-shlibdeps cannot see it.
+# draws with), Mesa's EGL and DRI drivers (`tdaher render`'s OpenGL) and openssl (the command
+# `tdaher security init` runs): each is loaded or run at run time, so dpkg-shlibdeps cannot see it.
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
-set(CPACK_DEBIAN_PACKAGE_DEPENDS "adduser, plplot-driver-cairo, libegl-mesa0, libgl1-mesa-dri")
+set(CPACK_DEBIAN_PACKAGE_DEPENDS "adduser, plplot-driver-cairo, libegl-mesa0, libgl1-mesa-dri, openssl")
 set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA
     ${PROJECT_SOURCE_DIR}/deploy/debian/postinst ${PROJECT_SOURCE_DIR}/deploy/debian/prerm ${PROJECT_SOURCE_DIR}/deploy/debian/postrm)
 set(CPACK_DEBIAN_PACKAGE_CONTROL_STRICT_PERMISSION TRUE)

@@ -21,6 +21,9 @@ packages=(
   libopenblas-dev libblis-dev
   # DDS: Fast DDS 2.9 with its IDL generator, Cyclone DDS 0.10 with idlc and tools
   libfastrtps-dev fastddsgen cyclonedds-dev cyclonedds-tools
+  # DDS Security: `tdaher security init` makes the run's CA, certificates and signed documents
+  # with the openssl command (Cyclone's security plugins come with libddsc0debian)
+  openssl
   # the Debian package: dpkg-shlibdeps computes its Depends (cpack -G DEB)
   dpkg-dev
   # network namespaces for the multi-host tests

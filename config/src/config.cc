@@ -125,6 +125,8 @@ std::vector<Field> fields(RunConfig& c) {
       {"dds.interfaces", &c.dds.interfaces, 0, 0, {}, "local addresses DDS may use (empty: the profile's)", Format::kIpv4},
       {"dds.transport", &c.dds.transport, 0, 0, {"shm", "udp"}, "shm: the profile's shared memory + UDP; udp: UDP only"},
       {"dds.profile", &c.dds.profile, 0, 0, {}, "vendor XML profile (empty: deploy/dds/<vendor>_local.xml)"},
+      {"dds.security.enabled", &c.dds.security.enabled, 0, 0, {}, "DDS Security: authentication, access control, encryption (the files in dds.security.dir)"},
+      {"dds.security.dir", &c.dds.security.dir, 0, 0, {}, "folder of `tdaher security init`: ca.pem, governance.p7s, permissions.p7s, IDENTITY.pem/.key"},
       {"dds.insecure", &c.dds.insecure, 0, 0, {}, "allow a multi-host run (dds.peers, a non-loopback dds.interfaces) without DDS Security (docs/security.md)"},
   };
 }

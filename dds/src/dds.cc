@@ -145,6 +145,7 @@ template std::string topic_name<PolicyWeights>(std::string_view);
 template std::string topic_name<BatchRequest>(std::string_view);
 template std::string topic_name<Batch>(std::string_view);
 template std::string topic_name<NodeStatus>(std::string_view);
+template std::string topic_name<FlowControl>(std::string_view);
 template std::string topic_name<EvalResult>(std::string_view);
 
 namespace {

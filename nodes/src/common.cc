@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <stdexcept>
 #include <utility>
 
@@ -16,8 +17,26 @@
 
 namespace tdaher::nodes {
 
-dds::ParticipantOptions participant_options(const config::RunConfig& c, const std::string& run) {
+dds::ParticipantOptions participant_options(const config::RunConfig& c, const std::string& run,
+                                            const std::string& identity) {
   dds::ParticipantOptions o;
+  if (c.dds.security.enabled) {
+    if (c.dds.security.dir.empty()) {
+      throw std::invalid_argument("dds.security.enabled needs dds.security.dir: the folder of `tdaher security init`");
+    }
+    if (identity.empty()) throw std::invalid_argument("dds.security: this participant has no identity");
+    const std::filesystem::path dir = std::filesystem::absolute(c.dds.security.dir);
+    const auto file = [&](const std::string& name) {
+      const std::filesystem::path p = dir / name;
+      if (!std::filesystem::exists(p)) {
+        throw std::invalid_argument("dds.security: no " + p.string() + " (`tdaher security init --run " + run +
+                                    " --out " + c.dds.security.dir + " --actors N` makes one per actor)");
+      }
+      return p.string();
+    };
+    o.security = {file("ca.pem"), file(identity + ".pem"), file(identity + ".key"), file("governance.p7s"),
+                  file("permissions.p7s")};
+  }
   o.vendor = dds::parse_vendor(c.dds.vendor);
   o.domain_id = c.dds.domain_id;
   o.run = run;
@@ -34,10 +53,10 @@ std::string network_exposure_problem(const config::RunConfig& c) {
   for (const auto& a : c.dds.interfaces) {
     if (a.rfind("127.", 0) != 0) off_host += (off_host.empty() ? "dds.interfaces " : ", ") + a;
   }
-  if (off_host.empty() || c.dds.insecure) return "";
-  return off_host + " take this run off the host, and DDS Security is not built yet: anyone who reaches these "
-         "addresses can read the run and write to it. On a network you control, set dds.insecure: true "
-         "(docs/security.md)";
+  if (off_host.empty() || c.dds.insecure || c.dds.security.enabled) return "";
+  return off_host + " take this run off the host without DDS Security: anyone who reaches these addresses can "
+         "read the run and write to it. Turn on dds.security (tdaher security init), or, on a network you control, "
+         "set dds.insecure: true (docs/security.md)";
 }
 
 std::uint64_t default_run_id(const std::string& run) {

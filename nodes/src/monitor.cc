@@ -33,7 +33,7 @@ Monitor::TestSuccess test_success(const EvalRounds::Round& r, bool complete) {
 Monitor::Monitor(MonitorOptions options)
     : options_(std::move(options)),
       versions_per_eval_(experiment::node_schedule(options_.config).versions_per_eval),
-      participant_(participant_options(options_.config, options_.run)),
+      participant_(participant_options(options_.config, options_.run, "monitor")),
       statuses_(participant_.reader<dds::NodeStatus>()),
       evals_(participant_.reader<dds::EvalResult>()) {
   if (options_.expected_actors > 0) rounds_.emplace(versions_per_eval_, options_.expected_actors);

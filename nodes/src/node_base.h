@@ -20,7 +20,7 @@ struct NodeBase {
         task_(experiment::require_task(c_.task)),
         sched_(experiment::node_schedule(c_)),
         run_id_(options.run_id != 0 ? options.run_id : default_run_id(options.run)),
-        participant_(participant_options(c_, o_.run)) {}
+        participant_(participant_options(c_, o_.run, options.identity.empty() ? role : options.identity)) {}
 
   // A message of this run instance; any other is counted in drops.foreign (and the first few of
   // each kind, `what`, are logged). Called from one thread of the node.

@@ -12,6 +12,8 @@
 //    learn as if alone: its budget, rows and success untouched, the messages counted as dropped
 //    by the nodes that got them.
 #include <dds/dds.h>
+#include <sys/wait.h>
+#include <unistd.h>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
@@ -42,6 +44,7 @@ extern "C" {
 #include "tdaher/config/config.h"
 #include "tdaher/experiment/builders.h"
 #include "tdaher/learner/ddpg.h"
+#include "tdaher/dds/dds.h"
 #include "tdaher_process.h"
 
 namespace {
@@ -167,6 +170,7 @@ class Attacker {
   // A FetchReach episode whose goals are reached at every step (so its return, 0, agrees).
   virtual bool episode(const Forgery& f, std::uint32_t actor, std::uint64_t seq) = 0;
   virtual bool request(const Forgery& f, std::uint32_t credits) = 0;
+  virtual int weights_readers() = 0;  // readers its weights writer has matched
 };
 
 constexpr std::uint32_t kT = 50, kObs = 10, kGoal = 3, kAction = 4;
@@ -175,13 +179,15 @@ std::vector<float> filled(std::size_t n, float v) { return std::vector<float>(n,
 
 class FastAttacker : public Attacker {
  public:
-  FastAttacker(int domain, const std::string& run) {
+  // `weights_only`: no writers but the weights one (so that it matches no reader of the others).
+  FastAttacker(int domain, const std::string& run, bool weights_only = false) {
     auto* factory = fdds::DomainParticipantFactory::get_instance();
     EXPECT_EQ(factory->load_XML_profiles_file(kProfiles + "/fastdds_local.xml"), eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK);
     participant_ = factory->create_participant_with_profile(domain, "tdaher");
     if (participant_ == nullptr) throw std::runtime_error("Fast DDS: no participant");
     publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
     weights_ = writer(new tdaher::PolicyWeightsPubSubType(), run + "/weights");
+    if (weights_only) return;
     batches_ = writer(new tdaher::BatchPubSubType(), run + "/batches");
     evals_ = writer(new tdaher::EvalResultPubSubType(), run + "/eval");
     episodes_ = writer(new tdaher::EpisodePubSubType(), run + "/episodes");
@@ -255,6 +261,11 @@ class FastAttacker : public Attacker {
     r.request_seq(0);
     return requests_->write(&r);
   }
+  int weights_readers() override {
+    fdds::PublicationMatchedStatus st;
+    weights_->get_publication_matched_status(st);
+    return st.current_count;
+  }
 
  private:
   fdds::DataWriter* writer(eprosima::fastdds::dds::TopicDataType* pubsub, const std::string& topic_name) {
@@ -287,11 +298,12 @@ dds_sequence_float view(std::vector<float>& v) {
 
 class CycloneAttacker : public Attacker {
  public:
-  CycloneAttacker(int domain, const std::string& run) {
+  CycloneAttacker(int domain, const std::string& run, bool weights_only = false) {
     domain_ = dds_create_domain(static_cast<dds_domainid_t>(domain), ("file://" + kProfiles + "/cyclonedds_local.xml").c_str());
     participant_ = dds_create_participant(static_cast<dds_domainid_t>(domain), nullptr, nullptr);
     if (participant_ < 0) throw std::runtime_error("Cyclone DDS: no participant");
     weights_ = writer(&tdaher_PolicyWeights_desc, run + "/weights");
+    if (weights_only) return;
     batches_ = writer(&tdaher_Batch_desc, run + "/batches");
     evals_ = writer(&tdaher_EvalResult_desc, run + "/eval");
     episodes_ = writer(&tdaher_Episode_desc, run + "/episodes");
@@ -368,6 +380,11 @@ class CycloneAttacker : public Attacker {
     r.credits = credits;
     r.request_seq = 0;
     return dds_write(requests_, &r) == DDS_RETCODE_OK;
+  }
+  int weights_readers() override {
+    dds_publication_matched_status_t st{};
+    dds_get_publication_matched_status(weights_, &st);
+    return static_cast<int>(st.current_count);
   }
 
  private:
@@ -452,6 +469,107 @@ void expect_a_forging_outsider_changes_nothing(const std::string& vendor, int do
               foreign_drops(actors, "actor"));
 }
 
+// ---- A secured run (dds.security): nothing without the run's certificates gets in.
+
+tdaher::dds::ParticipantOptions identity_options(const std::string& vendor, int domain, const std::string& run,
+                                                 const fs::path& dir, const std::string& identity) {
+  tdaher::dds::ParticipantOptions o;
+  o.vendor = tdaher::dds::parse_vendor(vendor);
+  o.domain_id = domain;
+  o.run = run;
+  const auto f = [&](const std::string& name) { return (dir / name).string(); };
+  o.security = {f("ca.pem"), f(identity + ".pem"), f(identity + ".key"), f("governance.p7s"), f("permissions.p7s")};
+  return o;
+}
+
+// In a child process, before this process has any DDS entity (Cyclone DDS takes one config per
+// domain and process): whether the run's actor-0 certificate may create a weights writer (it must
+// not) and an episodes writer (it must). Exit 0: both as they should be.
+int actor_certificate_check(const std::string& vendor, int domain, const std::string& run, const fs::path& keys) {
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    int code = 0;
+    try {
+      tdaher::dds::Participant actor(identity_options(vendor, domain, run, keys, "actor-0"));
+      try {
+        (void)actor.writer<tdaher::dds::PolicyWeights>();
+        code = 1;
+      } catch (const tdaher::dds::Error&) {
+      }
+      (void)actor.writer<tdaher::dds::Episode>();
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "actor certificate check: %s\n", e.what());
+      code = 2;
+    }
+    ::_exit(code);
+  }
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+void expect_a_secured_run_keeps_everyone_else_out(const std::string& vendor, int domain) {
+  Scratch scratch("secured_" + vendor, domain);
+  const std::string run = "secured";
+  const fs::path keys = scratch.dir / "keys", other = scratch.dir / "other_ca", run_dir = scratch.dir / "run";
+  for (const fs::path& dir : {keys, other}) {
+    Process init({"security", "init", "--run", run, "--out", dir.string(), "--actors", "2"}, scratch.dir / "init.out");
+    ASSERT_EQ(init.wait(60s), 0) << read_file(scratch.dir / "init.out");
+  }
+  // A valid actor certificate may not write weights: only the learner's may.
+  EXPECT_EQ(actor_certificate_check(vendor, domain, run, keys), 0)
+      << "1: an actor's certificate created a weights writer; 2: it could not write episodes";
+  // Outsiders without security: a reader of the batches, a writer of forged weights.
+  std::unique_ptr<StalledReader> reader;
+  std::unique_ptr<Attacker> writer;
+  if (vendor == "fastdds") {
+    reader = std::make_unique<FastStalledReader>(domain, run + "/batches");
+    writer = std::make_unique<FastAttacker>(domain, run, /*weights_only=*/true);
+  } else {
+    reader = std::make_unique<CycloneStalledReader>(domain, run + "/batches");
+    writer = std::make_unique<CycloneAttacker>(domain, run, /*weights_only=*/true);
+  }
+  const std::vector<std::string> on_domain = {"--set", "dds.vendor=" + vendor, "--set", "dds.domain_id=" + std::to_string(domain)};
+  std::vector<std::string> args = {"train", "--config", TDAHER_CONFIG_DIR "/fetch_reach.yaml", "--actors", "2", "--run", run,
+                                   "--run-dir", run_dir.string(), "--set", "dds.security.enabled=true",
+                                   "--set", "dds.security.dir=" + keys.string()};
+  args.insert(args.end(), on_domain.begin(), on_domain.end());
+  Process train(args, scratch.dir / "train.out");
+  ASSERT_TRUE(train.started());
+  std::mt19937_64 rng(11);
+  int forged = 0;
+  bool asked_the_other_ca = false;
+  while (train.running() && forged < 1500) {
+    writer->weights({run, rng() | 1}, 1000000 + static_cast<std::uint32_t>(forged), filled(64, 0.5f));
+    ++forged;
+    std::this_thread::sleep_for(100ms);
+    // Mid-run, a monitor with a certificate of another CA (its own permissions, signed by that
+    // CA) must see no node.
+    if (!asked_the_other_ca && fs::exists(run_dir / "progress.csv") && rows_without_wall_time(run_dir / "progress.csv").size() >= 2) {
+      std::vector<std::string> m = {"monitor", "--config", TDAHER_CONFIG_DIR "/fetch_reach.yaml", "--run", run, "--once",
+                                    "--set", "dds.security.enabled=true", "--set", "dds.security.dir=" + other.string()};
+      m.insert(m.end(), on_domain.begin(), on_domain.end());
+      Process monitor(m, scratch.dir / "monitor.out");
+      EXPECT_NE(monitor.wait(60s), 0) << read_file(scratch.dir / "monitor.out");
+      EXPECT_NE(read_file(scratch.dir / "monitor.out").find("(0 status writers matched)"), std::string::npos)
+          << "a certificate of another CA saw the run:\n" << read_file(scratch.dir / "monitor.out");
+      asked_the_other_ca = true;
+    }
+  }
+  const int code = train.wait(180s);
+  const std::string out = read_file((scratch.dir / "train.out").string());
+  ASSERT_EQ(code, 0) << out;
+  EXPECT_TRUE(asked_the_other_ca) << out;
+  const auto [steps, success] = last_row(run_dir / "progress.csv");
+  EXPECT_GE(steps, 10000) << out;
+  EXPECT_GE(success, 0.9) << out;
+  EXPECT_EQ(reader->matched_writers(), 0) << "an unsecured reader matched the run's batch writer";
+  EXPECT_EQ(writer->weights_readers(), 0) << "the run's actors matched an unsecured weights writer";
+  std::printf("%s, secured: the run ended at %lld env steps, test success %.2f; no outsider matched (%d forged "
+              "weights unread, another CA's monitor saw no node, an actor certificate may not write weights)\n",
+              vendor.c_str(), steps, success, forged);
+}
+
 TEST(Outsider, AStalledBatchReaderDoesNotStallTheRunWithFastDds) {
   expect_a_stalled_batch_reader_does_not_stall_the_run("fastdds", 124);
 }
@@ -463,6 +581,12 @@ TEST(Outsider, ForgedMessagesWithoutTheRunIdChangeNothingWithFastDds) {
 }
 TEST(Outsider, ForgedMessagesWithoutTheRunIdChangeNothingWithCycloneDds) {
   expect_a_forging_outsider_changes_nothing("cyclonedds", 125);
+}
+TEST(Outsider, ASecuredRunKeepsOutEveryoneWithoutItsCertificatesWithFastDds) {
+  expect_a_secured_run_keeps_everyone_else_out("fastdds", 126);
+}
+TEST(Outsider, ASecuredRunKeepsOutEveryoneWithoutItsCertificatesWithCycloneDds) {
+  expect_a_secured_run_keeps_everyone_else_out("cyclonedds", 127);
 }
 
 }  // namespace

@@ -107,6 +107,25 @@ std::string strip_element(std::string xml, const std::string& tag) {
 // to lists: a fragment's NetworkInterface is used besides the file's `lo`, not instead of it
 // (checked with the config trace). So with interfaces given, the profile goes in as text without
 // its <Interfaces> and <Peers>; everything else in it stays (AllowMulticast false in ours).
+// The builtin security plugins (Cyclone DDS 0.10). Debian ships them outside the loader's path,
+// so each is named by its full path (research/dds_probe.md §6).
+std::string security_config(const ParticipantOptions::Security& sec) {
+  if (!sec.enabled()) return "";
+  const std::string dir = TDAHER_CYCLONE_SECURITY_DIR;
+  const auto library = [&](const char* name, const char* init, const char* fini) {
+    return std::string("<Library path=\"") + dir + "/" + name + "\" initFunction=\"" + init + "\" finalizeFunction=\"" +
+           fini + "\"/>";
+  };
+  return "<Security><Authentication>" + library("libdds_security_auth.so", "init_authentication", "finalize_authentication") +
+         "<IdentityCA>file:" + sec.ca + "</IdentityCA><IdentityCertificate>file:" + sec.certificate +
+         "</IdentityCertificate><PrivateKey>file:" + sec.private_key + "</PrivateKey></Authentication>" +
+         "<AccessControl>" + library("libdds_security_ac.so", "init_access_control", "finalize_access_control") +
+         "<PermissionsCA>file:" + sec.ca + "</PermissionsCA><Governance>file:" + sec.governance +
+         "</Governance><Permissions>file:" + sec.permissions + "</Permissions></AccessControl>" +
+         "<Cryptographic>" + library("libdds_security_crypto.so", "init_crypto", "finalize_crypto") +
+         "</Cryptographic></Security>";
+}
+
 std::string domain_config(const ParticipantOptions& options, const std::string& profile) {
   std::string config = "file://" + profile;
   std::string general, discovery;
@@ -137,6 +156,7 @@ std::string domain_config(const ParticipantOptions& options, const std::string& 
   if (!discovery.empty()) fragment += "<Discovery><Peers>" + discovery + "</Peers></Discovery>";
   // Only iceoryx could share memory here, and only if a profile turned it on.
   if (options.udp_only) fragment += "<SharedMemory><Enable>false</Enable></SharedMemory>";
+  fragment += security_config(options.security);
   if (!fragment.empty()) config += ",<CycloneDDS><Domain id=\"any\">" + fragment + "</Domain></CycloneDDS>";
   return config;
 }

@@ -98,6 +98,23 @@ void add_peer(eprosima::fastrtps::rtps::LocatorList_t& list, const std::string& 
 }
 
 // ParticipantOptions' interfaces, udp_only and peers applied to the profile's participant QoS.
+// The builtin security plugins' properties (Fast DDS 2.9, research/dds_probe.md §6).
+void apply_security(const ParticipantOptions::Security& sec, fdds::DomainParticipantQos& qos) {
+  if (!sec.enabled()) return;
+  auto& props = qos.properties().properties();
+  const auto set = [&](const std::string& name, const std::string& value) { props.emplace_back(name, value); };
+  const std::string pki = "dds.sec.auth.builtin.PKI-DH.", ac = "dds.sec.access.builtin.Access-Permissions.";
+  set("dds.sec.auth.plugin", "builtin.PKI-DH");
+  set(pki + "identity_ca", "file://" + sec.ca);
+  set(pki + "identity_certificate", "file://" + sec.certificate);
+  set(pki + "private_key", "file://" + sec.private_key);
+  set("dds.sec.access.plugin", "builtin.Access-Permissions");
+  set(ac + "permissions_ca", "file://" + sec.ca);
+  set(ac + "governance", "file://" + sec.governance);
+  set(ac + "permissions", "file://" + sec.permissions);
+  set("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
+}
+
 void apply_network_options(const ParticipantOptions& options, fdds::DomainParticipantQos& qos,
                            const std::string& context) {
   namespace rtps = eprosima::fastdds::rtps;
@@ -247,6 +264,7 @@ class FastParticipant final : public detail::ParticipantImpl {
       throw Error(std::string("Fast DDS: no participant profile '") + kProfileName + "' in the file" + context);
     }
     apply_network_options(options, qos, context);
+    apply_security(options.security, qos);
     qos.name("tdaher/" + options.run);
     participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(options.domain_id), qos);
     if (participant_ == nullptr) throw Error("Fast DDS: cannot create a participant" + context + "; see the log above");

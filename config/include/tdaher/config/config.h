@@ -100,6 +100,12 @@ struct DdsParams {
   // dds.peers or a non-loopback dds.interfaces take a run off the host, where anyone who reaches
   // it can read and write it (no DDS Security yet): refused unless this says the user knows.
   bool insecure = false;
+  // DDS Security (docs/security.md): the files of `tdaher security init` in `dir`; each node
+  // proves the identity named for its role (replay, learner, actor-ID, monitor).
+  struct Security {
+    bool enabled = false;
+    std::string dir;
+  } security;
 };
 
 struct RunConfig {

@@ -149,6 +149,18 @@ struct ParticipantOptions {
   // namespaces; Fast DDS would otherwise discover and talk over /dev/shm), and so that a one-host
   // test exercises the path a cross-host run takes.
   bool udp_only = false;
+  // DDS Security with the vendors' builtin plugins (authentication PKI-DH, access control by
+  // signed governance and permissions, AES-GCM-GMAC): the participant proves `certificate`
+  // (signed by `ca`), and may only read and write what `permissions` grants its subject. Absolute
+  // paths (tdaher security init writes them); all empty: no security.
+  struct Security {
+    std::string ca;           // identity and permissions CA certificate (PEM)
+    std::string certificate;  // this participant's identity certificate (PEM)
+    std::string private_key;  // its key (PEM)
+    std::string governance;   // S/MIME-signed governance document
+    std::string permissions;  // S/MIME-signed permissions document
+    bool enabled() const { return !ca.empty(); }
+  } security;
 };
 
 // The profile file used for `options` (resolves the empty default).

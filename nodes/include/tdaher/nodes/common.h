@@ -38,16 +38,21 @@ struct NodeOptions {
   config::RunConfig config;
   std::string run;                  // DDS topic prefix and the run name every message carries
   std::uint64_t run_id = 0;         // the run instance every message carries; 0: default_run_id(run)
+  std::string identity;             // with dds.security: the certificate it proves (replay, learner, actor-ID)
   int expected_actors = 1;          // actor workers of the run (eval rounds close when all reported)
   const std::atomic<bool>* stop = nullptr;  // set (e.g. by SIGTERM) to end the node cleanly
   bool verbose = true;              // log to stderr
 };
 
-dds::ParticipantOptions participant_options(const config::RunConfig& config, const std::string& run);
+// The participant of a node of `run`. With dds.security.enabled, it proves `identity`
+// (dds.security.dir/IDENTITY.pem and .key, from `tdaher security init`); throws
+// std::invalid_argument naming a missing file.
+dds::ParticipantOptions participant_options(const config::RunConfig& config, const std::string& run,
+                                            const std::string& identity = "");
 
 // Why this config may not start a node: dds.peers or a non-loopback dds.interfaces without
-// dds.insecure (a multi-host run is open to anyone who reaches its hosts until DDS Security
-// lands, docs/security.md); empty when it may. A custom dds.profile is the user's own choice.
+// dds.security or dds.insecure (a multi-host run without DDS Security is open to anyone who
+// reaches its hosts, docs/security.md); empty when it may. A custom dds.profile is the user's.
 std::string network_exposure_problem(const config::RunConfig& config);
 
 // The run instance id (every message's run_id). `tdaher train` draws a new one per run and hands
