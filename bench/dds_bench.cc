@@ -31,6 +31,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <functional>
 #include <map>
 #include <optional>
@@ -50,13 +51,17 @@ namespace dds = tdaher::dds;
 
 constexpr const char* kUsage =
     "usage: dds_bench --domain N [--vendor fastdds|cyclonedds] [--what episodes|broadcast|all]\n"
-    "                 [--seconds S] [--actors N] [--rate-hz R] [--json]\n"
+    "                 [--seconds S] [--actors N] [--rate-hz R] [--security DIR --run NAME] [--json]\n"
     "  --domain   DDS domain id 0..230 (required: use one no other run is on)\n"
     "  --vendor   fastdds (default) | cyclonedds\n"
     "  --what     all (default) | episodes | broadcast\n"
     "  --seconds  measured seconds per episode run, and of broadcasting (default 10)\n"
     "  --actors   writer processes of the second episode run, broadcast subscribers (default 8)\n"
     "  --rate-hz  weights versions per second in the broadcast (default 10)\n"
+    "  --security DIR: DDS Security with the files of `tdaher security init --run NAME --out DIR --actors N`\n"
+    "             (N >= --actors): episode writers and broadcast subscribers are actor-I, the episode\n"
+    "             reader the replay, the broadcaster the learner; no ping (actors may not read requests)\n"
+    "  --run      the run name those files grant (required with --security; default: one per measurement)\n"
     "  --json     print one JSON object on stdout (the text report goes to stderr)\n";
 
 constexpr int kObsDim = 25, kGoalDim = 3, kActionDim = 4, kSteps = 50;  // FetchPush
@@ -90,6 +95,7 @@ struct Options {
   int actors = 8;
   double rate_hz = 10;
   bool json = false;
+  std::string security_dir, run;
 };
 
 [[noreturn]] void usage_error(const std::string& message) {
@@ -155,6 +161,10 @@ Options parse_args(int argc, char** argv) {
       o.seconds = parse_number(flag, value, 1, 3600);
     } else if (flag == "--actors") {
       o.actors = parse_int(flag, value, 1, 24);  // a Cyclone host holds 32 participant indices
+    } else if (flag == "--security") {
+      o.security_dir = std::filesystem::absolute(value).string();
+    } else if (flag == "--run") {
+      o.run = value;
     } else if (flag == "--rate-hz") {
       o.rate_hz = parse_number(flag, value, 0.1, 1000);
     } else {
@@ -162,6 +172,7 @@ Options parse_args(int argc, char** argv) {
     }
   }
   if (o.domain < 0) usage_error("--domain is required");
+  if (!o.security_dir.empty() && o.run.empty()) usage_error("--security needs --run: the run its files grant");
   return o;
 }
 
@@ -284,15 +295,23 @@ struct ChildGuard {
   ~ChildGuard() { stop_children(children); }
 };
 
-dds::ParticipantOptions participant_options(const Options& o, const std::string& run) {
+// With --security, the participant proves `identity` (a role of the run's permissions).
+dds::ParticipantOptions participant_options(const Options& o, const std::string& run, const std::string& identity = "") {
   dds::ParticipantOptions p;
   p.vendor = o.vendor;
   p.domain_id = o.domain;
   p.run = run;
+  if (!o.security_dir.empty() && !identity.empty()) {
+    const auto f = [&](const std::string& name) { return o.security_dir + "/" + name; };
+    p.security = {f("ca.pem"), f(identity + ".pem"), f(identity + ".key"), f("governance.p7s"), f("permissions.p7s")};
+  }
   return p;
 }
 
-std::string unique_run(const std::string& what) { return "ddsbench_" + what + "_" + std::to_string(getpid()); }
+std::string unique_run(const Options& o, const std::string& what) {
+  return o.run.empty() ? "ddsbench_" + what + "_" + std::to_string(getpid()) : o.run;
+}
+std::string actor_identity(std::uint32_t id) { return "actor-" + std::to_string(id); }
 
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
@@ -328,7 +347,7 @@ std::size_t episode_wire_bytes(const dds::Episode& e) {
 }
 
 void episode_writer(const Options& o, const std::string& run, std::uint32_t id) {
-  dds::Participant p(participant_options(o, run));
+  dds::Participant p(participant_options(o, run, actor_identity(id)));
   auto w = p.writer<dds::Episode>();
   if (!w.wait_for_matched(1, kMatchTimeout)) throw dds::Error("episode writer matched no reader within 30 s");
   dds::Episode e = make_episode(run, id);
@@ -361,7 +380,7 @@ struct EpisodeResult {
 // Result line: received seconds gaps min_bin max_bin bytes_per_msg. Then keeps draining until
 // stopped, so the writers never block on a reader that stopped taking.
 void episode_reader(const Options& o, const std::string& run, int writers) {
-  dds::Participant p(participant_options(o, run));
+  dds::Participant p(participant_options(o, run, "replay"));
   auto r = p.reader<dds::Episode>();
   dds::Episode e;
   // Drain while the other writers are discovered, so the first ones never block meanwhile.
@@ -416,7 +435,7 @@ void episode_reader(const Options& o, const std::string& run, int writers) {
 }
 
 EpisodeResult measure_episodes(const Options& o, int writers) {
-  const std::string run = unique_run("ep" + std::to_string(writers));
+  const std::string run = unique_run(o, "ep" + std::to_string(writers));
   std::vector<Child> reader, writer_procs;
   EpisodeResult res;
   res.writers = writers;
@@ -466,16 +485,17 @@ constexpr std::uint32_t kWeightsAnswer = 0, kPingAnswer = 1;  // EvalResult.epis
 // Answers every weights version and every ping with an EvalResult; success_rate 1 when the
 // weights had the expected size and markers.
 void weights_subscriber(const Options& o, const std::string& run, std::uint32_t id) {
-  dds::Participant p(participant_options(o, run));
+  dds::Participant p(participant_options(o, run, actor_identity(id)));
   auto weights = p.reader<dds::PolicyWeights>();
-  auto ping = p.reader<dds::BatchRequest>();
+  std::optional<dds::Reader<dds::BatchRequest>> ping;
+  if (o.security_dir.empty()) ping.emplace(p.reader<dds::BatchRequest>());
   auto answer = p.writer<dds::EvalResult>();
   if (!answer.wait_for_matched(1, kMatchTimeout)) throw dds::Error("answer writer matched no reader within 30 s");
   std::atomic<std::uint64_t> pings{0};
   std::thread pinger([&] {
     dds::BatchRequest b;
-    while (!g_stop) {
-      if (!ping.take(b, 100ms)) continue;
+    while (!g_stop && ping) {
+      if (!ping->take(b, 100ms)) continue;
       if (answer.write(dds::EvalResult{run, 0, id, static_cast<std::uint32_t>(b.request_seq), kPingAnswer, 1.0f, 0.0f})) {
         ++pings;
       }
@@ -540,7 +560,8 @@ bool collect_answers(dds::Reader<dds::EvalResult>& answers, std::uint32_t kind, 
 }
 
 BroadcastResult measure_broadcast(const Options& o) {
-  const std::string run = unique_run("bc");
+  const std::string run = unique_run(o, "bc");
+  const bool ping_on = o.security_dir.empty();
   const int n = o.actors;
   BroadcastResult res;
   res.actors = n;
@@ -551,12 +572,12 @@ BroadcastResult measure_broadcast(const Options& o) {
       children.push_back(spawn("weights subscriber " + std::to_string(i),
                                [&, i] { weights_subscriber(o, run, static_cast<std::uint32_t>(i)); }));
     }
-    dds::Participant p(participant_options(o, run));
+    dds::Participant p(participant_options(o, run, "learner"));
     auto weights = p.writer<dds::PolicyWeights>();
     auto ping = p.writer<dds::BatchRequest>();
     auto answers = p.reader<dds::EvalResult>();
     const auto un = static_cast<std::size_t>(n);
-    if (!weights.wait_for_matched(un, kMatchTimeout) || !ping.wait_for_matched(un, kMatchTimeout) ||
+    if (!weights.wait_for_matched(un, kMatchTimeout) || (ping_on && !ping.wait_for_matched(un, kMatchTimeout)) ||
         !answers.wait_for_matched(un, kMatchTimeout)) {
       std::fprintf(stderr, "dds_bench: broadcast matched %zu / %zu / %zu of %d subscribers within 30 s\n",
                    weights.matched(), ping.matched(), answers.matched(), n);
@@ -589,6 +610,7 @@ BroadcastResult measure_broadcast(const Options& o) {
           ++res.weights_missed;
         }
       }
+      if (!ping_on) continue;
       std::this_thread::sleep_until(start + k * period + period / 2);
       const auto t1 = Clock::now();
       if (!ping.write(dds::BatchRequest{run, 0, 0, static_cast<std::uint64_t>(k)})) {
