@@ -9,7 +9,8 @@
 
 namespace tdaher::experiment {
 
-void write_checked_file(const std::string& path, const Magic& magic, std::int64_t version, std::string_view payload) {
+void write_checked_file(const std::string& path, const Magic& magic, std::int64_t version, std::string_view payload,
+                        bool keep_previous) {
   PayloadWriter head;
   head.put(magic);
   head.put(version);
@@ -18,7 +19,7 @@ void write_checked_file(const std::string& path, const Magic& magic, std::int64_
   write_file_atomically(path, [&](std::ostream& out) {
     out << head.bytes();
     out.write(payload.data(), static_cast<std::streamsize>(payload.size()));
-  });
+  }, keep_previous);
 }
 
 std::string read_checked_file(const std::string& path, const Magic& magic, std::int64_t version, const std::string& what) {

@@ -1,5 +1,6 @@
 #include "tdaher/experiment/learner_service.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -8,6 +9,7 @@
 
 #include "tdaher/experiment/builders.h"
 #include "tdaher/experiment/checked_file.h"
+#include "tdaher/experiment/run_folder.h"
 
 namespace tdaher::experiment {
 namespace {
@@ -22,8 +24,8 @@ struct NodeState {
   int rows = 0;
 };
 
-NodeState read_state(const std::string& run_dir) {
-  std::ifstream in(state_path(run_dir));
+NodeState read_state(const std::string& path) {
+  std::ifstream in(path);
   NodeState s;
   std::string key;
   int seen = 0;
@@ -34,15 +36,22 @@ NodeState read_state(const std::string& run_dir) {
     else if (key == "rows") s.rows = static_cast<int>(value);
     else --seen;
   }
-  if (seen != 4) throw std::runtime_error("cannot resume: " + state_path(run_dir).string() + " is incomplete");
+  if (seen != 4) throw std::runtime_error("cannot resume: " + path + " is incomplete");
   return s;
 }
 
-void write_state(const std::string& run_dir, const NodeState& s) {
+void write_state(const std::string& run_dir, const NodeState& s, bool keep_previous) {
   write_file_atomically(state_path(run_dir).string(), [&](std::ostream& out) {
     out << "last_version " << s.last_version << "\nenv_steps " << s.env_steps << "\nepisodes " << s.episodes
         << "\nrows " << s.rows << "\n";
-  });
+  }, keep_previous);
+}
+
+// The checkpoint and its counters; throws naming the file that is refused.
+NodeState load_pair(const std::string& checkpoint, const std::string& state, learner::Ddpg& ddpg) {
+  const NodeState s = read_state(state);
+  load_learner_checkpoint(checkpoint, ddpg);  // leaves ddpg as it was when it throws
+  return s;
 }
 
 }  // namespace
@@ -171,15 +180,15 @@ void LearnerService::load_state(std::string_view bytes, const std::string& conte
 }
 
 void LearnerService::save(const std::string& run_dir, int rows) {
-  write_learner_checkpoint(run_dir, ddpg_);
+  write_learner_checkpoint(run_dir, ddpg_);  // keeps learner.bin.prev
   saved_env_steps_ = env_steps_;
   saved_episodes_ = episodes_;
   saved_rows_ = rows;
-  save_last_version(run_dir);
+  write_state(run_dir, {version_, saved_env_steps_, saved_episodes_, saved_rows_}, /*keep_previous=*/true);
 }
 
 void LearnerService::save_last_version(const std::string& run_dir) const {
-  write_state(run_dir, {version_, saved_env_steps_, saved_episodes_, saved_rows_});
+  write_state(run_dir, {version_, saved_env_steps_, saved_episodes_, saved_rows_}, false);
 }
 
 bool LearnerService::can_resume(const std::string& run_dir) {
@@ -188,8 +197,21 @@ bool LearnerService::can_resume(const std::string& run_dir) {
 }
 
 int LearnerService::resume(const std::string& run_dir) {
-  load_learner_checkpoint(learner_checkpoint_path(run_dir), ddpg_);
-  const NodeState s = read_state(run_dir);
+  const std::string checkpoint = learner_checkpoint_path(run_dir), state = state_path(run_dir).string();
+  NodeState s;
+  resume_warning_.clear();
+  try {
+    s = load_pair(checkpoint, state, ddpg_);
+  } catch (const std::exception& e) {
+    if (!std::filesystem::exists(previous_path(checkpoint)) || !std::filesystem::exists(previous_path(state))) throw;
+    s = load_pair(previous_path(checkpoint), previous_path(state), ddpg_);
+    resume_warning_ = std::string(e.what()) + "; resumed from the previous checkpoint " + previous_path(checkpoint);
+    // The newest version published is in the newer state file, if it can still be read.
+    try {
+      s.last_version = std::max(s.last_version, read_state(state).last_version);
+    } catch (const std::exception&) {
+    }
+  }
   env_steps_ = saved_env_steps_ = s.env_steps;
   episodes_ = saved_episodes_ = s.episodes;
   saved_rows_ = s.rows;

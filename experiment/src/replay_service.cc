@@ -7,6 +7,7 @@
 #include "tdaher/envs/task.h"
 #include "tdaher/experiment/builders.h"
 #include "tdaher/experiment/checked_file.h"
+#include "tdaher/experiment/run_folder.h"
 
 namespace tdaher::experiment {
 namespace {
@@ -195,11 +196,19 @@ std::string ReplayService::checkpoint_path(const std::string& run_dir) {
 
 void ReplayService::save_file(const std::string& path) const {
   std::filesystem::create_directories(std::filesystem::path(path).parent_path());
-  write_checked_file(path, kReplayMagic, kReplayVersion, save());
+  write_checked_file(path, kReplayMagic, kReplayVersion, save(), /*keep_previous=*/true);
 }
 
-void ReplayService::load_file(const std::string& path) {
-  load(read_checked_file(path, kReplayMagic, kReplayVersion, "replay checkpoint"), path);
+std::string ReplayService::load_file(const std::string& path) {
+  try {
+    load(read_checked_file(path, kReplayMagic, kReplayVersion, "replay checkpoint"), path);
+    return "";
+  } catch (const std::exception& e) {
+    const std::string prev = previous_path(path);
+    if (!std::filesystem::exists(prev)) throw;
+    load(read_checked_file(prev, kReplayMagic, kReplayVersion, "replay checkpoint"), prev);  // throws naming it
+    return std::string(e.what()) + "; resumed from the previous checkpoint " + prev;
+  }
 }
 
 }  // namespace tdaher::experiment

@@ -43,7 +43,9 @@ void append_progress_row(const std::string& run_dir, const EpochRow& row) {
   std::ofstream(std::filesystem::path(run_dir) / "progress.csv", std::ios::app) << progress_line(row) << "\n";
 }
 
-void write_file_atomically(const std::string& path, const std::function<void(std::ostream&)>& write) {
+std::string previous_path(const std::string& path) { return path + ".prev"; }
+
+void write_file_atomically(const std::string& path, const std::function<void(std::ostream&)>& write, bool keep_previous) {
   const std::string tmp = path + ".tmp";
   // On any failure the temporary goes and `path` keeps its last good contents.
   const auto fail = [&](const std::string& what, int err) {
@@ -60,6 +62,13 @@ void write_file_atomically(const std::string& path, const std::function<void(std
     if (!out) fail("writing " + tmp + " failed", errno != 0 ? errno : EIO);
   }
   std::error_code ec;
+  if (keep_previous && std::filesystem::exists(path)) {
+    const std::string prev = previous_path(path);
+    std::filesystem::remove(prev, ec);
+    std::filesystem::create_hard_link(path, prev, ec);
+    if (ec) std::filesystem::copy_file(path, prev, std::filesystem::copy_options::overwrite_existing, ec);
+    if (ec) fail("keeping the previous one as " + prev + " failed", ec.value());
+  }
   std::filesystem::rename(tmp, path, ec);
   if (ec) fail("renaming " + tmp + " over it failed", ec.value());
 }
@@ -96,7 +105,7 @@ std::string learner_checkpoint_path(const std::string& run_dir) {
 }
 
 void write_learner_checkpoint(const std::string& run_dir, const learner::Ddpg& ddpg) {
-  write_file_atomically(learner_checkpoint_path(run_dir), [&](std::ostream& out) { ddpg.save(out); });
+  write_file_atomically(learner_checkpoint_path(run_dir), [&](std::ostream& out) { ddpg.save(out); }, /*keep_previous=*/true);
 }
 
 void load_learner_checkpoint(const std::string& path, learner::Ddpg& ddpg) {

@@ -81,6 +81,7 @@ class LearnerLoop : NodeBase {
 void LearnerLoop::start(bool resume) {
   if (resume && experiment::LearnerService::can_resume(run_dir_)) {
     rows_written_ = service_.resume(run_dir_);
+    if (!service_.resume_warning().empty()) std::fprintf(stderr, "learner: %s\n", service_.resume_warning().c_str());
     experiment::keep_progress_rows(run_dir_, rows_written_);
     rounds_.skip_before(service_.round_key());
     if (o_.verbose) {

@@ -75,7 +75,7 @@ class ReplayLoop : NodeBase {
 void ReplayLoop::resume() {
   const std::string path = experiment::ReplayService::checkpoint_path(run_dir_);
   if (run_dir_.empty() || !std::filesystem::exists(path)) return;
-  service_.load_file(path);
+  if (const std::string warning = service_.load_file(path); !warning.empty()) std::fprintf(stderr, "replay: %s\n", warning.c_str());
   inserted_before_ = service_.store().inserted_episodes();
   if (o_.verbose) {
     std::fprintf(stderr, "replay: resumed from %s: %lld transitions, %d eval rounds, eps %.3g\n", path.c_str(),

@@ -11,6 +11,7 @@
 #include <random>
 
 #include "tdaher/envs/task.h"
+#include "tdaher/experiment/run_folder.h"
 
 namespace tdaher::experiment {
 namespace {
@@ -138,6 +139,35 @@ TEST(LearnerServiceTest, ResumesAboveEveryPublishedVersion) {
   EXPECT_EQ(b.version(), 4u) << "round 2's first version";
   EXPECT_EQ(b.env_steps(), 200);
   EXPECT_EQ(b.ddpg().num_updates(), 3);
+
+  // A second save keeps the first as .prev: a damaged newest pair falls back to it, above every
+  // version published still; both damaged: refused, naming the previous one.
+  for (int u = 0; u < 3; ++u) a.learn(batch(8, 30 + u), {}, 0);  // version 4
+  a.normalize(batch(100, 2), 2, 0, 0);
+  a.save(dir.string(), /*rows=*/1);
+  const std::string bin = learner_checkpoint_path(dir.string());
+  ASSERT_TRUE(std::filesystem::exists(previous_path(bin)));
+  const auto damage = [](const std::string& file) {
+    std::fstream f(file, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(200);
+    f.put('\x5a');
+  };
+  damage(bin);
+  LearnerService e(c, s);
+  EXPECT_EQ(e.resume(dir.string()), 0) << "the first checkpoint's rows";
+  EXPECT_EQ(e.env_steps(), 200);
+  EXPECT_EQ(e.ddpg().num_updates(), 3);
+  EXPECT_EQ(e.version(), 6u) << "above version 4, the newest published";
+  EXPECT_NE(e.resume_warning().find("refusing the learner checkpoint " + bin), std::string::npos) << e.resume_warning();
+  EXPECT_NE(e.resume_warning().find("resumed from the previous checkpoint " + previous_path(bin)), std::string::npos);
+  damage(previous_path(bin));
+  LearnerService f(c, s);
+  try {
+    f.resume(dir.string());
+    ADD_FAILURE() << "two damaged checkpoints loaded";
+  } catch (const std::runtime_error& err) {
+    EXPECT_NE(std::string(err.what()).find(previous_path(bin)), std::string::npos) << err.what();
+  }
 
   // the in-process trainer's part: a round trip, and a damaged one refused
   LearnerService d(c, s);

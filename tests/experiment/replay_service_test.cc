@@ -1,4 +1,5 @@
 #include "tdaher/experiment/replay_service.h"
+#include "tdaher/experiment/run_folder.h"
 
 #include <gtest/gtest.h>
 
@@ -214,6 +215,41 @@ TEST(ReplayServiceTest, SaveThenLoadGivesTheSameNextBatch) {
   EXPECT_NE(refusal(flipped).find(path + ": the replay checkpoint's checksum does not match"), std::string::npos);
   EXPECT_NE(refusal(bytes.substr(0, bytes.size() / 3)).find("the replay checkpoint is cut short"), std::string::npos);
   EXPECT_NE(refusal("").find("not a TDAHER replay checkpoint"), std::string::npos);
+  std::filesystem::remove_all(dir);
+}
+
+// Each save keeps the one it replaces: a damaged newest checkpoint falls back to it, saying why;
+// when both are damaged the previous one is named.
+TEST(ReplayServiceTest, ADamagedCheckpointFallsBackToThePreviousOne) {
+  const config::RunConfig c = push_config({});
+  const NodeSchedule s = node_schedule(c);
+  const auto dir = std::filesystem::temp_directory_path() / ("tdaher_replay_prev_" + std::to_string(::getpid()));
+  const std::string path = ReplayService::checkpoint_path(dir.string());
+  ReplayService a(c, s);
+  for (int e = 0; e < 3; ++e) a.add(episode(0.1f * static_cast<float>(e), static_cast<std::uint64_t>(e)), {0, 0, false});
+  a.save_file(path);  // 3 episodes
+  for (int e = 3; e < 5; ++e) a.add(episode(0.1f * static_cast<float>(e), static_cast<std::uint64_t>(e)), {0, 0, false});
+  a.save_file(path);  // 5 episodes; the 3-episode one is PATH.prev
+  ASSERT_TRUE(std::filesystem::exists(previous_path(path)));
+  const auto damage = [](const std::string& file) {
+    std::fstream f(file, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(100);
+    f.put('\x5a');
+  };
+  damage(path);
+  ReplayService b(c, s);
+  const std::string warning = b.load_file(path);
+  EXPECT_EQ(b.store().size_episodes(), 3);
+  EXPECT_NE(warning.find(path + ": the replay checkpoint's checksum does not match"), std::string::npos) << warning;
+  EXPECT_NE(warning.find("resumed from the previous checkpoint " + previous_path(path)), std::string::npos) << warning;
+  damage(previous_path(path));
+  ReplayService d(c, s);
+  try {
+    d.load_file(path);
+    ADD_FAILURE() << "two damaged checkpoints loaded";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(previous_path(path) + ": "), std::string::npos) << e.what();
+  }
   std::filesystem::remove_all(dir);
 }
 

@@ -21,8 +21,9 @@ namespace tdaher::experiment {
 
 using Magic = std::array<char, 8>;
 
-// Writes the framed payload to `path` atomically (write_file_atomically).
-void write_checked_file(const std::string& path, const Magic& magic, std::int64_t version, std::string_view payload);
+// Writes the framed payload to `path` atomically (write_file_atomically, keeping the previous).
+void write_checked_file(const std::string& path, const Magic& magic, std::int64_t version, std::string_view payload,
+                        bool keep_previous = false);
 // The payload of `path`, its framing checked. `what` names the kind of file in errors ("trainer
 // checkpoint"). Throws std::runtime_error "PATH: why".
 std::string read_checked_file(const std::string& path, const Magic& magic, std::int64_t version, const std::string& what);

@@ -83,14 +83,17 @@ class LearnerService {
   void load_state(std::string_view bytes, const std::string& context);
 
   // Distributed checkpoints: RUN_DIR/checkpoints/learner.bin (Ddpg) and learner_node.txt (the
-  // counters at it, `rows` of progress.csv, and the newest version published).
+  // counters at it, `rows` of progress.csv, and the newest version published); each save keeps
+  // the pair it replaces as learner.bin.prev and learner_node.txt.prev.
   void save(const std::string& run_dir, int rows);
   // The newest version is written at every publication, so a resumed learner's are newer.
   void save_last_version(const std::string& run_dir) const;
   static bool can_resume(const std::string& run_dir);
   // Loads both files, moves the version to a fresh round above every one published; returns the
-  // progress rows at the checkpoint. Throws std::runtime_error naming the file.
+  // progress rows at the checkpoint. A refused pair falls back to the previous one
+  // (resume_warning() then says why); throws std::runtime_error naming the file when neither loads.
   int resume(const std::string& run_dir);
+  const std::string& resume_warning() const { return resume_warning_; }
 
  private:
   struct RowStats {
@@ -109,6 +112,7 @@ class LearnerService {
   int bad_in_a_row_ = 0;
   std::map<int, RowStats> stats_;
   std::int64_t saved_env_steps_ = 0, saved_episodes_ = 0;  // at the newest save() (or resumed one)
+  std::string resume_warning_;
   int saved_rows_ = 0;
   std::map<std::uint32_t, std::pair<std::int64_t, std::int64_t>> at_version_;  // round versions: env steps, updates
 };

@@ -113,8 +113,10 @@ class ReplayService {
   void load(std::string_view bytes, const std::string& context);
   // RUN_DIR/checkpoints/replay.bin, framed and checksummed (checked_file.h).
   static std::string checkpoint_path(const std::string& run_dir);
+  // save_file keeps the checkpoint it replaces as PATH.prev; load_file falls back to that one when
+  // `path` is refused, and returns why (empty when `path` loaded). Throws when neither loads.
   void save_file(const std::string& path) const;
-  void load_file(const std::string& path);
+  std::string load_file(const std::string& path);
 
  private:
   bool cycle_complete() const;

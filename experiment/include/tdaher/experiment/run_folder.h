@@ -61,10 +61,16 @@ void keep_progress_rows(const std::string& run_dir, int rows);
 // Writes `path` through `write` into path.tmp, then renames it over `path`: a crash never leaves
 // half a file. On a failure (a full disk, an unwritable folder) path.tmp is removed, `path` keeps
 // its last contents, and std::runtime_error names the file and the system's reason (errno).
-void write_file_atomically(const std::string& path, const std::function<void(std::ostream&)>& write);
+// `keep_previous`: the file it replaces stays as previous_path(path) (a hard link, so that `path`
+// itself exists at every moment), the fallback of a resume that finds `path` broken.
+void write_file_atomically(const std::string& path, const std::function<void(std::ostream&)>& write,
+                           bool keep_previous = false);
+// "PATH.prev": the checkpoint before the newest.
+std::string previous_path(const std::string& path);
 // run_dir/checkpoints/learner.bin.
 std::string learner_checkpoint_path(const std::string& run_dir);
-// Writes run_dir/checkpoints/learner.bin atomically (a crash never leaves half a file).
+// Writes run_dir/checkpoints/learner.bin atomically (a crash never leaves half a file), the one
+// it replaces kept as learner.bin.prev.
 void write_learner_checkpoint(const std::string& run_dir, const learner::Ddpg& ddpg);
 // Loads a learner checkpoint file into `ddpg`; throws std::runtime_error naming the file and what
 // is wrong with it (unreadable, empty, cut short, changed bytes, another architecture). `ddpg` is
