@@ -22,7 +22,7 @@
     <Discovery>
       <ParticipantIndex>auto</ParticipantIndex>
       <!-- One index per process and domain; a run has more than the default 10 processes. -->
-      <MaxAutoParticipantIndex>31</MaxAutoParticipantIndex>
+      <MaxAutoParticipantIndex>127</MaxAutoParticipantIndex>
       <Peers>
         <Peer address="127.0.0.1"/>
       </Peers>

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <utility>
 
 #include "tdaher/experiment/builders.h"
@@ -43,6 +44,7 @@ class ReplayLoop : NodeBase {
   bool take_episodes();
   void accept(const dds::Episode& m);
   void drop(const dds::Episode& m, const char* why);
+  void count_sequence(const dds::Episode& m);
   bool take_requests_and_evals();
   bool send_normalizer_batch();
   bool send_training_batches();
@@ -67,6 +69,9 @@ class ReplayLoop : NodeBase {
   experiment::ReplayBatch made_;  // what the service made; its buffers and batch_'s trade places
   dds::Batch batch_;
   std::uint64_t request_seq_ = 0;  // the newest request's, stamped on the batches it pays for
+  std::map<std::uint32_t, std::uint64_t> next_seq_;  // per actor id: the episode_seq expected next
+  Clock::time_point start_ = Clock::now();
+  bool all_seen_ = false;
   bool throttled_ = false;
   Clock::time_point last_flow_ = Clock::now() - 10s;
   std::int64_t inserted_at_status_ = 0;
@@ -104,11 +109,27 @@ void ReplayLoop::drop(const dds::Episode& m, const char* why) {
   }
 }
 
+// Episodes a reliable stream lost: an actor's episode_seq jumping past the next one. A lower one
+// is a restarted actor (it counts from 0 again).
+void ReplayLoop::count_sequence(const dds::Episode& m) {
+  const auto [it, first] = next_seq_.try_emplace(m.actor_id, m.episode_seq);
+  if (m.episode_seq > it->second) counters_.lost += static_cast<std::int64_t>(m.episode_seq - it->second);
+  it->second = m.episode_seq + 1;
+  if (first && !all_seen_ && static_cast<int>(next_seq_.size()) >= o_.expected_actors) {
+    all_seen_ = true;
+    if (o_.verbose) {
+      std::fprintf(stderr, "replay: episodes from all %d actors after %.1f s\n", o_.expected_actors,
+                   std::chrono::duration<double>(Clock::now() - start_).count());
+    }
+  }
+}
+
 void ReplayLoop::accept(const dds::Episode& m) {
   counters_.received++;
   if (!ours(m, counters_.drops, "an episode")) return;
   try {
     const auto added = service_.add(to_replay_episode(m, o_.run, check_), {m.actor_id, m.policy_version, m.success});
+    count_sequence(m);
     if (added == experiment::ReplayService::Added::kStale) counters_.stale++;
   } catch (const std::exception& ex) {
     drop(m, ex.what());
@@ -255,8 +276,10 @@ void ReplayLoop::run() {
   checkpoint();
   heartbeat_.stop([&](dds::NodeStatus& s, double dt) { fill_status(s, dt); });
   if (o_.verbose) {
-    std::fprintf(stderr, "replay: stopping; %lld episodes inserted, %s, %lld batches served, ratio %.3g\n",
-                 static_cast<long long>(counters_.inserted.load()), counters_.drops.text().c_str(),
+    std::fprintf(stderr, "replay: stopping; %lld episodes inserted from %zu actors, %lld lost (episode_seq gaps), %s, "
+                 "%lld batches served, ratio %.3g\n",
+                 static_cast<long long>(counters_.inserted.load()), next_seq_.size(),
+                 static_cast<long long>(counters_.lost.load()), counters_.drops.text().c_str(),
                  static_cast<long long>(counters_.batches.load()), service_.limiter().ratio());
   }
 }

@@ -23,6 +23,7 @@ struct ReplayCounters {
   std::atomic<std::int64_t> received{0}, inserted{0}, batches{0}, norm_batches{0}, credits{0};
   Drops drops;
   std::atomic<std::int64_t> stale{0};  // lockstep: valid episodes of a cycle already inserted, ignored
+  std::atomic<std::int64_t> lost{0};   // episodes missing from an actor's episode_seq (a jump past the next)
 };
 
 class ReplayNode {
