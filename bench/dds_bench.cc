@@ -160,7 +160,7 @@ Options parse_args(int argc, char** argv) {
     } else if (flag == "--seconds") {
       o.seconds = parse_number(flag, value, 1, 3600);
     } else if (flag == "--actors") {
-      o.actors = parse_int(flag, value, 1, 24);  // a Cyclone host holds 32 participant indices
+      o.actors = parse_int(flag, value, 1, 120);  // the Cyclone profile allows 128 participants per host
     } else if (flag == "--security") {
       o.security_dir = std::filesystem::absolute(value).string();
     } else if (flag == "--run") {

@@ -1,16 +1,17 @@
 #!/usr/bin/env bash
 # Many actor processes on one host: for each count N, a distributed FetchReach run with N actor
 # processes (tdaher train --actors N), rate-limited as usual, and the figures of issue 12 item 5:
-# env steps/s over the run, the time until the replay had episodes from every actor (discovery
-# and start-up), memory per actor process (RSS, the largest sample), episodes lost (gaps in an
+# env steps/s over the run, the time from the command's start until the replay had episodes from
+# every actor (process start-up and discovery), memory per actor process (RSS, the largest sample), episodes lost (gaps in an
 # actor's episode_seq, counted by the replay), final test success.
 #
 #   bench/many_actors.sh [--vendor fastdds|cyclonedds] [--domain D] [--steps S] [--spi X] [--out DIR] N...
 #   e.g. bench/many_actors.sh --steps 20000 --spi 10.24 1 2 4 8 16 32 64
 #
 # --spi sets dds.samples_per_insert (FetchReach's default 102.4 = 0.4 updates per env step; 10.24
-# makes the learner do a tenth of that, so that the actors' side sets the pace), and each actor
-# runs 1 test episode per epoch (train.n_test_rollouts=1). Cyclone DDS needs
+# makes the learner do a tenth of that, so that the actors' side sets the pace); epochs are 10,000
+# env steps (train.cycles_per_epoch=100) and each actor runs 1 test episode per epoch
+# (train.n_test_rollouts=1), so that test episodes stay a small part of the work. Cyclone DDS needs
 # MaxAutoParticipantIndex above N + 3 (deploy/dds/cyclonedds_local.xml has 127).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
@@ -39,7 +40,8 @@ for n in "${counts[@]}"; do
   start=$(date +%s.%N)
   "$bin" train --config "$here/../config/fetch_reach.yaml" --actors "$n" --run "many$n" --run-dir "$dir" \
     --set dds.vendor="$vendor" --set dds.domain_id="$domain" --set train.max_env_steps="$steps" \
-    --set dds.samples_per_insert="$spi" --set train.n_test_rollouts=1 > "$out/n$n.out" 2>&1 &
+    --set dds.samples_per_insert="$spi" --set train.n_test_rollouts=1 --set train.cycles_per_epoch=100 \
+    > "$out/n$n.out" 2>&1 &
   train=$!
   peak_actor=0 peak_node=0
   while kill -0 "$train" 2>/dev/null; do
@@ -58,7 +60,10 @@ for n in "${counts[@]}"; do
   env_steps=$(cut -d, -f2 <<< "$last")
   run_wall=$(cut -d, -f5 <<< "$last")
   success=$(cut -d, -f6 <<< "$last")
-  seen=$(grep -o 'episodes from all [0-9]* actors after [0-9.]* s' "$dir/logs/replay.log" | awk '{print $(NF-1)}' || true)
+  # from this command's start (process start-up and discovery included) to the replay's line
+  seen_at=$(grep -o 'episodes from all [0-9]* actors after [0-9.]* s (unix time [0-9.]*)' "$dir/logs/replay.log" |
+            grep -o 'unix time [0-9.]*' | awk '{print $3}' || true)
+  seen=$([[ -n "$seen_at" ]] && printf '%.1f' "$(echo "$seen_at - $start" | bc)" || echo -)
   stop=$(grep 'replay: stopping;' "$dir/logs/replay.log" | tail -n 1)
   lost=$(grep -o '[0-9]* lost' <<< "$stop" | awk '{print $1}')
   inserted=$(grep -o '[0-9]* episodes inserted' <<< "$stop" | awk '{print $1}')

@@ -118,8 +118,8 @@ void ReplayLoop::count_sequence(const dds::Episode& m) {
   if (first && !all_seen_ && static_cast<int>(next_seq_.size()) >= o_.expected_actors) {
     all_seen_ = true;
     if (o_.verbose) {
-      std::fprintf(stderr, "replay: episodes from all %d actors after %.1f s\n", o_.expected_actors,
-                   std::chrono::duration<double>(Clock::now() - start_).count());
+      std::fprintf(stderr, "replay: episodes from all %d actors after %.1f s (unix time %.3f)\n", o_.expected_actors,
+                   std::chrono::duration<double>(Clock::now() - start_).count(), static_cast<double>(now_ns()) * 1e-9);
     }
   }
 }
