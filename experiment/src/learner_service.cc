@@ -4,11 +4,13 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 #include <stdexcept>
 
 #include "tdaher/experiment/builders.h"
 #include "tdaher/experiment/checked_file.h"
+#include "tdaher/learner/checksum.h"
 #include "tdaher/experiment/run_folder.h"
 
 namespace tdaher::experiment {
@@ -24,8 +26,23 @@ struct NodeState {
   int rows = 0;
 };
 
+// learner_node.txt: four "key value" lines and a last "crc32 N" of the text before it.
+std::string state_text(const NodeState& s) {
+  std::ostringstream out;
+  out << "last_version " << s.last_version << "\nenv_steps " << s.env_steps << "\nepisodes " << s.episodes
+      << "\nrows " << s.rows << "\n";
+  return out.str();
+}
+
 NodeState read_state(const std::string& path) {
-  std::ifstream in(path);
+  std::ifstream file(path);
+  const std::string all((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
+  const auto crc_at = all.rfind("crc32 ");
+  const std::string text = crc_at == std::string::npos ? all : all.substr(0, crc_at);
+  if (crc_at == std::string::npos || std::to_string(learner::crc32_of(text)) + "\n" != all.substr(crc_at + 6)) {
+    throw std::runtime_error("cannot resume: " + path + " is damaged or incomplete (its checksum does not match)");
+  }
+  std::istringstream in(text);
   NodeState s;
   std::string key;
   int seen = 0;
@@ -41,9 +58,9 @@ NodeState read_state(const std::string& path) {
 }
 
 void write_state(const std::string& run_dir, const NodeState& s, bool keep_previous) {
+  const std::string text = state_text(s);
   write_file_atomically(state_path(run_dir).string(), [&](std::ostream& out) {
-    out << "last_version " << s.last_version << "\nenv_steps " << s.env_steps << "\nepisodes " << s.episodes
-        << "\nrows " << s.rows << "\n";
+    out << text << "crc32 " << learner::crc32_of(text) << "\n";
   }, keep_previous);
 }
 

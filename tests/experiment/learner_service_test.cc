@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <limits>
 #include <random>
 
@@ -167,6 +168,27 @@ TEST(LearnerServiceTest, ResumesAboveEveryPublishedVersion) {
     ADD_FAILURE() << "two damaged checkpoints loaded";
   } catch (const std::runtime_error& err) {
     EXPECT_NE(std::string(err.what()).find(previous_path(bin)), std::string::npos) << err.what();
+  }
+
+  // learner_node.txt carries a checksum too: one changed digit is refused like a damaged learner.bin
+  {
+    const auto dir2 = dir.string() + "_state";
+    std::filesystem::remove_all(dir2);
+    start_run_dir(dir2, c);
+    a.save(dir2, 0);
+    a.save(dir2, 1);
+    const std::string state = dir2 + "/checkpoints/learner_node.txt";
+    std::string text;
+    {
+      std::ifstream in(state);
+      text.assign(std::istreambuf_iterator<char>(in), {});
+    }
+    text[text.find("rows 1")+5] = '7';
+    std::ofstream(state, std::ios::trunc) << text;
+    LearnerService g(c, s);
+    EXPECT_EQ(g.resume(dir2), 0) << "the previous pair's rows";
+    EXPECT_NE(g.resume_warning().find(state + " is damaged or incomplete"), std::string::npos) << g.resume_warning();
+    std::filesystem::remove_all(dir2);
   }
 
   // the in-process trainer's part: a round trip, and a damaged one refused
