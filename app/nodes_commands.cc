@@ -214,6 +214,16 @@ int run_distributed_train(const DistributedTrain& opt) {
     throw CLI::ValidationError("--resume", "no run to resume in '" + run_dir + "' (" + run_dir +
                                                "/config.yaml is missing); start it without --resume");
   }
+  if (cfg.dds.security.enabled) {  // every node's identity, before any starts
+    try {
+      for (const std::string& id : {std::string("replay"), std::string("learner"), std::string("monitor")}) {
+        (void)nodes::participant_options(cfg, run, id);
+      }
+      for (int i = 0; i < actors; ++i) (void)nodes::participant_options(cfg, run, "actor-" + std::to_string(i));
+    } catch (const std::invalid_argument& e) {
+      throw CLI::ValidationError("dds.security", e.what());
+    }
+  }
   refuse_a_live_run(cfg, run);
   std::filesystem::create_directories(std::filesystem::path(run_dir) / "logs");
 

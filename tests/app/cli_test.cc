@@ -119,6 +119,24 @@ TEST(CliTest, AMultiHostRunWithoutSecurityNeedsDdsInsecure) {
   EXPECT_NE(ok.output.find("--actors 3 differs"), std::string::npos) << ok.output;
 }
 
+// A secured train checks every node's identity before it starts one: the folder must exist and
+// hold a certificate for each actor process.
+TEST(CliTest, ASecuredTrainNamesAMissingIdentityBeforeStarting) {
+  const std::string dir = ::testing::TempDir() + "tdaher_cli_keys_" + std::to_string(::getpid());
+  const std::string train = "train --config " TDAHER_SOURCE_DIR "/config/fetch_reach.yaml --run k --run-dir " + dir +
+                            "/run --set dds.security.enabled=true --actors 3";
+  const Result none = run_tdaher(train);
+  EXPECT_NE(none.exit_code, 0);
+  EXPECT_NE(none.output.find("dds.security.enabled needs dds.security.dir"), std::string::npos) << none.output;
+  const Result init = run_tdaher("security init --run k --out " + dir + "/keys --actors 2");
+  ASSERT_EQ(init.exit_code, 0) << init.output;
+  const Result short_of_one = run_tdaher(train + " --set dds.security.dir=" + dir + "/keys");
+  EXPECT_NE(short_of_one.exit_code, 0);
+  EXPECT_NE(short_of_one.output.find("dds.security: no " + dir + "/keys/actor-2.pem"), std::string::npos) << short_of_one.output;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/run/logs")) << "a node was started";
+  std::filesystem::remove_all(dir);
+}
+
 // --resume on a folder that holds no run is an error, not a fresh start under a misleading flag.
 TEST(CliTest, ResumeWithoutARunIsAnError) {
   const std::string dir = ::testing::TempDir() + "tdaher_cli_resume_" + std::to_string(::getpid());
