@@ -4,12 +4,14 @@
 
 #include <algorithm>
 #include <cctype>
-#include <random>
-#include <span>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <random>
+#include <span>
 #include <stdexcept>
 #include <utility>
 
@@ -36,6 +38,14 @@ dds::ParticipantOptions participant_options(const config::RunConfig& c, const st
     };
     o.security = {file("ca.pem"), file(identity + ".pem"), file(identity + ".key"), file("governance.p7s"),
                   file("permissions.p7s")};
+    // The vendors only say "topic not found in allow rule" for files of another run: say which.
+    std::ifstream granted(file("permissions.xml"));
+    const std::string text((std::istreambuf_iterator<char>(granted)), std::istreambuf_iterator<char>());
+    if (text.find("<topic>" + dds::topic_name<dds::NodeStatus>(run) + "</topic>") == std::string::npos) {
+      throw std::invalid_argument("dds.security: the files in " + dir.string() + " are not for run '" + run +
+                                  "' (its permissions.xml grants no topic of it): make them with `tdaher security init "
+                                  "--run " + run + " --out DIR`, or give --run the name they were made for");
+    }
   }
   o.vendor = dds::parse_vendor(c.dds.vendor);
   o.domain_id = c.dds.domain_id;

@@ -134,6 +134,11 @@ TEST(CliTest, ASecuredTrainNamesAMissingIdentityBeforeStarting) {
   EXPECT_NE(short_of_one.exit_code, 0);
   EXPECT_NE(short_of_one.output.find("dds.security: no " + dir + "/keys/actor-2.pem"), std::string::npos) << short_of_one.output;
   EXPECT_FALSE(std::filesystem::exists(dir + "/run/logs")) << "a node was started";
+  // files made for another run name (here: the run dir's name, "run2", when --run is not given)
+  const Result other = run_tdaher("train --config " TDAHER_SOURCE_DIR "/config/fetch_reach.yaml --run-dir " + dir +
+                                  "/run2 --set dds.security.enabled=true --actors 2 --set dds.security.dir=" + dir + "/keys");
+  EXPECT_NE(other.exit_code, 0);
+  EXPECT_NE(other.output.find("are not for run 'run2'"), std::string::npos) << other.output;
   std::filesystem::remove_all(dir);
 }
 
