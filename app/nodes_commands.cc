@@ -221,7 +221,7 @@ int run_distributed_train(const DistributedTrain& opt) {
       }
       for (int i = 0; i < actors; ++i) (void)nodes::participant_options(cfg, run, "actor-" + std::to_string(i));
     } catch (const std::invalid_argument& e) {
-      throw CLI::ValidationError("dds.security", e.what());
+      throw CLI::ValidationError(e.what());
     }
   }
   refuse_a_live_run(cfg, run);
