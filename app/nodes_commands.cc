@@ -87,7 +87,7 @@ void add_node_commands(CLI::App& app) {
   actor->callback([actor_args, count, first_id] {
     launch::stop_on_signals();
     nodes::NodeOptions o = node_options(*actor_args);
-    if (o.identity.empty()) o.identity = "actor-" + std::to_string(*first_id);
+    if (o.identity.empty()) o.identity = nodes::actor_identity(*first_id);
     nodes::ActorNode node(std::move(o), *first_id, *count);
     node.run();
   });
@@ -219,7 +219,7 @@ int run_distributed_train(const DistributedTrain& opt) {
       for (const std::string& id : {std::string("replay"), std::string("learner"), std::string("monitor")}) {
         (void)nodes::participant_options(cfg, run, id);
       }
-      for (int i = 0; i < actors; ++i) (void)nodes::participant_options(cfg, run, "actor-" + std::to_string(i));
+      for (int i = 0; i < actors; ++i) (void)nodes::participant_options(cfg, run, nodes::actor_identity(i));
     } catch (const std::invalid_argument& e) {
       throw CLI::ValidationError(e.what());
     }

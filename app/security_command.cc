@@ -19,6 +19,7 @@
 
 #include "commands.h"
 #include "tdaher/dds/dds.h"
+#include "tdaher/nodes/common.h"
 
 extern char** environ;
 
@@ -49,7 +50,7 @@ std::vector<Grant> grants(const std::string& run, int actors) {
       {"learner", {weights, requests, status}, {batches, eval, status}},
       {"monitor", {}, {status, eval}},  // tdaher monitor, and train's check for a live run
   };
-  for (int i = 0; i < actors; ++i) g.push_back({"actor-" + std::to_string(i), {episodes, eval, status}, {weights, flow}});
+  for (int i = 0; i < actors; ++i) g.push_back({nodes::actor_identity(i), {episodes, eval, status}, {weights, flow}});
   return g;
 }
 

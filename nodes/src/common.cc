@@ -19,6 +19,8 @@
 
 namespace tdaher::nodes {
 
+std::string actor_identity(int first_id) { return "actor-" + std::to_string(first_id); }
+
 dds::ParticipantOptions participant_options(const config::RunConfig& c, const std::string& run,
                                             const std::string& identity) {
   dds::ParticipantOptions o;

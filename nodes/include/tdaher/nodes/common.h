@@ -44,6 +44,10 @@ struct NodeOptions {
   bool verbose = true;              // log to stderr
 };
 
+// "actor-ID": the DDS Security identity of the actor process whose first worker is ID (the
+// others are "replay", "learner" and "monitor", the role names).
+std::string actor_identity(int first_id);
+
 // The participant of a node of `run`. With dds.security.enabled, it proves `identity`
 // (dds.security.dir/IDENTITY.pem and .key, from `tdaher security init`); throws
 // std::invalid_argument naming a missing file.
