@@ -20,3 +20,4 @@ tdaher_add_fuzzer(fuzz_policy_weights SOURCES policy_weights_fuzz.cc LIBS tdaher
 # Writes the binary seeds of the corpus (fuzz/corpus/*): fuzz_seeds DIR
 add_executable(fuzz_seeds make_seeds.cc)
 target_link_libraries(fuzz_seeds PRIVATE tdaher::learner tdaher::replay tdaher_warnings)
+tdaher_add_fuzzer(fuzz_wire SOURCES wire_fuzz.cc LIBS tdaher::nodes tdaher::experiment)

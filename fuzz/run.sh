@@ -17,7 +17,7 @@ cmake --build --preset fuzz
 scratch=$(mktemp -d)
 trap 'rm -rf "$scratch"' EXIT
 failed=()
-for name in config learner_checkpoint replay_checkpoint episode policy_weights; do
+for name in config learner_checkpoint replay_checkpoint episode policy_weights wire; do
   mkdir -p "$scratch/$name" "build-fuzz/findings/$name"
   # Inputs that once failed (fuzz/regressions/NAME) must pass first.
   if compgen -G "fuzz/regressions/$name/*" > /dev/null; then
@@ -41,4 +41,4 @@ if [ ${#failed[@]} -gt 0 ]; then
   echo "fuzz: FAILED: ${failed[*]} (inputs in build-fuzz/findings/)" >&2
   exit 1
 fi
-echo "fuzz: PASS (5 harnesses, ${seconds}s each)"
+echo "fuzz: PASS (6 harnesses, ${seconds}s each)"

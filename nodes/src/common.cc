@@ -159,6 +159,21 @@ replay::Episode to_replay_episode(const dds::Episode& m, const std::string& run,
   return e;
 }
 
+bool batch_fits(const dds::Batch& b, const BatchShape& shape) {
+  const auto n = static_cast<std::size_t>(b.size);
+  const auto obs = static_cast<std::size_t>(shape.obs_dim), goal = static_cast<std::size_t>(shape.goal_dim);
+  const auto action = static_cast<std::size_t>(shape.action_dim);
+  const bool counts_ok =
+      b.kind == dds::BatchKind::kNormalizer
+          ? n == std::size_t{b.episodes} * static_cast<std::size_t>(shape.steps_per_episode) && b.successes <= b.episodes
+          : b.kind == dds::BatchKind::kTraining && b.episodes == 0 && b.successes == 0 && b.augmented <= b.size;
+  const bool size_ok = b.kind == dds::BatchKind::kNormalizer || b.size == static_cast<std::uint32_t>(shape.batch_size);
+  return counts_ok && size_ok && n > 0 && b.obs_dim == obs && b.goal_dim == goal && b.action_dim == action &&
+         b.o.size() == n * obs && b.g.size() == n * goal && b.u.size() == n * action && b.o2.size() == b.o.size() &&
+         b.r.size() == n && all_finite(b.o) && all_finite(b.g) && all_finite(b.u) && all_finite(b.o2) &&
+         all_finite(b.r) && std::isfinite(b.epsilon);
+}
+
 bool all_finite(const std::vector<float>& values) {
   return std::all_of(values.begin(), values.end(), [](float x) { return std::isfinite(x); });
 }

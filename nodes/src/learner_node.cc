@@ -28,6 +28,8 @@ class LearnerLoop : NodeBase {
   LearnerLoop(const NodeOptions& options, const std::string& run_dir, std::vector<experiment::EpochRow>& rows)
       : NodeBase(options, "learner"),
         service_(c_, sched_),
+        batch_shape_{task_.obs_dim(), service_.ddpg().config().goal_dim, envs::kActionDim, c_.train.batch_size,
+                     sched_.steps_per_episode},
         rounds_(eval_rounds()),
         run_dir_(run_dir),
         rows_(rows),
@@ -43,7 +45,6 @@ class LearnerLoop : NodeBase {
 
  private:
   void grant_credits();
-  bool valid(const dds::Batch& b) const;
   void take_batch();
   void learn();
   void budget_reached();
@@ -54,6 +55,7 @@ class LearnerLoop : NodeBase {
   int stop_after_bad_batches();
 
   experiment::LearnerService service_;
+  const BatchShape batch_shape_;
   EvalRounds rounds_;
   const std::string& run_dir_;
   std::vector<experiment::EpochRow>& rows_;
@@ -127,22 +129,6 @@ void LearnerLoop::grant_credits() {
   if (requests_.write(stamp(r))) outstanding_ += r.credits;
 }
 
-// Shapes match the run, a normaliser batch holds whole episodes (its count is the run's env
-// steps), and every value is finite (a NaN would spread through every weight).
-bool LearnerLoop::valid(const dds::Batch& b) const {
-  const auto n = static_cast<std::size_t>(b.size);
-  const auto goal_dim = static_cast<std::size_t>(service_.ddpg().config().goal_dim);
-  const bool counts_ok =
-      b.kind == dds::BatchKind::kNormalizer
-          ? n == std::size_t{b.episodes} * static_cast<std::size_t>(sched_.steps_per_episode) && b.successes <= b.episodes
-          : b.kind == dds::BatchKind::kTraining && b.episodes == 0 && b.successes == 0 && b.augmented <= b.size;
-  const bool size_ok = b.kind == dds::BatchKind::kNormalizer || b.size == static_cast<std::uint32_t>(c_.train.batch_size);
-  return counts_ok && size_ok && b.obs_dim == static_cast<std::uint32_t>(task_.obs_dim()) && n > 0 &&
-         b.o.size() == n * task_.obs_dim() && b.g.size() == n * goal_dim && b.u.size() == n * envs::kActionDim &&
-         b.o2.size() == b.o.size() && b.r.size() == n && all_finite(b.o) && all_finite(b.g) && all_finite(b.u) &&
-         all_finite(b.o2) && all_finite(b.r);
-}
-
 void LearnerLoop::take_batch() {
   if (!batches_.take(batch_, 20ms) || !ours(batch_, drops_, "a batch")) return;
   const bool training = batch_.kind == dds::BatchKind::kTraining;
@@ -150,7 +136,7 @@ void LearnerLoop::take_batch() {
     outstanding_ = std::max<std::int64_t>(0, outstanding_ - 1);  // a predecessor's credit too
     last_training_batch_ = Clock::now();
   }
-  if (!valid(batch_)) {
+  if (!batch_fits(batch_, batch_shape_)) {
     if (++drops_.invalid <= 10 && o_.verbose) std::fprintf(stderr, "learner: dropped a malformed or non-finite batch\n");
     service_.reject_batch();
     return;

@@ -161,5 +161,40 @@ TEST(EvalRoundsTest, RefusesResultsThatCannotBeTheRuns) {
   EXPECT_EQ(rounds.take_complete(true).size(), 1u);
 }
 
+// The learner's check of every received Batch (fuzzed by fuzz/wire_fuzz.cc).
+TEST(BatchFitsTest, TakesTheRunsShapesOnlyAndFiniteValues) {
+  const BatchShape shape{5, 3, 4, /*batch_size=*/2, /*steps_per_episode=*/3};
+  const auto batch = [](dds::BatchKind kind, std::uint32_t n) {
+    dds::Batch b;
+    b.kind = kind;
+    b.size = n;
+    b.obs_dim = 5, b.goal_dim = 3, b.action_dim = 4;
+    b.o.assign(n * 5, 0.1f), b.o2 = b.o, b.g.assign(n * 3, 0.2f), b.u.assign(n * 4, 0.3f), b.r.assign(n, -1.0f);
+    return b;
+  };
+  const dds::Batch training = batch(dds::BatchKind::kTraining, 2);
+  EXPECT_TRUE(batch_fits(training, shape));
+  dds::Batch normalizer = batch(dds::BatchKind::kNormalizer, 6);
+  normalizer.episodes = 2, normalizer.successes = 1;
+  EXPECT_TRUE(batch_fits(normalizer, shape));
+
+  const auto refused = [&](const char* why, auto change, dds::Batch b) {
+    change(b);
+    EXPECT_FALSE(batch_fits(b, shape)) << why;
+  };
+  refused("a training batch of another size", [](dds::Batch&) {}, batch(dds::BatchKind::kTraining, 3));
+  refused("a normaliser batch of part of an episode", [](dds::Batch& b) { b.episodes = 1; }, normalizer);
+  refused("more successes than episodes", [](dds::Batch& b) { b.successes = 3; }, normalizer);
+  refused("episodes in a training batch (they would count as env steps)", [](dds::Batch& b) { b.episodes = 1; }, training);
+  refused("a kind outside the IDL's", [](dds::Batch& b) { b.kind = static_cast<dds::BatchKind>(7); }, training);
+  refused("another goal dim", [](dds::Batch& b) { b.goal_dim = 2; }, training);
+  refused("more augmented rows than rows", [](dds::Batch& b) { b.augmented = 3; }, training);
+  refused("a short o2", [](dds::Batch& b) { b.o2.pop_back(); }, training);
+  refused("a NaN reward", [](dds::Batch& b) { b.r[1] = std::nanf(""); }, training);
+  refused("an infinite observation", [](dds::Batch& b) { b.o[0] = INFINITY; }, training);
+  refused("a NaN epsilon", [](dds::Batch& b) { b.epsilon = std::nanf(""); }, training);
+  refused("an empty batch", [](dds::Batch& b) { b = dds::Batch{}; }, training);
+}
+
 }  // namespace
 }  // namespace tdaher::nodes

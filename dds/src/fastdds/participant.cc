@@ -277,6 +277,24 @@ class FastParticipant final : public detail::ParticipantImpl {
   }
   ~FastParticipant() override { cleanup(); }
 
+ private:
+  // Topics (and their types) are created once per participant: Fast DDS refuses a second
+  // create_topic with the same name. Defined before create(): clang 14 does not instantiate a
+  // member template that a generic lambda calls before its definition (an undefined symbol).
+  template <class M>
+  fdds::Topic* topic_for(detail::Kind kind) {
+    std::lock_guard lock(mu_);
+    const std::string name = detail::make_topic_name(options().run, kind);
+    if (auto it = topics_.find(name); it != topics_.end()) return it->second;
+    fdds::TypeSupport type(new typename WireOf<M>::pubsub());
+    if (!ok(type.register_type(participant_))) throw Error("Fast DDS: cannot register type " + type.get_type_name() + where());
+    fdds::Topic* topic = participant_->create_topic(name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+    if (topic == nullptr) throw Error("Fast DDS: cannot create topic '" + name + "'" + where());
+    topics_.emplace(name, topic);
+    return topic;
+  }
+
+ public:
   std::unique_ptr<detail::Endpoint> create(detail::Kind kind, bool is_writer) override {
     return detail::dispatch(kind, [&](auto tag) -> std::unique_ptr<detail::Endpoint> {
       using M = typename decltype(tag)::type;
@@ -304,21 +322,6 @@ class FastParticipant final : public detail::ParticipantImpl {
   }
 
  private:
-  // Topics (and their types) are created once per participant: Fast DDS refuses a second
-  // create_topic with the same name.
-  template <class M>
-  fdds::Topic* topic_for(detail::Kind kind) {
-    std::lock_guard lock(mu_);
-    const std::string name = detail::make_topic_name(options().run, kind);
-    if (auto it = topics_.find(name); it != topics_.end()) return it->second;
-    fdds::TypeSupport type(new typename WireOf<M>::pubsub());
-    if (!ok(type.register_type(participant_))) throw Error("Fast DDS: cannot register type " + type.get_type_name() + where());
-    fdds::Topic* topic = participant_->create_topic(name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
-    if (topic == nullptr) throw Error("Fast DDS: cannot create topic '" + name + "'" + where());
-    topics_.emplace(name, topic);
-    return topic;
-  }
-
   std::string where() const { return " (domain " + std::to_string(options().domain_id) + ")"; }
 
   void cleanup() {

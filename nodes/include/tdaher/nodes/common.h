@@ -99,6 +99,17 @@ struct EpisodeCheck {
 // plausible values) and converts it. Throws std::invalid_argument saying what is wrong.
 replay::Episode to_replay_episode(const dds::Episode& message, const std::string& run, const EpisodeCheck& check);
 
+// What a received Batch must match: the run's dims, its training batch size and episode length.
+struct BatchShape {
+  int obs_dim = 0, goal_dim = 0, action_dim = 0;
+  int batch_size = 0;         // train.batch_size: every training batch
+  int steps_per_episode = 0;  // T: a normaliser batch holds episodes x T transitions
+};
+// Shapes match, a normaliser batch holds whole episodes (its count is the run's env steps) and
+// no more successes than episodes, a training batch has exactly batch_size rows, and every value
+// is finite (a NaN would spread through every weight).
+bool batch_fits(const dds::Batch& batch, const BatchShape& shape);
+
 // Every value is finite (no NaN, no +-Inf).
 bool all_finite(const std::vector<float>& values);
 
