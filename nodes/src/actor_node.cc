@@ -3,10 +3,12 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <optional>
 #include <cstdio>
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "tdaher/experiment/actor_loop.h"
@@ -46,6 +48,7 @@ class ActorProcess : NodeBase {
   void publish_episode(int id, std::uint64_t seq, std::uint32_t version, actor::EpisodeResult e);
   void publish_eval(const experiment::EvalReport& report);
   void take_weights();
+  void adopt_waiting_weights();
   void report();
   void fill_status(dds::NodeStatus& s, double dt);
 
@@ -58,6 +61,10 @@ class ActorProcess : NodeBase {
   dds::Reader<dds::PolicyWeights> weights_;
   dds::Reader<dds::FlowControl> flow_;
   experiment::NewestPolicy newest_;
+  // The learner's weights writer: the first whose weights passed every check. Weights of another
+  // writer wait (one slot: the lowest version above ours, or that writer's newest) until it is gone.
+  std::optional<dds::WriterId> learner_writer_;
+  std::optional<std::pair<dds::WriterId, dds::PolicyWeights>> waiting_;
   std::atomic<bool> throttled_{false};
   std::atomic<std::uint32_t> lag_{0};
   std::vector<std::atomic<std::int64_t>> sim_warnings_;  // per worker: its env's MuJoCo warnings
@@ -123,18 +130,30 @@ void ActorProcess::worker(int id) {
   }
 }
 
-// Weights only of this run instance, versions only forward (a restarted learner resumes above
-// every version it published); unusable ones (wrong size, NaN/Inf, a stddev <= 0) never reach
-// the workers: they keep the policy they have.
+// Weights only of this run instance, only from the learner's writer, versions only forward (a
+// restarted learner resumes above every version it published); unusable ones (wrong size,
+// NaN/Inf, a stddev <= 0) never reach the workers: they keep the policy they have. The learner's
+// writer is the first that sent weights which passed; another writer's weights are kept aside
+// until that one is gone (a restarted learner's writer is a new one: the old one goes when its
+// process is seen to end, within the vendor's liveliness lease after a crash), so that a
+// participant which copied the run id cannot take over a live learner's actors. With
+// dds.security only the learner's certificate may write weights at all.
 void ActorProcess::take_weights() {
+  adopt_waiting_weights();
   dds::PolicyWeights w;
-  if (!weights_.take(w, 50ms) || !ours(w, counters_.drops, "weights")) return;
+  dds::WriterId from = 0;
+  if (!weights_.take(w, 50ms, from) || !ours(w, counters_.drops, "weights")) return;
   const auto newest = newest_.get();
   std::string problem = learner::policy_parameters_problem(dc_, w.params);
   std::atomic<std::int64_t>* reason = &counters_.drops.invalid;
   if (problem.empty() && newest && w.version <= newest->version) {
     problem = "not newer than version " + std::to_string(newest->version);
     reason = &counters_.drops.unexpected;
+  }
+  if (problem.empty() && learner_writer_ && from != *learner_writer_) {
+    problem = "from a writer other than the learner's (kept aside until that one is gone)";
+    reason = &counters_.drops.unexpected;
+    if (!waiting_ || waiting_->first == from || w.version < waiting_->second.version) waiting_.emplace(from, w);
   }
   if (!problem.empty()) {
     const auto n = ++*reason;
@@ -144,6 +163,20 @@ void ActorProcess::take_weights() {
     }
     return;
   }
+  learner_writer_ = from;
+  newest_.offer({w.version, std::move(w.params)});
+}
+
+// Once the learner's writer is gone, the weights kept aside from a writer that is still there
+// are the (restarted) learner's.
+void ActorProcess::adopt_waiting_weights() {
+  if (!waiting_ || !learner_writer_ || weights_.matches_writer(*learner_writer_)) return;
+  auto [writer, w] = std::move(*waiting_);
+  waiting_.reset();
+  const auto newest = newest_.get();
+  if (!weights_.matches_writer(writer) || (newest && w.version <= newest->version)) return;
+  if (o_.verbose) std::fprintf(stderr, "actor: the learner's weights writer is gone; following its successor from version %u\n", w.version);
+  learner_writer_ = writer;
   newest_.offer({w.version, std::move(w.params)});
 }
 

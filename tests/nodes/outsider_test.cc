@@ -469,6 +469,65 @@ void expect_a_forging_outsider_changes_nothing(const std::string& vendor, int do
               foreign_drops(actors, "actor"));
 }
 
+// "U unexpected" in a node's last line, summed over the lines that have one.
+long long unexpected_drops(const std::string& log, const std::string& role) {
+  const std::regex line(role + ": (stopping|done);.*dropped \\([^)]*?(\\d+) unexpected");
+  long long n = 0;
+  for (std::sregex_iterator it(log.begin(), log.end(), line), end; it != end; ++it) n += std::stoll((*it)[2]);
+  return n;
+}
+
+// An outsider that has the run id (from any message it read; here from train's first line, which
+// prints it) writes weights of an untrained policy with ever higher versions through the run,
+// from its own writer: the actors keep following the learner's writer.
+void expect_weights_of_another_writer_to_be_refused(const std::string& vendor, int domain) {
+  Scratch scratch("pinned_" + vendor, domain);
+  const std::string run = "pinned";
+  const fs::path run_dir = scratch.dir / "run";
+  std::unique_ptr<Attacker> outsider;
+  if (vendor == "fastdds") outsider = std::make_unique<FastAttacker>(domain, run, /*weights_only=*/true);
+  else outsider = std::make_unique<CycloneAttacker>(domain, run, /*weights_only=*/true);
+  const auto cfg = tdaher::config::load(TDAHER_CONFIG_DIR "/fetch_reach.yaml", {"seed=99"});
+  const std::vector<float> untrained = tdaher::learner::Ddpg(tdaher::experiment::ddpg_config(cfg)).policy_parameters();
+
+  Process train({"train", "--config", TDAHER_CONFIG_DIR "/fetch_reach.yaml", "--actors", "2", "--run", run,
+                 "--run-dir", run_dir.string(), "--set", "dds.vendor=" + vendor,
+                 "--set", "dds.domain_id=" + std::to_string(domain)},
+                scratch.dir / "train.out");
+  ASSERT_TRUE(train.started());
+  // The run id, and the actors following the learner (a first row means they had its weights).
+  const std::regex id_line("run " + run + " \\(id ([0-9a-f]{16})\\)");
+  std::smatch m;
+  std::string out;
+  const auto until = std::chrono::steady_clock::now() + 240s;
+  while (train.running() && std::chrono::steady_clock::now() < until &&
+         !(std::regex_search(out = read_file((scratch.dir / "train.out").string()), m, id_line) &&
+           rows_without_wall_time(run_dir / "progress.csv").size() >= 2)) {
+    std::this_thread::sleep_for(100ms);
+  }
+  ASSERT_TRUE(std::regex_search(out, m, id_line)) << out;
+  const Forgery f{run, std::stoull(m[1].str(), nullptr, 16)};
+  int written = 0;
+  for (std::uint32_t k = 0; train.running() && std::chrono::steady_clock::now() < until; ++k) {
+    written += outsider->weights(f, 1000000 + k, untrained) ? 1 : 0;
+    std::this_thread::sleep_for(200ms);
+  }
+  const int code = train.wait(60s);
+  out = read_file((scratch.dir / "train.out").string());
+  ASSERT_EQ(code, 0) << out;
+  ASSERT_GT(written, 0) << "the outsider wrote nothing: the test proves nothing";
+  const auto [steps, success] = last_row(run_dir / "progress.csv");
+  EXPECT_GE(steps, 10000) << out;
+  EXPECT_GE(success, 0.9) << "the outsider's weights reached the actors\n" << out;
+  std::string actors;
+  for (int i = 0; i < 2; ++i) actors += read_file((run_dir / "logs" / ("actor-" + std::to_string(i) + ".log")).string());
+  EXPECT_NE(actors.find("from a writer other than the learner's"), std::string::npos) << actors;
+  EXPECT_GT(unexpected_drops(actors, "actor"), 0) << actors;
+  std::printf("%s: %d weights written with the run id by an outsider; the run ended at %lld env steps, test success "
+              "%.2f; the actors dropped %lld weights as unexpected\n",
+              vendor.c_str(), written, steps, success, unexpected_drops(actors, "actor"));
+}
+
 // ---- A secured run (dds.security): nothing without the run's certificates gets in.
 
 tdaher::dds::ParticipantOptions identity_options(const std::string& vendor, int domain, const std::string& run,
@@ -581,6 +640,12 @@ TEST(Outsider, ForgedMessagesWithoutTheRunIdChangeNothingWithFastDds) {
 }
 TEST(Outsider, ForgedMessagesWithoutTheRunIdChangeNothingWithCycloneDds) {
   expect_a_forging_outsider_changes_nothing("cyclonedds", 125);
+}
+TEST(Outsider, WeightsFromAWriterOtherThanTheLearnersAreRefusedWithFastDds) {
+  expect_weights_of_another_writer_to_be_refused("fastdds", 128);
+}
+TEST(Outsider, WeightsFromAWriterOtherThanTheLearnersAreRefusedWithCycloneDds) {
+  expect_weights_of_another_writer_to_be_refused("cyclonedds", 129);
 }
 TEST(Outsider, ASecuredRunKeepsOutEveryoneWithoutItsCertificatesWithFastDds) {
   expect_a_secured_run_keeps_everyone_else_out("fastdds", 126);

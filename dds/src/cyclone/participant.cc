@@ -2,10 +2,12 @@
 // XML profile, one participant, and typed endpoints over the idlc-generated C structs.
 #include <dds/dds.h>
 
+#include <algorithm>
 #include <fstream>
 #include <map>
 #include <mutex>
 #include <sstream>
+#include <vector>
 
 #include "backend.h"
 #include "cyclone/convert.h"
@@ -185,7 +187,8 @@ class CycloneWriter final : public detail::Endpoint {
   bool wait_for_acks(std::chrono::milliseconds timeout) override {
     return dds_wait_for_acks(writer_, to_duration(timeout)) == DDS_RETCODE_OK;
   }
-  bool take(void*, std::chrono::milliseconds) override { throw Error("take() on a writer"); }
+  bool take(void*, std::chrono::milliseconds, WriterId*) override { throw Error("take() on a writer"); }
+  bool matches_writer(WriterId) const override { throw Error("matches_writer() on a writer"); }
   void on_data_available(std::function<void()>) override { throw Error("listener on a writer"); }
 
  private:
@@ -223,7 +226,19 @@ class CycloneReader final : public detail::Endpoint {
   bool write(const void*) override { throw Error("write() on a reader"); }
   bool wait_for_acks(std::chrono::milliseconds) override { throw Error("wait_for_acks() on a reader"); }
 
-  bool take(void* out, std::chrono::milliseconds timeout) override {
+  bool matches_writer(WriterId writer) const override {
+    std::vector<dds_instance_handle_t> handles(64);
+    for (;;) {
+      const dds_return_t n = dds_get_matched_publications(reader_, handles.data(), handles.size());
+      if (n < 0) return false;
+      if (static_cast<std::size_t>(n) <= handles.size()) {
+        return std::find(handles.begin(), handles.begin() + n, writer) != handles.begin() + n;
+      }
+      handles.resize(static_cast<std::size_t>(n));  // more writers than room: ask again
+    }
+  }
+
+  bool take(void* out, std::chrono::milliseconds timeout, WriterId* from) override {
     const auto deadline = std::chrono::steady_clock::now() + timeout;
     for (;;) {
       void* buf[1] = {nullptr};  // null: Cyclone loans the sample, no allocation here
@@ -233,6 +248,7 @@ class CycloneReader final : public detail::Endpoint {
       if (n > 0) {
         const bool valid = info.valid_data;  // false for a writer's unregister/dispose notice
         if (valid) copy_from(*static_cast<typename WireOf<M>::type*>(buf[0]), *static_cast<M*>(out));
+        if (valid && from != nullptr) *from = info.publication_handle;
         dds_return_loan(reader_, buf, n);
         if (valid) return true;
         continue;

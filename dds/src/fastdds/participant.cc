@@ -16,6 +16,7 @@
 #include <filesystem>
 #include <map>
 #include <mutex>
+#include <set>
 
 #include "backend.h"
 #include "fastdds/convert.h"
@@ -170,7 +171,8 @@ class FastWriter final : public detail::Endpoint {
   bool wait_for_acks(std::chrono::milliseconds timeout) override {
     return ok(writer_->wait_for_acknowledgments(to_duration(timeout)));
   }
-  bool take(void*, std::chrono::milliseconds) override { throw Error("take() on a writer"); }
+  bool take(void*, std::chrono::milliseconds, WriterId*) override { throw Error("take() on a writer"); }
+  bool matches_writer(WriterId) const override { throw Error("matches_writer() on a writer"); }
   void on_data_available(std::function<void()>) override { throw Error("listener on a writer"); }
 
  private:
@@ -184,6 +186,14 @@ class FastWriter final : public detail::Endpoint {
 
 // The mutex is held while the callback runs: callbacks of one reader never overlap, and set()
 // returns only once a running callback has finished (so clearing it is a barrier).
+WriterId writer_id(const eprosima::fastrtps::rtps::InstanceHandle_t& handle) {
+  std::uint64_t h = 1469598103934665603ull;  // FNV-1a of the writer's 16-byte GUID
+  for (std::size_t i = 0; i < 16; ++i) h = (h ^ handle.value[i]) * 1099511628211ull;
+  return h;
+}
+
+// The reader's data callback, and the writers it matches (Fast DDS 2.9's
+// DataReader::get_matched_publications is unsupported, so they are counted here).
 class Listener final : public fdds::DataReaderListener {
  public:
   void set(std::function<void()> fn) {
@@ -194,10 +204,22 @@ class Listener final : public fdds::DataReaderListener {
     std::lock_guard lock(mu_);
     if (fn_) fn_();
   }
+  void on_subscription_matched(fdds::DataReader*, const fdds::SubscriptionMatchedStatus& st) override {
+    std::lock_guard lock(writers_mu_);
+    const WriterId id = writer_id(st.last_publication_handle);
+    if (st.current_count_change > 0) writers_.insert(id);
+    if (st.current_count_change < 0) writers_.erase(id);
+  }
+  bool matches(WriterId id) const {
+    std::lock_guard lock(writers_mu_);
+    return writers_.count(id) > 0;
+  }
 
  private:
   std::mutex mu_;
   std::function<void()> fn_;
+  mutable std::mutex writers_mu_;  // apart from mu_: a data callback may ask
+  std::set<WriterId> writers_;
 };
 
 template <class M>
@@ -220,7 +242,9 @@ class FastReader final : public detail::Endpoint {
   bool write(const void*) override { throw Error("write() on a reader"); }
   bool wait_for_acks(std::chrono::milliseconds) override { throw Error("wait_for_acks() on a reader"); }
 
-  bool take(void* out, std::chrono::milliseconds timeout) override {
+  bool matches_writer(WriterId writer) const override { return listener_->matches(writer); }
+
+  bool take(void* out, std::chrono::milliseconds timeout, WriterId* from) override {
     const auto deadline = std::chrono::steady_clock::now() + timeout;
     for (;;) {
       {
@@ -230,6 +254,7 @@ class FastReader final : public detail::Endpoint {
         if (ok(rc)) {
           if (!info.valid_data) continue;  // a writer's unregister/dispose notice
           from_wire(wire_, *static_cast<M*>(out));
+          if (from != nullptr) *from = writer_id(info.publication_handle);
           return true;
         }
         if (rc != ReturnCode_t::RETCODE_NO_DATA) {
@@ -315,7 +340,8 @@ class FastParticipant final : public detail::ParticipantImpl {
       fdds::DataReaderQos q = fdds::DATAREADER_QOS_DEFAULT;
       apply(spec, q);
       auto listener = std::make_unique<Listener>();
-      fdds::DataReader* r = subscriber_->create_datareader(topic, q, listener.get(), fdds::StatusMask::data_available());
+      fdds::DataReader* r = subscriber_->create_datareader(
+          topic, q, listener.get(), fdds::StatusMask::data_available() << fdds::StatusMask::subscription_matched());
       if (r == nullptr) throw Error("Fast DDS: cannot create a reader on '" + topic->get_name() + "'" + where());
       return std::make_unique<FastReader<M>>(self, subscriber_, r, std::move(listener), topic->get_name());
     });

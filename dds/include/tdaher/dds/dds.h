@@ -172,6 +172,11 @@ std::string profile_path(const ParticipantOptions& options);
 // processes of a run on `domain_id` have stopped (shm_cleanup.cc says how files are recognised).
 void remove_leftover_shm(int domain_id = -1);
 
+// A writer as a reader knows it: the vendor's handle of the remote DataWriter (Fast DDS: its
+// GUID, folded to 64 bits; Cyclone: its instance handle). Stable while that writer lives; a
+// restarted process's writer is another one.
+using WriterId = std::uint64_t;
+
 namespace detail {
 
 enum class Kind { kEpisode, kPolicyWeights, kBatchRequest, kBatch, kNodeStatus, kEvalResult, kFlowControl };
@@ -193,7 +198,9 @@ class Endpoint {
   virtual std::size_t matched() const = 0;
   virtual bool write(const void* sample) = 0;                        // writers only
   virtual bool wait_for_acks(std::chrono::milliseconds timeout) = 0;  // writers only
-  virtual bool take(void* sample, std::chrono::milliseconds timeout) = 0;  // readers only
+  // Readers only. `from` (may be null) gets the sample's writer.
+  virtual bool take(void* sample, std::chrono::milliseconds timeout, WriterId* from) = 0;
+  virtual bool matches_writer(WriterId writer) const = 0;  // readers only
   virtual void on_data_available(std::function<void()> callback) = 0;     // readers only
   bool wait_for_matched(std::size_t n, std::chrono::milliseconds timeout) const;
 };
@@ -230,12 +237,19 @@ class Reader {
  public:
   // Waits up to `timeout` (0: no wait) for a sample and moves it into `out`, reusing out's
   // buffers where the vendor allows. False on timeout.
-  [[nodiscard]] bool take(T& out, std::chrono::milliseconds timeout) { return ep_->take(&out, timeout); }
+  [[nodiscard]] bool take(T& out, std::chrono::milliseconds timeout) { return ep_->take(&out, timeout, nullptr); }
+  // The same, saying which writer sent it.
+  [[nodiscard]] bool take(T& out, std::chrono::milliseconds timeout, WriterId& from) {
+    return ep_->take(&out, timeout, &from);
+  }
   std::optional<T> take(std::chrono::milliseconds timeout) {
     T out;
-    if (!ep_->take(&out, timeout)) return std::nullopt;
+    if (!ep_->take(&out, timeout, nullptr)) return std::nullopt;
     return out;
   }
+  // Whether `writer` (from take) is still matched: false once it is gone (deleted, its process
+  // ended, or its liveliness lease expired after a crash: seconds).
+  bool matches_writer(WriterId writer) const { return ep_->matches_writer(writer); }
   std::size_t matched() const { return ep_->matched(); }
   [[nodiscard]] bool wait_for_matched(std::size_t n, std::chrono::milliseconds timeout) const {
     return ep_->wait_for_matched(n, timeout);
