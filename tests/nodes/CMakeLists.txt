@@ -3,7 +3,7 @@
 # `tdaher train` end to end with an actor killed mid-run (domain 101), and the monitor in one
 # process and on running trains (domains 110-112). The Fast DDS /dev/shm cleanup helper is the
 # DDS tests' own.
-tdaher_add_test(nodes_test SOURCES replay_node_test.cc actor_node_test.cc distributed_train_test.cc monitor_test.cc
+tdaher_add_test(nodes_test FAST_DDS SOURCES replay_node_test.cc actor_node_test.cc distributed_train_test.cc monitor_test.cc
   LIBS tdaher::nodes nlohmann_json::nlohmann_json)
 target_include_directories(nodes_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../dds)
 add_dependencies(nodes_test tdaher)
@@ -12,7 +12,7 @@ target_compile_definitions(nodes_test PRIVATE TDAHER_BINARY="$<TARGET_FILE:tdahe
 
 # The tdaher binary's distributed runs end to end: lockstep over DDS = --inproc (domains 102, 103),
 # Cyclone actors with a Fast DDS replay and learner (domain 105).
-tdaher_add_test(dds_train_test SOURCES dds_train_test.cc LIBS tdaher::dds)
+tdaher_add_test(dds_train_test FAST_DDS SOURCES dds_train_test.cc LIBS tdaher::dds)
 target_include_directories(dds_train_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../dds)
 add_dependencies(dds_train_test tdaher)
 target_compile_definitions(dds_train_test PRIVATE TDAHER_BINARY="$<TARGET_FILE:tdaher>"
@@ -20,7 +20,7 @@ target_compile_definitions(dds_train_test PRIVATE TDAHER_BINARY="$<TARGET_FILE:t
 
 # Outsiders written with the vendors' own APIs against the IDL attack a run (outsider_test.cc;
 # domains 124, 125).
-tdaher_add_test(outsider_test SOURCES outsider_test.cc LIBS tdaher::idl_fastdds tdaher::idl_cyclone tdaher::dds tdaher::experiment)
+tdaher_add_test(outsider_test FAST_DDS SOURCES outsider_test.cc LIBS tdaher::idl_fastdds tdaher::idl_cyclone tdaher::dds tdaher::experiment)
 target_include_directories(outsider_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../dds)
 add_dependencies(outsider_test tdaher)
 target_compile_definitions(outsider_test PRIVATE TDAHER_BINARY="$<TARGET_FILE:tdaher>"
@@ -37,5 +37,5 @@ foreach(pair IN ITEMS "fastdds;122" "cyclonedds;123")
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/multihost_netns_test.sh $<TARGET_FILE:tdaher>
             ${PROJECT_SOURCE_DIR}/config/fetch_reach.yaml ${vendor} ${domain})
   # Above the script's own 300 s bound, so that its trap, not a kill, ends a hung run.
-  set_tests_properties(MultiHostNetns.${vendor} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 420)
+  set_tests_properties(MultiHostNetns.${vendor} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 420 ${TDAHER_FAST_DDS_TEST_ENV})
 endforeach()
