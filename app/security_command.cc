@@ -32,7 +32,67 @@ struct SecurityInit {
   std::string run;
   std::string out;
   int actors = 8;
+  std::vector<std::string> hosts;  // the head first, then the actor hosts
 };
+
+// What one host of a multi-host run proves: the head the replay, the learner and the monitor; an
+// actor host one actor process, actor workers first_actor .. first_actor + actors - 1.
+struct HostShare {
+  std::string host;
+  std::vector<std::string> identities;
+  int first_actor = 0, actors = 0;
+};
+
+// The head (hosts[0]) runs the replay and the learner; the actor workers are split into
+// contiguous ranges over the other hosts (the first ones get one more where they do not divide),
+// or all run on the head when it is the only host.
+std::vector<HostShare> host_shares(const std::vector<std::string>& hosts, int actors) {
+  std::vector<HostShare> shares;
+  for (const auto& h : hosts) shares.push_back({h, {}, 0, 0});
+  shares[0].identities = {"replay", "learner", "monitor"};
+  const std::size_t first = hosts.size() == 1 ? 0 : 1, n = hosts.size() - first;
+  int next = 0;
+  for (std::size_t i = first; i < hosts.size(); ++i) {
+    const int count = actors / static_cast<int>(n) + (i - first < static_cast<std::size_t>(actors) % n ? 1 : 0);
+    shares[i].first_actor = next;
+    shares[i].actors = count;
+    shares[i].identities.push_back(nodes::actor_identity(next));
+    next += count;
+  }
+  return shares;
+}
+
+// A host name is a file name here (DIR/hosts/HOST): letters, digits, '.', '-', '_', not "." or "..".
+void check_hosts(const std::vector<std::string>& hosts, int actors) {
+  for (std::size_t i = 0; i < hosts.size(); ++i) {
+    const auto& h = hosts[i];
+    const bool ok = !h.empty() && h != "." && h != ".." && h.size() <= 253 &&
+                    h.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789.-_") == std::string::npos;
+    if (!ok) throw CLI::ValidationError("--hosts", "'" + h + "' is not a host name (letters, digits, '.', '-', '_')");
+    for (std::size_t j = 0; j < i; ++j) {
+      if (hosts[j] == h) throw CLI::ValidationError("--hosts", "'" + h + "' is given twice");
+    }
+  }
+  if (hosts.size() > 1 && static_cast<int>(hosts.size()) - 1 > actors) {
+    throw CLI::ValidationError("--hosts", std::to_string(hosts.size() - 1) + " actor hosts for " + std::to_string(actors) +
+                                              " actor workers (--actors): each actor host runs at least one");
+  }
+}
+
+// DIR/hosts/HOST/: what that host's dds.security.dir must hold, and nothing more (no CA key, no
+// other node's key), so that each host gets only its own secrets.
+void write_host_folders(const fs::path& dir, const std::vector<HostShare>& shares) {
+  for (const HostShare& share : shares) {
+    const fs::path to = dir / "hosts" / share.host;
+    fs::create_directories(to);
+    std::vector<std::string> files = {"ca.pem", "governance.p7s", "permissions.p7s"};
+    for (const auto& id : share.identities) {
+      files.push_back(id + ".pem");
+      files.push_back(id + ".key");
+    }
+    for (const auto& f : files) fs::copy_file(dir / f, to / f, fs::copy_options::overwrite_existing);
+  }
+}
 
 // What each role may write (publish) and read (subscribe), by topic: the wire contract's roles.
 struct Grant {
@@ -145,6 +205,7 @@ void new_key(const fs::path& dir, const std::string& name) {
 
 int run_security_init(const SecurityInit& a) {
   dds::check_run_name(a.run);
+  if (!a.hosts.empty()) check_hosts(a.hosts, a.actors);
   const fs::path dir = fs::absolute(a.out);
   fs::create_directories(dir);
   if (fs::exists(dir / "ca.key")) {
@@ -169,11 +230,29 @@ int run_security_init(const SecurityInit& a) {
     const std::string d = doc;
     openssl(dir, {"smime", "-sign", "-in", d + ".xml", "-text", "-out", d + ".p7s", "-signer", "ca.pem", "-inkey", "ca.key"});
   }
+  const auto shares = a.hosts.empty() ? std::vector<HostShare>{} : host_shares(a.hosts, a.actors);
+  write_host_folders(dir, shares);
   ::umask(old_mask);
   std::printf("DDS Security for run %s in %s: CA ca.pem (its key ca.key: keep it off the run's hosts), "
-              "%zu identities (replay, learner, monitor, actor-0..%d), governance.p7s, permissions.p7s.\n"
-              "Train with: --set dds.security.enabled=true --set dds.security.dir=%s\n",
-              a.run.c_str(), dir.c_str(), g.size(), a.actors - 1, dir.c_str());
+              "%zu identities (replay, learner, monitor, actor-0..%d), governance.p7s, permissions.p7s.\n",
+              a.run.c_str(), dir.c_str(), g.size(), a.actors - 1);
+  if (shares.empty()) {
+    std::printf("Train with: --set dds.security.enabled=true --set dds.security.dir=%s\n", dir.c_str());
+    return 0;
+  }
+  std::printf("Per host, copy %s/hosts/HOST/ to that host's dds.security.dir (docs/cluster.md) and start there, "
+              "with --set dds.security.enabled=true --set dds.security.dir=THAT_DIR:\n", dir.c_str());
+  for (const HostShare& share : shares) {
+    std::printf("  %s:", share.host.c_str());
+    if (!share.identities.empty() && share.identities[0] == "replay") {
+      std::printf(" tdaher replay --run %s --actors %d; tdaher learner --run %s --actors %d;", a.run.c_str(), a.actors,
+                  a.run.c_str(), a.actors);
+    }
+    if (share.actors > 0) {
+      std::printf(" tdaher actor --run %s --id %d --count %d", a.run.c_str(), share.first_actor, share.actors);
+    }
+    std::printf("\n");
+  }
   return 0;
 }
 
@@ -189,6 +268,11 @@ void add_security_command(CLI::App& app) {
   init->add_option("--run", a->run, "Run name (the topics the permissions name)")->required();
   init->add_option("--out", a->out, "Folder for the files (dds.security.dir); must not hold a CA yet")->required();
   init->add_option("--actors", a->actors, "Actor identities actor-0 .. actor-(N-1)")->check(CLI::Range(1, 4096))->capture_default_str();
+  init->add_option("--hosts", a->hosts,
+                   "A multi-host run's hosts, the head (replay, learner) first, comma-separated: writes OUT/hosts/HOST/ "
+                   "with only the files and keys that host's nodes need, the actor workers split in ranges over the "
+                   "other hosts, and prints each host's commands")
+      ->delimiter(',');
   init->callback([a] { run_security_init(*a); });
 }
 

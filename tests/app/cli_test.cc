@@ -4,8 +4,11 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -140,6 +143,51 @@ TEST(CliTest, ASecuredTrainNamesAMissingIdentityBeforeStarting) {
   EXPECT_NE(other.exit_code, 0);
   EXPECT_NE(other.output.find("are not for run 'run2'"), std::string::npos) << other.output;
   std::filesystem::remove_all(dir);
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// security init --hosts: a folder per host with only what its nodes prove (never the CA key),
+// the actor workers split in ranges over the actor hosts, and each host's command printed.
+TEST(CliTest, SecurityInitWithHostsGivesEachHostOnlyItsOwnKeys) {
+  namespace fs = std::filesystem;
+  const std::string dir = ::testing::TempDir() + "tdaher_cli_hosts_" + std::to_string(::getpid());
+  const Result init = run_tdaher("security init --run c1 --out " + dir + " --actors 5 --hosts head,a1,a2");
+  ASSERT_EQ(init.exit_code, 0) << init.output;
+  const auto files = [&](const std::string& host) {
+    std::set<std::string> names;
+    for (const auto& e : fs::directory_iterator(dir + "/hosts/" + host)) names.insert(e.path().filename().string());
+    return names;
+  };
+  const std::set<std::string> shared = {"ca.pem", "governance.p7s", "permissions.p7s"};
+  auto with = [&](std::initializer_list<std::string> ids) {
+    std::set<std::string> s = shared;
+    for (const auto& id : ids) s.insert({id + ".pem", id + ".key"});
+    return s;
+  };
+  EXPECT_EQ(files("head"), with({"replay", "learner", "monitor"}));
+  EXPECT_EQ(files("a1"), with({"actor-0"}));  // workers 0..2
+  EXPECT_EQ(files("a2"), with({"actor-3"}));  // workers 3..4
+  EXPECT_NE(init.output.find("a1: tdaher actor --run c1 --id 0 --count 3"), std::string::npos) << init.output;
+  EXPECT_NE(init.output.find("a2: tdaher actor --run c1 --id 3 --count 2"), std::string::npos) << init.output;
+  // A host's files are the run's own (same bytes), not made anew.
+  EXPECT_EQ(read_file(dir + "/hosts/a2/actor-3.pem"), read_file(dir + "/actor-3.pem"));
+  fs::remove_all(dir);
+
+  for (const auto& [hosts, why] : std::vector<std::pair<std::string, std::string>>{
+           {"head,a1,a1", "'a1' is given twice"},
+           {"head,../etc", "'../etc' is not a host name"},
+           {"head,a1,a2,a3,a4,a5,a6", "6 actor hosts for 5 actor workers"}}) {
+    const Result bad = run_tdaher("security init --run c1 --out " + dir + " --actors 5 --hosts " + hosts);
+    EXPECT_NE(bad.exit_code, 0) << hosts;
+    EXPECT_NE(bad.output.find(why), std::string::npos) << bad.output;
+    EXPECT_FALSE(fs::exists(dir)) << "files were made for a refused --hosts " << hosts;
+  }
 }
 
 // --resume on a folder that holds no run is an error, not a fresh start under a misleading flag.
