@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The sanitizer suite: every ctest test built with ASan + UBSan (preset debug, in build-debug/:
-# asserts on, -O1), run with the options and the vendor-library suppressions of tests/sanitizers/
+# our asserts on), run with the options and the vendor-library suppressions of tests/sanitizers/
 # (the debug test preset sets ASAN_OPTIONS, LSAN_OPTIONS and UBSAN_OPTIONS). Any report from our
-# own code fails its test. About 1 h on 2 cores (build ~15 min); too long for CI.
+# own code fails its test. -O2 with Eigen's internal asserts off (ASan checks the bounds; with
+# them and -O1 the in-process FetchReach test had not ended after 15 min). Too long for CI.
 #   bench/sanitize.sh                 # everything
 #   bench/sanitize.sh -R ReplayNode   # extra arguments go to ctest
 set -euo pipefail
