@@ -6,6 +6,8 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdint>
+#include <cstdlib>
 #include <string>
 
 #include "tdaher/dds/dds.h"
@@ -15,6 +17,19 @@ namespace tdaher::dds::test {
 using namespace std::chrono_literals;
 
 // Bounded waits: discovery on loopback takes 5 ms to about 3 s (one announcement period).
+// Time limits of the end-to-end tests are multiplied by $TDAHER_TEST_TIME_SCALE (default 1): the
+// sanitizer suite (ctest preset debug) sets it, as everything runs several times slower there.
+inline double test_time_scale() {
+  const char* v = std::getenv("TDAHER_TEST_TIME_SCALE");
+  const double x = v != nullptr ? std::strtod(v, nullptr) : 1.0;
+  return x >= 1.0 ? x : 1.0;
+}
+template <class Rep, class Period>
+std::chrono::milliseconds scaled(std::chrono::duration<Rep, Period> d) {
+  return std::chrono::milliseconds(static_cast<std::int64_t>(
+      std::chrono::duration<double, std::milli>(d).count() * test_time_scale()));
+}
+
 inline constexpr auto kMatchTimeout = 8s;
 inline constexpr auto kTakeTimeout = 5s;
 

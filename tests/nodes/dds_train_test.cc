@@ -162,7 +162,7 @@ TEST(Restarts, AKilledLearnerAndAKilledReplayResumeFromTheirCheckpoints) {
     return static_cast<int>(std::count(csv.begin(), csv.end(), '\n')) - 1;
   };
   const auto kill_when = [&](const std::string& word, int min_rows) {
-    const auto end = std::chrono::steady_clock::now() + 240s;
+    const auto end = std::chrono::steady_clock::now() + tdaher::dds::test::scaled(240s);
     while (std::chrono::steady_clock::now() < end) {
       const auto pids = children_running(train.pid(), word);
       if (rows() >= min_rows && !pids.empty()) return ::kill(pids.front(), SIGKILL) == 0;
@@ -265,7 +265,7 @@ void expect_a_second_run_of_one_name_is_refused(const std::string& vendor, int d
   Process first(args("first"), scratch.dir / "first.out");
   ASSERT_TRUE(first.started());
   // Its nodes are up and reporting once the learner has written a row.
-  for (int i = 0; i < 1200 && rows() < 2 && first.wait(0s) == -1; ++i) std::this_thread::sleep_for(100ms);
+  for (int i = 0; i < 1200 * static_cast<int>(tdaher::dds::test::test_time_scale()) && rows() < 2 && first.wait(0s) == -1; ++i) std::this_thread::sleep_for(100ms);
   ASSERT_GE(rows(), 2) << read_file(scratch.dir / "first.out");
   Process second(args("second"), scratch.dir / "second.out");
   ASSERT_TRUE(second.started());
@@ -278,7 +278,7 @@ void expect_a_second_run_of_one_name_is_refused(const std::string& vendor, int d
   // undisturbed: still running, and it writes another row after the refusal
   ASSERT_EQ(first.wait(0s), -1) << "the first run ended before the second was refused\n" << read_file(scratch.dir / "first.out");
   const auto rows_at_refusal = rows();
-  for (int i = 0; i < 1200 && rows() <= rows_at_refusal && first.wait(0s) == -1; ++i) std::this_thread::sleep_for(100ms);
+  for (int i = 0; i < 1200 * static_cast<int>(tdaher::dds::test::test_time_scale()) && rows() <= rows_at_refusal && first.wait(0s) == -1; ++i) std::this_thread::sleep_for(100ms);
   EXPECT_GT(rows(), rows_at_refusal) << read_file(scratch.dir / "first.out");
   ::kill(first.pid(), SIGTERM);  // a signalled run stops its nodes and exits 0
   EXPECT_EQ(first.wait(60s), 0) << read_file(scratch.dir / "first.out");

@@ -59,7 +59,7 @@ TEST(DistributedTrainTest, LearnsFetchReachAndSurvivesAKilledActor) {
   bool killed = false;
   int status = 0;
   pid_t done = 0;
-  while ((done = waitpid(pid, &status, WNOHANG)) == 0 && elapsed() < 480s) {
+  while ((done = waitpid(pid, &status, WNOHANG)) == 0 && elapsed() < tdaher::dds::test::scaled(480s)) {
     const std::string progress = killed ? "" : read_file(dir + "/progress.csv");
     if (!killed && std::count(progress.begin(), progress.end(), '\n') >= 2) {  // header + one epoch
       const auto actors = children_running(pid, " actor ");

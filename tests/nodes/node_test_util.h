@@ -10,6 +10,8 @@
 #include <thread>
 #include <vector>
 
+#include "dds_test_util.h"
+
 namespace tdaher::nodes::test {
 
 inline std::string read_file(const std::string& path) {
@@ -31,10 +33,11 @@ inline std::vector<pid_t> children_running(pid_t pid, const std::string& word) {
   return out;
 }
 
-// Polls `pred` every 10 ms until it holds or `timeout` has passed; its last value.
+// Polls `pred` every 10 ms until it holds or `timeout` (scaled: dds_test_util.h) has passed; its
+// last value.
 template <class Pred>
 bool eventually(Pred pred, std::chrono::milliseconds timeout) {
-  const auto end = std::chrono::steady_clock::now() + timeout;
+  const auto end = std::chrono::steady_clock::now() + tdaher::dds::test::scaled(timeout);
   while (std::chrono::steady_clock::now() < end) {
     if (pred()) return true;
     std::this_thread::sleep_for(std::chrono::milliseconds(10));

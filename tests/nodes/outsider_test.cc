@@ -429,7 +429,7 @@ void expect_a_forging_outsider_changes_nothing(const std::string& vendor, int do
                 scratch.dir / "train.out");
   ASSERT_TRUE(train.started());
   std::mt19937_64 rng(7);
-  const auto until = std::chrono::steady_clock::now() + 240s;
+  const auto until = std::chrono::steady_clock::now() + tdaher::dds::test::scaled(240s);
   int rounds = 0;
   while (train.running() && std::chrono::steady_clock::now() < until) {
     const Forgery f{run, rng() | 1};  // an instance id of its own (the run's is random too)
@@ -499,7 +499,7 @@ void expect_weights_of_another_writer_to_be_refused(const std::string& vendor, i
   const std::regex id_line("run " + run + " \\(id ([0-9a-f]{16})\\)");
   std::smatch m;
   std::string out;
-  const auto until = std::chrono::steady_clock::now() + 240s;
+  const auto until = std::chrono::steady_clock::now() + tdaher::dds::test::scaled(240s);
   while (train.running() && std::chrono::steady_clock::now() < until &&
          !(std::regex_search(out = read_file((scratch.dir / "train.out").string()), m, id_line) &&
            rows_without_wall_time(run_dir / "progress.csv").size() >= 2)) {

@@ -60,9 +60,10 @@ class Process {
   bool started() const { return pid_ > 0; }
   bool running() { return pid_ > 0 && !poll(); }
   pid_t pid() const { return pid_; }
-  // Waits up to `timeout`; the exit code, or -1 when it is still running (or was signalled).
+  // Waits up to `timeout` (scaled: dds_test_util.h); the exit code, or -1 when it is still
+  // running (or was signalled).
   int wait(std::chrono::seconds timeout) {
-    const auto end = std::chrono::steady_clock::now() + timeout;
+    const auto end = std::chrono::steady_clock::now() + tdaher::dds::test::scaled(timeout);
     while (!poll() && std::chrono::steady_clock::now() < end) std::this_thread::sleep_for(50ms);
     return exited_ && WIFEXITED(status_) ? WEXITSTATUS(status_) : -1;
   }
