@@ -404,12 +404,31 @@ class CycloneAttacker : public Attacker {
   dds_entity_t weights_ = 0, batches_ = 0, evals_ = 0, episodes_ = 0, requests_ = 0;
 };
 
-// "(N of another run instance" in a node's last line, summed over the lines that have one.
-long long foreign_drops(const std::string& log, const std::string& role) {
-  const std::regex line(role + ": (stopping|done);.*dropped \\((\\d+) of another run instance");
+// The count before `what` ("of another run instance", "unexpected") in the drops of a node's last
+// line ("N dropped (F of another run instance, I invalid, U unexpected, W unsent)"), summed over
+// the lines that have one.
+long long drops(const std::string& log, const std::string& role, const std::string& what) {
+  const std::regex line(role + ": (stopping|done);.*dropped \\([^)]*?(\\d+) " + what);
   long long n = 0;
   for (std::sregex_iterator it(log.begin(), log.end(), line), end; it != end; ++it) n += std::stoll((*it)[2]);
   return n;
+}
+long long foreign_drops(const std::string& log, const std::string& role) {
+  return drops(log, role, "of another run instance");
+}
+
+// Weights that every check but the run instance (and writer) passes: an untrained policy of a
+// FetchReach run's shape.
+std::vector<float> untrained_reach_policy() {
+  const auto cfg = tdaher::config::load(TDAHER_CONFIG_DIR "/fetch_reach.yaml", {"seed=99"});
+  return tdaher::learner::Ddpg(tdaher::experiment::ddpg_config(cfg)).policy_parameters();
+}
+
+// `tdaher train` of FetchReach with 2 actor processes, the attacked run.
+std::vector<std::string> reach_train_args(const std::string& run, const fs::path& run_dir, const std::string& vendor,
+                                          int domain) {
+  return {"train", "--config", TDAHER_CONFIG_DIR "/fetch_reach.yaml", "--actors", "2", "--run", run,
+          "--run-dir", run_dir.string(), "--set", "dds.vendor=" + vendor, "--set", "dds.domain_id=" + std::to_string(domain)};
 }
 
 void expect_a_forging_outsider_changes_nothing(const std::string& vendor, int domain) {
@@ -419,14 +438,8 @@ void expect_a_forging_outsider_changes_nothing(const std::string& vendor, int do
   std::unique_ptr<Attacker> outsider;
   if (vendor == "fastdds") outsider = std::make_unique<FastAttacker>(domain, run);
   else outsider = std::make_unique<CycloneAttacker>(domain, run);
-  // Weights that every check but the run instance passes: an untrained policy of the run's shape.
-  const auto cfg = tdaher::config::load(TDAHER_CONFIG_DIR "/fetch_reach.yaml", {"seed=99"});
-  const std::vector<float> untrained = tdaher::learner::Ddpg(tdaher::experiment::ddpg_config(cfg)).policy_parameters();
-
-  Process train({"train", "--config", TDAHER_CONFIG_DIR "/fetch_reach.yaml", "--actors", "2", "--run", run,
-                 "--run-dir", run_dir.string(), "--set", "dds.vendor=" + vendor,
-                 "--set", "dds.domain_id=" + std::to_string(domain)},
-                scratch.dir / "train.out");
+  const std::vector<float> untrained = untrained_reach_policy();
+  Process train(reach_train_args(run, run_dir, vendor, domain), scratch.dir / "train.out");
   ASSERT_TRUE(train.started());
   std::mt19937_64 rng(7);
   const auto until = std::chrono::steady_clock::now() + tdaher::dds::test::scaled(240s);
@@ -469,14 +482,6 @@ void expect_a_forging_outsider_changes_nothing(const std::string& vendor, int do
               foreign_drops(actors, "actor"));
 }
 
-// "U unexpected" in a node's last line, summed over the lines that have one.
-long long unexpected_drops(const std::string& log, const std::string& role) {
-  const std::regex line(role + ": (stopping|done);.*dropped \\([^)]*?(\\d+) unexpected");
-  long long n = 0;
-  for (std::sregex_iterator it(log.begin(), log.end(), line), end; it != end; ++it) n += std::stoll((*it)[2]);
-  return n;
-}
-
 // An outsider that has the run id (from any message it read; here from train's first line, which
 // prints it) writes weights of an untrained policy with ever higher versions through the run,
 // from its own writer: the actors keep following the learner's writer.
@@ -487,13 +492,8 @@ void expect_weights_of_another_writer_to_be_refused(const std::string& vendor, i
   std::unique_ptr<Attacker> outsider;
   if (vendor == "fastdds") outsider = std::make_unique<FastAttacker>(domain, run, /*weights_only=*/true);
   else outsider = std::make_unique<CycloneAttacker>(domain, run, /*weights_only=*/true);
-  const auto cfg = tdaher::config::load(TDAHER_CONFIG_DIR "/fetch_reach.yaml", {"seed=99"});
-  const std::vector<float> untrained = tdaher::learner::Ddpg(tdaher::experiment::ddpg_config(cfg)).policy_parameters();
-
-  Process train({"train", "--config", TDAHER_CONFIG_DIR "/fetch_reach.yaml", "--actors", "2", "--run", run,
-                 "--run-dir", run_dir.string(), "--set", "dds.vendor=" + vendor,
-                 "--set", "dds.domain_id=" + std::to_string(domain)},
-                scratch.dir / "train.out");
+  const std::vector<float> untrained = untrained_reach_policy();
+  Process train(reach_train_args(run, run_dir, vendor, domain), scratch.dir / "train.out");
   ASSERT_TRUE(train.started());
   // The run id, and the actors following the learner (a first row means they had its weights).
   const std::regex id_line("run " + run + " \\(id ([0-9a-f]{16})\\)");
@@ -522,10 +522,10 @@ void expect_weights_of_another_writer_to_be_refused(const std::string& vendor, i
   std::string actors;
   for (int i = 0; i < 2; ++i) actors += read_file((run_dir / "logs" / ("actor-" + std::to_string(i) + ".log")).string());
   EXPECT_NE(actors.find("from a writer other than the learner's"), std::string::npos) << actors;
-  EXPECT_GT(unexpected_drops(actors, "actor"), 0) << actors;
+  EXPECT_GT(drops(actors, "actor", "unexpected"), 0) << actors;
   std::printf("%s: %d weights written with the run id by an outsider; the run ended at %lld env steps, test success "
               "%.2f; the actors dropped %lld weights as unexpected\n",
-              vendor.c_str(), written, steps, success, unexpected_drops(actors, "actor"));
+              vendor.c_str(), written, steps, success, drops(actors, "actor", "unexpected"));
 }
 
 // ---- A secured run (dds.security): nothing without the run's certificates gets in.
