@@ -36,9 +36,26 @@ std::string without_wall_time(const std::filesystem::path& csv) {
 
 std::string progress_without_wall_time(const std::filesystem::path& run) { return without_wall_time(run / "progress.csv"); }
 
+// The rows recorded for the instruction set this build targets (-march=native): the GEMM
+// kernels' AVX-512 and AVX2 paths add in different orders, so their float results differ in the
+// last bits, and the runs drift apart from the first epoch. Each set was recorded on its machine
+// with the same code (data/avx512: up to 2026-12-20; data/avx2: 2026-12-21, an AVX2 EPYC).
+std::string recorded_rows(const std::string& name) {
+#if defined(__AVX512F__)
+  const char* isa = "avx512";
+#elif defined(__AVX2__)
+  const char* isa = "avx2";
+#else
+  const char* isa = "none";  // no recorded rows: the comparison fails, naming the missing file
+#endif
+  const auto path = std::filesystem::path(TDAHER_TRAIN_TEST_DATA) / isa / name;
+  EXPECT_TRUE(std::filesystem::exists(path)) << "no rows recorded for this instruction set: " << path;
+  return without_wall_time(path);
+}
+
 // The README's claim: FetchReach reaches >= 0.9 test success within 10,000 env steps. And the run
 // with one learner thread is the one recorded before the refactors of the data path
-// (data/fetch_reach_seed0_rows.csv, the rows of docs/results/data/reach/her_seed0.csv): every
+// (data/ISA/fetch_reach_seed0_rows.csv; on AVX-512, the rows of docs/results/data/reach/her_seed0.csv): every
 // change since must leave them as they were.
 TEST(LockstepTrainerTest, LearnsFetchReachWithinTenThousandStepsWithTheRecordedRows) {
   config::RunConfig c = config::load(std::string(TDAHER_CONFIG_DIR) + "/fetch_reach.yaml");
@@ -54,12 +71,12 @@ TEST(LockstepTrainerTest, LearnsFetchReachWithinTenThousandStepsWithTheRecordedR
   EXPECT_EQ(trainer.rows().back().env_steps, 10000);
   EXPECT_EQ(trainer.rows().back().updates, 10 * 10 * 40);
   EXPECT_EQ(progress_without_wall_time(dir),
-            without_wall_time(std::filesystem::path(TDAHER_TRAIN_TEST_DATA) / "fetch_reach_seed0_rows.csv"));
+            recorded_rows("fetch_reach_seed0_rows.csv"));
   std::filesystem::remove_all(dir);
 }
 
 // The first 40,000-step epoch of FetchPush, seed 0, default config (TDA on, batch 2048), with one
-// learner thread: data/fetch_push_seed0_epoch1_rows.csv was recorded before the experiment core's
+// learner thread: data/ISA/fetch_push_seed0_epoch1_rows.csv was recorded before the experiment core's
 // services took over the data path (issue 11), and every change since must leave it as it was.
 // About 2 min on one core.
 TEST(LockstepTrainerTest, TheFirstFetchPushEpochGivesTheRecordedRow) {
@@ -69,7 +86,7 @@ TEST(LockstepTrainerTest, TheFirstFetchPushEpochGivesTheRecordedRow) {
   const auto dir = temp_run("push_seed0_epoch1");
   LockstepTrainer(c, dir.string()).run();
   EXPECT_EQ(progress_without_wall_time(dir),
-            without_wall_time(std::filesystem::path(TDAHER_TRAIN_TEST_DATA) / "fetch_push_seed0_epoch1_rows.csv"));
+            recorded_rows("fetch_push_seed0_epoch1_rows.csv"));
   std::filesystem::remove_all(dir);
 }
 
