@@ -164,9 +164,11 @@ std::string resolve_run_name(const DistributedTrain& opt, const config::RunConfi
 }
 
 // Nodes report NodeStatus once a second; listening this long (discovery included) hears a live
-// run's nodes on either vendor. A status writer matched by then is a live node whose report is
-// still on its way (a loaded machine): listened for up to kLiveRunListenMatched.
-constexpr auto kLiveRunListen = std::chrono::milliseconds(2500);
+// run's nodes on either vendor: longer than Fast DDS's 3 s participant announcement period, as a
+// loaded machine can miss the initial burst (2.5 s missed a live run under ctest -j2 twice). A
+// status writer matched by then is a live node whose report is still on its way: listened for up
+// to kLiveRunListenMatched.
+constexpr auto kLiveRunListen = std::chrono::milliseconds(4000);
 constexpr auto kLiveRunListenMatched = std::chrono::seconds(15);
 
 // Two runs of one name on one domain would share every topic: each would take the other's
