@@ -244,7 +244,7 @@ int run_security_init(const SecurityInit& a) {
               "with --set dds.security.enabled=true --set dds.security.dir=THAT_DIR:\n", dir.c_str());
   for (const HostShare& share : shares) {
     std::printf("  %s:", share.host.c_str());
-    if (!share.identities.empty() && share.identities[0] == "replay") {
+    if (&share == &shares.front()) {  // the head
       std::printf(" tdaher replay --run %s --actors %d; tdaher learner --run %s --actors %d;", a.run.c_str(), a.actors,
                   a.run.c_str(), a.actors);
     }

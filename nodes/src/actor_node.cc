@@ -153,7 +153,9 @@ void ActorProcess::take_weights() {
   if (problem.empty() && learner_writer_ && from != *learner_writer_) {
     problem = "from a writer other than the learner's (kept aside until that one is gone)";
     reason = &counters_.drops.unexpected;
-    if (!waiting_ || waiting_->first == from || w.version < waiting_->second.version) waiting_.emplace(from, w);
+    if (!waiting_ || waiting_->first == from || w.version < waiting_->second.version) {
+      waiting_.emplace(from, std::move(w));  // w.version stays readable below
+    }
   }
   if (!problem.empty()) {
     const auto n = ++*reason;

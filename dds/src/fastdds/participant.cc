@@ -184,8 +184,6 @@ class FastWriter final : public detail::Endpoint {
   typename WireOf<M>::type wire_;  // reused so steady-state writes do not allocate
 };
 
-// The mutex is held while the callback runs: callbacks of one reader never overlap, and set()
-// returns only once a running callback has finished (so clearing it is a barrier).
 WriterId writer_id(const eprosima::fastrtps::rtps::InstanceHandle_t& handle) {
   std::uint64_t h = 1469598103934665603ull;  // FNV-1a of the writer's 16-byte GUID
   for (std::size_t i = 0; i < 16; ++i) h = (h ^ handle.value[i]) * 1099511628211ull;
@@ -193,7 +191,9 @@ WriterId writer_id(const eprosima::fastrtps::rtps::InstanceHandle_t& handle) {
 }
 
 // The reader's data callback, and the writers it matches (Fast DDS 2.9's
-// DataReader::get_matched_publications is unsupported, so they are counted here).
+// DataReader::get_matched_publications is unsupported, so they are counted here). The mutex is
+// held while the callback runs: callbacks of one reader never overlap, and set() returns only
+// once a running callback has finished (so clearing it is a barrier).
 class Listener final : public fdds::DataReaderListener {
  public:
   void set(std::function<void()> fn) {
