@@ -8,6 +8,7 @@ add_library(tdaher_learner
   src/adam.cc
   src/ddpg.cc
   src/ddpg_checkpoint.cc
+  src/gemm.cc
   src/mlp.cc
   src/normalizer.cc
   src/policy.cc)
@@ -19,6 +20,13 @@ target_include_directories(tdaher_learner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inc
 find_package(OpenMP REQUIRED)
 target_link_libraries(tdaher_learner PUBLIC Eigen3::Eigen PRIVATE ZLIB::ZLIB OpenMP::OpenMP_CXX tdaher_warnings)
 target_compile_definitions(tdaher_learner PUBLIC EIGEN_DONT_PARALLELIZE)
+# Eigen's GEMM kernel, a vendor's like libfastrtps or libmujoco, which run uninstrumented anyway:
+# under ASan + UBSan it is 70x slower (58 ms against 0.8 ms for 256^3), so the sanitizer preset
+# compiles src/gemm.cc, the one file that instantiates it, without them.
+option(TDAHER_SANITIZE_GEMM "Instrument Eigen's GEMM kernel (learner/src/gemm.cc) in sanitizer builds" ON)
+if(NOT TDAHER_SANITIZE_GEMM)
+  set_source_files_properties(src/gemm.cc PROPERTIES COMPILE_OPTIONS "-fno-sanitize=all")
+endif()
 
 # GCC 12 reports its own self-initialised `__Y` in avx512fintrin.h's _mm512_undefined_*() as
 # -Wmaybe-uninitialized wherever Eigen's AVX-512 packet code is inlined into ours (fixed in

@@ -1,5 +1,7 @@
 #include "tdaher/learner/mlp.h"
 
+#include "gemm.h"
+
 #include <cmath>
 #include <random>
 #include <stdexcept>
@@ -68,7 +70,7 @@ const Eigen::MatrixXf& Mlp::forward(const Eigen::Ref<const Eigen::MatrixXf>& x) 
   const std::size_t last = layers_.size() - 1;
   for (std::size_t l = 0; l <= last; ++l) {
     Eigen::MatrixXf& z = activations_[l + 1];
-    z.noalias() = weights(parameters_, layers_[l]) * activations_[l];
+    detail::multiply(weights(parameters_, layers_[l]), activations_[l], z);
     z.colwise() += bias(parameters_, layers_[l]);
     if (layers_[l].normed) {
       Eigen::MatrixXf& zhat = normalized_[l];
@@ -116,16 +118,16 @@ void Mlp::backpropagate(const Eigen::Ref<const Eigen::MatrixXf>& grad_out, Eigen
     const Layer& layer = layers_[l];
     const Eigen::MatrixXf& delta = deltas_[l];
     if (accumulate_parameter_gradients) {
-      weights(gradients_, layer).noalias() += delta * activations_[l].transpose();
+      detail::add_product_with_transposed(delta, activations_[l], weights(gradients_, layer));
       bias(gradients_, layer).noalias() += delta.rowwise().sum();
     }
     if (l > 0) {
-      deltas_[l - 1].noalias() = weights(parameters_, layer).transpose() * delta;
+      detail::multiply_transposed(weights(parameters_, layer), delta, deltas_[l - 1]);
       // ReLU'(z) is 1 exactly where the layer's output a = max(z, 0) is positive.
       deltas_[l - 1].array() *= (activations_[l].array() > 0.0f).cast<float>();
       if (layers_[l - 1].normed) layer_norm_backward(l - 1, deltas_[l - 1], accumulate_parameter_gradients);
     } else if (grad_in != nullptr) {
-      grad_in->noalias() = weights(parameters_, layer).transpose() * delta;
+      detail::multiply_transposed(weights(parameters_, layer), delta, *grad_in);
     }
   }
 }

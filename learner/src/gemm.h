@@ -1,0 +1,21 @@
+// The nets' matrix products, the only place Eigen's GEMM kernel is instantiated, in a file of
+// their own so that the sanitizer build can leave that vendor kernel uninstrumented
+// (TDAHER_SANITIZE_GEMM=OFF in the debug preset: under ASan + UBSan it runs 70x slower, and the
+// training tests cannot end). The callers, and every access of ours, stay instrumented.
+#pragma once
+
+#include <Eigen/Core>
+
+namespace tdaher::learner::detail {
+
+using ConstMatrixRef = Eigen::Ref<const Eigen::MatrixXf>;
+
+// out = a * b
+void multiply(const ConstMatrixRef& a, const ConstMatrixRef& b, Eigen::MatrixXf& out);
+// out = a^T * b
+void multiply_transposed(const ConstMatrixRef& a, const ConstMatrixRef& b, Eigen::MatrixXf& out);
+// out += a * b^T, out already a.rows() x b.rows()
+void add_product_with_transposed(const ConstMatrixRef& a, const ConstMatrixRef& b,
+                                 Eigen::Ref<Eigen::MatrixXf> out);
+
+}  // namespace tdaher::learner::detail
