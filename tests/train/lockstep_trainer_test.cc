@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <iterator>
 #include <sstream>
 
@@ -39,8 +40,14 @@ std::string progress_without_wall_time(const std::filesystem::path& run) { retur
 // The rows recorded for the instruction set this build targets (-march=native): the GEMM
 // kernels' AVX-512 and AVX2 paths add in different orders, so their float results differ in the
 // last bits, and the runs drift apart from the first epoch. Each set was recorded on its machine
-// with the same code (data/avx512: up to 2026-12-20; data/avx2: 2026-12-21, an AVX2 EPYC).
-std::string recorded_rows(const std::string& name) {
+// with the same code (data/avx512: up to 2026-12-20; data/avx2: 2026-12-21, an AVX2 EPYC), by
+// Release builds: the sanitizer build (preset debug) compiles our float code otherwise and drifts
+// too (its FetchReach run also ends at 1.0, by other rows), so there the rows are not compared.
+void expect_recorded_rows(const std::filesystem::path& run, const std::string& name) {
+#if !TDAHER_RECORDED_ROWS_APPLY
+  std::cout << "rows not compared with data/*/" << name << ": recorded by Release builds\n";
+  (void)run;
+#else
 #if defined(__AVX512F__)
   const char* isa = "avx512";
 #elif defined(__AVX2__)
@@ -50,7 +57,8 @@ std::string recorded_rows(const std::string& name) {
 #endif
   const auto path = std::filesystem::path(TDAHER_TRAIN_TEST_DATA) / isa / name;
   EXPECT_TRUE(std::filesystem::exists(path)) << "no rows recorded for this instruction set: " << path;
-  return without_wall_time(path);
+  EXPECT_EQ(progress_without_wall_time(run), without_wall_time(path));
+#endif
 }
 
 // The README's claim: FetchReach reaches >= 0.9 test success within 10,000 env steps. And the run
@@ -70,8 +78,7 @@ TEST(LockstepTrainerTest, LearnsFetchReachWithinTenThousandStepsWithTheRecordedR
   EXPECT_GE(trainer.rows().back().test_success_rate, 0.9);
   EXPECT_EQ(trainer.rows().back().env_steps, 10000);
   EXPECT_EQ(trainer.rows().back().updates, 10 * 10 * 40);
-  EXPECT_EQ(progress_without_wall_time(dir),
-            recorded_rows("fetch_reach_seed0_rows.csv"));
+  expect_recorded_rows(dir, "fetch_reach_seed0_rows.csv");
   std::filesystem::remove_all(dir);
 }
 
@@ -84,9 +91,11 @@ TEST(LockstepTrainerTest, TheFirstFetchPushEpochGivesTheRecordedRow) {
   c.train.epochs = 1;
   c.ddpg.threads = 1;
   const auto dir = temp_run("push_seed0_epoch1");
-  LockstepTrainer(c, dir.string()).run();
-  EXPECT_EQ(progress_without_wall_time(dir),
-            recorded_rows("fetch_push_seed0_epoch1_rows.csv"));
+  LockstepTrainer trainer(c, dir.string());
+  trainer.run();
+  ASSERT_EQ(trainer.rows().size(), 1u);
+  EXPECT_EQ(trainer.rows().back().env_steps, 40000);
+  expect_recorded_rows(dir, "fetch_push_seed0_epoch1_rows.csv");
   std::filesystem::remove_all(dir);
 }
 
