@@ -5,8 +5,9 @@
 namespace tdaher::learner::detail {
 
 namespace {
-// With EIGEN_NO_DEBUG (the sanitizer build) Eigen checks no shapes, and this file is not
-// instrumented: a wrong shape must still stop here, before the kernel reads out of bounds.
+// Eigen checks no shapes under NDEBUG (Release) or EIGEN_NO_DEBUG (the sanitizer build, where this
+// file is not instrumented either): a wrong shape must still stop here, before the kernel reads
+// out of bounds.
 void require(bool ok, const char* what) {
   if (!ok) throw std::logic_error(what);
 }
