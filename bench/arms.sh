@@ -4,8 +4,9 @@
 #   bench/arms.sh OUT CONFIG "SEEDS" JOBS ARMS_FILE
 # ARMS_FILE has one arm per line, "name: key=value key=value ..." (blank lines and # comments
 # skipped). Each run writes OUT/name/seedN/{config.yaml,progress.csv,checkpoints/} and
-# OUT/name/seedN.log; a run whose folder exists is skipped (remove it to run it again: in-process
-# runs cannot resume).
+# OUT/name/seedN.log (appended to). A run whose folder holds a checkpoint is resumed where it stopped
+# (`train --resume`, bit for bit the same rows with the same binary; a finished run ends at once);
+# a folder without one (stopped in its first epoch) is started again.
 # e.g. bench/arms.sh runs/exp/push_fast config/fetch_push.yaml "0 1" 2 bench/arms/push_fast.txt
 set -euo pipefail
 out=$1 config=$2 seeds=$3 jobs=$4 arms=$5
@@ -24,13 +25,17 @@ run_one() {  # "seed<TAB>name: settings"
   local dir="$out/$name/seed$seed" args=()
   for kv in $settings; do args+=(--set "$kv"); done
   mkdir -p "$out/$name"
-  if [[ -e "$dir" ]]; then
-    echo "[$(date +%T)] skip   $name seed $seed: $dir exists"
-  else
-    echo "[$(date +%T)] start  $name seed $seed"
-    "$bin" train --config "$config" --inproc --run-dir "$dir" --set seed="$seed" --set train.rollout_threads=1 \
-      "${args[@]}" > "$dir.log" 2>&1 || echo "[$(date +%T)] $name seed $seed failed: see $dir.log"
+  local mode=start resume=()
+  if [[ -e "$dir/checkpoints/trainer.bin" || -e "$dir/checkpoints/trainer.prev.bin" ]]; then
+    mode=resume resume=(--resume)
+  elif [[ -e "$dir" ]]; then
+    rm -rf "$dir"  # stopped before its first checkpoint: nothing to keep
   fi
+  echo "[$(date +%T)] $mode $name seed $seed"
+  "$bin" train --config "$config" --inproc --run-dir "$dir" "${resume[@]}" --set seed="$seed" --set train.rollout_threads=1 \
+    "${args[@]}" >> "$dir.log" 2>&1 || echo "[$(date +%T)] $name seed $seed failed: see $dir.log"
+  echo "[$(date +%T)] end    $name seed $seed"
+
 }
 export -f run_one
 export out config bin

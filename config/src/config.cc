@@ -124,6 +124,7 @@ std::vector<Field> fields(RunConfig& c) {
       {"dds.peers", &c.dds.peers, 0, 0, {}, "unicast discovery peers: the other hosts (multi-host runs)", Format::kIpv4},
       {"dds.interfaces", &c.dds.interfaces, 0, 0, {}, "local addresses DDS may use (empty: the profile's)", Format::kIpv4},
       {"dds.transport", &c.dds.transport, 0, 0, {"shm", "udp"}, "shm: the profile's shared memory + UDP; udp: UDP only"},
+      {"dds.max_message_size", &c.dds.max_message_size, 0, 65500, {}, "largest UDP datagram DDS sends, bytes (0: the profile's; 1472 below a 1500-byte MTU: no IP fragments, for links that lose packets)"},
       {"dds.profile", &c.dds.profile, 0, 0, {}, "vendor XML profile (empty: deploy/dds/<vendor>_local.xml)"},
       {"dds.security.enabled", &c.dds.security.enabled, 0, 0, {}, "DDS Security: authentication, access control, encryption (the files in dds.security.dir)"},
       {"dds.security.dir", &c.dds.security.dir, 0, 0, {}, "folder of `tdaher security init`: ca.pem, governance.p7s, permissions.p7s, IDENTITY.pem/.key"},
@@ -409,17 +410,32 @@ class Loader {
   std::map<std::string, std::string> source_;
 };
 
+// What one key's range cannot say.
+void check_gaps(const RunConfig& c, const std::string& source) {
+  if (c.dds.max_message_size != 0 && c.dds.max_message_size < 1024) {
+    throw ConfigError(source + ": key 'dds.max_message_size' expects 0 (the profile's) or an integer in [1024, 65500], got " +
+                      std::to_string(c.dds.max_message_size));
+  }
+  if (c.dds.max_message_size != 0 && c.dds.vendor == "fastdds" && c.dds.security.enabled) {
+    throw ConfigError(source + ": dds.max_message_size " + std::to_string(c.dds.max_message_size) +
+                      " with dds.security on Fast DDS: its security handshake's messages are not fragmented and "
+                      "do not fit, so no node would authenticate; leave it 0 or use dds.vendor=cyclonedds");
+  }
+}
+
 }  // namespace
 
 RunConfig load(const std::string& path, const std::vector<std::string>& overrides) {
   RunConfig c;
   Loader(c, path).load(overrides, true);
+  check_gaps(c, path);
   return c;
 }
 
 RunConfig from_overrides(const std::vector<std::string>& overrides) {
   RunConfig c;
   Loader(c, "(defaults)").load(overrides, false);
+  check_gaps(c, "(defaults)");
   return c;
 }
 

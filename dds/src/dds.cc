@@ -177,6 +177,10 @@ void check_options(const ParticipantOptions& options, const std::string& profile
     throw Error("DDS domain id " + std::to_string(options.domain_id) + " is out of range 0..230");
   }
   check_run_name(options.run);
+  if (options.max_message_size != 0 && (options.max_message_size < 1024 || options.max_message_size > 65500)) {
+    throw Error("DDS max message size " + std::to_string(options.max_message_size) +
+                " is out of range 1024..65500 (0: the profile's)");
+  }
   for (const std::string& peer : options.peers) {
     in_addr addr{};
     if (inet_pton(AF_INET, peer.c_str(), &addr) != 1) throw Error("DDS peer '" + peer + "' is not an IPv4 address");

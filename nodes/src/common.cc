@@ -56,6 +56,7 @@ dds::ParticipantOptions participant_options(const config::RunConfig& c, const st
   o.peers = c.dds.peers;
   o.interfaces = c.dds.interfaces;
   o.udp_only = c.dds.transport == "udp";
+  o.max_message_size = static_cast<std::uint32_t>(c.dds.max_message_size);
   return o;
 }
 

@@ -201,5 +201,23 @@ TEST(ConfigTest, DdsAddressListsFromYamlAndSet) {
   EXPECT_NE(reference().find("dds.peers (a list of IPv4 addresses; default []):"), std::string::npos) << reference();
 }
 
+// dds.max_message_size: 0 (the profile's) or 1024..65500; not with Fast DDS Security, whose
+// handshake does not fragment.
+TEST(ConfigTest, DdsMaxMessageSize) {
+  EXPECT_EQ(from_overrides({}).dds.max_message_size, 0);
+  EXPECT_EQ(from_overrides({"dds.max_message_size=1472"}).dds.max_message_size, 1472);
+  EXPECT_NE(error_of("task: FetchReach\n", {"dds.max_message_size=512"})
+                .find("key 'dds.max_message_size' expects 0 (the profile's) or an integer in [1024, 65500], got 512"),
+            std::string::npos);
+  EXPECT_NE(error_of("dds:\n  max_message_size: 70000\n").find("'dds.max_message_size' expects an integer in [0, 65500]"),
+            std::string::npos);
+  const std::vector<std::string> secured = {"dds.max_message_size=1472", "dds.security.enabled=true"};
+  EXPECT_NE(error_of("task: FetchReach\n", secured).find("dds.max_message_size 1472 with dds.security on Fast DDS"),
+            std::string::npos);
+  std::vector<std::string> cyclone = secured;
+  cyclone.push_back("dds.vendor=cyclonedds");
+  EXPECT_EQ(from_overrides(cyclone).dds.max_message_size, 1472);
+}
+
 }  // namespace
 }  // namespace tdaher::config

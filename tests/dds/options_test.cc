@@ -123,7 +123,15 @@ TEST(DdsOptions, BadOptionsAreRefusedClearly) {
     expect_error(o, "interface 'lo' is not an IPv4 address");
     o.interfaces = {"10.255.255.254"};  // TEST-NET-style address no host here has
     expect_error(o, "interface '10.255.255.254' is not an address of this host (it has: 127.0.0.1");
+    o = options(v, 60, "r");
+    o.max_message_size = 512;
+    expect_error(o, "max message size 512 is out of range 1024..65500 (0: the profile's)");
   }
+  // Fast DDS does not fragment its security handshake, whose messages would not fit.
+  ParticipantOptions o = options(Vendor::kFastDds, 60, "r");
+  o.max_message_size = 1472;
+  o.security = {"/ca.pem", "/node.pem", "/node.key", "/governance.p7s", "/permissions.p7s"};
+  expect_error(o, "max message size 1472 with DDS Security");
 }
 
 // Fast DDS port files of `domain` in /dev/shm: RTPS ports 7400 + 250 d + [0, 250). The domain is
@@ -227,6 +235,49 @@ TEST(DdsMultiHostOptions, CycloneInterfacesReplaceTheProfiles) {
   std::ofstream(profile) << old;
   expect_error(o, "sets General/NetworkInterfaceAddress");
   std::filesystem::remove_all(dir);
+}
+
+// Datagrams of at most the MTU (max_message_size 1472: no IP fragments between hosts) still carry
+// a 1 MiB weights sample whole, as RTPS fragments, on both vendors; Cyclone's config shows the
+// options' sizes over the profile's 64 KB (domains 146, 147).
+TEST(DdsMultiHostOptions, SmallDatagramsCarryAMegabyteSample) {
+  for (const auto& [vendor, domain] : {std::pair{Vendor::kFastDds, 146}, std::pair{Vendor::kCycloneDds, 147}}) {
+    const std::string run = unique_run("small_datagrams");
+    ParticipantOptions o = options(vendor, domain, run);
+    o.interfaces = {"127.0.0.1"};
+    o.udp_only = true;
+    o.max_message_size = 1472;
+    const std::string dir = (std::filesystem::temp_directory_path() / run).string();
+    const std::string trace = dir + "/config.log";
+    if (vendor == Vendor::kCycloneDds) {
+      std::filesystem::create_directories(dir);
+      std::ifstream in(profile_path(o));
+      std::string xml((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+      xml.insert(xml.find("</Domain>"), "<Tracing><Category>config</Category><OutputFile>" + trace + "</OutputFile></Tracing>");
+      o.profile = dir + "/traced.xml";
+      std::ofstream(o.profile) << xml;
+    }
+    {
+      Participant a(o), b(o);
+      auto w = a.writer<PolicyWeights>();
+      auto r = b.reader<PolicyWeights>();
+      ASSERT_TRUE(w.wait_for_matched(1, kMatchTimeout)) << vendor_name(vendor);
+      ASSERT_TRUE(r.wait_for_matched(1, kMatchTimeout)) << vendor_name(vendor);
+      const PolicyWeights sent = make_weights(run, 5, kMegabyteFloats);
+      ASSERT_TRUE(w.write(sent));
+      PolicyWeights got;
+      ASSERT_TRUE(r.take(got, kTakeTimeout)) << vendor_name(vendor);
+      EXPECT_EQ(got, sent) << vendor_name(vendor);
+    }
+    if (vendor == Vendor::kCycloneDds) {
+      std::ifstream log(trace);
+      std::stringstream text;
+      text << log.rdbuf();
+      EXPECT_NE(text.str().find("MaxMessageSize/#text: 1472 B {1,2}"), std::string::npos) << text.str();
+      EXPECT_NE(text.str().find("FragmentSize/#text: 1344 B {1,2}"), std::string::npos);
+      std::filesystem::remove_all(dir);
+    }
+  }
 }
 
 // Fast DDS keeps profiles by name process-wide: a second file must be an error, not ignored.

@@ -26,16 +26,21 @@ add_dependencies(outsider_test tdaher)
 target_compile_definitions(outsider_test PRIVATE TDAHER_BINARY="$<TARGET_FILE:tdaher>"
   TDAHER_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config" TDAHER_PROFILE_DIR="${PROJECT_SOURCE_DIR}/deploy/dds")
 
-# Two hosts on one machine: replay + learner and 2 actors in two network namespaces that the
-# script makes (a veth pair on its own 10.250.N.0/24, unicast peers, UDP only), FetchReach to
-# >= 0.9 in 10,000 env steps, once per vendor (domains 122, 123). Exit 77 (skipped) where
-# namespaces cannot be created. See docs/cluster.md.
-foreach(pair IN ITEMS "fastdds;122" "cyclonedds;123")
+# Three hosts over emulated links (link_emulator: TAP devices in three namespaces, switched with
+# 2 ms delay, 1 % loss and 100 Mbit/s per host, netem's job, which this kernel lacks): the replay
+# in A, the learner and 2 actors in B, 2 actors in C, unicast peers, UDP only, datagrams of one
+# Ethernet frame (dds.max_message_size=1472); FetchReach to >= 0.9 in 10,000 env steps once per
+# vendor (domains 144, 145). Exit 77 (skipped) without namespaces or /dev/net/tun. It replaces the
+# two-host veth test in ctest (same checks, one more host, lossy links); multihost_netns_test.sh
+# stays for the other discovery ways by hand (docs/cluster.md).
+add_executable(link_emulator link_emulator.cc)
+target_link_libraries(link_emulator PRIVATE CLI11::CLI11 tdaher_warnings)
+foreach(pair IN ITEMS "fastdds;144" "cyclonedds;145")
   list(GET pair 0 vendor)
   list(GET pair 1 domain)
-  add_test(NAME MultiHostNetns.${vendor}
-    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/multihost_netns_test.sh $<TARGET_FILE:tdaher>
-            ${PROJECT_SOURCE_DIR}/config/fetch_reach.yaml ${vendor} ${domain})
+  add_test(NAME MultiHostNetem.${vendor}
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/multihost_netem_test.sh $<TARGET_FILE:tdaher> $<TARGET_FILE:link_emulator>
+            ${PROJECT_SOURCE_DIR}/config/fetch_reach.yaml ${vendor} ${domain} dds.max_message_size=1472)
   # Above the script's own 300 s bound, so that its trap, not a kill, ends a hung run.
-  set_tests_properties(MultiHostNetns.${vendor} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 420 ${TDAHER_FAST_DDS_TEST_ENV})
+  set_tests_properties(MultiHostNetem.${vendor} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 420 ${TDAHER_FAST_DDS_TEST_ENV})
 endforeach()

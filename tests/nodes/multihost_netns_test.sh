@@ -29,13 +29,7 @@ domain=${4:-122}
 discovery=${5:-peers}
 budget_s=300  # bounded wait for the learner
 
-skip() { echo "SKIP: $*"; exit 77; }
-fail() { echo "FAIL: $*"; exit 1; }
-
-[ "$(id -u)" = 0 ] || skip "creating network namespaces needs root (uid is $(id -u))"
-command -v ip >/dev/null 2>&1 || skip "no 'ip' command (iproute2) to create network namespaces"
-[ -x "$tdaher" ] || fail "no tdaher binary at '$tdaher'"
-[ -f "$config" ] || fail "no config at '$config'"
+. "$(dirname "$0")/multihost_lib.sh"
 profiles="$(cd "$(dirname "$0")/../../deploy/dds" && pwd)"
 case "$discovery" in
   peers | multicast) ;;
@@ -50,33 +44,10 @@ octet=$(( $$ % 250 + 1 ))  # 10.250.<octet>.0/24, different for concurrent runs 
 ip_a="10.250.$octet.1"
 ip_b="10.250.$octet.2"
 run="mh_${vendor}_$tag"
-dir="$(mktemp -d "${TMPDIR:-/tmp}/tdaher_multihost_${vendor}_XXXXXX")"
-pids=()
-made_a=0 made_b=0
+make_run_dir "tdaher_multihost_${vendor}"
 
-cleanup() {
-  local rc=$?
-  trap - EXIT INT TERM
-  for pid in "${pids[@]}"; do kill -TERM "$pid" 2>/dev/null; done
-  for _ in $(seq 50); do  # up to 5 s for a clean exit, then SIGKILL
-    local alive=0
-    for pid in "${pids[@]}"; do kill -0 "$pid" 2>/dev/null && alive=1; done
-    [ "$alive" = 0 ] && break
-    sleep 0.1
-  done
-  for pid in "${pids[@]}"; do kill -KILL "$pid" 2>/dev/null; wait "$pid" 2>/dev/null; done
-  [ "$made_a" = 1 ] && ip netns del "$ns_a" 2>/dev/null
-  [ "$made_b" = 1 ] && ip netns del "$ns_b" 2>/dev/null
-  rm -rf "$dir"
-  exit "$rc"
-}
-trap cleanup EXIT
-trap 'exit 130' INT TERM
-
-if ! err=$(ip netns add "$ns_a" 2>&1); then skip "cannot create a network namespace: $err"; fi
-made_a=1
-ip netns add "$ns_b" || fail "cannot create a second network namespace"
-made_b=1
+make_namespace "$ns_a"
+make_namespace "$ns_b"
 # The veth is made inside A and its peer end moved straight into B: never in the host's namespace.
 ip -n "$ns_a" link add veth0 type veth peer name veth0 netns "$ns_b" || fail "cannot create the veth pair"
 ip -n "$ns_a" addr add "$ip_a/24" dev veth0 || fail "cannot address veth0 in A"
@@ -84,24 +55,9 @@ ip -n "$ns_b" addr add "$ip_b/24" dev veth0 || fail "cannot address veth0 in B"
 for ns in "$ns_a" "$ns_b"; do
   ip -n "$ns" link set lo up && ip -n "$ns" link set veth0 up || fail "cannot bring up the links in $ns"
 done
-# The carrier (IFF_RUNNING, which Fast DDS requires of a whitelisted interface) follows `up`
-# asynchronously, within about a second.
-for ns in "$ns_a" "$ns_b"; do
-  for _ in $(seq 100); do
-    ip -n "$ns" link show veth0 | grep -q 'state UP' && break
-    sleep 0.1
-  done
-  ip -n "$ns" link show veth0 | grep -q 'state UP' || fail "veth0 in $ns did not come up: $(ip -n "$ns" -br link show veth0)"
-done
+for ns in "$ns_a" "$ns_b"; do wait_link_up "$ns" veth0; done
 
-# The profiles ask for 4 MB socket buffers; the kernel caps them at net.core.[rw]mem_max as the
-# namespace sees them (on this kernel a new namespace reads the host's values).
-for ns in "$ns_a" "$ns_b"; do
-  for key in rmem_max wmem_max; do
-    v=$(ip netns exec "$ns" cat /proc/sys/net/core/$key)
-    [ "$v" -ge 4194304 ] || echo "warning: net.core.$key is $v in $ns (< 4194304): DDS socket buffers are capped"
-  done
-done
+for ns in "$ns_a" "$ns_b"; do warn_small_socket_buffers "$ns"; done
 
 echo "namespaces $ns_a ($ip_a: replay, learner) and $ns_b ($ip_b: 2 actors), vendor $vendor, domain $domain"
 common=(--config "$config" --run "$run"
@@ -152,37 +108,9 @@ pids+=($!); learner_pid=$!
 ip netns exec "$ns_b" "$tdaher" actor "${common[@]}" "${side_b[@]}" --count 2 >"$dir/logs/actor.log" 2>&1 &
 pids+=($!); actor_pid=$!
 
-show_logs() {
-  for f in "$dir"/logs/*.log; do echo "---- $(basename "$f") (last 25 lines)"; tail -n 25 "$f"; done
-}
-
-# Fast DDS shared-memory ports of this domain (7400 + 250 d + [0, 250)): none may appear.
-port_lo=$(( 7400 + 250 * domain )) port_hi=$(( 7650 + 250 * domain ))
-shm_ports() {
-  local n=0 f p
-  for f in /dev/shm/fastrtps_port*; do
-    [ -e "$f" ] || continue
-    p=${f##*/fastrtps_port}; p=${p%%[!0-9]*}
-    [ -n "$p" ] && [ "$p" -ge "$port_lo" ] && [ "$p" -lt "$port_hi" ] && n=$((n + 1))
-  done
-  echo "$n"
-}
-
 start=$SECONDS
-shm_seen=0
-while kill -0 "$learner_pid" 2>/dev/null; do
-  if [ $(( SECONDS - start )) -ge "$budget_s" ]; then show_logs; fail "the learner did not finish within ${budget_s} s"; fi
-  for pid in "$replay_pid" "$actor_pid"; do
-    kill -0 "$pid" 2>/dev/null || { show_logs; fail "a node (pid $pid) exited before the learner finished"; }
-  done
-  n=$(shm_ports); [ "$n" -gt "$shm_seen" ] && shm_seen=$n
-  sleep 1
-done
-wait "$learner_pid"
-learner_rc=$?
+wait_for_learner "$learner_pid" "$replay_pid" "$actor_pid"
 wall=$(( SECONDS - start ))
-[ "$learner_rc" = 0 ] || { show_logs; fail "the learner exited with $learner_rc"; }
-[ "$shm_seen" = 0 ] || { show_logs; fail "$shm_seen Fast DDS shared-memory ports of domain $domain were opened: not UDP only"; }
 
 # What crossed the veth: episodes B -> A (about 4 KB each for FetchReach, 200 of them and the
 # test episodes' results), weights A -> B (about 0.55 MB per version, one per 40 updates).
@@ -192,13 +120,6 @@ echo "veth bytes received: A (replay, learner) $rx_a, B (actors) $rx_b"
 [ "$rx_a" -gt 500000 ] || fail "only $rx_a bytes reached A through the veth: the episodes did not cross it"
 [ "$rx_b" -gt 5000000 ] || fail "only $rx_b bytes reached B through the veth: the weights did not cross it"
 
-csv="$dir/run/progress.csv"
-[ -s "$csv" ] || { show_logs; fail "no progress.csv in $dir/run"; }
-echo "---- progress.csv"
-cat "$csv"
-read -r steps rate < <(awk -F, 'NR == 1 { for (i = 1; i <= NF; ++i) { if ($i == "test_success_rate") c = i; if ($i == "env_steps") s = i } next }
-                               { last = $c; st = $s } END { print st, last }' "$csv")
-[ -n "${rate:-}" ] || fail "progress.csv has no test_success_rate column"
-echo "vendor $vendor: learner finished in ${wall} s; last row: env_steps $steps, test_success_rate $rate"
-awk -v r="$rate" 'BEGIN { exit !(r >= 0.9) }' || { show_logs; fail "test_success_rate $rate < 0.9"; }
+check_progress "$dir/run/progress.csv" 0.9
+echo "vendor $vendor: learner finished in ${wall} s"
 echo "PASS"

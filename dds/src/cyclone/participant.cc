@@ -153,6 +153,10 @@ std::string domain_config(const ParticipantOptions& options, const std::string& 
     general += "</Interfaces>";
   }
   for (const std::string& peer : options.peers) discovery += "<Peer address=\"" + peer + "\"/>";  // IPv4, checked
+  if (options.max_message_size != 0) {  // a later config's scalars override the profile's
+    general += "<MaxMessageSize>" + std::to_string(options.max_message_size) + "B</MaxMessageSize><FragmentSize>" +
+               std::to_string(options.max_message_size - 128) + "B</FragmentSize>";
+  }
   std::string fragment;
   if (!general.empty()) fragment += "<General>" + general + "</General>";
   if (!discovery.empty()) fragment += "<Discovery><Peers>" + discovery + "</Peers></Discovery>";

@@ -147,6 +147,28 @@ void apply_network_options(const ParticipantOptions& options, fdds::DomainPartic
     if (t.empty()) throw Error("Fast DDS: udp only, but the profile has no transport besides shared memory" + context);
   }
   for (const std::string& peer : options.peers) add_peer(peers, peer);
+  if (options.max_message_size != 0) {
+    if (options.security.enabled()) {  // measured: no sample flows, at 1472 or 8972
+      throw Error("Fast DDS: max message size " + std::to_string(options.max_message_size) +
+                  " with DDS Security: the security handshake's messages (certificates, permissions) are not "
+                  "fragmented and do not fit, so no node would authenticate; leave it 0 or use Cyclone DDS" + context);
+    }
+    if (transport.use_builtin_transports) {
+      throw Error("Fast DDS: max message size " + std::to_string(options.max_message_size) +
+                  " needs a profile with its own transports (this one uses the builtin ones)" + context);
+    }
+    int udp_transports = 0;
+    for (const auto& d : transport.user_transports) {
+      if (auto udp = std::dynamic_pointer_cast<rtps::UDPv4TransportDescriptor>(d)) {
+        udp->maxMessageSize = options.max_message_size;
+        ++udp_transports;
+      }
+    }
+    if (udp_transports == 0) {
+      throw Error("Fast DDS: max message size " + std::to_string(options.max_message_size) +
+                  " set, but the profile has no UDPv4 transport" + context);
+    }
+  }
 }
 
 class FastParticipant;

@@ -96,6 +96,7 @@ struct DdsParams {
   std::vector<std::string> peers;       // unicast discovery peers: the other hosts' IPv4 addresses
   std::vector<std::string> interfaces;  // local IPv4 addresses DDS may use
   std::string transport = "shm";        // shm: the profile's shared memory + UDP | udp: UDP only
+  int max_message_size = 0;             // largest UDP datagram, bytes (0: the profile's)
   std::string profile;                  // vendor XML profile (empty: deploy/dds/<vendor>_local.xml)
   // dds.peers or a non-loopback dds.interfaces take a run off the host, where anyone who reaches
   // it can read and write it (no DDS Security yet): refused unless this says the user knows.

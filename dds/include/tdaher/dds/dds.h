@@ -149,6 +149,13 @@ struct ParticipantOptions {
   // namespaces; Fast DDS would otherwise discover and talk over /dev/shm), and so that a one-host
   // test exercises the path a cross-host run takes.
   bool udp_only = false;
+  // The largest UDP datagram DDS sends, in bytes; 0: the profile's (64 KB in deploy/dds, which the
+  // kernel splits into IP fragments: a frame lost on the way loses the whole datagram, ~44 frames,
+  // and the reliable protocol resends it). At or below the path MTU less 28 (1472 on Ethernet)
+  // every datagram is one frame and a loss costs one RTPS fragment. 1024..65500. Fast DDS applies
+  // it to its UDP transports (and, since a participant fragments for its smallest transport, to
+  // shared memory too); Cyclone to General/MaxMessageSize, with fragments 128 bytes smaller.
+  std::uint32_t max_message_size = 0;
   // DDS Security with the vendors' builtin plugins (authentication PKI-DH, access control by
   // signed governance and permissions, AES-GCM-GMAC): the participant proves `certificate`
   // (signed by `ca`), and may only read and write what `permissions` grants its subject. Absolute
