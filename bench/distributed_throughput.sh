@@ -162,10 +162,13 @@ done
 
 cfg() { awk -v k="$2:" '$1 == k { print $2; exit }' "$1/config.yaml"; }
 summary() {  # name env_bench_index
-  local name=$1 dir=$out/$1 batch spi nt
+  local name=$1 dir=$out/$1 batch spi nt lthreads
   [[ -f $dir/progress.csv ]] || { echo "$name: no progress.csv (run failed?)"; return; }
   batch=$(cfg "$dir" batch_size)
   nt=$(cfg "$dir" n_test_rollouts)
+  # the learner's threads (ddpg.threads, the first `threads:` key; 0: one per core), at most the cores
+  lthreads=$(cfg "$dir" threads)
+  [[ -z $lthreads || $lthreads == 0 || $lthreads -gt $cores ]] && lthreads=$cores
   spi=$(sed -n 's/.* \([0-9.e+]*\) samples per inserted transition.*/\1/p' "$dir.out" | head -1)
   local E L S
   E=$(env_rate "$2") L=$(upd_rate "$batch") S=$(her_rate "$batch")
@@ -174,10 +177,10 @@ summary() {  # name env_bench_index
   learner_line=$(sed -n 's/.*learner: done; \([0-9]*\) env steps, \([0-9]*\) updates.*/\1 \2/p' "$dir.out" | tail -1)
   actor_sum=$(cat "$dir"/logs/actor-*.log 2>/dev/null |
     sed -n 's/.*actor: stopping; \([0-9]*\) episodes, \([0-9]*\) evals.*/\1 \2/p' | awk '{ e += $1; v += $2 } END { print e + 0, v + 0 }')
-  replay_line=$(sed -n 's/.*replay: stopping; \([0-9]*\) episodes inserted, \([0-9]*\) dropped, \([0-9]*\) batches served.*/\1 \3/p' \
+  replay_line=$(sed -n 's/.*replay: stopping; \([0-9]*\) episodes inserted.* \([0-9]*\) batches served.*/\1 \2/p' \
     "$dir/logs/replay.log" 2>/dev/null | tail -1)
   awk -F, -v name="$name" -v batch="$batch" -v spi="$spi" -v nt="$nt" -v E="$E" -v L="$L" -v S="$S" \
-      -v cores="$cores" -v actors="$actors" -v stat="$(cat "$dir.stat")" -v learner="${learner_line:-0 0}" \
+      -v cores="$cores" -v lthreads="$lthreads" -v actors="$actors" -v stat="$(cat "$dir.stat")" -v learner="${learner_line:-0 0}" \
       -v actor_sum="$actor_sum" -v replay="${replay_line:-0 0}" -v cpu="$(cat "$dir.cpu" 2>/dev/null)" -v hz="$(getconf CLK_TCK)" '
     NR == 1 { for (i = 1; i <= NF; i++) col[$i] = i; next }
     { n++; es[n] = $col["env_steps"]; up[n] = $col["updates"]; w[n] = $col["wall_s"]; ts[n] = $col["test_success_rate"] }
@@ -206,8 +209,9 @@ summary() {  # name env_bench_index
       env_lim = E * cores; learner_env = L / r
       k = actor_steps / lr[1]  # actor env steps (explore + test) per stored env step
       per_step = k / E + r / L + r * batch / S  # CPU-seconds per stored env step: env, update, HER sample
-      joint = cores / per_step; if (joint > learner_env) joint = learner_env
-      joint_got = got / per_step; if (joint_got > learner_env) joint_got = learner_env
+      # the learner cannot use more cores than its threads: on them it would allow learner_env each
+      joint = cores / per_step; if (joint > learner_env * lthreads) joint = learner_env * lthreads
+      joint_got = got / per_step; if (joint_got > learner_env * lthreads) joint_got = learner_env * lthreads
       printf "\n== %s: batch %d, %.4g samples per inserted transition = %.4g updates per env step\n", name, batch, spi, r
       printf "run: %d rows, final test success %.3f, %d env steps, %d updates in %.1f s of learner wall (train wall %.1f s, exit %d)\n",
              n, ts[n], es[n], up[n], w[n], wall, st[3]
@@ -222,6 +226,7 @@ summary() {  # name env_bench_index
       printf "%-34s %12.0f %12s   ratio %.3f\n", "  less the test episodes", env_lim / k, "", env_s / (env_lim / k)
       printf "%-34s %12.0f %12s   (reference)\n", "  1 core x " actors " actors", E * actors, ""
       printf "%-34s %12.0f %12.1f   ratio %.3f\n", "learner limit (1 thread)", learner_env, L, upd_s / L
+      if (lthreads > 1) printf "%-34s %12.0f %12.1f   ratio %.3f\n", "  on its " lthreads " threads, if they scaled", learner_env * lthreads, L * lthreads, upd_s / (L * lthreads)
       printf "%-34s %12.0f %12.1f   ratio %.3f\n", "both on " cores " cores (env+test+upd+HER)", joint, joint * r, env_s / joint
       printf "%-34s %12.0f %12.1f   ratio %.3f\n", "  on the " sprintf("%.2f", got) " cores it got", joint_got, joint_got * r, env_s / joint_got
       printf "where the CPU went (s): learner %.1f (%.2f cores), replay %.1f (%.2f), actors %.1f (%.2f, %d processes), supervisor %.1f\n",
@@ -243,7 +248,8 @@ summary() {  # name env_bench_index
       printf "  actors, all threads: %.1f s computing, %.1f s waiting for a core (%d processes over %.0f s each)\n",
              tcpu["actor"], twait["actor"], procs["actor"], life["actor"] / procs["actor"]
       learn_us = 1e6 * (r / L + r * batch / S); act_us = 1e6 * k / E
-      printf "  from the benches: learner + replay %.0f us per env step on one thread (limit %.0f env steps/s),\n", learn_us, 1e6 / learn_us
+      printf "  from the benches: learner + replay %.0f us per env step on one thread (limit %.0f env steps/s; on %d threads %.0f),\n",
+             learn_us, 1e6 / learn_us, lthreads, lthreads * 1e6 / learn_us
       printf "    actors %.0f us (raw env x %.2f) spread over the cores: %s bound\n", act_us, k,
              (learn_us > act_us ? "learner" : "actor")
     }' "$dir/progress.csv"
