@@ -241,10 +241,16 @@ TEST(DdsMultiHostOptions, CycloneInterfacesReplaceTheProfiles) {
 // a 1 MiB weights sample whole, as RTPS fragments, on both vendors; Cyclone's config shows the
 // options' sizes over the profile's 64 KB (domains 146, 147).
 TEST(DdsMultiHostOptions, SmallDatagramsCarryAMegabyteSample) {
-  for (const auto& [vendor, domain] : {std::pair{Vendor::kFastDds, 146}, std::pair{Vendor::kCycloneDds, 147}}) {
+  struct Case {
+    Vendor vendor;
+    int domain;
+    bool interfaces;  // false: the profile's transports (Fast DDS sizes a copy of its UDP one)
+  };
+  for (const auto& [vendor, domain, interfaces] :
+       {Case{Vendor::kFastDds, 146, true}, Case{Vendor::kFastDds, 146, false}, Case{Vendor::kCycloneDds, 147, true}}) {
     const std::string run = unique_run("small_datagrams");
     ParticipantOptions o = options(vendor, domain, run);
-    o.interfaces = {"127.0.0.1"};
+    if (interfaces) o.interfaces = {"127.0.0.1"};
     o.udp_only = true;
     o.max_message_size = 1472;
     const std::string dir = (std::filesystem::temp_directory_path() / run).string();

@@ -158,9 +158,12 @@ void apply_network_options(const ParticipantOptions& options, fdds::DomainPartic
                   " needs a profile with its own transports (this one uses the builtin ones)" + context);
     }
     int udp_transports = 0;
-    for (const auto& d : transport.user_transports) {
+    for (auto& d : transport.user_transports) {
       if (auto udp = std::dynamic_pointer_cast<rtps::UDPv4TransportDescriptor>(d)) {
-        udp->maxMessageSize = options.max_message_size;
+        // A copy: the profile's descriptors are shared with every later participant of the process.
+        auto sized = std::make_shared<rtps::UDPv4TransportDescriptor>(*udp);
+        sized->maxMessageSize = options.max_message_size;
+        d = sized;
         ++udp_transports;
       }
     }
