@@ -264,6 +264,12 @@ int run_distributed_train(const DistributedTrain& opt) {
                         logs + "/actor-" + std::to_string(i) + ".log", true, false});
   }
 
+  // The nodes share the host's cores (8 actors, replay and a multi-threaded learner on 2 cores
+  // here), and libgomp's default spin-waiting lets a learner thread that waits for its sibling
+  // burn a core another process needs: PASSIVE made an async FetchReach run 16 % faster
+  // (docs/results/scaling.md). A user's own OMP_WAIT_POLICY wins.
+  for (launch::ChildSpec& c : children) c.env_defaults = {"OMP_WAIT_POLICY=PASSIVE"};
+
   std::printf("tdaher train (distributed, %s): %s, seed %llu, run %s (id %s) on %s domain %d -> %s\n",
               s.lockstep ? "lockstep" : "async", cfg.task.c_str(), static_cast<unsigned long long>(cfg.seed),
               run.c_str(), run_id.c_str(), cfg.dds.vendor.c_str(), cfg.dds.domain_id, run_dir.c_str());

@@ -3,6 +3,7 @@
 #include "tdaher/launch/stop_signals.h"
 
 #include <csignal>
+#include <cstdlib>
 #include <cstdio>
 #include <cstring>
 #include <deque>
@@ -74,6 +75,10 @@ void Supervisor::launch(std::size_t i) {
     if (std::strncmp(*e, restarts.c_str(), name_len) != 0) envp.push_back(*e);
   }
   envp.push_back(const_cast<char*>(restarts.c_str()));
+  for (const std::string& kv : c.env_defaults) {
+    const std::string name = kv.substr(0, kv.find('='));
+    if (std::getenv(name.c_str()) == nullptr) envp.push_back(const_cast<char*>(kv.c_str()));
+  }
   envp.push_back(nullptr);
   int log_fd = -1;
   std::error_code ec;

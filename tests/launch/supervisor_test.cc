@@ -174,6 +174,24 @@ TEST(SupervisorTest, WritesChildOutputToItsLog) {
   std::remove(log.c_str());
 }
 
+// env_defaults fill a variable the supervisor's environment lacks and leave one it has.
+TEST(SupervisorTest, EnvDefaultsFillOnlyWhatOurEnvironmentLacks) {
+  const std::string log = "/tmp/tdaher_supervisor_env_" + std::to_string(::getpid()) + ".log";
+  ::unsetenv("TDAHER_TEST_UNSET");
+  ::setenv("TDAHER_TEST_SET", "ours", 1);
+  ChildSpec child{"env", {"sh", "-c", "echo \"$TDAHER_TEST_UNSET $TDAHER_TEST_SET\""}, log, false, true};
+  child.env_defaults = {"TDAHER_TEST_UNSET=default", "TDAHER_TEST_SET=default"};
+  Supervisor sup({child}, {.poll = 5ms});
+  sup.start();
+  EXPECT_EQ(sup.run(), 0);
+  std::ifstream in(log);
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "default ours");
+  std::remove(log.c_str());
+  ::unsetenv("TDAHER_TEST_SET");
+}
+
 TEST(SupervisorTest, ChildrenDieWithTheSupervisor) {
   // a supervisor process that is SIGKILLed takes its children with it (PR_SET_PDEATHSIG)
   int pipe_fds[2];

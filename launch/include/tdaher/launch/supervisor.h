@@ -22,6 +22,7 @@ struct ChildSpec {
   bool restart = false;           // start it again whenever it exits (essential too: when it fails)
   bool essential = false;         // its end ends the whole run (with restart: its exit 0)
   std::vector<std::string> restart_argv = {};  // argv of restarts (e.g. with --resume); empty: argv
+  std::vector<std::string> env_defaults = {};  // NAME=VALUE put in its environment unless ours has NAME
 };
 
 struct ChildState {
