@@ -35,7 +35,6 @@ run_one() {  # "seed<TAB>name: settings"
   "$bin" train --config "$config" --inproc --run-dir "$dir" "${resume[@]}" --set seed="$seed" --set train.rollout_threads=1 \
     "${args[@]}" >> "$dir.log" 2>&1 || echo "[$(date +%T)] $name seed $seed failed: see $dir.log"
   echo "[$(date +%T)] end    $name seed $seed"
-
 }
 export -f run_one
 export out config bin

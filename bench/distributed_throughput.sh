@@ -210,8 +210,9 @@ summary() {  # name env_bench_index
       k = actor_steps / lr[1]  # actor env steps (explore + test) per stored env step
       per_step = k / E + r / L + r * batch / S  # CPU-seconds per stored env step: env, update, HER sample
       # the learner cannot use more cores than its threads: on them it would allow learner_env each
-      joint = cores / per_step; if (joint > learner_env * lthreads) joint = learner_env * lthreads
-      joint_got = got / per_step; if (joint_got > learner_env * lthreads) joint_got = learner_env * lthreads
+      learner_cap = learner_env * lthreads
+      joint = cores / per_step; if (joint > learner_cap) joint = learner_cap
+      joint_got = got / per_step; if (joint_got > learner_cap) joint_got = learner_cap
       printf "\n== %s: batch %d, %.4g samples per inserted transition = %.4g updates per env step\n", name, batch, spi, r
       printf "run: %d rows, final test success %.3f, %d env steps, %d updates in %.1f s of learner wall (train wall %.1f s, exit %d)\n",
              n, ts[n], es[n], up[n], w[n], wall, st[3]
@@ -226,7 +227,7 @@ summary() {  # name env_bench_index
       printf "%-34s %12.0f %12s   ratio %.3f\n", "  less the test episodes", env_lim / k, "", env_s / (env_lim / k)
       printf "%-34s %12.0f %12s   (reference)\n", "  1 core x " actors " actors", E * actors, ""
       printf "%-34s %12.0f %12.1f   ratio %.3f\n", "learner limit (1 thread)", learner_env, L, upd_s / L
-      if (lthreads > 1) printf "%-34s %12.0f %12.1f   ratio %.3f\n", "  on its " lthreads " threads, if they scaled", learner_env * lthreads, L * lthreads, upd_s / (L * lthreads)
+      if (lthreads > 1) printf "%-34s %12.0f %12.1f   ratio %.3f\n", "  on its " lthreads " threads, if they scaled", learner_cap, L * lthreads, upd_s / (L * lthreads)
       printf "%-34s %12.0f %12.1f   ratio %.3f\n", "both on " cores " cores (env+test+upd+HER)", joint, joint * r, env_s / joint
       printf "%-34s %12.0f %12.1f   ratio %.3f\n", "  on the " sprintf("%.2f", got) " cores it got", joint_got, joint_got * r, env_s / joint_got
       printf "where the CPU went (s): learner %.1f (%.2f cores), replay %.1f (%.2f), actors %.1f (%.2f, %d processes), supervisor %.1f\n",

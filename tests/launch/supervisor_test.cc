@@ -162,33 +162,31 @@ TEST(SupervisorTest, DescribesExitStatuses) {
   EXPECT_EQ(describe_status(SIGKILL), "signal 9 (Killed)");
 }
 
-TEST(SupervisorTest, WritesChildOutputToItsLog) {
-  const std::string log = "/tmp/tdaher_supervisor_test_" + std::to_string(::getpid()) + ".log";
-  Supervisor sup({{"echo", {"sh", "-c", "echo hello from the child"}, log, false, true}}, {.poll = 5ms});
+// Runs `child`, an essential child that exits 0, to its end with its output in a log of its own,
+// and returns that log's first line.
+std::string first_line_of_run(ChildSpec child) {
+  child.log_path = "/tmp/tdaher_supervisor_test_" + std::to_string(::getpid()) + "_" + child.name + ".log";
+  Supervisor sup({child}, {.poll = 5ms});
   sup.start();
   EXPECT_EQ(sup.run(), 0);
-  std::ifstream in(log);
+  std::ifstream in(child.log_path);
   std::string line;
   std::getline(in, line);
-  EXPECT_EQ(line, "hello from the child");
-  std::remove(log.c_str());
+  std::remove(child.log_path.c_str());
+  return line;
+}
+
+TEST(SupervisorTest, WritesChildOutputToItsLog) {
+  EXPECT_EQ(first_line_of_run({"echo", {"sh", "-c", "echo hello from the child"}, "", false, true}), "hello from the child");
 }
 
 // env_defaults fill a variable the supervisor's environment lacks and leave one it has.
 TEST(SupervisorTest, EnvDefaultsFillOnlyWhatOurEnvironmentLacks) {
-  const std::string log = "/tmp/tdaher_supervisor_env_" + std::to_string(::getpid()) + ".log";
   ::unsetenv("TDAHER_TEST_UNSET");
   ::setenv("TDAHER_TEST_SET", "ours", 1);
-  ChildSpec child{"env", {"sh", "-c", "echo \"$TDAHER_TEST_UNSET $TDAHER_TEST_SET\""}, log, false, true};
+  ChildSpec child{"env", {"sh", "-c", "echo \"$TDAHER_TEST_UNSET $TDAHER_TEST_SET\""}, "", false, true};
   child.env_defaults = {"TDAHER_TEST_UNSET=default", "TDAHER_TEST_SET=default"};
-  Supervisor sup({child}, {.poll = 5ms});
-  sup.start();
-  EXPECT_EQ(sup.run(), 0);
-  std::ifstream in(log);
-  std::string line;
-  std::getline(in, line);
-  EXPECT_EQ(line, "default ours");
-  std::remove(log.c_str());
+  EXPECT_EQ(first_line_of_run(child), "default ours");
   ::unsetenv("TDAHER_TEST_SET");
 }
 
