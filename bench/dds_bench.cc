@@ -9,7 +9,11 @@
 //     --actors subscriber processes; each answers every version with a small EvalResult
 //     (policy_version = version). The publisher times write -> all answered. Half a period later
 //     it sends a small BatchRequest "ping" answered the same way: that round trip alone, to
-//     subtract. The first 10 rounds are warm-up and not counted.
+//     subtract. The delivery itself is also timed directly: the write's start (steady clock, which
+//     is CLOCK_MONOTONIC, one clock for every process of the host) travels in PolicyWeights.run_id,
+//     and each subscriber answers with the milliseconds from it to the moment take() handed it the
+//     checked 1 MiB (in EvalResult.mean_return): "received by all" is the largest of the 8. The
+//     first 10 rounds are warm-up and not counted.
 // Children are fork()ed before this process creates any participant, and ended by PID (SIGTERM,
 // SIGKILL after 10 s; episode writers before their reader, see measure_episodes); the domain's
 // Fast DDS shared-memory leftovers are removed at the end. Exit 0: every figure measured; 1: one
@@ -51,13 +55,16 @@ namespace dds = tdaher::dds;
 
 constexpr const char* kUsage =
     "usage: dds_bench --domain N [--vendor fastdds|cyclonedds] [--what episodes|broadcast|all]\n"
-    "                 [--seconds S] [--actors N] [--rate-hz R] [--security DIR --run NAME] [--json]\n"
+    "                 [--seconds S] [--actors N] [--rate-hz R] [--no-data-sharing]\n"
+    "                 [--security DIR --run NAME] [--json]\n"
     "  --domain   DDS domain id 0..230 (required: use one no other run is on)\n"
     "  --vendor   fastdds (default) | cyclonedds\n"
     "  --what     all (default) | episodes | broadcast\n"
     "  --seconds  measured seconds per episode run, and of broadcasting (default 10)\n"
     "  --actors   writer processes of the second episode run, broadcast subscribers (default 8)\n"
     "  --rate-hz  weights versions per second in the broadcast (default 10)\n"
+    "  --no-data-sharing  weights without Fast DDS data-sharing: as a participant that does not know\n"
+    "             the weights' size (by default each knows it, as the nodes of a run do)\n"
     "  --security DIR: DDS Security with the files of `tdaher security init --run NAME --out DIR --actors N`\n"
     "             (N >= --actors): episode writers and broadcast subscribers are actor-I, the episode\n"
     "             reader the replay, the broadcaster the learner; no ping (actors may not read requests)\n"
@@ -95,6 +102,7 @@ struct Options {
   int actors = 8;
   double rate_hz = 10;
   bool json = false;
+  bool data_sharing = true;  // participants know the weights' size (ParticipantOptions::policy_weights_floats)
   std::string security_dir, run;
 };
 
@@ -134,6 +142,10 @@ Options parse_args(int argc, char** argv) {
     }
     if (flag == "--json") {
       o.json = true;
+      continue;
+    }
+    if (flag == "--no-data-sharing") {
+      o.data_sharing = false;
       continue;
     }
     if (const auto eq = flag.find('='); eq != std::string::npos) {
@@ -301,6 +313,7 @@ dds::ParticipantOptions participant_options(const Options& o, const std::string&
   p.vendor = o.vendor;
   p.domain_id = o.domain;
   p.run = run;
+  if (o.data_sharing) p.policy_weights_floats = static_cast<std::uint32_t>(kWeightFloats);
   if (!o.security_dir.empty() && !identity.empty()) {
     const auto f = [&](const std::string& name) { return o.security_dir + "/" + name; };
     p.security = {f("ca.pem"), f(identity + ".pem"), f(identity + ".key"), f("governance.p7s"), f("permissions.p7s")};
@@ -483,7 +496,8 @@ EpisodeResult measure_episodes(const Options& o, int writers) {
 constexpr std::uint32_t kWeightsAnswer = 0, kPingAnswer = 1;  // EvalResult.episodes marks which
 
 // Answers every weights version and every ping with an EvalResult; success_rate 1 when the
-// weights had the expected size and markers.
+// weights had the expected size and markers, mean_return the ms from the write's start (run_id) to
+// the take.
 void weights_subscriber(const Options& o, const std::string& run, std::uint32_t id) {
   dds::Participant p(participant_options(o, run, actor_identity(id)));
   auto weights = p.reader<dds::PolicyWeights>();
@@ -505,9 +519,11 @@ void weights_subscriber(const Options& o, const std::string& run, std::uint32_t 
   dds::PolicyWeights w;
   while (!g_stop) {
     if (!weights.take(w, 100ms)) continue;
+    const auto now_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count();
+    const auto received_ms = static_cast<float>(static_cast<double>(now_ns - static_cast<std::int64_t>(w.run_id)) / 1e6);
     const bool intact = w.params.size() == kWeightFloats && w.params.front() == static_cast<float>(w.version) &&
                         w.params.back() == -static_cast<float>(w.version);
-    if (answer.write(dds::EvalResult{run, 0, id, w.version, kWeightsAnswer, intact ? 1.0f : 0.0f, 0.0f})) ++versions;
+    if (answer.write(dds::EvalResult{run, 0, id, w.version, kWeightsAnswer, intact ? 1.0f : 0.0f, received_ms})) ++versions;
   }
   pinger.join();
   send_result(std::to_string(versions) + " " + std::to_string(pings.load()));
@@ -534,14 +550,21 @@ Stats stats_of(std::vector<double> v) {
 struct BroadcastResult {
   int actors = 0, rounds = 0;
   Stats weights_all, weights_first, ping_all, write_call;
+  Stats received_all, received_first;  // the subscribers' own clocks: write -> take()
   int weights_missed = 0, ping_missed = 0, corrupt = 0;
   bool ok = false;
 };
 
-// Takes answers until every subscriber answered (kind, version) or the deadline. Returns the
-// milliseconds from t0 to the first and to the last answer; false if some never came.
+// Milliseconds: from the write to the first and to the last answer, and the first and last
+// receipt by the subscribers' own clocks (weights only).
+struct Round {
+  double first = 0, all = 0, received_first = 0, received_all = 0;
+};
+
+// Takes answers until every subscriber answered (kind, version) or the deadline; false if some
+// never came.
 bool collect_answers(dds::Reader<dds::EvalResult>& answers, std::uint32_t kind, std::uint32_t version, int n,
-                     Clock::time_point t0, double* first_ms, double* all_ms, int* corrupt) {
+                     Clock::time_point t0, Round* round, int* corrupt) {
   std::set<std::uint32_t> seen;
   dds::EvalResult a;
   const auto deadline = t0 + 2s;
@@ -552,8 +575,13 @@ bool collect_answers(dds::Reader<dds::EvalResult>& answers, std::uint32_t kind, 
     if (a.episodes != kind || a.policy_version != version) continue;  // a late answer to an earlier round
     if (!seen.insert(a.actor_id).second) continue;
     const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-    if (seen.size() == 1) *first_ms = ms;
-    *all_ms = ms;
+    if (seen.size() == 1) {
+      round->first = ms;
+      round->received_first = round->received_all = a.mean_return;
+    }
+    round->all = ms;
+    round->received_first = std::min<double>(round->received_first, a.mean_return);
+    round->received_all = std::max<double>(round->received_all, a.mean_return);
     if (a.success_rate != 1.0f) ++*corrupt;
   }
   return true;
@@ -586,7 +614,7 @@ BroadcastResult measure_broadcast(const Options& o) {
     dds::PolicyWeights msg{run, 0, 0, std::vector<float>(kWeightFloats, 0.5f)};
     const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / o.rate_hz));
     const int rounds = kWarmupRounds + std::max(1, static_cast<int>(std::lround(o.seconds * o.rate_hz)));
-    std::vector<double> all, first, ping_all, write_ms;
+    std::vector<double> all, first, received_all, received_first, ping_all, write_ms;
     const auto start = Clock::now();
     for (int k = 1; k <= rounds && !g_stop; ++k) {
       const bool counted = k > kWarmupRounds;
@@ -594,18 +622,22 @@ BroadcastResult measure_broadcast(const Options& o) {
       msg.version = static_cast<std::uint32_t>(k);
       msg.params.front() = static_cast<float>(k);
       msg.params.back() = -static_cast<float>(k);
-      double f = 0, a = 0;
+      Round r;
       int corrupt = 0;
       const auto t0 = Clock::now();
+      msg.run_id = static_cast<std::uint64_t>(
+          std::chrono::duration_cast<std::chrono::nanoseconds>(t0.time_since_epoch()).count());
       if (!weights.write(msg)) std::fprintf(stderr, "dds_bench: weights v%d not written\n", k);
       const double wms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-      const bool got = collect_answers(answers, kWeightsAnswer, msg.version, n, t0, &f, &a, &corrupt);
+      const bool got = collect_answers(answers, kWeightsAnswer, msg.version, n, t0, &r, &corrupt);
       if (counted) {
         res.corrupt += corrupt;
         write_ms.push_back(wms);
         if (got) {
-          all.push_back(a);
-          first.push_back(f);
+          all.push_back(r.all);
+          first.push_back(r.first);
+          received_all.push_back(r.received_all);
+          received_first.push_back(r.received_first);
         } else {
           ++res.weights_missed;
         }
@@ -616,10 +648,10 @@ BroadcastResult measure_broadcast(const Options& o) {
       if (!ping.write(dds::BatchRequest{run, 0, 0, static_cast<std::uint64_t>(k)})) {
         std::fprintf(stderr, "dds_bench: ping %d not written\n", k);
       }
-      const bool pong = collect_answers(answers, kPingAnswer, msg.version, n, t1, &f, &a, &corrupt);
+      const bool pong = collect_answers(answers, kPingAnswer, msg.version, n, t1, &r, &corrupt);
       if (counted) {
         if (pong) {
-          ping_all.push_back(a);
+          ping_all.push_back(r.all);
         } else {
           ++res.ping_missed;
         }
@@ -628,6 +660,8 @@ BroadcastResult measure_broadcast(const Options& o) {
     res.rounds = rounds - kWarmupRounds;
     res.weights_all = stats_of(all);
     res.weights_first = stats_of(first);
+    res.received_all = stats_of(received_all);
+    res.received_first = stats_of(received_first);
     res.ping_all = stats_of(ping_all);
     res.write_call = stats_of(write_ms);
     res.ok = !g_stop && !all.empty();
@@ -672,10 +706,15 @@ void print_broadcast_text(std::FILE* f, const BroadcastResult& r, double rate_hz
                r.actors, rate_hz, r.rounds, kWarmupRounds);
   print_stats_text(f, "write -> all answered (1 MiB + answer)", r.weights_all);
   print_stats_text(f, "write -> first answered", r.weights_first);
+  print_stats_text(f, "write -> received by all (their clocks)", r.received_all);
+  print_stats_text(f, "write -> received by the first", r.received_first);
   print_stats_text(f, "small ping -> all answered (subtract this)", r.ping_all);
   print_stats_text(f, "write() call itself", r.write_call);
-  std::fprintf(f, "  median 1 MiB to all, less the ping round trip: %.2f ms; missed rounds %d (ping %d); corrupt %d\n",
-               r.weights_all.median - r.ping_all.median, r.weights_missed, r.ping_missed, r.corrupt);
+  std::fprintf(f,
+               "  median 1 MiB received by all: %.2f ms (answered, less the ping round trip: %.2f ms); missed rounds %d "
+               "(ping %d); corrupt %d\n",
+               r.received_all.median, r.weights_all.median - r.ping_all.median, r.weights_missed, r.ping_missed,
+               r.corrupt);
 }
 
 std::string json_stats(const Stats& s) {
@@ -703,7 +742,8 @@ void print_json(const Options& o, const std::vector<EpisodeResult>& eps, const B
   if (bc) {
     os << ", \"broadcast\": {\"actors\": " << bc->actors << ", \"ok\": " << (bc->ok ? "true" : "false")
        << ", \"rate_hz\": " << o.rate_hz << ", \"rounds\": " << bc->rounds << ", \"weights_all\": " << json_stats(bc->weights_all)
-       << ", \"weights_first\": " << json_stats(bc->weights_first) << ", \"ping_all\": " << json_stats(bc->ping_all)
+       << ", \"weights_first\": " << json_stats(bc->weights_first) << ", \"received_all\": " << json_stats(bc->received_all)
+       << ", \"received_first\": " << json_stats(bc->received_first) << ", \"ping_all\": " << json_stats(bc->ping_all)
        << ", \"write_call\": " << json_stats(bc->write_call) << ", \"weights_missed\": " << bc->weights_missed
        << ", \"ping_missed\": " << bc->ping_missed << ", \"corrupt\": " << bc->corrupt << "}";
   }
@@ -717,8 +757,11 @@ int main(int argc, char** argv) {
   const Options o = parse_args(argc, argv);
   start_signal_thread();
   std::FILE* text = o.json ? stderr : stdout;
-  std::fprintf(text, "dds_bench: %s, domain %d, profile %s\n", dds::vendor_name(o.vendor), o.domain,
-               dds::profile_path(participant_options(o, "x")).c_str());
+  std::fprintf(text, "dds_bench: %s, domain %d, profile %s, weights' size known: %s\n", dds::vendor_name(o.vendor),
+               o.domain, dds::profile_path(participant_options(o, "x")).c_str(),
+               !o.data_sharing ? "no" : o.vendor == dds::Vendor::kFastDds && o.security_dir.empty()
+                                            ? "yes (Fast DDS data-sharing)"
+                                            : "yes (unused by this vendor/security)");
   bool ok = true;
   std::vector<EpisodeResult> eps;
   std::optional<BroadcastResult> bc;

@@ -7,12 +7,16 @@
 //  - anything else whose _el lock nobody holds (the owner is gone: the check Fast DDS itself
 //    uses) and that is older than 10 s, so that a file another test is creating right now (lock
 //    file made, flock not yet taken) is left alone.
+// Data-sharing pools (fast_datasharing_<guid>, the PolicyWeights writers' and their readers') have
+// no lock file: one that no live process maps (/proc/*/maps) and older than 10 s is removed.
 #include <dirent.h>
 #include <fcntl.h>
 #include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <fstream>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -52,9 +56,48 @@ bool is_port_of(const std::string& base, int domain) {
   return port >= first && port < first + 250;
 }
 
+// The data-sharing files some live process maps.
+std::set<std::string> mapped_datasharing_files() {
+  std::set<std::string> mapped;
+  const std::string marker = kDir + "fast_datasharing_";
+  if (DIR* proc = opendir("/proc")) {
+    while (const dirent* e = readdir(proc)) {
+      const std::string pid = e->d_name;
+      if (pid.empty() || pid.find_first_not_of("0123456789") != std::string::npos) continue;
+      std::ifstream maps("/proc/" + pid + "/maps");
+      for (std::string line; std::getline(maps, line);) {
+        const auto at = line.find(marker);
+        if (at == std::string::npos) continue;
+        std::string name = line.substr(at + kDir.size());
+        if (const auto sp = name.find(' '); sp != std::string::npos) name.resize(sp);  // " (deleted)"
+        mapped.insert(name);
+      }
+    }
+    closedir(proc);
+  }
+  return mapped;
+}
+
+void remove_unmapped_datasharing_files() {
+  std::vector<std::string> files;
+  if (DIR* d = opendir(kDir.c_str())) {
+    while (const dirent* e = readdir(d)) {
+      const std::string name = e->d_name;
+      if (name.rfind("fast_datasharing_", 0) == 0) files.push_back(name);
+    }
+    closedir(d);
+  }
+  if (files.empty()) return;
+  const std::set<std::string> mapped = mapped_datasharing_files();
+  for (const std::string& f : files) {
+    if (mapped.count(f) == 0 && older_than_10s(f)) unlink((kDir + f).c_str());
+  }
+}
+
 }  // namespace
 
 void remove_leftover_shm(int domain) {
+  remove_unmapped_datasharing_files();
   std::vector<std::string> bases;
   if (DIR* d = opendir(kDir.c_str())) {
     while (const dirent* e = readdir(d)) {

@@ -15,7 +15,9 @@
 #include <stdexcept>
 #include <utility>
 
+#include "tdaher/experiment/builders.h"
 #include "tdaher/launch/supervisor.h"
+#include "tdaher/learner/policy.h"
 
 namespace tdaher::nodes {
 
@@ -57,6 +59,8 @@ dds::ParticipantOptions participant_options(const config::RunConfig& c, const st
   o.interfaces = c.dds.interfaces;
   o.udp_only = c.dds.transport == "udp";
   o.max_message_size = static_cast<std::uint32_t>(c.dds.max_message_size);
+  // Every weights sample of the run has this size: Fast DDS may then share it on one host.
+  o.policy_weights_floats = static_cast<std::uint32_t>(learner::Policy::num_parameters(experiment::ddpg_config(c)));
   return o;
 }
 

@@ -8,6 +8,8 @@
 #include <chrono>
 #include <cstdint>
 #include <cstdlib>
+#include <fstream>
+#include <set>
 #include <string>
 
 #include "tdaher/dds/dds.h"
@@ -78,6 +80,23 @@ inline PolicyWeights make_weights(const std::string& run, std::uint32_t version,
 
 // 1 MiB of parameters.
 inline constexpr std::size_t kMegabyteFloats = (1u << 20) / sizeof(float);
+
+// How many Fast DDS data-sharing writer pools process `pid` maps: a data-sharing writer maps its
+// own, and a reader those of the writers it shares with. A pool is /dev/shm/fast_datasharing_
+// <guid prefix>_<entity id>, the id's last number the entity kind: 3 for an unkeyed writer (a
+// data-sharing reader maps a small segment of its own too, kind 4).
+inline int mapped_writer_pools(pid_t pid) {
+  std::ifstream maps("/proc/" + std::to_string(pid) + "/maps");
+  std::set<std::string> files;
+  for (std::string line; std::getline(maps, line);) {
+    const auto at = line.find("/dev/shm/fast_datasharing_");
+    if (at == std::string::npos) continue;
+    std::string file = line.substr(at);
+    if (const auto sp = file.find(' '); sp != std::string::npos) file.resize(sp);
+    if (file.ends_with(".3")) files.insert(file);
+  }
+  return static_cast<int>(files.size());
+}
 
 // Each test owns its domain, so it may remove that domain's orphaned port files (dds.h).
 using tdaher::dds::remove_leftover_shm;

@@ -3,6 +3,7 @@
 // them across two network namespaces).
 #include <fcntl.h>
 #include <sys/file.h>
+#include <sys/mman.h>
 #include <unistd.h>
 
 #include <cctype>
@@ -192,6 +193,54 @@ TEST(DdsMultiHostOptions, FastDdsUdpOnlyUsesNoSharedMemory) {
   remove_leftover_shm(kDomain);
 }
 
+// A known weights size (what every node of a run sets) bounds the Fast DDS weights writer: it
+// shares its pool in /dev/shm and refuses a larger sample clearly. Not with udp_only (it stands
+// for other hosts); Cyclone ignores the size (domains 151, 152).
+TEST(DdsOptions, KnownWeightsSizeBoundsTheFastDdsWriter) {
+  struct Case {
+    Vendor vendor;
+    int domain;
+    bool udp_only;
+    bool bounded;  // the writer shares and refuses more than the size
+  };
+  for (const auto& [vendor, domain, udp_only, bounded] :
+       {Case{Vendor::kFastDds, 151, false, true}, Case{Vendor::kFastDds, 151, true, false},
+        Case{Vendor::kCycloneDds, 152, false, false}}) {
+    const std::string what = std::string(vendor_name(vendor)) + (udp_only ? " udp only" : "");
+    ParticipantOptions o = options(vendor, domain, unique_run("weights_size"));
+    o.policy_weights_floats = 1000;
+    o.udp_only = udp_only;
+    {
+      Participant a(o), b(o);
+      auto w = a.writer<PolicyWeights>();
+      auto r = b.reader<PolicyWeights>();
+      EXPECT_EQ(mapped_writer_pools(::getpid()) > 0, bounded) << what;
+      ASSERT_TRUE(w.wait_for_matched(1, kMatchTimeout)) << what;
+      const PolicyWeights fits = make_weights(std::string(kMaxRunName, 'r'), 1, 1000);  // the longest run name too
+      ASSERT_TRUE(w.write(fits)) << what;
+      PolicyWeights got;
+      ASSERT_TRUE(r.take(got, kTakeTimeout)) << what;
+      EXPECT_EQ(got, fits) << what;
+      const PolicyWeights larger = make_weights(o.run, 2, 1001);
+      if (bounded) {
+        try {
+          (void)w.write(larger);
+          ADD_FAILURE() << what << ": 1001 params written by a writer made for 1000";
+        } catch (const Error& e) {
+          EXPECT_NE(std::string(e.what()).find("1001 params"), std::string::npos) << e.what();
+          EXPECT_NE(std::string(e.what()).find("at most 1000"), std::string::npos) << e.what();
+        }
+      } else {
+        ASSERT_TRUE(w.write(larger)) << what;
+        ASSERT_TRUE(r.take(got, kTakeTimeout)) << what;
+        EXPECT_EQ(got, larger) << what;
+      }
+    }
+    EXPECT_EQ(mapped_writer_pools(::getpid()), 0) << what << ": the pool outlived its writer";
+    remove_leftover_shm(domain);
+  }
+}
+
 // Cyclone 0.10 appends a config fragment's NetworkInterface to the profile's, so `interfaces`
 // must take the profile's <Interfaces> (and loopback <Peers>) out. A user profile that traces its
 // config shows what Cyclone ended up with.
@@ -330,6 +379,28 @@ TEST(DdsShmCleanup, RemovesOnlyZombies) {
   remove_leftover_shm();
   EXPECT_TRUE(std::filesystem::exists(base + "_fresh_el"));
   std::filesystem::remove(base + "_fresh_el");
+
+  // Data-sharing pools have no lock: one that no process maps is removed once older than 10 s.
+  const std::string pool = "/dev/shm/fast_datasharing_tdahertest" + std::to_string(::getpid());
+  for (const char* which : {"_dead", "_mapped", "_fresh"}) {
+    const int fd = open((pool + which).c_str(), O_CREAT | O_RDWR, 0644);
+    ASSERT_GE(fd, 0) << "cannot create " << pool << which;
+    ASSERT_EQ(ftruncate(fd, 4096), 0);
+    close(fd);
+  }
+  for (const char* f : {"_dead", "_mapped"}) utimensat(AT_FDCWD, (pool + f).c_str(), old, 0);
+  const int mapped_fd = open((pool + "_mapped").c_str(), O_RDWR);
+  void* map = mmap(nullptr, 4096, PROT_READ, MAP_SHARED, mapped_fd, 0);
+  close(mapped_fd);
+  ASSERT_NE(map, MAP_FAILED);
+  remove_leftover_shm();
+  EXPECT_FALSE(std::filesystem::exists(pool + "_dead"));
+  EXPECT_TRUE(std::filesystem::exists(pool + "_mapped"));
+  EXPECT_TRUE(std::filesystem::exists(pool + "_fresh"));
+  munmap(map, 4096);
+  remove_leftover_shm();
+  EXPECT_FALSE(std::filesystem::exists(pool + "_mapped"));
+  std::filesystem::remove(pool + "_fresh");
 
   // A port of the test's own domain (61: ports 22650..22899) without a live lock: removed.
   const std::string port = "/dev/shm/fastrtps_port22660";

@@ -2,7 +2,8 @@
 // here the reader is a child (this same test binary, running the disabled DdsChild test). 1 MiB
 // weights go out, the child checks the contents and answers with a small BatchRequest "pong".
 // Covers Fast DDS shared memory, Cyclone UDP on loopback, both interop directions, and the peers
-// option (with a profile whose only peer is a dead port, discovery must come from the option).
+// option (with a profile whose only peer is a dead port, discovery must come from the option), and
+// Fast DDS data-sharing (both sides know the weights' size): the child then maps the writer's pool.
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -24,17 +25,21 @@ namespace tdaher::dds::test {
 namespace {
 
 constexpr int kRounds = 20;  // the first few large samples are slow (warm-up), so take a median of many
-constexpr const char* kChildEnv = "TDAHER_DDS_CHILD";  // "<vendor> <domain> <run> <profile|->"
+constexpr const char* kChildEnv = "TDAHER_DDS_CHILD";  // "<vendor> <domain> <run> <profile|-> <shared|->"
 
-// With a profile, the participant also gets the option peers = {127.0.0.1}.
-ParticipantOptions child_options(Vendor vendor, int domain, const std::string& run, const std::string& profile) {
+// With a profile, the participant also gets the option peers = {127.0.0.1}; shared: it knows the
+// weights' size (ParticipantOptions::policy_weights_floats), as the nodes of a run do.
+ParticipantOptions child_options(Vendor vendor, int domain, const std::string& run, const std::string& profile,
+                                 bool shared) {
   ParticipantOptions o = options(vendor, domain, run);
   if (profile != "-") {
     o.profile = profile;
     o.peers = {"127.0.0.1"};
   }
+  if (shared) o.policy_weights_floats = static_cast<std::uint32_t>(kMegabyteFloats);
   return o;
 }
+
 
 // The default profile with its discovery peer replaced by one where nobody listens.
 std::string write_peerless_profile(Vendor vendor, const std::string& run) {
@@ -58,10 +63,10 @@ TEST(DdsChild, DISABLED_EchoWeights) {
   const char* spec = std::getenv(kChildEnv);
   if (spec == nullptr) GTEST_SKIP() << "only runs as the child of DdsProcess";
   std::istringstream in(spec);
-  std::string vendor, run, profile;
+  std::string vendor, run, profile, shared;
   int domain = -1;
-  in >> vendor >> domain >> run >> profile;
-  Participant p(child_options(parse_vendor(vendor), domain, run, profile));
+  in >> vendor >> domain >> run >> profile >> shared;
+  Participant p(child_options(parse_vendor(vendor), domain, run, profile, shared == "shared"));
   auto weights = p.reader<PolicyWeights>();
   auto pong = p.writer<BatchRequest>();
   // A volatile sample written before the writer matches is lost: wait, as every node must.
@@ -79,6 +84,7 @@ struct Pair {
   Vendor writer, reader;
   int domain;
   bool peers_option = false;  // discovery only through ParticipantOptions::peers
+  bool shared = false;        // both know the weights' size: Fast DDS to Fast DDS by data-sharing
 };
 
 class DdsProcess : public ::testing::TestWithParam<Pair> {
@@ -119,7 +125,7 @@ int reap(pid_t pid, std::chrono::milliseconds timeout) {
 TEST_P(DdsProcess, OneMegabyteWeightsToAnotherProcess) {
   const Pair pair = GetParam();
   const std::string run = unique_run(std::string("proc_") + vendor_name(pair.writer) + "_" + vendor_name(pair.reader) +
-                                     (pair.peers_option ? "_peers" : ""));
+                                     (pair.peers_option ? "_peers" : "") + (pair.shared ? "_shared" : ""));
   std::string parent_profile = "-", child_profile = "-";
   struct RemoveFiles {
     const std::string &a, &b;
@@ -135,7 +141,7 @@ TEST_P(DdsProcess, OneMegabyteWeightsToAnotherProcess) {
     ASSERT_FALSE(parent_profile.empty() || child_profile.empty()) << "no peer list found in the default profiles";
   }
   const pid_t child = spawn_child(std::string(vendor_name(pair.reader)) + " " + std::to_string(pair.domain) + " " +
-                                  run + " " + child_profile);
+                                  run + " " + child_profile + (pair.shared ? " shared" : " -"));
   ASSERT_GT(child, 0) << "cannot spawn the child reader";
   // Kills the child if an assertion below returns early, so no process outlives the test.
   struct Guard {
@@ -149,7 +155,7 @@ TEST_P(DdsProcess, OneMegabyteWeightsToAnotherProcess) {
   {
     std::optional<Participant> created;
     try {
-      created.emplace(child_options(pair.writer, pair.domain, run, parent_profile));
+      created.emplace(child_options(pair.writer, pair.domain, run, parent_profile, pair.shared));
     } catch (const Error& e) {
       // Fast DDS takes one profiles file per process; ctest runs each test in its own process.
       if (std::string(e.what()).find("already uses profiles file") == std::string::npos) throw;
@@ -170,6 +176,11 @@ TEST_P(DdsProcess, OneMegabyteWeightsToAnotherProcess) {
       ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
       EXPECT_EQ(answer.credits, v);
       EXPECT_EQ(answer.request_seq, 1u) << "the child received weights v" << v << " with different contents";
+      if (v == 1) {  // the child reads the writer's pool only by data-sharing
+        const bool both_fast = pair.writer == Vendor::kFastDds && pair.reader == Vendor::kFastDds;
+        EXPECT_EQ(mapped_writer_pools(child) > 0, pair.shared && both_fast)
+            << "the child maps " << mapped_writer_pools(child) << " data-sharing writer pools";
+      }
     }
     // Reaped while our reader lives: the child waits for its last pong to be acknowledged.
     guard.pid = -1;
@@ -186,10 +197,14 @@ INSTANTIATE_TEST_SUITE_P(Pairs, DdsProcess,
                                            Pair{Vendor::kFastDds, Vendor::kCycloneDds, 54},
                                            Pair{Vendor::kCycloneDds, Vendor::kFastDds, 55},
                                            Pair{Vendor::kFastDds, Vendor::kFastDds, 56, true},
-                                           Pair{Vendor::kCycloneDds, Vendor::kCycloneDds, 57, true}),
+                                           Pair{Vendor::kCycloneDds, Vendor::kCycloneDds, 57, true},
+                                           Pair{Vendor::kFastDds, Vendor::kFastDds, 148, false, true},
+                                           Pair{Vendor::kFastDds, Vendor::kCycloneDds, 149, false, true},
+                                           Pair{Vendor::kCycloneDds, Vendor::kFastDds, 150, false, true}),
                          [](const ::testing::TestParamInfo<Pair>& p) {
                            return std::string(vendor_name(p.param.writer)) + "_to_" + vendor_name(p.param.reader) +
-                                  (p.param.peers_option ? "_via_peers_option" : "");
+                                  (p.param.peers_option ? "_via_peers_option" : "") +
+                                  (p.param.shared ? "_size_known" : "");
                          });
 
 }  // namespace

@@ -176,11 +176,32 @@ void apply_network_options(const ParticipantOptions& options, fdds::DomainPartic
 
 class FastParticipant;
 
+// PolicyWeights as a bounded type: at most `max_params` floats. Fast DDS uses data-sharing only for
+// bounded types, and sizes the writer's shared pool (and the readers' preallocated payloads) by
+// m_typeSize. The generated class is unbounded (the IDL's sequences are), so this declares the bound
+// that ParticipantOptions::policy_weights_floats gives; the wire format is unchanged.
+class BoundedPolicyWeightsType final : public ::tdaher::PolicyWeightsPubSubType {
+ public:
+  explicit BoundedPolicyWeightsType(std::uint32_t max_params) {
+    // XCDR1 after the 4-byte encapsulation: run (4 + up to kMaxRunName + 1, padded to 8 for run_id)
+    // 112, run_id 8, version 4, params' length 4, then the floats; 8 more for submessage alignment.
+    m_typeSize = 4 + 128 + 4 * max_params + 8;
+  }
+  bool is_bounded() const override { return true; }
+};
+
+// Whether this participant's weights go by data-sharing (ParticipantOptions::policy_weights_floats).
+bool shares_weights(const ParticipantOptions& o) {
+  return o.policy_weights_floats > 0 && o.policy_weights_floats <= kMaxSharedWeights && !o.udp_only &&
+         !o.security.enabled();
+}
+
 template <class M>
 class FastWriter final : public detail::Endpoint {
  public:
-  FastWriter(std::shared_ptr<FastParticipant> owner, fdds::Publisher* pub, fdds::DataWriter* w, std::string topic)
-      : owner_(std::move(owner)), pub_(pub), writer_(w), topic_(std::move(topic)) {}
+  FastWriter(std::shared_ptr<FastParticipant> owner, fdds::Publisher* pub, fdds::DataWriter* w, std::string topic,
+             std::uint32_t max_params)
+      : owner_(std::move(owner)), pub_(pub), writer_(w), topic_(std::move(topic)), max_params_(max_params) {}
   ~FastWriter() override { pub_->delete_datawriter(writer_); }
 
   const std::string& topic() const override { return topic_; }
@@ -189,6 +210,14 @@ class FastWriter final : public detail::Endpoint {
     return ok(writer_->get_publication_matched_status(st)) ? static_cast<std::size_t>(st.current_count) : 0;
   }
   bool write(const void* sample) override {
+    if constexpr (std::is_same_v<M, PolicyWeights>) {
+      const std::size_t n = static_cast<const M*>(sample)->params.size();
+      if (max_params_ > 0 && n > max_params_) {  // it would not fit the shared pool's slots
+        throw Error("Fast DDS: PolicyWeights of " + std::to_string(n) + " params on '" + topic_ +
+                    "', but this participant was made for at most " + std::to_string(max_params_) +
+                    " (ParticipantOptions::policy_weights_floats)");
+      }
+    }
     std::lock_guard lock(mu_);
     to_wire(*static_cast<const M*>(sample), wire_);
     return writer_->write(&wire_);  // false on a full history after max_blocking_time, or error
@@ -205,6 +234,7 @@ class FastWriter final : public detail::Endpoint {
   fdds::Publisher* pub_;
   fdds::DataWriter* writer_;
   std::string topic_;
+  const std::uint32_t max_params_;  // PolicyWeights by data-sharing: its bound; else 0
   std::mutex mu_;
   typename WireOf<M>::type wire_;  // reused so steady-state writes do not allocate
 };
@@ -336,7 +366,9 @@ class FastParticipant final : public detail::ParticipantImpl {
     std::lock_guard lock(mu_);
     const std::string name = detail::make_topic_name(options().run, kind);
     if (auto it = topics_.find(name); it != topics_.end()) return it->second;
-    fdds::TypeSupport type(new typename WireOf<M>::pubsub());
+    const bool shared = std::is_same_v<M, PolicyWeights> && shares_weights(options());
+    fdds::TypeSupport type(shared ? new BoundedPolicyWeightsType(options().policy_weights_floats)
+                                  : static_cast<fdds::TopicDataType*>(new typename WireOf<M>::pubsub()));
     if (!ok(type.register_type(participant_))) throw Error("Fast DDS: cannot register type " + type.get_type_name() + where());
     fdds::Topic* topic = participant_->create_topic(name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
     if (topic == nullptr) throw Error("Fast DDS: cannot create topic '" + name + "'" + where());
@@ -351,19 +383,34 @@ class FastParticipant final : public detail::ParticipantImpl {
       fdds::Topic* topic = topic_for<M>(kind);
       const detail::QosSpec spec = detail::qos_for(kind);
       auto self = std::static_pointer_cast<FastParticipant>(shared_from_this());
+      const bool shared = std::is_same_v<M, PolicyWeights> && shares_weights(options());
       if (is_writer) {
         fdds::DataWriterQos q = fdds::DATAWRITER_QOS_DEFAULT;
         apply(spec, q);
+        if (shared) {
+          q.data_sharing().automatic();  // with the readers on this host; others by the transports
+          // The pool's slots: keep-last 1 plus 3, so that a reader still deserialising a version is
+          // not overwritten before 3 newer ones were written.
+          q.resource_limits().extra_samples = 3;
+        } else {
+          q.data_sharing().off();
+        }
         // 100 ms instead of 3 s: a fragment lost toward a Cyclone reader is repaired on the next
         // heartbeat (dds_probe.md §3).
         q.reliable_writer_qos().times.heartbeatPeriod = Duration_t(0, 100'000'000);
         q.publish_mode().kind = fdds::SYNCHRONOUS_PUBLISH_MODE;
         fdds::DataWriter* w = publisher_->create_datawriter(topic, q);
         if (w == nullptr) throw Error("Fast DDS: cannot create a writer on '" + topic->get_name() + "'" + where());
-        return std::make_unique<FastWriter<M>>(self, publisher_, w, topic->get_name());
+        return std::make_unique<FastWriter<M>>(self, publisher_, w, topic->get_name(),
+                                               shared ? options().policy_weights_floats : 0);
       }
       fdds::DataReaderQos q = fdds::DATAREADER_QOS_DEFAULT;
       apply(spec, q);
+      if (shared) {
+        q.data_sharing().automatic();
+      } else {
+        q.data_sharing().off();
+      }
       auto listener = std::make_unique<Listener>();
       fdds::DataReader* r = subscriber_->create_datareader(
           topic, q, listener.get(), fdds::StatusMask::data_available() << fdds::StatusMask::subscription_matched());

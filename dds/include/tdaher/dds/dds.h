@@ -156,6 +156,15 @@ struct ParticipantOptions {
   // it to its UDP transports (and, since a participant fragments for its smallest transport, to
   // shared memory too); Cyclone to General/MaxMessageSize, with fragments 128 bytes smaller.
   std::uint32_t max_message_size = 0;
+  // The PolicyWeights params every weights sample of this participant carries at most (the
+  // run's Policy::num_parameters); 0: not known. With Fast DDS, a known size up to
+  // kMaxSharedWeights makes the weights topic's type bounded, so that Fast DDS hands the weights
+  // to readers on the same host by data-sharing: they deserialise straight from the writer's
+  // shared-memory pool, with no transport copy and no 64 KB fragments (1 MiB to 8 processes in
+  // about half the time, docs/results/scaling.md). Not with udp_only (it stands for other hosts)
+  // nor with security (data-sharing would bypass its encryption). A writer then refuses a larger
+  // sample (Error); readers take any size from writers that do not share. Cyclone DDS ignores it.
+  std::uint32_t policy_weights_floats = 0;
   // DDS Security with the vendors' builtin plugins (authentication PKI-DH, access control by
   // signed governance and permissions, AES-GCM-GMAC): the participant proves `certificate`
   // (signed by `ca`), and may only read and write what `permissions` grants its subject. Absolute
@@ -175,7 +184,8 @@ std::string profile_path(const ParticipantOptions& options);
 
 // Removes the Fast DDS shared-memory files in /dev/shm that dead processes left (a SIGKILLed
 // process cleans nothing): files whose owner's lock is free, and, with domain_id >= 0, that
-// domain's unlocked port files. Live participants' files are locked and stay. Call it after the
+// domain's unlocked port files, and data-sharing pools that no live process maps. Live
+// participants' files are locked (or mapped) and stay. Call it after the
 // processes of a run on `domain_id` have stopped (shm_cleanup.cc says how files are recognised).
 void remove_leftover_shm(int domain_id = -1);
 
@@ -294,6 +304,10 @@ class Participant {
   std::unique_ptr<detail::Endpoint> create(detail::Kind kind, bool is_writer);
   std::shared_ptr<detail::ParticipantImpl> impl_;
 };
+
+// The largest ParticipantOptions::policy_weights_floats that turns on data-sharing (64 MiB of
+// floats: the writer's pool holds two samples in /dev/shm). Larger nets go by the transports.
+constexpr std::uint32_t kMaxSharedWeights = 16u << 20;
 
 // A run name is 1 to kMaxRunName letters, digits, '_', '-' and '.'. Throws Error saying why a
 // name is not one (before any process of a run starts, so that no node fails on it later).
