@@ -8,6 +8,12 @@ Mlp make_actor(const DdpgConfig& config, std::uint64_t seed) {
              config.action_dim, OutputActivation::kTanh, seed, hidden_norm(config));
 }
 
+std::size_t actor_parameter_count(const DdpgConfig& config) {
+  return Mlp::parameter_count(config.obs_dim + config.goal_dim,
+                              std::vector<int>(static_cast<std::size_t>(config.layers), config.hidden),
+                              config.action_dim, hidden_norm(config));
+}
+
 std::vector<float> pack_normalization(const Normalizer& obs, const Normalizer& goal) {
   std::vector<float> packed;
   packed.reserve(2 * static_cast<std::size_t>(obs.dim() + goal.dim()));

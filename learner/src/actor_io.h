@@ -20,6 +20,8 @@ inline HiddenNorm hidden_norm(const DdpgConfig& config) {
 
 // obs_dim + goal_dim -> layers x hidden ReLU -> action_dim tanh; times max_u it is pi.
 Mlp make_actor(const DdpgConfig& config, std::uint64_t seed);
+// make_actor(config, ...).num_parameters(), without building the net.
+std::size_t actor_parameter_count(const DdpgConfig& config);
 
 struct InputNormalization {
   std::span<const float> obs_mean, obs_stddev, goal_mean, goal_stddev;

@@ -13,9 +13,11 @@ namespace {
 constexpr float kLayerNormEps = 1e-5f;  // added to the variance, as torch.nn.LayerNorm does
 }  // namespace
 
-Mlp::Mlp(int in, std::vector<int> hidden, int out, OutputActivation activation, std::uint64_t seed,
-         HiddenNorm norm)
-    : activation_(activation) {
+namespace {
+
+// Calls f(in, out, offset, normed) for each layer of the flat layout; returns the total size.
+template <class F>
+std::size_t for_each_layer(int in, const std::vector<int>& hidden, int out, HiddenNorm norm, F&& f) {
   std::vector<int> widths{in};
   widths.insert(widths.end(), hidden.begin(), hidden.end());
   widths.push_back(out);
@@ -25,12 +27,27 @@ Mlp::Mlp(int in, std::vector<int> hidden, int out, OutputActivation activation, 
       throw std::invalid_argument("Mlp: every layer width must be positive");
     }
     const bool normed = norm == HiddenNorm::kLayerNorm && l + 2 < widths.size();
-    layers_.push_back({widths[l], widths[l + 1], size, normed});
+    f(widths[l], widths[l + 1], size, normed);
     size += static_cast<std::size_t>(widths[l] + (normed ? 3 : 1)) * static_cast<std::size_t>(widths[l + 1]);
   }
+  return size;
+}
+
+}  // namespace
+
+std::size_t Mlp::parameter_count(int in, const std::vector<int>& hidden, int out, HiddenNorm norm) {
+  return for_each_layer(in, hidden, out, norm, [](int, int, std::size_t, bool) {});
+}
+
+Mlp::Mlp(int in, std::vector<int> hidden, int out, OutputActivation activation, std::uint64_t seed,
+         HiddenNorm norm)
+    : activation_(activation) {
+  const std::size_t size = for_each_layer(in, hidden, out, norm, [&](int i, int o, std::size_t offset, bool normed) {
+    layers_.push_back({i, o, offset, normed});
+  });
   parameters_ = Eigen::VectorXf::Zero(static_cast<Eigen::Index>(size));
   gradients_ = Eigen::VectorXf::Zero(static_cast<Eigen::Index>(size));
-  activations_.resize(widths.size());
+  activations_.resize(layers_.size() + 1);
   deltas_.resize(layers_.size());
   normalized_.resize(layers_.size());
   inv_std_.resize(layers_.size());

@@ -14,7 +14,7 @@ Policy::Policy(const DdpgConfig& config, std::span<const float> parameters)
 }
 
 int Policy::num_parameters(const DdpgConfig& config) {
-  return detail::make_actor(config, 0).num_parameters() + 2 * (config.obs_dim + config.goal_dim);
+  return static_cast<int>(detail::actor_parameter_count(config)) + 2 * (config.obs_dim + config.goal_dim);
 }
 
 namespace {

@@ -139,6 +139,19 @@ TEST(MlpTest, TanhOutputIsBoundedAndIdentityIsNot) {
   EXPECT_GT(linear_net.forward(x).cwiseAbs().maxCoeff(), 1.0f);
 }
 
+// parameter_count is what a built net holds, so that Policy can size a broadcast without building
+// (and randomly initialising) one.
+TEST(MlpTest, ParameterCountIsTheBuiltNetsWithoutBuildingIt) {
+  for (const HiddenNorm norm : {HiddenNorm::kNone, HiddenNorm::kLayerNorm}) {
+    for (const std::vector<int>& hidden : {std::vector<int>{}, {3}, {256, 256, 256}, {5, 7}}) {
+      const Mlp net(28, hidden, 4, OutputActivation::kTanh, 1, norm);
+      EXPECT_EQ(Mlp::parameter_count(28, hidden, 4, norm), static_cast<std::size_t>(net.num_parameters()))
+          << hidden.size() << " hidden layers";
+    }
+  }
+  EXPECT_THROW((void)Mlp::parameter_count(28, {0}, 4), std::invalid_argument);
+}
+
 TEST(MlpTest, FlatLayoutIsEachLayersColumnMajorWeightsThenBias) {
   Mlp net(2, {3}, 1, OutputActivation::kIdentity, 0);
   ASSERT_EQ(net.num_parameters(), 2 * 3 + 3 + 3 * 1 + 1);
