@@ -575,13 +575,11 @@ bool collect_answers(dds::Reader<dds::EvalResult>& answers, std::uint32_t kind, 
     if (a.episodes != kind || a.policy_version != version) continue;  // a late answer to an earlier round
     if (!seen.insert(a.actor_id).second) continue;
     const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-    if (seen.size() == 1) {
-      round->first = ms;
-      round->received_first = round->received_all = a.mean_return;
-    }
+    const bool first = seen.size() == 1;
+    if (first) round->first = ms;
     round->all = ms;
-    round->received_first = std::min<double>(round->received_first, a.mean_return);
-    round->received_all = std::max<double>(round->received_all, a.mean_return);
+    round->received_first = first ? a.mean_return : std::min<double>(round->received_first, a.mean_return);
+    round->received_all = first ? a.mean_return : std::max<double>(round->received_all, a.mean_return);
     if (a.success_rate != 1.0f) ++*corrupt;
   }
   return true;
@@ -648,10 +646,11 @@ BroadcastResult measure_broadcast(const Options& o) {
       if (!ping.write(dds::BatchRequest{run, 0, 0, static_cast<std::uint64_t>(k)})) {
         std::fprintf(stderr, "dds_bench: ping %d not written\n", k);
       }
-      const bool pong = collect_answers(answers, kPingAnswer, msg.version, n, t1, &r, &corrupt);
+      Round pong_round;
+      const bool pong = collect_answers(answers, kPingAnswer, msg.version, n, t1, &pong_round, &corrupt);
       if (counted) {
         if (pong) {
-          ping_all.push_back(r.all);
+          ping_all.push_back(pong_round.all);
         } else {
           ++res.ping_missed;
         }

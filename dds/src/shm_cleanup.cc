@@ -78,15 +78,8 @@ std::set<std::string> mapped_datasharing_files() {
   return mapped;
 }
 
-void remove_unmapped_datasharing_files() {
-  std::vector<std::string> files;
-  if (DIR* d = opendir(kDir.c_str())) {
-    while (const dirent* e = readdir(d)) {
-      const std::string name = e->d_name;
-      if (name.rfind("fast_datasharing_", 0) == 0) files.push_back(name);
-    }
-    closedir(d);
-  }
+// Of `files` (data-sharing pools in /dev/shm), those no live process maps and older than 10 s.
+void remove_unmapped_datasharing_files(const std::vector<std::string>& files) {
   if (files.empty()) return;
   const std::set<std::string> mapped = mapped_datasharing_files();
   for (const std::string& f : files) {
@@ -97,11 +90,11 @@ void remove_unmapped_datasharing_files() {
 }  // namespace
 
 void remove_leftover_shm(int domain) {
-  remove_unmapped_datasharing_files();
-  std::vector<std::string> bases;
+  std::vector<std::string> bases, pools;
   if (DIR* d = opendir(kDir.c_str())) {
     while (const dirent* e = readdir(d)) {
       std::string name = e->d_name;
+      if (name.rfind("fast_datasharing_", 0) == 0) pools.push_back(name);
       if (name.rfind("fastrtps_", 0) != 0) continue;
       if (name.ends_with("_el")) name.resize(name.size() - 3);
       bases.push_back(name);
@@ -115,6 +108,7 @@ void remove_leftover_shm(int domain) {
     if (has_lock && held(lock)) continue;
     if (ours || (has_lock && older_than_10s(lock))) remove_all(base);
   }
+  remove_unmapped_datasharing_files(pools);
 }
 
 }  // namespace tdaher::dds

@@ -40,7 +40,6 @@ ParticipantOptions child_options(Vendor vendor, int domain, const std::string& r
   return o;
 }
 
-
 // The default profile with its discovery peer replaced by one where nobody listens.
 std::string write_peerless_profile(Vendor vendor, const std::string& run) {
   std::ifstream in(profile_path(options(vendor, 0, "x")));

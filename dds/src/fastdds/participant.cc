@@ -190,10 +190,23 @@ class BoundedPolicyWeightsType final : public ::tdaher::PolicyWeightsPubSubType 
   bool is_bounded() const override { return true; }
 };
 
-// Whether this participant's weights go by data-sharing (ParticipantOptions::policy_weights_floats).
-bool shares_weights(const ParticipantOptions& o) {
-  return o.policy_weights_floats > 0 && o.policy_weights_floats <= kMaxSharedWeights && !o.udp_only &&
-         !o.security.enabled();
+// Whether M's topic goes by data-sharing: the weights, when the participant knows their size
+// (ParticipantOptions::policy_weights_floats) and neither udp_only nor security rules it out.
+template <class M>
+bool shared_topic(const ParticipantOptions& o) {
+  return std::is_same_v<M, PolicyWeights> && o.policy_weights_floats > 0 &&
+         o.policy_weights_floats <= kMaxSharedWeights && !o.udp_only && !o.security.enabled();
+}
+
+// DataWriterQos/DataReaderQos: data-sharing with the endpoints on this host (others go by the
+// transports), or none.
+template <class Qos>
+void apply_data_sharing(bool shared, Qos& q) {
+  if (shared) {
+    q.data_sharing().automatic();
+  } else {
+    q.data_sharing().off();
+  }
 }
 
 template <class M>
@@ -366,8 +379,7 @@ class FastParticipant final : public detail::ParticipantImpl {
     std::lock_guard lock(mu_);
     const std::string name = detail::make_topic_name(options().run, kind);
     if (auto it = topics_.find(name); it != topics_.end()) return it->second;
-    const bool shared = std::is_same_v<M, PolicyWeights> && shares_weights(options());
-    fdds::TypeSupport type(shared ? new BoundedPolicyWeightsType(options().policy_weights_floats)
+    fdds::TypeSupport type(shared_topic<M>(options()) ? new BoundedPolicyWeightsType(options().policy_weights_floats)
                                   : static_cast<fdds::TopicDataType*>(new typename WireOf<M>::pubsub()));
     if (!ok(type.register_type(participant_))) throw Error("Fast DDS: cannot register type " + type.get_type_name() + where());
     fdds::Topic* topic = participant_->create_topic(name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
@@ -383,18 +395,14 @@ class FastParticipant final : public detail::ParticipantImpl {
       fdds::Topic* topic = topic_for<M>(kind);
       const detail::QosSpec spec = detail::qos_for(kind);
       auto self = std::static_pointer_cast<FastParticipant>(shared_from_this());
-      const bool shared = std::is_same_v<M, PolicyWeights> && shares_weights(options());
+      const bool shared = shared_topic<M>(options());
       if (is_writer) {
         fdds::DataWriterQos q = fdds::DATAWRITER_QOS_DEFAULT;
         apply(spec, q);
-        if (shared) {
-          q.data_sharing().automatic();  // with the readers on this host; others by the transports
-          // The pool's slots: keep-last 1 plus 3, so that a reader still deserialising a version is
-          // not overwritten before 3 newer ones were written.
-          q.resource_limits().extra_samples = 3;
-        } else {
-          q.data_sharing().off();
-        }
+        apply_data_sharing(shared, q);
+        // The pool's slots: keep-last 1 plus 3, so that a reader still deserialising a version is
+        // not overwritten before 3 newer ones were written.
+        if (shared) q.resource_limits().extra_samples = 3;
         // 100 ms instead of 3 s: a fragment lost toward a Cyclone reader is repaired on the next
         // heartbeat (dds_probe.md §3).
         q.reliable_writer_qos().times.heartbeatPeriod = Duration_t(0, 100'000'000);
@@ -406,11 +414,7 @@ class FastParticipant final : public detail::ParticipantImpl {
       }
       fdds::DataReaderQos q = fdds::DATAREADER_QOS_DEFAULT;
       apply(spec, q);
-      if (shared) {
-        q.data_sharing().automatic();
-      } else {
-        q.data_sharing().off();
-      }
+      apply_data_sharing(shared, q);
       auto listener = std::make_unique<Listener>();
       fdds::DataReader* r = subscriber_->create_datareader(
           topic, q, listener.get(), fdds::StatusMask::data_available() << fdds::StatusMask::subscription_matched());
