@@ -1,8 +1,13 @@
 #include "tdaher/experiment/actor_loop.h"
 
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <chrono>
 #include <cstdio>
 #include <exception>
 #include <stdexcept>
+#include <utility>
 
 #include "tdaher/experiment/builders.h"
 
@@ -78,8 +83,12 @@ bool ActorLoop::step_async(const std::shared_ptr<const PolicyWeights>& newest, b
       if (first) last_round_ = newest->version % per == 0 ? round - 1 : round;
       if (round > last_round_ && round >= 1) {
         last_round_ = round;
-        const EvalReport report = evaluate(n_test_rollouts_, stop);
-        if (report.episodes > 0) sinks.eval(report);
+        if (sinks.round) {
+          sinks.round(newest);
+        } else {
+          const EvalReport report = evaluate(n_test_rollouts_, stop);
+          if (report.episodes > 0) sinks.eval(report);
+        }
       }
     } catch (const std::invalid_argument& e) {
       std::fprintf(stderr, "actor %d: ignoring weights %u: %s\n", actor_id_, newest->version, e.what());
@@ -115,6 +124,75 @@ bool ActorLoop::step_lockstep(const std::shared_ptr<const PolicyWeights>& newest
   }
   lag_ = 0;
   return true;
+}
+
+BackgroundEvaluator::BackgroundEvaluator(const config::RunConfig& config, const NodeSchedule& schedule, int actor_id,
+                                         std::uint64_t seed, std::function<void(const EvalReport&)> sink,
+                                         std::function<bool()> stop)
+    : loop_(config, schedule, actor_id, seed),
+      n_test_rollouts_(config.train.n_test_rollouts),
+      sink_(std::move(sink)),
+      stop_(std::move(stop)),
+      thread_([this] { run(); }) {}
+
+BackgroundEvaluator::~BackgroundEvaluator() {
+  {
+    const std::lock_guard<std::mutex> lock(mu_);
+    done_ = true;
+  }
+  cv_.notify_all();
+  thread_.join();
+}
+
+void BackgroundEvaluator::submit(std::shared_ptr<const PolicyWeights> weights) {
+  {
+    const std::lock_guard<std::mutex> lock(mu_);
+    queue_.push_back(std::move(weights));
+  }
+  cv_.notify_all();
+}
+
+int BackgroundEvaluator::pending() const {
+  const std::lock_guard<std::mutex> lock(mu_);
+  return static_cast<int>(queue_.size()) + (running_ ? 1 : 0);
+}
+
+void BackgroundEvaluator::run() {
+  // Lowering a thread's priority needs no privilege (raising it back would); if it fails the
+  // tests run at the process's priority, as inline ones do.
+  (void)::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), 19);
+  const auto stopped = [this] {
+    if (stop_ && stop_()) return true;
+    const std::lock_guard<std::mutex> lock(mu_);
+    return done_;
+  };
+  while (true) {
+    std::shared_ptr<const PolicyWeights> weights;
+    {
+      std::unique_lock<std::mutex> lock(mu_);
+      // A timeout, not only the notifications: stop_ is the node's flag, which nothing signals.
+      cv_.wait_for(lock, std::chrono::milliseconds(50), [this] { return done_ || !queue_.empty(); });
+      if (done_) return;
+      if (queue_.empty()) {
+        lock.unlock();
+        if (stop_ && stop_()) return;
+        continue;
+      }
+      weights = std::move(queue_.front());
+      queue_.pop_front();
+      running_ = true;
+    }
+    try {
+      loop_.set_policy(*weights);
+      const EvalReport report = loop_.evaluate(n_test_rollouts_, stopped);
+      if (report.episodes > 0) sink_(report);
+    } catch (const std::invalid_argument& e) {
+      std::fprintf(stderr, "actor %d: not evaluating weights %u: %s\n", loop_.actor_id(), weights->version,
+                   e.what());
+    }
+    const std::lock_guard<std::mutex> lock(mu_);
+    running_ = false;
+  }
 }
 
 }  // namespace tdaher::experiment

@@ -2,7 +2,10 @@
 
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
+#include <condition_variable>
+#include <mutex>
 #include <optional>
 #include <cstdio>
 #include <stdexcept>
@@ -49,6 +52,13 @@ class ActorProcess : NodeBase {
   void publish_eval(const experiment::EvalReport& report);
   void take_weights();
   void adopt_waiting_weights();
+  void take_flow_control();
+  // A paused worker sleeps until something it waits for changes (the replay's flow control, new
+  // weights) or `timeout` passes, instead of polling: on a host whose cores the learner shares,
+  // eight actors' wake-ups every few ms took cores from it.
+  std::uint64_t wake_generation();
+  void wake();
+  void wait_for_wake(std::uint64_t seen, std::chrono::milliseconds timeout);
   void report();
   void fill_status(dds::NodeStatus& s, double dt);
 
@@ -66,6 +76,10 @@ class ActorProcess : NodeBase {
   std::optional<dds::WriterId> learner_writer_;
   std::optional<std::pair<dds::WriterId, dds::PolicyWeights>> waiting_;
   std::atomic<bool> throttled_{false};
+  std::mutex flow_mu_;  // one taker of flow control at a time (the listener, the main loop)
+  std::mutex wake_mu_;
+  std::condition_variable wake_cv_;
+  std::uint64_t wake_generation_ = 0;  // guarded by wake_mu_
   std::atomic<std::uint32_t> lag_{0};
   std::vector<std::atomic<std::int64_t>> sim_warnings_;  // per worker: its env's MuJoCo warnings
   std::int64_t sim_warnings_reported_ = 0;
@@ -117,14 +131,28 @@ void ActorProcess::publish_eval(const experiment::EvalReport& report) {
 
 void ActorProcess::worker(int id) {
   experiment::ActorLoop loop(c_, sched_, id, seed_of(id), o_.verbose);
-  const experiment::ActorSinks sinks{
+  const auto stop = [&] { return stopping(o_); };
+  const auto eval_sink = [&](const experiment::EvalReport& r) { publish_eval(r); };
+  experiment::ActorSinks sinks{
       [&](int actor, std::uint64_t seq, std::uint32_t version, actor::EpisodeResult e) {
         publish_episode(actor, seq, version, std::move(e));
       },
-      [&](const experiment::EvalReport& r) { publish_eval(r); }};
-  const auto stop = [&] { return stopping(o_); };
+      eval_sink, {}};
+  // Async with dds.eval background: the test episodes on a thread of their own (its own env,
+  // seeded from this worker's seed); exploring pauses while a round waits behind a running one,
+  // so the tests can lag by one round but not more.
+  std::optional<experiment::BackgroundEvaluator> evaluator;
+  if (!sched_.lockstep && c_.dds.eval == "background") {
+    evaluator.emplace(c_, sched_, id, experiment::stream_seed(seed_of(id), 1), eval_sink, stop);
+    sinks.round = [&](std::shared_ptr<const experiment::PolicyWeights> w) { evaluator->submit(std::move(w)); };
+  }
   while (!stopping(o_)) {
-    if (!loop.step(newest_.get(), throttled_.load(), sinks, stop)) std::this_thread::sleep_for(sched_.lockstep ? 1ms : 2ms);
+    const std::uint64_t seen = wake_generation();
+    const bool paused = throttled_.load() || (evaluator && evaluator->pending() > 1);
+    if (!loop.step(newest_.get(), paused, sinks, stop)) {
+      if (sched_.lockstep) std::this_thread::sleep_for(1ms);
+      else wait_for_wake(seen, 50ms);
+    }
     lag_ = loop.lag();
     sim_warnings_[static_cast<std::size_t>(id - first_id_)] = loop.worker().env().sim_warnings();
   }
@@ -167,6 +195,7 @@ void ActorProcess::take_weights() {
   }
   learner_writer_ = from;
   newest_.offer({w.version, std::move(w.params)});
+  wake();
 }
 
 // Once the learner's writer is gone, the weights kept aside from a writer that is still there
@@ -180,6 +209,37 @@ void ActorProcess::adopt_waiting_weights() {
   if (o_.verbose) std::fprintf(stderr, "actor: the learner's weights writer is gone; following its successor from version %u\n", w.version);
   learner_writer_ = writer;
   newest_.offer({w.version, std::move(w.params)});
+  wake();
+}
+
+void ActorProcess::take_flow_control() {
+  bool changed = false;
+  {
+    const std::lock_guard<std::mutex> lock(flow_mu_);
+    for (dds::FlowControl f; flow_.take(f, 0ms);) {
+      if (!ours(f, counters_.drops, "flow control")) continue;
+      changed |= throttled_.exchange(!f.accept_episodes) != !f.accept_episodes;
+    }
+  }
+  if (changed) wake();
+}
+
+std::uint64_t ActorProcess::wake_generation() {
+  const std::lock_guard<std::mutex> lock(wake_mu_);
+  return wake_generation_;
+}
+
+void ActorProcess::wake() {
+  {
+    const std::lock_guard<std::mutex> lock(wake_mu_);
+    ++wake_generation_;
+  }
+  wake_cv_.notify_all();
+}
+
+void ActorProcess::wait_for_wake(std::uint64_t seen, std::chrono::milliseconds timeout) {
+  std::unique_lock<std::mutex> lock(wake_mu_);
+  wake_cv_.wait_for(lock, timeout, [&] { return wake_generation_ != seen; });
 }
 
 void ActorProcess::fill_status(dds::NodeStatus& s, double dt) {
@@ -208,9 +268,7 @@ void ActorProcess::fill_status(dds::NodeStatus& s, double dt) {
 
 // The replay's flow control, and this node's NodeStatus once a second.
 void ActorProcess::report() {
-  for (dds::FlowControl f; flow_.take(f, 0ms);) {
-    if (ours(f, counters_.drops, "flow control")) throttled_ = !f.accept_episodes;
-  }
+  take_flow_control();  // also taken by flow_'s listener, at once; this catches what came before it
   heartbeat_.beat([&](dds::NodeStatus& s, double dt) { fill_status(s, dt); });
 }
 
@@ -218,6 +276,7 @@ void ActorProcess::run() {
   // Episodes are volatile: publish only once the replay is matched.
   while (!stopping(o_) && !episodes_.wait_for_matched(1, 200ms)) {
   }
+  flow_.on_data_available([this] { take_flow_control(); });
   std::vector<std::thread> threads;
   for (int i = 0; i < count_; ++i) threads.emplace_back([this, id = first_id_ + i] { worker(id); });
   if (o_.verbose) {
@@ -229,6 +288,7 @@ void ActorProcess::run() {
     report();
   }
   for (auto& t : threads) t.join();
+  flow_.on_data_available(nullptr);  // returns once a running callback has finished
   heartbeat_.stop([&](dds::NodeStatus& s, double dt) { fill_status(s, dt); });
   if (o_.verbose) {
     std::fprintf(stderr, "actor: stopping; %lld episodes, %lld evals, %s\n", static_cast<long long>(counters_.episodes.load()),

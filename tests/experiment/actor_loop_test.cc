@@ -1,8 +1,15 @@
 #include "tdaher/experiment/actor_loop.h"
 
 #include <gtest/gtest.h>
+#include <sys/resource.h>
+#include <unistd.h>
 
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "tdaher/experiment/builders.h"
@@ -31,7 +38,8 @@ struct Recorded {
               EXPECT_EQ(r.episodes, 2);
               EXPECT_EQ(r.returns.size(), 2u);
               events.push_back(event('t', r.policy_version));
-            }};
+            },
+            {}};
   }
 };
 
@@ -64,7 +72,7 @@ TEST(ActorLoopTest, CollectIsTheEpisodesStepPublishes) {
   ActorLoop stepped(c, node_schedule(c), 0, 42), called(c, node_schedule(c), 0, 42);
   std::vector<actor::EpisodeResult> sent;
   const ActorSinks sinks{[&](int, std::uint64_t, std::uint32_t, actor::EpisodeResult e) { sent.push_back(std::move(e)); },
-                         [](const EvalReport&) {}};
+                         [](const EvalReport&) {}, {}};
   stepped.step(weights(c, 0), false, sinks);
   called.set_policy(*weights(c, 0));
   const std::vector<actor::EpisodeResult> collected = called.collect(2);
@@ -87,6 +95,101 @@ TEST(ActorLoopTest, AsyncEvaluatesEachNewRoundOnceAndPausesWhenAsked) {
   EXPECT_EQ(out.events, (std::vector<std::string>{"e0", "e5", "t6", "e6", "e6"}))
       << "round 1 (versions 3-5) was joined at 4: not evaluated; round 2 at its first version, once";
   EXPECT_EQ(loop.version(), 6u);
+}
+
+// Async with a round sink: the round's first version goes there (the weights themselves), and
+// step() runs no test episode of its own.
+TEST(ActorLoopTest, AsyncHandsEachNewRoundToTheRoundSink) {
+  const config::RunConfig c = reach("async");
+  ActorLoop loop(c, node_schedule(c), 3, 7);
+  Recorded out;
+  ActorSinks sinks = out.sinks();
+  std::vector<std::shared_ptr<const PolicyWeights>> rounds;
+  sinks.round = [&](std::shared_ptr<const PolicyWeights> w) {
+    out.events.push_back(event('r', w->version));
+    rounds.push_back(std::move(w));
+  };
+  const auto v3 = weights(c, 3), v6 = weights(c, 6);
+  EXPECT_TRUE(loop.step(v3, false, sinks));
+  EXPECT_TRUE(loop.step(weights(c, 4), false, sinks));
+  EXPECT_FALSE(loop.step(v6, true, sinks)) << "paused, but the round is handed on";
+  EXPECT_EQ(out.events, (std::vector<std::string>{"r3", "e3", "e4", "r6"}));
+  ASSERT_EQ(rounds.size(), 2u);
+  EXPECT_EQ(rounds[0], v3) << "the weights object itself, not a copy";
+  EXPECT_EQ(rounds[1], v6);
+}
+
+// Collects a BackgroundEvaluator's reports, with the nice value of the thread that sent each.
+struct Reports {
+  std::mutex mu;
+  std::condition_variable cv;
+  std::vector<EvalReport> reports;
+  std::vector<int> nice;
+  void add(const EvalReport& r) {
+    const int n = ::getpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()));
+    const std::lock_guard<std::mutex> lock(mu);
+    reports.push_back(r);
+    nice.push_back(n);
+    cv.notify_all();
+  }
+  bool wait_for(std::size_t n) {
+    std::unique_lock<std::mutex> lock(mu);
+    return cv.wait_for(lock, std::chrono::seconds(60), [&] { return reports.size() >= n; });
+  }
+};
+
+// Rounds in the order submitted, each with its own weights and n_test_rollouts episodes, on a
+// nice-19 thread; the same episodes as an ActorLoop of the same seed evaluating inline.
+TEST(BackgroundEvaluatorTest, EvaluatesRoundsInOrderOnANiceThreadAsAnInlineLoopWould) {
+  const config::RunConfig c = reach("async");
+  Reports out;
+  ActorLoop inline_loop(c, node_schedule(c), 5, 11);
+  inline_loop.set_policy(*weights(c, 3));
+  const EvalReport expected3 = inline_loop.evaluate(c.train.n_test_rollouts);
+  inline_loop.set_policy(*weights(c, 6));
+  const EvalReport expected6 = inline_loop.evaluate(c.train.n_test_rollouts);
+  {
+    BackgroundEvaluator evaluator(c, node_schedule(c), 5, 11, [&](const EvalReport& r) { out.add(r); }, {});
+    evaluator.submit(weights(c, 3));
+    evaluator.submit(weights(c, 6));
+    EXPECT_GE(evaluator.pending(), 1);
+    ASSERT_TRUE(out.wait_for(2)) << "two rounds within 60 s";
+    for (int i = 0; i < 100 && evaluator.pending() > 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    EXPECT_EQ(evaluator.pending(), 0);
+  }
+  ASSERT_EQ(out.reports.size(), 2u);
+  const EvalReport* expected[] = {&expected3, &expected6};
+  for (std::size_t i = 0; i < 2; ++i) {
+    const EvalReport& r = out.reports[i];
+    EXPECT_EQ(r.actor_id, 5);
+    EXPECT_EQ(r.policy_version, expected[i]->policy_version);
+    EXPECT_EQ(r.episodes, c.train.n_test_rollouts);
+    EXPECT_EQ(r.successes, expected[i]->successes);
+    EXPECT_EQ(r.returns, expected[i]->returns);
+    EXPECT_EQ(out.nice[i], 19) << "the test episodes run at the lowest priority";
+  }
+}
+
+// A stop ends a running round and the thread: the destructor does not wait for queued rounds.
+TEST(BackgroundEvaluatorTest, StopEndsItWithoutRunningTheQueue) {
+  config::RunConfig c = reach("async");
+  c.train.n_test_rollouts = 1000;  // minutes of episodes if it ran them
+  Reports out;
+  std::atomic<bool> stop{false};
+  const auto start = std::chrono::steady_clock::now();
+  {
+    BackgroundEvaluator evaluator(c, node_schedule(c), 0, 1, [&](const EvalReport& r) { out.add(r); },
+                                  [&] { return stop.load(); });
+    for (std::uint32_t v = 3; v <= 30; v += 3) evaluator.submit(weights(c, v));
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    EXPECT_EQ(evaluator.pending(), 10);
+    stop = true;
+  }
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(10));
+  EXPECT_LE(out.reports.size(), 1u) << "at most the round that was running, cut short";
+  if (!out.reports.empty()) {
+    EXPECT_LT(out.reports[0].episodes, 1000);
+  }
 }
 
 }  // namespace

@@ -4,16 +4,19 @@
 // of its workers' loops itself; each actor node thread calls step() in a loop, and step() is
 // where the two distributed schedules differ:
 //  - async: between episodes take the newest weights; evaluate a round once when its first
-//    version is seen (a (re)started actor only rounds that begin at a version it sees); pause
-//    while the replay says so;
+//    version is seen (a (re)started actor only rounds that begin at a version it sees), or hand
+//    that version to a BackgroundEvaluator (ActorSinks::round); pause while the replay says so;
 //  - lockstep: worker i is the in-process trainer's worker i (its seed stream); with every weights
 //    version v: evaluate first when v starts a round, then train.rollouts_per_actor episodes.
 #pragma once
 
+#include <condition_variable>
 #include <cstdint>
+#include <deque>
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <thread>
 #include <vector>
 
 #include "tdaher/actor/rollout_worker.h"
@@ -53,6 +56,8 @@ struct ActorSinks {
   // An exploring episode: the actor id, its per-actor sequence number, the version it acted with.
   std::function<void(int actor_id, std::uint64_t seq, std::uint32_t version, actor::EpisodeResult episode)> episode;
   std::function<void(const EvalReport& report)> eval;
+  // Async, if set: a round's first version, to evaluate elsewhere instead of in step().
+  std::function<void(std::shared_ptr<const PolicyWeights> weights)> round;
 };
 
 class ActorLoop {
@@ -65,6 +70,7 @@ class ActorLoop {
   // Acts with `weights` from now on; throws std::invalid_argument for parameters of another size.
   void set_policy(const PolicyWeights& weights);
   std::uint32_t version() const { return version_; }
+  int actor_id() const { return actor_id_; }
   // `n` exploring episodes with the current policy, in order.
   std::vector<actor::EpisodeResult> collect(int n);
   // `n` deterministic episodes with the current policy (`stop` ends it early: then fewer).
@@ -100,6 +106,40 @@ class ActorLoop {
   int last_round_ = 0;      // async: the last round evaluated
   std::uint64_t seq_ = 0;
   std::uint32_t lag_ = 0;
+};
+
+// An async actor's test rollouts on a thread of their own, with an env of their own, at the
+// lowest CPU priority (nice 19, for that thread only): on a host whose cores the learner shares,
+// the test episodes then take the time that the learner and the exploring episodes leave idle
+// (its serial parts, the rate limiter's pauses) instead of taking cores from them, and
+// exploring goes on during a round's tests. Rounds are evaluated in the order submitted, each
+// with its own weights; pending() lets the caller stop exploring while the tests fall behind.
+class BackgroundEvaluator {
+ public:
+  // `seed` seeds the evaluator's own worker; `sink` gets each round's report (on the
+  // evaluator's thread), `stop` ends a round early and the thread.
+  BackgroundEvaluator(const config::RunConfig& config, const NodeSchedule& schedule, int actor_id, std::uint64_t seed,
+                      std::function<void(const EvalReport&)> sink, std::function<bool()> stop);
+  ~BackgroundEvaluator();  // ends the thread (at the end of a running episode)
+  BackgroundEvaluator(const BackgroundEvaluator&) = delete;
+  BackgroundEvaluator& operator=(const BackgroundEvaluator&) = delete;
+
+  void submit(std::shared_ptr<const PolicyWeights> weights);
+  // Rounds submitted and not yet reported, the running one included.
+  int pending() const;
+
+ private:
+  void run();
+
+  ActorLoop loop_;
+  int n_test_rollouts_;
+  std::function<void(const EvalReport&)> sink_;
+  std::function<bool()> stop_;
+  mutable std::mutex mu_;
+  std::condition_variable cv_;
+  std::deque<std::shared_ptr<const PolicyWeights>> queue_;
+  bool running_ = false, done_ = false;
+  std::thread thread_;
 };
 
 }  // namespace tdaher::experiment
