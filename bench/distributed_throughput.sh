@@ -12,6 +12,7 @@
 #
 #   bench/distributed_throughput.sh --domain N [--build DIR] [--out DIR] [--vendor fastdds|cyclonedds]
 #                                   [--actors N] [--reach-steps N] [--push-steps N] [--tasks "reach push"]
+#                                   [--set KEY=VALUE]... (more config overrides for both runs)
 #                                   [--report-only]   (only the table, from an earlier run's OUT)
 # e.g. bench/distributed_throughput.sh --domain 133 --build build-ddsbench
 # Output: OUT/{reach,push}/ (the runs), OUT/*.json (benchmarks), OUT/summary.txt (the table).
@@ -26,10 +27,11 @@ is_uint() { [[ $1 =~ ^[0-9]+$ ]]; }
 
 root=$(cd "$(dirname "$0")/.." && pwd)
 build=$root/build out=/tmp/tdaher_throughput domain="" vendor=fastdds actors=8
-reach_steps=60000 push_steps=100000 tasks="reach push" report_only=0
+reach_steps=60000 push_steps=100000 tasks="reach push" report_only=0 sets=()
 while (($#)); do
   case $1 in
     --report-only) report_only=1; shift ;;
+    --set) (($# >= 2)) && [[ $2 == *=* ]] || die "--set needs KEY=VALUE"; sets+=(--set "$2"); shift 2 ;;
     --build|--out|--domain|--vendor|--actors|--reach-steps|--push-steps|--tasks)
       (($# >= 2)) || die "$1 needs a value"
       case $1 in
@@ -138,7 +140,7 @@ run_task() {  # name config steps
   s0=$(cpu_line)
   t0=$(date +%s.%N)
   "$bin/tdaher" train --config "$config" --run-dir "$dir" --actors "$actors" --set dds.domain_id="$domain" \
-    --set dds.vendor="$vendor" --set train.max_env_steps="$steps" --set train.epochs=1000000 > "$dir.out" 2>&1 &
+    --set dds.vendor="$vendor" --set train.max_env_steps="$steps" --set train.epochs=1000000 "${sets[@]}" > "$dir.out" 2>&1 &
   local tpid=$!
   sample_cpu "$tpid" "$dir.cpu" &
   local spid=$!
@@ -256,7 +258,7 @@ summary() {  # name env_bench_index
     }' "$dir/progress.csv"
 }
 {
-  echo "distributed_throughput.sh: $vendor, $actors actor processes, $cores cores, $(date -u +%FT%TZ), $(git rev-parse --short HEAD)$(git diff --quiet || echo ' (with uncommitted changes)')"
+  echo "distributed_throughput.sh: $vendor, $actors actor processes, $cores cores, $(date -u +%FT%TZ), $(git rev-parse --short HEAD)$(git diff --quiet || echo ' (with uncommitted changes)')${sets[*]:+, ${sets[*]}}"
   printf "limits (median of 3 repetitions; rates per CPU-second, i.e. one core):\n"
   printf "  raw env steps/s: FetchReach %.0f, FetchPush %.0f\n" "$(env_rate 0)" "$(env_rate 1)"
   printf "  DDPG updates/s (FetchPush sizes): batch 256 %.1f, batch 2048 %.2f\n" "$(upd_rate 256)" "$(upd_rate 2048)"
