@@ -26,8 +26,6 @@
       <Peers>
         <Peer address="127.0.0.1"/>
       </Peers>
-      <!-- As Fast DDS's profile: a killed process's writers go within 5 s (default 10 s). -->
-      <LeaseDuration>5s</LeaseDuration>
     </Discovery>
     <Internal>
       <SocketReceiveBufferSize min="4MB"/>

@@ -7,10 +7,6 @@
   - SHM segment 8 MB (default 512 KB) and port queue 1024: 1 MiB samples in about 1 ms, not 12-23 ms.
   - UDP socket buffers 4 MB (default about 208 KB overflows on Cyclone's bursts); the kernel caps
     them at net.core.rmem_max / wmem_max, which must be at least 4194304.
-  - Participant lease 5 s, announced every second (defaults 20 s and 3 s): a killed process's
-    writers go within 5 s, and actors follow a restarted learner's weights only once its
-    predecessor's writer is gone (nodes/src/actor_node.cc); with 20 s a FetchReach run of 10,000
-    env steps ended before they did. Four announcements in a row must be lost to drop a live one.
   - Initial peers 127.0.0.1: `lo` is not multicast-capable here and Cyclone runs with multicast
     off, so both sides announce by unicast; 32 participant ids are probed per host.
   Other tools join with FASTRTPS_DEFAULT_PROFILES_FILE=deploy/dds/fastdds_local.xml (the profile
@@ -40,10 +36,6 @@
     <participant profile_name="tdaher" is_default_profile="true">
       <rtps>
         <builtin>
-          <discovery_config>
-            <leaseDuration><sec>5</sec></leaseDuration>
-            <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
-          </discovery_config>
           <initialPeersList>
             <locator>
               <udpv4>
