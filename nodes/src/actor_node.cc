@@ -53,9 +53,10 @@ class ActorProcess : NodeBase {
   void take_weights();
   void adopt_waiting_weights();
   void take_flow_control();
-  // A paused worker sleeps until something it waits for changes (the replay's flow control, new
-  // weights) or `timeout` passes, instead of polling: on a host whose cores the learner shares,
-  // eight actors' wake-ups every few ms took cores from it.
+  // A paused worker sleeps until this thread sees what it waits for change (the replay's flow
+  // control, new weights) or `timeout` passes, instead of polling: on a host whose cores the
+  // learner shares, eight actors' wake-ups every 2 ms took cores from it. (Not from a DDS
+  // listener on FlowControl: with one, Fast DDS runs stalled and delivered episodes several times.)
   std::uint64_t wake_generation();
   void wake();
   void wait_for_wake(std::uint64_t seen, std::chrono::milliseconds timeout);
@@ -76,7 +77,6 @@ class ActorProcess : NodeBase {
   std::optional<dds::WriterId> learner_writer_;
   std::optional<std::pair<dds::WriterId, dds::PolicyWeights>> waiting_;
   std::atomic<bool> throttled_{false};
-  std::mutex flow_mu_;  // one taker of flow control at a time (the listener, the main loop)
   std::mutex wake_mu_;
   std::condition_variable wake_cv_;
   std::uint64_t wake_generation_ = 0;  // guarded by wake_mu_
@@ -214,12 +214,9 @@ void ActorProcess::adopt_waiting_weights() {
 
 void ActorProcess::take_flow_control() {
   bool changed = false;
-  {
-    const std::lock_guard<std::mutex> lock(flow_mu_);
-    for (dds::FlowControl f; flow_.take(f, 0ms);) {
-      if (!ours(f, counters_.drops, "flow control")) continue;
-      changed |= throttled_.exchange(!f.accept_episodes) != !f.accept_episodes;
-    }
+  for (dds::FlowControl f; flow_.take(f, 0ms);) {
+    if (!ours(f, counters_.drops, "flow control")) continue;
+    changed |= throttled_.exchange(!f.accept_episodes) != !f.accept_episodes;
   }
   if (changed) wake();
 }
@@ -268,7 +265,7 @@ void ActorProcess::fill_status(dds::NodeStatus& s, double dt) {
 
 // The replay's flow control, and this node's NodeStatus once a second.
 void ActorProcess::report() {
-  take_flow_control();  // also taken by flow_'s listener, at once; this catches what came before it
+  take_flow_control();
   heartbeat_.beat([&](dds::NodeStatus& s, double dt) { fill_status(s, dt); });
 }
 
@@ -276,7 +273,6 @@ void ActorProcess::run() {
   // Episodes are volatile: publish only once the replay is matched.
   while (!stopping(o_) && !episodes_.wait_for_matched(1, 200ms)) {
   }
-  flow_.on_data_available([this] { take_flow_control(); });
   std::vector<std::thread> threads;
   for (int i = 0; i < count_; ++i) threads.emplace_back([this, id = first_id_ + i] { worker(id); });
   if (o_.verbose) {
@@ -288,7 +284,6 @@ void ActorProcess::run() {
     report();
   }
   for (auto& t : threads) t.join();
-  flow_.on_data_available(nullptr);  // returns once a running callback has finished
   heartbeat_.stop([&](dds::NodeStatus& s, double dt) { fill_status(s, dt); });
   if (o_.verbose) {
     std::fprintf(stderr, "actor: stopping; %lld episodes, %lld evals, %s\n", static_cast<long long>(counters_.episodes.load()),

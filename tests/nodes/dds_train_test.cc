@@ -229,6 +229,38 @@ TEST(RunNames, TheDefaultRunNameTrainsWithCycloneDds) {
   EXPECT_GE(success, 0.9) << out;
 }
 
+// dds.eval background: the actors' test episodes on their own threads. Every epoch gets its row,
+// the run learns, and the replay stores exactly the episodes the actors sent.
+TEST(BackgroundEval, EveryEpochHasItsRowAndEveryEpisodeIsStoredOnce) {
+  Scratch scratch("background_eval", 153);
+  const fs::path run_dir = scratch.dir / "run";
+  Process train({"train", "--config", TDAHER_CONFIG_DIR "/fetch_reach.yaml", "--actors", "4", "--run-dir",
+                 run_dir.string(), "--set", "dds.domain_id=153", "--set", "dds.eval=background"},
+                scratch.dir / "train.out");
+  ASSERT_TRUE(train.started());
+  const int code = train.wait(300s);
+  const std::string out = read_file(scratch.dir / "train.out");
+  ASSERT_EQ(code, 0) << out;
+  const auto rows = rows_without_wall_time(run_dir / "progress.csv");
+  EXPECT_EQ(rows.size(), 11u) << join(rows);  // header + epochs 0..9
+  const auto [steps, success] = last_row(run_dir / "progress.csv");
+  EXPECT_GE(steps, 10000);
+  EXPECT_GE(success, 0.9) << out;
+  long long sent = 0;
+  for (int i = 0; i < 4; ++i) {
+    const std::string log = read_file(run_dir / "logs" / ("actor-" + std::to_string(i) + ".log"));
+    const auto at = log.find("actor: stopping; ");
+    ASSERT_NE(at, std::string::npos) << log;
+    sent += std::stoll(log.substr(at + 17));
+  }
+  const std::string replay = read_file(run_dir / "logs" / "replay.log");
+  const auto at = replay.find("replay: stopping; ");
+  ASSERT_NE(at, std::string::npos) << replay;
+  EXPECT_EQ(std::stoll(replay.substr(at + 18)), sent) << replay;
+  std::printf("background eval: %zu rows, env steps %lld, test success %.3f, %lld episodes\n", rows.size() - 1, steps,
+              success, sent);
+}
+
 // A run dir made by `mktemp -d` (tmp.XXXXXXXXXX) names the run with a '.', on either vendor.
 void expect_dotted_run_dir_runs(const std::string& vendor, int domain) {
   Scratch scratch("dotted_" + vendor, domain);

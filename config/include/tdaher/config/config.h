@@ -92,9 +92,9 @@ struct DdsParams {
   std::int64_t min_replay_size = 0; // transitions before the first batch (0: one cycle's worth)
   double error_buffer = 0;          // rate limiter tolerance, samples (0: two cycles' samples)
   int credits = 4;                  // batches the learner keeps requested ahead
-  // Async actors' test episodes: background (a nice-19 thread of their own, beside exploring)
-  // or inline (between exploring episodes, as lockstep always does).
-  std::string eval = "background";
+  // Async actors' test episodes: inline (between exploring episodes, as lockstep always does) or
+  // background (a nice-19 thread of their own, beside exploring; docs/results/scaling.md).
+  std::string eval = "inline";
   // Multi-host (docs/cluster.md). Empty lists and strings keep the vendor profile's settings.
   std::vector<std::string> peers;       // unicast discovery peers: the other hosts' IPv4 addresses
   std::vector<std::string> interfaces;  // local IPv4 addresses DDS may use
