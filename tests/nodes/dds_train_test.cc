@@ -153,10 +153,11 @@ TEST(VendorInterop, CycloneActorsTrainWithAFastDdsReplayAndLearner) {
 TEST(Restarts, AKilledLearnerAndAKilledReplayResumeFromTheirCheckpoints) {
   Scratch scratch("restarts", 106);
   const fs::path run_dir = scratch.dir / "run";
-  // 30 epochs (30,000 env steps): the actors follow the restarted learner's weights only once the killed one's
-  // writer is gone, within the vendor's lease (Fast DDS: 20 s), and 10,000 took 20 s on a fast
-  // machine: the run ended before they did, with no row after the kill (a shorter lease made Fast
-  // DDS deliver episodes up to 10 times under load, so the profiles keep the vendors' defaults).
+  // 30 epochs (30,000 env steps): the actors follow the restarted learner's weights only once the
+  // killed one's writer is gone, within the vendor's lease (Fast DDS: 20 s), and 10 epochs took
+  // 20 s on a fast machine: the run ended before they did, with no row after the kill (a shorter
+  // lease made Fast DDS deliver episodes up to 10 times under load, so the profiles keep the
+  // vendors' defaults).
   Process train({"train", "--config", TDAHER_CONFIG_DIR "/fetch_reach.yaml", "--actors", "2", "--run-dir",
                  run_dir.string(), "--set", "dds.domain_id=106", "--set", "train.epochs=30"},
                 scratch.dir / "train.out");
