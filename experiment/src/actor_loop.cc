@@ -62,6 +62,11 @@ EvalReport ActorLoop::evaluate(int n, const std::function<bool()>& stop) {
   return r;
 }
 
+void ActorLoop::evaluate_round(const std::function<void(const EvalReport&)>& sink, const std::function<bool()>& stop) {
+  const EvalReport report = evaluate(n_test_rollouts_, stop);
+  if (report.episodes > 0) sink(report);
+}
+
 void ActorLoop::publish(actor::EpisodeResult episode, const ActorSinks& sinks) {
   sinks.episode(actor_id_, seq_++, version_, std::move(episode));
 }
@@ -86,8 +91,7 @@ bool ActorLoop::step_async(const std::shared_ptr<const PolicyWeights>& newest, b
         if (sinks.round) {
           sinks.round(newest);
         } else {
-          const EvalReport report = evaluate(n_test_rollouts_, stop);
-          if (report.episodes > 0) sinks.eval(report);
+          evaluate_round(sinks.eval, stop);
         }
       }
     } catch (const std::invalid_argument& e) {
@@ -130,7 +134,6 @@ BackgroundEvaluator::BackgroundEvaluator(const config::RunConfig& config, const 
                                          std::uint64_t seed, std::function<void(const EvalReport&)> sink,
                                          std::function<bool()> stop)
     : loop_(config, schedule, actor_id, seed),
-      n_test_rollouts_(config.train.n_test_rollouts),
       sink_(std::move(sink)),
       stop_(std::move(stop)),
       thread_([this] { run(); }) {}
@@ -172,20 +175,15 @@ void BackgroundEvaluator::run() {
       std::unique_lock<std::mutex> lock(mu_);
       // A timeout, not only the notifications: stop_ is the node's flag, which nothing signals.
       cv_.wait_for(lock, std::chrono::milliseconds(50), [this] { return done_ || !queue_.empty(); });
-      if (done_) return;
-      if (queue_.empty()) {
-        lock.unlock();
-        if (stop_ && stop_()) return;
-        continue;
-      }
+      if (done_ || (stop_ && stop_())) return;
+      if (queue_.empty()) continue;
       weights = std::move(queue_.front());
       queue_.pop_front();
       running_ = true;
     }
     try {
       loop_.set_policy(*weights);
-      const EvalReport report = loop_.evaluate(n_test_rollouts_, stopped);
-      if (report.episodes > 0) sink_(report);
+      loop_.evaluate_round(sink_, stopped);
     } catch (const std::invalid_argument& e) {
       std::fprintf(stderr, "actor %d: not evaluating weights %u: %s\n", loop_.actor_id(), weights->version,
                    e.what());

@@ -75,6 +75,9 @@ class ActorLoop {
   std::vector<actor::EpisodeResult> collect(int n);
   // `n` deterministic episodes with the current policy (`stop` ends it early: then fewer).
   EvalReport evaluate(int n, const std::function<bool()>& stop = {});
+  // A round's test rollouts (train.n_test_rollouts) with the current policy into `sink`, unless
+  // `stop` ended them before the first.
+  void evaluate_round(const std::function<void(const EvalReport&)>& sink, const std::function<bool()>& stop);
 
   // One turn of the node's schedule: takes `newest` when it is new, evaluates when a round starts,
   // then (unless `paused`, async) runs one exploring episode (lockstep: rollouts_per_actor, once
@@ -132,7 +135,6 @@ class BackgroundEvaluator {
   void run();
 
   ActorLoop loop_;
-  int n_test_rollouts_;
   std::function<void(const EvalReport&)> sink_;
   std::function<bool()> stop_;
   mutable std::mutex mu_;
