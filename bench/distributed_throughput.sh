@@ -85,10 +85,11 @@ if ((!report_only)); then
   gbench replay_bench '^BM_HerSample/' "$out/replay_bench.json"
 fi
 env_rate() { bench_medians "$out/envs_bench.json" items_per_second | awk -v r="BM_EnvStep/$1" '$1 == r { print $2 }'; }
-# one learner thread: what one core does (the node's ddpg.threads may use more, on cores the
-# actors share)
+# upd_rate BATCH [THREADS]: updates per second of the learner on THREADS threads (default 1: what
+# one core does; the node's ddpg.threads may use more, on cores the actors share). Empty when the
+# bench has no such count (it runs 1 and 2).
 upd_rate() { bench_medians "$out/learner_bench.json" updates |
-  awk -v r="BM_DdpgUpdate/batch:$1/hidden:256/layer_norm:0/threads:1/real_time" '$1 == r { print $2 }'; }
+  awk -v r="BM_DdpgUpdate/batch:$1/hidden:256/layer_norm:0/threads:${2:-1}/real_time" '$1 == r { print $2 }'; }
 her_rate() { bench_medians "$out/replay_bench.json" transitions/s | awk -v r="BM_HerSample/$1" '$1 == r { print $2 }'; }
 # the task index of BM_EnvStep/<i> must be the one assumed above
 grep -q '"label": "FetchReach' "$out/envs_bench.json" && grep -q '"label": "FetchPush' "$out/envs_bench.json" ||
@@ -172,8 +173,8 @@ summary() {  # name env_bench_index
   lthreads=$(cfg "$dir" threads)
   [[ -z $lthreads || $lthreads == 0 || $lthreads -gt $cores ]] && lthreads=$cores
   spi=$(sed -n 's/.* \([0-9.e+]*\) samples per inserted transition.*/\1/p' "$dir.out" | head -1)
-  local E L S
-  E=$(env_rate "$2") L=$(upd_rate "$batch") S=$(her_rate "$batch")
+  local E L LT S
+  E=$(env_rate "$2") L=$(upd_rate "$batch") LT=$(upd_rate "$batch" "$lthreads") S=$(her_rate "$batch")
   # the nodes' own counts: learner (train's stdout), actors and replay (logs)
   local learner_line actor_sum replay_line
   learner_line=$(sed -n 's/.*learner: done; \([0-9]*\) env steps, \([0-9]*\) updates.*/\1 \2/p' "$dir.out" | tail -1)
@@ -181,7 +182,7 @@ summary() {  # name env_bench_index
     sed -n 's/.*actor: stopping; \([0-9]*\) episodes, \([0-9]*\) evals.*/\1 \2/p' | awk '{ e += $1; v += $2 } END { print e + 0, v + 0 }')
   replay_line=$(sed -n 's/.*replay: stopping; \([0-9]*\) episodes inserted.* \([0-9]*\) batches served.*/\1 \2/p' \
     "$dir/logs/replay.log" 2>/dev/null | tail -1)
-  awk -F, -v name="$name" -v batch="$batch" -v spi="$spi" -v nt="$nt" -v E="$E" -v L="$L" -v S="$S" \
+  awk -F, -v name="$name" -v batch="$batch" -v spi="$spi" -v nt="$nt" -v E="$E" -v L="$L" -v LT="$LT" -v S="$S" \
       -v cores="$cores" -v lthreads="$lthreads" -v actors="$actors" -v stat="$(cat "$dir.stat")" -v learner="${learner_line:-0 0}" \
       -v actor_sum="$actor_sum" -v replay="${replay_line:-0 0}" -v cpu="$(cat "$dir.cpu" 2>/dev/null)" -v hz="$(getconf CLK_TCK)" '
     NR == 1 { for (i = 1; i <= NF; i++) col[$i] = i; next }
@@ -215,6 +216,13 @@ summary() {  # name env_bench_index
       learner_cap = learner_env * lthreads
       joint = cores / per_step; if (joint > learner_cap) joint = learner_cap
       joint_got = got / per_step; if (joint_got > learner_cap) joint_got = learner_cap
+      # The same with the learner at the CPU cost its bench measures on the run thread count
+      # (lthreads x its time per update: a 2-thread update costs more CPU than a 1-thread one),
+      # capped at that bench rate: the components as they are configured, not ideally scaled.
+      if (LT != "" && lthreads > 1) {
+        per_step_t = k / E + r * lthreads / LT + r * batch / S
+        joint_t = cores / per_step_t; if (joint_t > LT / r) joint_t = LT / r
+      }
       printf "\n== %s: batch %d, %.4g samples per inserted transition = %.4g updates per env step\n", name, batch, spi, r
       printf "run: %d rows, final test success %.3f, %d env steps, %d updates in %.1f s of learner wall (train wall %.1f s, exit %d)\n",
              n, ts[n], es[n], up[n], w[n], wall, st[3]
@@ -230,8 +238,10 @@ summary() {  # name env_bench_index
       printf "%-34s %12.0f %12s   (reference)\n", "  1 core x " actors " actors", E * actors, ""
       printf "%-34s %12.0f %12.1f   ratio %.3f\n", "learner limit (1 thread)", learner_env, L, upd_s / L
       if (lthreads > 1) printf "%-34s %12.0f %12.1f   ratio %.3f\n", "  on its " lthreads " threads, if they scaled", learner_cap, L * lthreads, upd_s / (L * lthreads)
+      if (joint_t) printf "%-34s %12.0f %12.1f   ratio %.3f\n", "  on its " lthreads " threads, by its bench", LT / r, LT, upd_s / LT
       printf "%-34s %12.0f %12.1f   ratio %.3f\n", "both on " cores " cores (env+test+upd+HER)", joint, joint * r, env_s / joint
       printf "%-34s %12.0f %12.1f   ratio %.3f\n", "  on the " sprintf("%.2f", got) " cores it got", joint_got, joint_got * r, env_s / joint_got
+      if (joint_t) printf "%-34s %12.0f %12.1f   ratio %.3f\n", "  the learner at its " lthreads "-thread cost", joint_t, joint_t * r, env_s / joint_t
       printf "where the CPU went (s): learner %.1f (%.2f cores), replay %.1f (%.2f), actors %.1f (%.2f, %d processes), supervisor %.1f\n",
              sec["learner"], sec["learner"] / wall, sec["replay"], sec["replay"] / wall, sec["actor"], sec["actor"] / wall,
              procs["actor"], sec["supervisor"]
@@ -261,7 +271,8 @@ summary() {  # name env_bench_index
   echo "distributed_throughput.sh: $vendor, $actors actor processes, $cores cores, $(date -u +%FT%TZ), $(git rev-parse --short HEAD)$(git diff --quiet || echo ' (with uncommitted changes)')${sets[*]:+, ${sets[*]}}"
   printf "limits (median of 3 repetitions; rates per CPU-second, i.e. one core):\n"
   printf "  raw env steps/s: FetchReach %.0f, FetchPush %.0f\n" "$(env_rate 0)" "$(env_rate 1)"
-  printf "  DDPG updates/s (FetchPush sizes): batch 256 %.1f, batch 2048 %.2f\n" "$(upd_rate 256)" "$(upd_rate 2048)"
+  printf "  DDPG updates/s (FetchPush sizes): batch 256 %.1f, batch 2048 %.2f; on 2 threads %.1f, %.2f\n" \
+    "$(upd_rate 256)" "$(upd_rate 2048)" "$(upd_rate 256 2)" "$(upd_rate 2048 2)"
   printf "  HER-sampled transitions/s: batch 256 %.3g, batch 2048 %.3g\n" "$(her_rate 256)" "$(her_rate 2048)"
   for t in $tasks; do
     case $t in reach) summary reach 0 ;; push) summary push 1 ;; esac

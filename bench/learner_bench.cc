@@ -12,6 +12,7 @@
 #include <Eigen/Core>
 
 #include "tdaher/learner/ddpg.h"
+#include "tdaher/learner/policy.h"
 
 namespace {
 
@@ -100,6 +101,25 @@ BENCHMARK(BM_DdpgUpdate)
     ->Args({2048, 512, 0, 2})
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
+
+// An actor's policy forward pass (learner::Policy::act) for n rows at once: n = 1 is what an
+// actor does per env step today; n = 10 is one step of a test round's 10 episodes side by side.
+// The "actions" counter is rows per second.
+void BM_PolicyAct(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const Ddpg ddpg(kFetchPush);
+  tdaher::learner::Policy policy(kFetchPush, ddpg.policy_parameters());
+  std::mt19937 rng(1);
+  const std::vector<float> o = uniform(static_cast<std::size_t>(n * kFetchPush.obs_dim), -1, 1, rng);
+  const std::vector<float> g = uniform(static_cast<std::size_t>(n * kFetchPush.goal_dim), -1, 1, rng);
+  std::vector<float> u(static_cast<std::size_t>(n * kFetchPush.action_dim));
+  for (auto _ : state) {
+    policy.act(o.data(), g.data(), n, u.data());
+    benchmark::DoNotOptimize(u.data());
+  }
+  state.counters["actions"] = benchmark::Counter(n, benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_PolicyAct)->Arg(1)->Arg(10)->Unit(benchmark::kMicrosecond);
 
 // Y = W X, 256 x 256 times 256 x batch: a hidden layer's forward pass (its input gradient is the
 // same product with W transposed).

@@ -56,7 +56,7 @@ std::vector<Field> fields(RunConfig& c) {
       {"train.rollouts_per_actor", &c.train.rollouts_per_actor, 1, 1024, {}, "episodes per worker per cycle"},
       {"train.batches_per_cycle", &c.train.batches_per_cycle, 0, 1e6, {}, "gradient steps per cycle"},
       {"train.batch_size", &c.train.batch_size, 1, 1 << 20, {}, "transitions per gradient step"},
-      {"train.n_test_rollouts", &c.train.n_test_rollouts, 1, 1e6, {}, "deterministic test episodes per worker per test round"},
+      {"train.n_test_rollouts", &c.train.n_test_rollouts, 1, 1e6, {}, "deterministic test episodes per worker per test round (async distributed: actors 0 .. n_actors-1 run them, however many actors)"},
       {"train.eval_every", &c.train.eval_every, 0, 1e12, {},
        "--inproc: training env steps between test rounds, one progress row each (0: once per epoch)"},
       {"train.max_env_steps", &c.train.max_env_steps, 0, 1e12, {}, "stop after this many training env steps (0: no cap)"},

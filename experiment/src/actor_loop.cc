@@ -86,7 +86,7 @@ bool ActorLoop::step_async(const std::shared_ptr<const PolicyWeights>& newest, b
       const int round = static_cast<int>(newest->version / per);
       // A (re)started actor evaluates only rounds that begin at the version it first sees.
       if (first) last_round_ = newest->version % per == 0 ? round - 1 : round;
-      if (round > last_round_ && round >= 1) {
+      if (round > last_round_ && round >= 1 && evaluates_rounds()) {
         last_round_ = round;
         if (sinks.round) {
           sinks.round(newest);

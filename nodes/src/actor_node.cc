@@ -142,7 +142,7 @@ void ActorProcess::worker(int id) {
   // seeded from this worker's seed); exploring pauses while a round waits behind a running one,
   // so the tests can lag by one round but not more.
   std::optional<experiment::BackgroundEvaluator> evaluator;
-  if (!sched_.lockstep && c_.dds.eval == "background") {
+  if (!sched_.lockstep && c_.dds.eval == "background" && loop.evaluates_rounds()) {
     evaluator.emplace(c_, sched_, id, experiment::stream_seed(seed_of(id), 1), eval_sink, stop);
     sinks.round = [&](std::shared_ptr<const experiment::PolicyWeights> w) { evaluator->submit(std::move(w)); };
   }

@@ -244,6 +244,10 @@ void Heartbeat::stop(const Fill& fill) {
   }, true);
 }
 
+int eval_actors(const experiment::NodeSchedule& schedule, int actors) {
+  return schedule.lockstep ? schedule.actors : std::min(actors, schedule.actors);
+}
+
 bool EvalRounds::add(const dds::EvalResult& r, std::uint32_t newest_version) {
   if (r.actor_id >= static_cast<std::uint32_t>(expected_) || r.policy_version > newest_version) return false;
   if (!(r.success_rate >= 0.0f && r.success_rate <= 1.0f) || !std::isfinite(r.mean_return) || r.episodes > 100000) return false;

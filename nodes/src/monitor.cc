@@ -36,7 +36,10 @@ Monitor::Monitor(MonitorOptions options)
       participant_(participant_options(options_.config, options_.run, "monitor")),
       statuses_(participant_.reader<dds::NodeStatus>()),
       evals_(participant_.reader<dds::EvalResult>()) {
-  if (options_.expected_actors > 0) rounds_.emplace(versions_per_eval_, options_.expected_actors);
+  if (options_.expected_actors > 0) {
+    rounds_.emplace(versions_per_eval_,
+                    eval_actors(experiment::node_schedule(options_.config), options_.expected_actors));
+  }
 }
 
 void Monitor::poll(std::chrono::milliseconds timeout) {

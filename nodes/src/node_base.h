@@ -43,7 +43,7 @@ struct NodeBase {
   // The eval rounds the replay and the learner collect: lockstep runs train.n_actors workers,
   // async ones the actors the run was started with.
   EvalRounds eval_rounds() const {
-    return EvalRounds(sched_.versions_per_eval, sched_.lockstep ? sched_.actors : o_.expected_actors);
+    return EvalRounds(sched_.versions_per_eval, eval_actors(sched_, o_.expected_actors));
   }
 
   const char* const role_;  // "actor", "replay" or "learner"

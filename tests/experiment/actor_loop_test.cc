@@ -85,7 +85,7 @@ TEST(ActorLoopTest, CollectIsTheEpisodesStepPublishes) {
 // round's first version is seen, not for a round a (re)started actor joined halfway.
 TEST(ActorLoopTest, AsyncEvaluatesEachNewRoundOnceAndPausesWhenAsked) {
   const config::RunConfig c = reach("async");
-  ActorLoop loop(c, node_schedule(c), 3, 7);
+  ActorLoop loop(c, node_schedule(c), 1, 7);
   Recorded out;
   EXPECT_TRUE(loop.step(nullptr, false, out.sinks()));
   EXPECT_FALSE(loop.step(weights(c, 4), true, out.sinks())) << "paused";
@@ -97,11 +97,26 @@ TEST(ActorLoopTest, AsyncEvaluatesEachNewRoundOnceAndPausesWhenAsked) {
   EXPECT_EQ(loop.version(), 6u);
 }
 
+// Async: a round is the config's n_actors x n_test_rollouts episodes however many actors run, so
+// an actor whose id is n_actors or more explores and never evaluates (nor hands a round on).
+TEST(ActorLoopTest, AsyncActorsBeyondTheConfigsWorkersRunNoTestRounds) {
+  const config::RunConfig c = reach("async");  // train.n_actors 2
+  ActorLoop first(c, node_schedule(c), 1, 7), beyond(c, node_schedule(c), 2, 7);
+  EXPECT_TRUE(first.evaluates_rounds());
+  EXPECT_FALSE(beyond.evaluates_rounds());
+  Recorded out;
+  ActorSinks sinks = out.sinks();
+  sinks.round = [&](std::shared_ptr<const PolicyWeights> w) { out.events.push_back(event('r', w->version)); };
+  for (std::uint32_t v : {0u, 3u, 6u}) EXPECT_TRUE(beyond.step(weights(c, v), false, out.sinks()));
+  EXPECT_TRUE(beyond.step(weights(c, 9), false, sinks));
+  EXPECT_EQ(out.events, (std::vector<std::string>{"e0", "e3", "e6", "e9"})) << "episodes only";
+}
+
 // Async with a round sink: the round's first version goes there (the weights themselves), and
 // step() runs no test episode of its own.
 TEST(ActorLoopTest, AsyncHandsEachNewRoundToTheRoundSink) {
   const config::RunConfig c = reach("async");
-  ActorLoop loop(c, node_schedule(c), 3, 7);
+  ActorLoop loop(c, node_schedule(c), 0, 7);
   Recorded out;
   ActorSinks sinks = out.sinks();
   std::vector<std::shared_ptr<const PolicyWeights>> rounds;

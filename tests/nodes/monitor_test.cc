@@ -62,7 +62,7 @@ dds::EvalResult eval(const std::string& run, std::uint32_t actor, std::uint32_t 
 TEST(MonitorTest, KeepsOneEntryPerNodeFlagsStaleOnesAndTracksTheLatestTestSuccess) {
   constexpr int kDomain = 110;
   const std::string run = dds::test::unique_run("monitor");
-  const auto cfg = config::from_overrides({"task=FetchReach", "dds.domain_id=110", "train.cycles_per_epoch=10"});
+  const auto cfg = config::from_overrides({"task=FetchReach", "dds.domain_id=110", "train.cycles_per_epoch=10", "train.n_actors=2"});
   Monitor latest({cfg, run, 0});    // the latest round seen
   Monitor complete({cfg, run, 2});  // complete rounds of 2 actors only
   {

@@ -150,6 +150,19 @@ TEST(EvalRoundsTest, ClosesARoundWhenAllActorsReportedOrALaterRoundStarted) {
   EXPECT_EQ(rounds.take_complete(/*flush=*/true).size(), 1u);
 }
 
+// A round waits for the actors that run it: async, the first train.n_actors of the run's actors
+// (FetchReach's one worker: actor 0 alone, however many actors); lockstep, the n_actors workers.
+TEST(EvalRoundsTest, TheActorsOfARoundAreTheConfigsWorkers) {
+  const auto schedule = [](const std::string& mode, int n_actors) {
+    return experiment::node_schedule(config::from_overrides(
+        {"task=FetchReach", "train.n_actors=" + std::to_string(n_actors), "dds.schedule=" + mode}));
+  };
+  EXPECT_EQ(eval_actors(schedule("async", 1), 8), 1);
+  EXPECT_EQ(eval_actors(schedule("async", 8), 8), 8);
+  EXPECT_EQ(eval_actors(schedule("async", 8), 2), 2) << "fewer actors than workers: each runs its own round";
+  EXPECT_EQ(eval_actors(schedule("lockstep", 8), 8), 8);
+}
+
 TEST(EvalRoundsTest, RefusesResultsThatCannotBeTheRuns) {
   EvalRounds rounds(10, 2);
   EXPECT_FALSE(rounds.add({"r", 0, 2, 10, 10, 1.0f, -5.0f})) << "actor id 2 of a 2-actor run";

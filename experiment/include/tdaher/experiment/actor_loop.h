@@ -5,7 +5,9 @@
 // where the two distributed schedules differ:
 //  - async: between episodes take the newest weights; evaluate a round once when its first
 //    version is seen (a (re)started actor only rounds that begin at a version it sees), or hand
-//    that version to a BackgroundEvaluator (ActorSinks::round); pause while the replay says so;
+//    that version to a BackgroundEvaluator (ActorSinks::round); pause while the replay says so.
+//    Only actors 0 .. train.n_actors - 1 evaluate: a round is the config's (the in-process
+//    trainer's n_actors x n_test_rollouts episodes) whatever the number of actors;
 //  - lockstep: worker i is the in-process trainer's worker i (its seed stream); with every weights
 //    version v: evaluate first when v starts a round, then train.rollouts_per_actor episodes.
 #pragma once
@@ -71,6 +73,8 @@ class ActorLoop {
   void set_policy(const PolicyWeights& weights);
   std::uint32_t version() const { return version_; }
   int actor_id() const { return actor_id_; }
+  // Async: whether this actor runs the test rounds (its id is below train.n_actors).
+  bool evaluates_rounds() const { return actor_id_ < schedule_.actors; }
   // `n` exploring episodes with the current policy, in order.
   std::vector<actor::EpisodeResult> collect(int n);
   // `n` deterministic episodes with the current policy (`stop` ends it early: then fewer).

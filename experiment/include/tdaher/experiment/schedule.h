@@ -23,7 +23,9 @@ std::int64_t budget_env_steps(const config::RunConfig& config);
 // The numbers the distributed schedule runs on.
 struct NodeSchedule {
   bool lockstep = false;              // dds.schedule
-  int actors = 1;                     // lockstep: train.n_actors workers, ids 0 .. actors - 1
+  // train.n_actors. Lockstep: the workers, ids 0 .. actors - 1. Async: the actors (ids below it)
+  // that run the test rounds, so that a round has the config's episodes however many actors run.
+  int actors = 1;
   int rollouts_per_actor = 1;         // lockstep: episodes per worker per version
   int steps_per_episode = 50;
   std::int64_t cycle_env_steps = 0;   // train.n_actors x rollouts_per_actor x T

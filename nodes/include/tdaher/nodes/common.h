@@ -4,8 +4,9 @@
 // docs/distributed.md describes both schedules:
 //  - both: the learner publishes PolicyWeights version 0 at start and v+1 after every
 //    train.batches_per_cycle updates (one "cycle"); an "eval round" k is reached when a weights
-//    version v with v / train.cycles_per_epoch = k >= 1 is first seen; each actor worker then runs
-//    train.n_test_rollouts deterministic episodes and publishes one EvalResult (policy_version = v).
+//    version v with v / train.cycles_per_epoch = k >= 1 is first seen; each actor worker of the
+//    round (eval_actors: the first train.n_actors) then runs train.n_test_rollouts deterministic
+//    episodes and publishes one EvalResult (policy_version = v).
 //    Round k is progress.csv's epoch k - 1;
 //  - async (dds.schedule: async): actors collect freely with the newest weights; the replay holds
 //    sampled / inserted transitions at dds.samples_per_insert with the RateLimiter; while inserts
@@ -29,6 +30,7 @@
 #include "tdaher/dds/dds.h"
 #include "tdaher/envs/reward.h"
 #include "tdaher/envs/task.h"
+#include "tdaher/experiment/schedule.h"
 #include "tdaher/replay/episode_store.h"
 #include "tdaher/replay/her_sampler.h"
 
@@ -141,6 +143,10 @@ class Heartbeat {
   std::string role_;
   std::chrono::steady_clock::time_point last_;
 };
+
+// The actor workers that report each eval round: lockstep, train.n_actors; async, the first
+// train.n_actors of the run's `actors` (experiment::ActorLoop::evaluates_rounds).
+int eval_actors(const experiment::NodeSchedule& schedule, int actors);
 
 // Collects EvalResults into rounds (round = policy_version / versions_per_eval), one result per
 // actor per round. A round is complete when `expected` actors reported, or when a later round
