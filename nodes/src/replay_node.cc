@@ -42,9 +42,10 @@ class ReplayLoop : NodeBase {
 
  private:
   bool take_episodes();
-  void accept(const dds::Episode& m);
+  void accept(const dds::Episode& m, dds::WriterId from);
   void drop(const dds::Episode& m, const char* why);
-  void count_sequence(const dds::Episode& m);
+  bool is_repeat(const dds::Episode& m, dds::WriterId from) const;
+  void count_sequence(const dds::Episode& m, dds::WriterId from);
   bool take_requests_and_evals();
   bool send_normalizer_batch();
   bool send_training_batches();
@@ -69,7 +70,12 @@ class ReplayLoop : NodeBase {
   experiment::ReplayBatch made_;  // what the service made; its buffers and batch_'s trade places
   dds::Batch batch_;
   std::uint64_t request_seq_ = 0;  // the newest request's, stamped on the batches it pays for
-  std::map<std::uint32_t, std::uint64_t> next_seq_;  // per actor id: the episode_seq expected next
+  // Per actor id: the writer its episodes come from and the episode_seq expected next from it.
+  struct Sequence {
+    dds::WriterId writer;
+    std::uint64_t next;
+  };
+  std::map<std::uint32_t, Sequence> next_seq_;
   Clock::time_point start_ = Clock::now();
   bool all_seen_ = false;
   bool throttled_ = false;
@@ -109,12 +115,22 @@ void ReplayLoop::drop(const dds::Episode& m, const char* why) {
   }
 }
 
-// Episodes a reliable stream lost: an actor's episode_seq jumping past the next one. A lower one
-// is a restarted actor (it counts from 0 again).
-void ReplayLoop::count_sequence(const dds::Episode& m) {
-  const auto [it, first] = next_seq_.try_emplace(m.actor_id, m.episode_seq);
-  if (m.episode_seq > it->second) counters_.lost += static_cast<std::int64_t>(m.episode_seq - it->second);
-  it->second = m.episode_seq + 1;
+// An episode its actor's writer sent before: an episode_seq below the next expected from the same
+// writer. A vendor delivers a reliable stream's samples again when it re-matches a writer (seen
+// with Fast DDS after short leases expired under load: 1,136 episodes inserted of 100 sent). A
+// restarted actor counts from 0 again, but with a new writer.
+bool ReplayLoop::is_repeat(const dds::Episode& m, dds::WriterId from) const {
+  const auto it = next_seq_.find(m.actor_id);
+  return it != next_seq_.end() && it->second.writer == from && m.episode_seq < it->second.next;
+}
+
+// Episodes a reliable stream lost: an actor's episode_seq jumping past the next one. A new writer
+// for the actor id (a restarted actor) starts its sequence afresh.
+void ReplayLoop::count_sequence(const dds::Episode& m, dds::WriterId from) {
+  const auto [it, first] = next_seq_.try_emplace(m.actor_id, Sequence{from, m.episode_seq});
+  if (it->second.writer != from) it->second = {from, m.episode_seq};
+  if (m.episode_seq > it->second.next) counters_.lost += static_cast<std::int64_t>(m.episode_seq - it->second.next);
+  it->second.next = m.episode_seq + 1;
   if (first && !all_seen_ && static_cast<int>(next_seq_.size()) >= o_.expected_actors) {
     all_seen_ = true;
     if (o_.verbose) {
@@ -124,12 +140,21 @@ void ReplayLoop::count_sequence(const dds::Episode& m) {
   }
 }
 
-void ReplayLoop::accept(const dds::Episode& m) {
+void ReplayLoop::accept(const dds::Episode& m, dds::WriterId from) {
   counters_.received++;
   if (!ours(m, counters_.drops, "an episode")) return;
+  if (is_repeat(m, from)) {
+    counters_.drops.unexpected++;
+    const auto n = ++counters_.repeats;
+    if (o_.verbose && (n <= 10 || n % 1000 == 0)) {
+      std::fprintf(stderr, "replay: dropped episode %llu of actor %u: delivered again (%lld repeats so far)\n",
+                   static_cast<unsigned long long>(m.episode_seq), m.actor_id, static_cast<long long>(n));
+    }
+    return;
+  }
   try {
     const auto added = service_.add(to_replay_episode(m, o_.run, check_), {m.actor_id, m.policy_version, m.success});
-    count_sequence(m);
+    count_sequence(m, from);
     if (added == experiment::ReplayService::Added::kStale) counters_.stale++;
   } catch (const std::exception& ex) {
     drop(m, ex.what());
@@ -139,9 +164,10 @@ void ReplayLoop::accept(const dds::Episode& m) {
 // Episodes: validated, stored (lockstep: held for their cycle), counted.
 bool ReplayLoop::take_episodes() {
   bool any = false;
-  for (int i = 0; i < 256 && episodes_.take(message_, 0ms); ++i) {
+  dds::WriterId from = 0;
+  for (int i = 0; i < 256 && episodes_.take(message_, 0ms, from); ++i) {
     any = true;
-    accept(message_);
+    accept(message_, from);
   }
   return any;
 }
@@ -271,15 +297,18 @@ void ReplayLoop::run() {
     const bool was_throttled = throttled_;
     throttled_ = !service_.accepting_inserts();
     report(throttled_ != was_throttled);
-    if (!busy && episodes_.take(message_, 2ms)) accept(message_);  // wait for work without spinning
+    dds::WriterId from = 0;
+    if (!busy && episodes_.take(message_, 2ms, from)) accept(message_, from);  // wait for work without spinning
   }
   checkpoint();
   heartbeat_.stop([&](dds::NodeStatus& s, double dt) { fill_status(s, dt); });
   if (o_.verbose) {
-    std::fprintf(stderr, "replay: stopping; %lld episodes inserted from %zu actors, %lld lost (episode_seq gaps), %s, "
+    std::fprintf(stderr, "replay: stopping; %lld episodes inserted from %zu actors, %lld lost (episode_seq gaps), "
+                 "%lld repeats dropped, %s, "
                  "%lld batches served, ratio %.3g\n",
                  static_cast<long long>(counters_.inserted.load()), next_seq_.size(),
-                 static_cast<long long>(counters_.lost.load()), counters_.drops.text().c_str(),
+                 static_cast<long long>(counters_.lost.load()), static_cast<long long>(counters_.repeats.load()),
+                 counters_.drops.text().c_str(),
                  static_cast<long long>(counters_.batches.load()), service_.limiter().ratio());
   }
 }

@@ -150,6 +150,41 @@ TEST(EvalRoundsTest, ClosesARoundWhenAllActorsReportedOrALaterRoundStarted) {
   EXPECT_EQ(rounds.take_complete(/*flush=*/true).size(), 1u);
 }
 
+// An episode its writer sent before (a vendor re-delivering a reliable stream) is dropped and
+// counted, never stored twice; a restarted actor (a new writer, the same actor id) counts from 0
+// again and is stored.
+TEST(ReplayNodeTest, DropsAnEpisodeDeliveredAgainAndTakesARestartedActorsNewSequence) {
+  const std::string run = dds::test::unique_run("replay_repeat");
+  NodeOptions o;
+  o.config = config::from_overrides({"task=FetchReach", "train.batch_size=32", "dds.domain_id=100"});
+  o.run = run;
+  std::atomic<bool> stop{false};
+  o.stop = &stop;
+  o.verbose = false;
+  ReplayNode node(o);
+  std::thread replay([&] { node.run(); });
+  const auto send = [&](std::vector<std::uint64_t> seqs) {
+    dds::Participant p(participant_options(o.config, run));  // one actor process: one writer
+    auto episodes = p.writer<dds::Episode>();
+    ASSERT_TRUE(episodes.wait_for_matched(1, dds::test::kMatchTimeout));
+    for (const std::uint64_t seq : seqs) ASSERT_TRUE(episodes.write(good_episode(run, seq)));
+    ASSERT_TRUE(episodes.wait_for_acks(5s));
+  };
+  send({0, 1, 2, 1, 2, 3});  // 1 and 2 again: repeats
+  ASSERT_TRUE(eventually([&] { return node.counters().received.load() == 6; }, 10s));
+  EXPECT_EQ(node.counters().inserted.load(), 4);
+  EXPECT_EQ(node.counters().repeats.load(), 2);
+  EXPECT_EQ(node.counters().drops.unexpected.load(), 2);
+  send({0, 1, 3});  // the actor restarted: a new writer; 2 is lost
+  ASSERT_TRUE(eventually([&] { return node.counters().received.load() == 9; }, 10s));
+  EXPECT_EQ(node.counters().inserted.load(), 7);
+  EXPECT_EQ(node.counters().repeats.load(), 2);
+  EXPECT_EQ(node.counters().lost.load(), 1);
+  stop = true;
+  replay.join();
+  dds::test::remove_leftover_shm(kDomain);
+}
+
 // A round waits for the actors that run it: async, the first train.n_actors of the run's actors
 // (FetchReach's one worker: actor 0 alone, however many actors); lockstep, the n_actors workers.
 TEST(EvalRoundsTest, TheActorsOfARoundAreTheConfigsWorkers) {

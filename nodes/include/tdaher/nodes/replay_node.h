@@ -24,6 +24,8 @@ struct ReplayCounters {
   Drops drops;
   std::atomic<std::int64_t> stale{0};  // lockstep: valid episodes of a cycle already inserted, ignored
   std::atomic<std::int64_t> lost{0};   // episodes missing from an actor's episode_seq (a jump past the next)
+  // episodes delivered again (an episode_seq its writer sent before): dropped, also in drops.unexpected
+  std::atomic<std::int64_t> repeats{0};
 };
 
 class ReplayNode {
