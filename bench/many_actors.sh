@@ -10,8 +10,9 @@
 #
 # --spi sets dds.samples_per_insert (FetchReach's default 102.4 = 0.4 updates per env step; 10.24
 # makes the learner do a tenth of that, so that the actors' side sets the pace); epochs are 10,000
-# env steps (train.cycles_per_epoch=100) and each actor runs 1 test episode per epoch
-# (train.n_test_rollouts=1), so that test episodes stay a small part of the work. Cyclone DDS needs
+# env steps (train.cycles_per_epoch=100) with 1 test episode per epoch (train.n_test_rollouts=1;
+# a test round is the config's, run by actor 0 alone, however many actors), so that test episodes
+# stay a small part of the work. (Until af9c706 each actor ran its own round: N episodes.) Cyclone DDS needs
 # MaxAutoParticipantIndex above N + 3 (deploy/dds/cyclonedds_local.xml has 127).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
