@@ -6,6 +6,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <optional>
 #include <thread>
 
 #include "dds_test_util.h"
@@ -43,16 +44,35 @@ dds::Episode good_episode(const std::string& run, std::uint64_t seq) {
   return e;
 }
 
-TEST(ReplayNodeTest, DropsAndCountsMalformedEpisodesAndKeepsServing) {
-  const std::string run = dds::test::unique_run("replay_node");
+// A replay node of a FetchReach run (batch 32, domain 100) on a thread of its own; stopped, and the
+// domain's shared memory of a crashed earlier run removed, at the end of the scope.
+struct RunningReplay {
+  explicit RunningReplay(const std::string& name) : run(dds::test::unique_run(name)) {
+    o.config = config::from_overrides({"task=FetchReach", "train.batch_size=32", "dds.domain_id=100"});
+    o.run = run;
+    o.stop = &stop;
+    o.verbose = false;
+    node.emplace(o);
+    thread = std::thread([this] { node->run(); });
+  }
+  ~RunningReplay() {
+    stop = true;
+    thread.join();
+    dds::test::remove_leftover_shm(kDomain);
+  }
+  const ReplayCounters& counters() const { return node->counters(); }
+
+  const std::string run;
   NodeOptions o;
-  o.config = config::from_overrides({"task=FetchReach", "train.batch_size=32", "dds.domain_id=100"});
-  o.run = run;
   std::atomic<bool> stop{false};
-  o.stop = &stop;
-  o.verbose = false;
-  ReplayNode node(o);
-  std::thread replay([&] { node.run(); });
+  std::optional<ReplayNode> node;
+  std::thread thread;
+};
+
+TEST(ReplayNodeTest, DropsAndCountsMalformedEpisodesAndKeepsServing) {
+  RunningReplay node("replay_node");
+  const std::string& run = node.run;
+  const NodeOptions& o = node.o;
 
   {
     dds::Participant p(participant_options(o.config, run));
@@ -126,9 +146,6 @@ TEST(ReplayNodeTest, DropsAndCountsMalformedEpisodesAndKeepsServing) {
     EXPECT_EQ(normaliser_steps, good * 50);  // the HER input of every stored episode, once
     EXPECT_FALSE(batches.take(b, 300ms)) << "a batch beyond the credits";
   }
-  stop = true;
-  replay.join();
-  dds::test::remove_leftover_shm(kDomain);  // a clean stop leaves nothing; this is for a crashed earlier run
 }
 
 TEST(EvalRoundsTest, ClosesARoundWhenAllActorsReportedOrALaterRoundStarted) {
@@ -154,17 +171,10 @@ TEST(EvalRoundsTest, ClosesARoundWhenAllActorsReportedOrALaterRoundStarted) {
 // counted, never stored twice; a restarted actor (a new writer, the same actor id) counts from 0
 // again and is stored.
 TEST(ReplayNodeTest, DropsAnEpisodeDeliveredAgainAndTakesARestartedActorsNewSequence) {
-  const std::string run = dds::test::unique_run("replay_repeat");
-  NodeOptions o;
-  o.config = config::from_overrides({"task=FetchReach", "train.batch_size=32", "dds.domain_id=100"});
-  o.run = run;
-  std::atomic<bool> stop{false};
-  o.stop = &stop;
-  o.verbose = false;
-  ReplayNode node(o);
-  std::thread replay([&] { node.run(); });
+  RunningReplay node("replay_repeat");
+  const std::string& run = node.run;
   const auto send = [&](std::vector<std::uint64_t> seqs) {
-    dds::Participant p(participant_options(o.config, run));  // one actor process: one writer
+    dds::Participant p(participant_options(node.o.config, run));  // one actor process: one writer
     auto episodes = p.writer<dds::Episode>();
     ASSERT_TRUE(episodes.wait_for_matched(1, dds::test::kMatchTimeout));
     for (const std::uint64_t seq : seqs) ASSERT_TRUE(episodes.write(good_episode(run, seq)));
@@ -180,9 +190,6 @@ TEST(ReplayNodeTest, DropsAnEpisodeDeliveredAgainAndTakesARestartedActorsNewSequ
   EXPECT_EQ(node.counters().inserted.load(), 7);
   EXPECT_EQ(node.counters().repeats.load(), 2);
   EXPECT_EQ(node.counters().lost.load(), 1);
-  stop = true;
-  replay.join();
-  dds::test::remove_leftover_shm(kDomain);
 }
 
 // A round waits for the actors that run it: async, the first train.n_actors of the run's actors
