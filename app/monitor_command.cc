@@ -356,7 +356,7 @@ void add_monitor_command(CLI::App& app) {
   cmd->add_option("--run-dir", a->run_dir, "The run's folder: reads DIR/config.yaml (resolved, as the run wrote it)")
       ->excludes(config);
   cmd->add_option("--set", a->overrides, "Override a config key, e.g. dds.domain_id=3 or dds.vendor=cyclonedds (repeatable)");
-  cmd->add_option("--actors", a->actors, "Actor workers per eval round: report only complete rounds (default: the latest round seen)")
+  cmd->add_option("--actors", a->actors, "The run's actor workers: report only complete rounds, those the first train.n_actors of them reported (default: the latest round seen)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--once", a->once, "Collect for --wait seconds, print one snapshot and exit (1 if no node reported)");
   cmd->add_flag("--json", a->json, "Print JSON: one object with a `nodes` list (live: one object per line)");
