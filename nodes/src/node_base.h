@@ -40,8 +40,8 @@ struct NodeBase {
     return m;
   }
 
-  // The eval rounds the replay and the learner collect: lockstep runs train.n_actors workers,
-  // async ones the actors the run was started with.
+  // The eval rounds the replay and the learner collect: each closes when its actors reported
+  // (eval_actors: train.n_actors workers, or in async runs with fewer actors all of them).
   EvalRounds eval_rounds() const {
     return EvalRounds(sched_.versions_per_eval, eval_actors(sched_, o_.expected_actors));
   }
