@@ -249,7 +249,6 @@ summary() {  # name env_bench_index
              1e3 * sec["learner"] / lr[2], 1e3 / L, 1e3 * sec["replay"] / lr[2], 1e3 * batch / S
       printf "  per actor env step: %.1f us (raw env step %.1f us; the rest: policy, exploration, DDS, polling)\n",
              1e6 * sec["actor"] / actor_steps, 1e6 / E
-      k = actor_steps / lr[1]  # actor env steps (explore + test) per stored env step
       printf "  per stored env step: learner %.0f us, replay %.0f us, actors %.0f us (%.2f actor steps each: test episodes), all %.0f us\n",
              1e6 * sec["learner"] / lr[1], 1e6 * sec["replay"] / lr[1], 1e6 * sec["actor"] / lr[1], k, 1e6 * run_cpu / lr[1]
       # A main thread is computing, runnable but waiting for a core (other processes had it), or

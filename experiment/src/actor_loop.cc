@@ -119,10 +119,7 @@ bool ActorLoop::step_lockstep(const std::shared_ptr<const PolicyWeights>& newest
     return true;
   }
   const auto per = static_cast<std::uint32_t>(schedule_.versions_per_eval);
-  if (version_ > 0 && version_ % per == 0) {
-    const EvalReport report = evaluate(n_test_rollouts_, stop);
-    if (report.episodes > 0) sinks.eval(report);
-  }
+  if (version_ > 0 && version_ % per == 0) evaluate_round(sinks.eval, stop);
   for (int r = 0; r < schedule_.rollouts_per_actor && !(stop && stop()); ++r) {
     publish(worker_->run_episode(/*explore=*/true), sinks);
   }
