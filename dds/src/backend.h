@@ -3,8 +3,12 @@
 #pragma once
 
 #include <chrono>
+#include <condition_variable>
+#include <functional>
 #include <memory>
+#include <mutex>
 #include <string>
+#include <thread>
 #include <type_traits>
 
 #include "tdaher/dds/dds.h"
@@ -19,11 +23,39 @@ struct QosSpec {
   bool keep_all = true;
   int depth = 1;  // keep-last depth, or for keep-all the resource limit in samples
   std::chrono::milliseconds max_blocking{1000};  // a reliable write waits this long for room
+  // MANUAL_BY_TOPIC liveliness with this lease (0: the vendors' AUTOMATIC, infinite one),
+  // offered by writers, which a LivelinessAsserter thread asserts every quarter lease, and
+  // requested by readers (a writer that offers AUTOMATIC liveliness or a longer lease does not match them). A
+  // reader sees the writer of a stopped or crashed process as not alive after about this long,
+  // long before that participant's lease (20 s with Fast DDS) unmatches it. Not AUTOMATIC: Fast
+  // DDS 2.9 counts any participant's automatic assertion for every automatic writer (eProsima
+  // Fast-DDS #4373, fixed in 2.10.x and later), so a restarted learner kept its dead
+  // predecessor's writer alive.
+  std::chrono::milliseconds liveliness_lease{0};
 };
 
 QosSpec qos_for(Kind kind);
 const char* topic_suffix(Kind kind);
 std::string make_topic_name(std::string_view run, Kind kind);
+
+// Calls `assert_fn` every `period` on a thread of its own until destroyed: a writer's manual
+// liveliness that lasts exactly as long as its process runs.
+class LivelinessAsserter {
+ public:
+  LivelinessAsserter(std::chrono::milliseconds period, std::function<void()> assert_fn)
+      : thread_([this, period, fn = std::move(assert_fn)](std::stop_token stop) {
+          std::mutex mu;
+          std::unique_lock lock(mu);
+          while (!stop.stop_requested()) {
+            fn();
+            wake_.wait_for(lock, stop, period, [] { return false; });
+          }
+        }) {}
+
+ private:
+  std::condition_variable_any wake_;
+  std::jthread thread_;  // last: stopped and joined first
+};
 
 // One vendor participant. Endpoints hold a shared_ptr to it, so it outlives them.
 class ParticipantImpl : public std::enable_shared_from_this<ParticipantImpl> {

@@ -163,7 +163,7 @@ void ActorProcess::worker(int id) {
 // NaN/Inf, a stddev <= 0) never reach the workers: they keep the policy they have. The learner's
 // writer is the first that sent weights which passed; another writer's weights are kept aside
 // until that one is gone (a restarted learner's writer is a new one: the old one goes when its
-// process is seen to end, within the vendor's liveliness lease after a crash), so that a
+// process ends, or 2 s after a crash, its liveliness lease on the weights topic), so that a
 // participant which copied the run id cannot take over a live learner's actors. With
 // dds.security only the learner's certificate may write weights at all.
 void ActorProcess::take_weights() {
@@ -201,11 +201,11 @@ void ActorProcess::take_weights() {
 // Once the learner's writer is gone, the weights kept aside from a writer that is still there
 // are the (restarted) learner's.
 void ActorProcess::adopt_waiting_weights() {
-  if (!waiting_ || !learner_writer_ || weights_.matches_writer(*learner_writer_)) return;
+  if (!waiting_ || !learner_writer_ || weights_.writer_alive(*learner_writer_)) return;
   auto [writer, w] = std::move(*waiting_);
   waiting_.reset();
   const auto newest = newest_.get();
-  if (!weights_.matches_writer(writer) || (newest && w.version <= newest->version)) return;
+  if (!weights_.writer_alive(writer) || (newest && w.version <= newest->version)) return;
   if (o_.verbose) std::fprintf(stderr, "actor: the learner's weights writer is gone; following its successor from version %u\n", w.version);
   learner_writer_ = writer;
   newest_.offer({w.version, std::move(w.params)});

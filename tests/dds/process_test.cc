@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <iostream>
 #include <optional>
@@ -91,14 +92,14 @@ class DdsProcess : public ::testing::TestWithParam<Pair> {
   void TearDown() override { remove_leftover_shm(GetParam().domain); }
 };
 
-// Spawns the child; returns its pid.
-pid_t spawn_child(const std::string& spec) {
+// Spawns the child (this binary running the disabled test `child_test`); returns its pid.
+pid_t spawn_child(const std::string& spec, const std::string& child_test = "DdsChild.DISABLED_EchoWeights") {
   const std::string env_entry = std::string(kChildEnv) + "=" + spec;
   std::vector<char*> env;
   for (char** e = environ; *e != nullptr; ++e) env.push_back(*e);
   env.push_back(const_cast<char*>(env_entry.c_str()));
   env.push_back(nullptr);
-  std::string filter = "--gtest_filter=DdsChild.DISABLED_EchoWeights", disabled = "--gtest_also_run_disabled_tests";
+  std::string filter = "--gtest_filter=" + child_test, disabled = "--gtest_also_run_disabled_tests";
   char* argv[] = {const_cast<char*>("dds_test_child"), filter.data(), disabled.data(), nullptr};
   pid_t pid = -1;
   const int rc = posix_spawn(&pid, "/proc/self/exe", nullptr, nullptr, argv, env.data());
@@ -203,6 +204,119 @@ INSTANTIATE_TEST_SUITE_P(Pairs, DdsProcess,
                          [](const ::testing::TestParamInfo<Pair>& p) {
                            return std::string(vendor_name(p.param.writer)) + "_to_" + vendor_name(p.param.reader) +
                                   (p.param.peers_option ? "_via_peers_option" : "") +
+                                  (p.param.shared ? "_size_known" : "");
+                         });
+
+// The child of WriterLiveliness: writes a weights version every 200 ms, as a learner publishes,
+// until it is killed (its parent stops, continues and kills it). Cyclone readers count a writer
+// alive again only on its next sample, Fast DDS readers on its participant's next assertion.
+TEST(DdsChild, DISABLED_WeightsWriterThatStays) {
+  const char* spec = std::getenv(kChildEnv);
+  if (spec == nullptr) GTEST_SKIP() << "only runs as the child of WriterLiveliness";
+  std::istringstream in(spec);
+  std::string vendor, run, shared;
+  int domain = -1;
+  in >> vendor >> domain >> run >> shared;
+  Participant p(child_options(parse_vendor(vendor), domain, run, "-", shared == "shared"));
+  auto weights = p.writer<PolicyWeights>();
+  for (std::uint32_t v = 1; v <= 600; ++v) {  // 120 s: the parent kills it long before
+    ASSERT_TRUE(weights.write(make_weights(run, v, kMegabyteFloats)));  // transient-local: v 1 reaches a late reader
+    std::this_thread::sleep_for(200ms);
+  }
+}
+
+struct LivelinessPair {
+  Vendor writer, reader;
+  int domain;
+  bool shared = false;  // both know the weights' size, as a run's nodes do (Fast DDS: data-sharing)
+};
+class WriterLiveliness : public ::testing::TestWithParam<LivelinessPair> {
+ protected:
+  void TearDown() override { remove_leftover_shm(GetParam().domain); }
+};
+
+// Polls `alive` until it returns `want`; how long that took, or nullopt after `timeout`.
+std::optional<double> seconds_until(const std::function<bool()>& alive, bool want, std::chrono::milliseconds timeout) {
+  const auto t0 = std::chrono::steady_clock::now();
+  while (std::chrono::steady_clock::now() - t0 < timeout) {
+    if (alive() == want) return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::this_thread::sleep_for(20ms);
+  }
+  return std::nullopt;
+}
+
+// The weights writer's 2 s liveliness lease (qos_for): a reader sees the writer of a stopped or
+// killed process as not alive within seconds, while its participant is still matched (Fast DDS
+// keeps a crashed participant for its 20 s lease), and another process's writer stays alive
+// throughout (with Fast DDS 2.9's AUTOMATIC liveliness it kept the dead one alive too). So
+// actors follow a restarted learner soon after a crash (ActorProcess::adopt_waiting_weights).
+TEST_P(WriterLiveliness, AStoppedOrKilledWritersProcessIsNotAliveWithinSeconds) {
+  const LivelinessPair pair = GetParam();
+  const std::string run = unique_run(std::string("alive_") + vendor_name(pair.writer) + "_" + vendor_name(pair.reader));
+  std::optional<Participant> created;
+  try {
+    created.emplace(child_options(pair.reader, pair.domain, run, "-", pair.shared));
+  } catch (const Error& e) {
+    if (std::string(e.what()).find("already uses profiles file") == std::string::npos) throw;
+    GTEST_SKIP() << "needs a process of its own (run it alone or through ctest): " << e.what();
+  }
+  auto weights = created->reader<PolicyWeights>();
+  // Two writer processes: `doomed` is stopped, continued and killed; `other` lives on.
+  const std::string spec = std::string(vendor_name(pair.writer)) + " " + std::to_string(pair.domain) + " " + run +
+                           (pair.shared ? " shared" : " -");
+  struct Guard {
+    pid_t pid;
+    ~Guard() {
+      if (pid <= 0) return;
+      kill(pid, SIGKILL);
+      reap(pid, 5s);
+    }
+  } doomed{spawn_child(spec, "DdsChild.DISABLED_WeightsWriterThatStays")};
+  ASSERT_GT(doomed.pid, 0) << "cannot spawn the child writer";
+  PolicyWeights got;
+  WriterId doomed_writer = 0, other_writer = 0;
+  ASSERT_TRUE(weights.take(got, 15s, doomed_writer)) << "no weights from the first child writer";
+  Guard other{spawn_child(spec, "DdsChild.DISABLED_WeightsWriterThatStays")};
+  ASSERT_GT(other.pid, 0) << "cannot spawn the second child writer";
+  const auto until = std::chrono::steady_clock::now() + 15s;
+  for (WriterId from = 0; other_writer == 0 && std::chrono::steady_clock::now() < until;) {
+    if (weights.take(got, 1s, from) && from != doomed_writer) other_writer = from;
+  }
+  ASSERT_NE(other_writer, 0u) << "no weights from the second child writer";
+  const auto alive = [&] { return weights.writer_alive(doomed_writer); };
+  ASSERT_TRUE(alive() && weights.writer_alive(other_writer)) << "a writer of a sample just taken is not alive";
+
+  ASSERT_EQ(kill(doomed.pid, SIGSTOP), 0);
+  const auto lapsed = seconds_until(alive, false, 8s);
+  ASSERT_TRUE(lapsed) << "the stopped child's writer still counts as alive after 8 s";
+  EXPECT_LE(*lapsed, 4.0) << "its 2 s lease lapsed after " << *lapsed << " s";
+  EXPECT_EQ(weights.matched(), 2u) << "not alive, but its participant should still be matched";
+  EXPECT_TRUE(weights.writer_alive(other_writer));
+  std::cout << vendor_name(pair.writer) << " -> " << vendor_name(pair.reader) << ": stopped writer not alive after "
+            << *lapsed << " s";
+
+  ASSERT_EQ(kill(doomed.pid, SIGCONT), 0);
+  const auto back = seconds_until(alive, true, 8s);
+  EXPECT_TRUE(back) << "the continued child's writer is still not alive after 8 s";
+  if (back) std::cout << ", alive again " << *back << " s after SIGCONT";
+
+  ASSERT_EQ(kill(doomed.pid, SIGKILL), 0);
+  const auto gone = seconds_until(alive, false, 8s);
+  ASSERT_TRUE(gone) << "the killed child's writer still counts as alive after 8 s";
+  EXPECT_LE(*gone, 4.0);
+  EXPECT_TRUE(weights.writer_alive(other_writer)) << "the other child's writer is alive";
+  std::cout << ", killed: not alive after " << *gone << " s; the other writer alive throughout\n";
+}
+
+INSTANTIATE_TEST_SUITE_P(Pairs, WriterLiveliness,
+                         ::testing::Values(LivelinessPair{Vendor::kFastDds, Vendor::kFastDds, 154},
+                                           LivelinessPair{Vendor::kCycloneDds, Vendor::kCycloneDds, 155},
+                                           LivelinessPair{Vendor::kFastDds, Vendor::kCycloneDds, 156},
+                                           LivelinessPair{Vendor::kCycloneDds, Vendor::kFastDds, 157},
+                                           LivelinessPair{Vendor::kFastDds, Vendor::kFastDds, 158, true},
+                                           LivelinessPair{Vendor::kCycloneDds, Vendor::kCycloneDds, 159, true}),
+                         [](const ::testing::TestParamInfo<LivelinessPair>& p) {
+                           return std::string(vendor_name(p.param.writer)) + "_to_" + vendor_name(p.param.reader) +
                                   (p.param.shared ? "_size_known" : "");
                          });
 

@@ -153,11 +153,9 @@ TEST(VendorInterop, CycloneActorsTrainWithAFastDdsReplayAndLearner) {
 TEST(Restarts, AKilledLearnerAndAKilledReplayResumeFromTheirCheckpoints) {
   Scratch scratch("restarts", 106);
   const fs::path run_dir = scratch.dir / "run";
-  // 30 epochs (30,000 env steps): the actors follow the restarted learner's weights only once the
-  // killed one's writer is gone, within the vendor's lease (Fast DDS: 20 s), and 10 epochs took
-  // 20 s on a fast machine: the run ended before they did, with no row after the kill (a shorter
-  // lease made Fast DDS deliver episodes up to 10 times under load, so the profiles keep the
-  // vendors' defaults).
+  // The actors follow the restarted learner's weights once the killed one's writer is not alive:
+  // 2 s after the kill (the weights topic's liveliness lease, dds.cc qos_for). Before that lease
+  // they waited for its participant's (Fast DDS: 20 s), and 10 epochs took 20 s on a fast machine.
   Process train({"train", "--config", TDAHER_CONFIG_DIR "/fetch_reach.yaml", "--actors", "2", "--run-dir",
                  run_dir.string(), "--set", "dds.domain_id=106", "--set", "train.epochs=30"},
                 scratch.dir / "train.out");
@@ -176,7 +174,15 @@ TEST(Restarts, AKilledLearnerAndAKilledReplayResumeFromTheirCheckpoints) {
     return false;
   };
   ASSERT_TRUE(kill_when(" learner ", 2)) << read_file(scratch.dir / "train.out");
+  const auto killed = std::chrono::steady_clock::now();
   const int rows_at_kill = rows();
+  // The next row is the restored policy's round: the actors must have followed the new writer.
+  while (rows() <= rows_at_kill && std::chrono::steady_clock::now() - killed < tdaher::dds::test::scaled(120s)) {
+    std::this_thread::sleep_for(50ms);
+  }
+  const double to_next_row = std::chrono::duration<double>(std::chrono::steady_clock::now() - killed).count();
+  std::printf("learner killed: the next row %.1f s later\n", to_next_row);
+  EXPECT_LT(to_next_row, 12.0) << "the actors did not follow the restarted learner within its writer's 2 s lease";
   ASSERT_TRUE(kill_when(" replay ", rows_at_kill + 2)) << read_file(scratch.dir / "train.out");
   const int code = train.wait(300s);
   const std::string out = read_file(scratch.dir / "train.out");
@@ -185,6 +191,7 @@ TEST(Restarts, AKilledLearnerAndAKilledReplayResumeFromTheirCheckpoints) {
   EXPECT_NE(out.find("supervisor: replay restarted (restarts: 1)"), std::string::npos) << out;
   EXPECT_NE(out.find("learner: resumed from"), std::string::npos) << out;
   EXPECT_NE(read_file(run_dir / "logs" / "replay.log").find("replay: resumed from"), std::string::npos);
+  EXPECT_NE(read_file(run_dir / "logs" / "actor-0.log").find("following its successor"), std::string::npos);
 
   // Epochs strictly increase (none repeated), env steps never go back, and the run learned.
   const auto csv = rows_without_wall_time(run_dir / "progress.csv");

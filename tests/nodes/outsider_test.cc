@@ -277,6 +277,11 @@ class FastAttacker : public Attacker {
     q.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
     q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
     q.history().depth = 8;
+    // The liveliness that the run's weights readers request (manual by topic, a lease within 2 s;
+    // each write asserts it): without it the forgeries would not even match them (dds.cc
+    // qos_for), and the actors' own checks would go untested.
+    q.liveliness().kind = fdds::MANUAL_BY_TOPIC_LIVELINESS_QOS;
+    q.liveliness().lease_duration = eprosima::fastrtps::Duration_t(1, 0);
     fdds::DataWriter* w = topic ? publisher_->create_datawriter(topic, q) : nullptr;
     if (w == nullptr) throw std::runtime_error("Fast DDS: no writer on " + topic_name);
     return w;
@@ -394,6 +399,7 @@ class CycloneAttacker : public Attacker {
     dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_SECS(10));
     dds_qset_durability(q, DDS_DURABILITY_TRANSIENT_LOCAL);
     dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 8);
+    dds_qset_liveliness(q, DDS_LIVELINESS_MANUAL_BY_TOPIC, DDS_SECS(1));  // as FastAttacker's
     const dds_entity_t w = dds_create_writer(participant_, topic, q, nullptr);
     dds_delete_qos(q);
     if (w < 0) throw std::runtime_error("Cyclone DDS: no writer on " + topic_name);

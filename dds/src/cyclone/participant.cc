@@ -6,6 +6,8 @@
 #include <fstream>
 #include <map>
 #include <mutex>
+#include <optional>
+#include <set>
 #include <sstream>
 #include <vector>
 
@@ -64,7 +66,7 @@ class DomainRegistry {
   std::map<dds_domainid_t, Entry> domains_;
 };
 
-// Cyclone's reliability/durability/history/resource-limit QoS for one topic kind.
+// Cyclone's reliability/durability/history/resource-limit/liveliness QoS for one topic kind.
 struct Qos {
   explicit Qos(const detail::QosSpec& spec) : q(dds_create_qos()) {
     if (q == nullptr) throw Error("Cyclone DDS: out of memory creating a QoS");
@@ -73,6 +75,9 @@ struct Qos {
     dds_qset_durability(q, spec.transient_local ? DDS_DURABILITY_TRANSIENT_LOCAL : DDS_DURABILITY_VOLATILE);
     dds_qset_history(q, spec.keep_all ? DDS_HISTORY_KEEP_ALL : DDS_HISTORY_KEEP_LAST, spec.depth);
     dds_qset_resource_limits(q, spec.depth, 1, spec.depth);
+    if (spec.liveliness_lease.count() > 0) {
+      dds_qset_liveliness(q, DDS_LIVELINESS_MANUAL_BY_TOPIC, to_duration(spec.liveliness_lease));
+    }
   }
   ~Qos() { dds_delete_qos(q); }
   Qos(const Qos&) = delete;
@@ -172,9 +177,15 @@ class CycloneParticipant;
 template <class M>
 class CycloneWriter final : public detail::Endpoint {
  public:
-  CycloneWriter(std::shared_ptr<CycloneParticipant> owner, dds_entity_t w, std::string topic)
-      : owner_(std::move(owner)), writer_(w), topic_(std::move(topic)) {}
-  ~CycloneWriter() override { dds_delete(writer_); }
+  CycloneWriter(std::shared_ptr<CycloneParticipant> owner, dds_entity_t w, std::string topic,
+                std::chrono::milliseconds liveliness_lease)
+      : owner_(std::move(owner)), writer_(w), topic_(std::move(topic)) {
+    if (liveliness_lease.count() > 0) asserter_.emplace(liveliness_lease / 4, [w] { dds_assert_liveliness(w); });
+  }
+  ~CycloneWriter() override {
+    asserter_.reset();
+    dds_delete(writer_);
+  }
 
   const std::string& topic() const override { return topic_; }
   std::size_t matched() const override {
@@ -192,20 +203,27 @@ class CycloneWriter final : public detail::Endpoint {
     return dds_wait_for_acks(writer_, to_duration(timeout)) == DDS_RETCODE_OK;
   }
   bool take(void*, std::chrono::milliseconds, WriterId*) override { throw Error("take() on a writer"); }
-  bool matches_writer(WriterId) const override { throw Error("matches_writer() on a writer"); }
+  bool writer_alive(WriterId) const override { throw Error("writer_alive() on a writer"); }
   void on_data_available(std::function<void()>) override { throw Error("listener on a writer"); }
 
  private:
   std::shared_ptr<CycloneParticipant> owner_;
   dds_entity_t writer_;
   std::string topic_;
+  std::optional<detail::LivelinessAsserter> asserter_;  // with a liveliness lease (qos_for)
 };
 
 template <class M>
 class CycloneReader final : public detail::Endpoint {
  public:
-  CycloneReader(std::shared_ptr<CycloneParticipant> owner, dds_entity_t participant, dds_entity_t r, std::string topic)
-      : owner_(std::move(owner)), reader_(r), topic_(std::move(topic)) {
+  // Creates the reader itself, with its liveliness listener from the start.
+  CycloneReader(std::shared_ptr<CycloneParticipant> owner, dds_entity_t participant, dds_entity_t topic_entity,
+                const dds_qos_t* qos, std::string topic)
+      : owner_(std::move(owner)), topic_(std::move(topic)) {
+    dds_listener_t* l = make_listener(false);
+    reader_ = dds_create_reader(participant, topic_entity, qos, l);
+    dds_delete_listener(l);
+    if (reader_ < 0) throw Error("Cyclone DDS: cannot create a reader on '" + topic_ + "': " + rc_text(reader_));
     // take() waits on a waitset triggered by any sample present in the reader.
     waitset_ = dds_create_waitset(participant);
     const dds_entity_t cond = dds_create_readcondition(reader_, DDS_ANY_STATE);
@@ -230,7 +248,11 @@ class CycloneReader final : public detail::Endpoint {
   bool write(const void*) override { throw Error("write() on a reader"); }
   bool wait_for_acks(std::chrono::milliseconds) override { throw Error("wait_for_acks() on a reader"); }
 
-  bool matches_writer(WriterId writer) const override {
+  bool writer_alive(WriterId writer) const override {
+    {
+      std::lock_guard lock(alive_mu_);
+      if (not_alive_.count(writer) > 0) return false;
+    }
     std::vector<dds_instance_handle_t> handles(64);
     for (;;) {
       const dds_return_t n = dds_get_matched_publications(reader_, handles.data(), handles.size());
@@ -270,14 +292,11 @@ class CycloneReader final : public detail::Endpoint {
       std::lock_guard lock(mu_);  // waits for a running callback
       callback_ = std::move(callback);
     }
-    // Outside mu_: dds_set_listener waits for running callbacks, which take mu_.
-    dds_listener_t* l = nullptr;
-    if (set) {
-      l = dds_create_listener(this);
-      dds_lset_data_available(l, [](dds_entity_t, void* self) { static_cast<CycloneReader*>(self)->fire(); });
-    }
+    // Outside mu_: dds_set_listener waits for running callbacks, which take mu_. It replaces
+    // the whole listener, so the liveliness callback goes in again.
+    dds_listener_t* l = make_listener(set);
     const dds_return_t rc = dds_set_listener(reader_, l);
-    if (l != nullptr) dds_delete_listener(l);  // Cyclone copies it
+    dds_delete_listener(l);  // Cyclone copies it
     if (rc < 0) throw Error("Cyclone DDS: cannot set the listener of '" + topic_ + "': " + rc_text(rc));
   }
 
@@ -288,6 +307,21 @@ class CycloneReader final : public detail::Endpoint {
     std::lock_guard lock(mu_);
     if (callback_) callback_();
   }
+  // The liveliness callback, and the data callback when `data`.
+  dds_listener_t* make_listener(bool data) {
+    dds_listener_t* l = dds_create_listener(this);
+    if (l == nullptr) throw Error("Cyclone DDS: out of memory creating a listener for '" + topic_ + "'");
+    dds_lset_liveliness_changed(l, [](dds_entity_t, const dds_liveliness_changed_status_t st, void* self) {
+      static_cast<CycloneReader*>(self)->liveliness_changed(st);
+    });
+    if (data) dds_lset_data_available(l, [](dds_entity_t, void* self) { static_cast<CycloneReader*>(self)->fire(); });
+    return l;
+  }
+  void liveliness_changed(const dds_liveliness_changed_status_t& st) {
+    std::lock_guard lock(alive_mu_);
+    if (st.not_alive_count_change > 0) not_alive_.insert(st.last_publication_handle);
+    if (st.not_alive_count_change < 0 || st.alive_count_change > 0) not_alive_.erase(st.last_publication_handle);
+  }
 
   std::shared_ptr<CycloneParticipant> owner_;
   dds_entity_t reader_;
@@ -295,6 +329,8 @@ class CycloneReader final : public detail::Endpoint {
   std::string topic_;
   std::mutex mu_, wait_mu_;
   std::function<void()> callback_;
+  mutable std::mutex alive_mu_;
+  std::set<WriterId> not_alive_;  // writers whose liveliness lease lapsed (a stopped process)
 };
 
 class CycloneParticipant final : public detail::ParticipantImpl {
@@ -321,16 +357,15 @@ class CycloneParticipant final : public detail::ParticipantImpl {
       using M = typename decltype(tag)::type;
       const std::string name = detail::make_topic_name(options().run, kind);
       const dds_entity_t topic = topic_for(name, WireOf<M>::desc());
-      const Qos qos(detail::qos_for(kind));
+      const detail::QosSpec spec = detail::qos_for(kind);
+      const Qos qos(spec);
       auto self = std::static_pointer_cast<CycloneParticipant>(shared_from_this());
       if (is_writer) {
         const dds_entity_t w = dds_create_writer(participant_, topic, qos.q, nullptr);
         if (w < 0) throw Error("Cyclone DDS: cannot create a writer on '" + name + "': " + rc_text(w));
-        return std::make_unique<CycloneWriter<M>>(self, w, name);
+        return std::make_unique<CycloneWriter<M>>(self, w, name, spec.liveliness_lease);
       }
-      const dds_entity_t r = dds_create_reader(participant_, topic, qos.q, nullptr);
-      if (r < 0) throw Error("Cyclone DDS: cannot create a reader on '" + name + "': " + rc_text(r));
-      return std::make_unique<CycloneReader<M>>(self, participant_, r, name);
+      return std::make_unique<CycloneReader<M>>(self, participant_, topic, qos.q, name);
     });
   }
 

@@ -16,6 +16,7 @@
 #include <filesystem>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <set>
 
 #include "backend.h"
@@ -51,6 +52,10 @@ void apply(const detail::QosSpec& spec, Qos& q) {
   q.resource_limits().max_instances = 1;  // unkeyed topics
   q.resource_limits().max_samples_per_instance = spec.depth;
   q.resource_limits().allocated_samples = std::min(spec.depth, 16);
+  if (spec.liveliness_lease.count() > 0) {
+    q.liveliness().kind = fdds::MANUAL_BY_TOPIC_LIVELINESS_QOS;
+    q.liveliness().lease_duration = to_duration(spec.liveliness_lease);
+  }
   // Unbounded sequences: the preallocated payloads (sized for 100 elements) must grow.
   q.endpoint().history_memory_policy = eprosima::fastrtps::rtps::PREALLOCATED_WITH_REALLOC_MEMORY_MODE;
 }
@@ -213,9 +218,16 @@ template <class M>
 class FastWriter final : public detail::Endpoint {
  public:
   FastWriter(std::shared_ptr<FastParticipant> owner, fdds::Publisher* pub, fdds::DataWriter* w, std::string topic,
-             std::uint32_t max_params)
-      : owner_(std::move(owner)), pub_(pub), writer_(w), topic_(std::move(topic)), max_params_(max_params) {}
-  ~FastWriter() override { pub_->delete_datawriter(writer_); }
+             std::uint32_t max_params, std::chrono::milliseconds liveliness_lease)
+      : owner_(std::move(owner)), pub_(pub), writer_(w), topic_(std::move(topic)), max_params_(max_params) {
+    if (liveliness_lease.count() > 0) {
+      asserter_.emplace(liveliness_lease / 4, [w] { w->assert_liveliness(); });
+    }
+  }
+  ~FastWriter() override {
+    asserter_.reset();
+    pub_->delete_datawriter(writer_);
+  }
 
   const std::string& topic() const override { return topic_; }
   std::size_t matched() const override {
@@ -239,7 +251,7 @@ class FastWriter final : public detail::Endpoint {
     return ok(writer_->wait_for_acknowledgments(to_duration(timeout)));
   }
   bool take(void*, std::chrono::milliseconds, WriterId*) override { throw Error("take() on a writer"); }
-  bool matches_writer(WriterId) const override { throw Error("matches_writer() on a writer"); }
+  bool writer_alive(WriterId) const override { throw Error("writer_alive() on a writer"); }
   void on_data_available(std::function<void()>) override { throw Error("listener on a writer"); }
 
  private:
@@ -250,6 +262,7 @@ class FastWriter final : public detail::Endpoint {
   const std::uint32_t max_params_;  // PolicyWeights by data-sharing: its bound; else 0
   std::mutex mu_;
   typename WireOf<M>::type wire_;  // reused so steady-state writes do not allocate
+  std::optional<detail::LivelinessAsserter> asserter_;  // with a liveliness lease (qos_for)
 };
 
 WriterId writer_id(const eprosima::fastrtps::rtps::InstanceHandle_t& handle) {
@@ -258,10 +271,11 @@ WriterId writer_id(const eprosima::fastrtps::rtps::InstanceHandle_t& handle) {
   return h;
 }
 
-// The reader's data callback, and the writers it matches (Fast DDS 2.9's
-// DataReader::get_matched_publications is unsupported, so they are counted here). The mutex is
-// held while the callback runs: callbacks of one reader never overlap, and set() returns only
-// once a running callback has finished (so clearing it is a barrier).
+// The reader's data callback, the writers it matches (Fast DDS 2.9's
+// DataReader::get_matched_publications is unsupported, so they are counted here) and those of
+// them whose liveliness lapsed. The mutex is held while the callback runs: callbacks of one
+// reader never overlap, and set() returns only once a running callback has finished (so
+// clearing it is a barrier).
 class Listener final : public fdds::DataReaderListener {
  public:
   void set(std::function<void()> fn) {
@@ -276,11 +290,20 @@ class Listener final : public fdds::DataReaderListener {
     std::lock_guard lock(writers_mu_);
     const WriterId id = writer_id(st.last_publication_handle);
     if (st.current_count_change > 0) writers_.insert(id);
-    if (st.current_count_change < 0) writers_.erase(id);
+    if (st.current_count_change < 0) {
+      writers_.erase(id);
+      not_alive_.erase(id);
+    }
   }
-  bool matches(WriterId id) const {
+  void on_liveliness_changed(fdds::DataReader*, const fdds::LivelinessChangedStatus& st) override {
     std::lock_guard lock(writers_mu_);
-    return writers_.count(id) > 0;
+    const WriterId id = writer_id(st.last_publication_handle);
+    if (st.not_alive_count_change > 0) not_alive_.insert(id);
+    if (st.not_alive_count_change < 0 || st.alive_count_change > 0) not_alive_.erase(id);
+  }
+  bool alive(WriterId id) const {
+    std::lock_guard lock(writers_mu_);
+    return writers_.count(id) > 0 && not_alive_.count(id) == 0;
   }
 
  private:
@@ -288,6 +311,7 @@ class Listener final : public fdds::DataReaderListener {
   std::function<void()> fn_;
   mutable std::mutex writers_mu_;  // apart from mu_: a data callback may ask
   std::set<WriterId> writers_;
+  std::set<WriterId> not_alive_;  // matched writers whose liveliness lease lapsed
 };
 
 template <class M>
@@ -310,7 +334,7 @@ class FastReader final : public detail::Endpoint {
   bool write(const void*) override { throw Error("write() on a reader"); }
   bool wait_for_acks(std::chrono::milliseconds) override { throw Error("wait_for_acks() on a reader"); }
 
-  bool matches_writer(WriterId writer) const override { return listener_->matches(writer); }
+  bool writer_alive(WriterId writer) const override { return listener_->alive(writer); }
 
   bool take(void* out, std::chrono::milliseconds timeout, WriterId* from) override {
     const auto deadline = std::chrono::steady_clock::now() + timeout;
@@ -410,14 +434,15 @@ class FastParticipant final : public detail::ParticipantImpl {
         fdds::DataWriter* w = publisher_->create_datawriter(topic, q);
         if (w == nullptr) throw Error("Fast DDS: cannot create a writer on '" + topic->get_name() + "'" + where());
         return std::make_unique<FastWriter<M>>(self, publisher_, w, topic->get_name(),
-                                               shared ? options().policy_weights_floats : 0);
+                                               shared ? options().policy_weights_floats : 0, spec.liveliness_lease);
       }
       fdds::DataReaderQos q = fdds::DATAREADER_QOS_DEFAULT;
       apply(spec, q);
       apply_data_sharing(shared, q);
       auto listener = std::make_unique<Listener>();
       fdds::DataReader* r = subscriber_->create_datareader(
-          topic, q, listener.get(), fdds::StatusMask::data_available() << fdds::StatusMask::subscription_matched());
+          topic, q, listener.get(), fdds::StatusMask::data_available() << fdds::StatusMask::subscription_matched()
+                                  << fdds::StatusMask::liveliness_changed());
       if (r == nullptr) throw Error("Fast DDS: cannot create a reader on '" + topic->get_name() + "'" + where());
       return std::make_unique<FastReader<M>>(self, subscriber_, r, std::move(listener), topic->get_name());
     });

@@ -217,7 +217,7 @@ class Endpoint {
   virtual bool wait_for_acks(std::chrono::milliseconds timeout) = 0;  // writers only
   // Readers only. `from` (may be null) gets the sample's writer.
   virtual bool take(void* sample, std::chrono::milliseconds timeout, WriterId* from) = 0;
-  virtual bool matches_writer(WriterId writer) const = 0;  // readers only
+  virtual bool writer_alive(WriterId writer) const = 0;  // readers only
   virtual void on_data_available(std::function<void()> callback) = 0;     // readers only
   bool wait_for_matched(std::size_t n, std::chrono::milliseconds timeout) const;
 };
@@ -264,9 +264,10 @@ class Reader {
     if (!ep_->take(&out, timeout, nullptr)) return std::nullopt;
     return out;
   }
-  // Whether `writer` (from take) is still matched: false once it is gone (deleted, its process
-  // ended, or its liveliness lease expired after a crash: seconds).
-  bool matches_writer(WriterId writer) const { return ep_->matches_writer(writer); }
+  // Whether `writer` (from take) is still there: matched and alive. False once it is deleted or
+  // its participant's lease expired, and while its own liveliness lease has lapsed (its process
+  // crashed or stopped: about 2 s on the weights topic); true again if it reasserts liveliness.
+  bool writer_alive(WriterId writer) const { return ep_->writer_alive(writer); }
   std::size_t matched() const { return ep_->matched(); }
   [[nodiscard]] bool wait_for_matched(std::size_t n, std::chrono::milliseconds timeout) const {
     return ep_->wait_for_matched(n, timeout);
