@@ -232,7 +232,14 @@ struct LivelinessPair {
 };
 class WriterLiveliness : public ::testing::TestWithParam<LivelinessPair> {
  protected:
-  void TearDown() override { remove_leftover_shm(GetParam().domain); }
+  // The killed Fast DDS children leave their segments and data-sharing pools in /dev/shm, which
+  // remove_leftover_shm takes only once they are 10 s old (a file that a concurrent test is
+  // creating must not go): so wait for that, as no later test may come to remove them.
+  void TearDown() override {
+    if (GetParam().writer == Vendor::kFastDds) std::this_thread::sleep_until(last_kill_ + 11s);
+    remove_leftover_shm(GetParam().domain);
+  }
+  std::chrono::steady_clock::time_point last_kill_ = std::chrono::steady_clock::now();
 };
 
 // Polls `alive` until it returns `want`; how long that took, or nullopt after `timeout`.
@@ -266,17 +273,19 @@ TEST_P(WriterLiveliness, AStoppedOrKilledWritersProcessIsNotAliveWithinSeconds) 
                            (pair.shared ? " shared" : " -");
   struct Guard {
     pid_t pid;
+    std::chrono::steady_clock::time_point* killed;
     ~Guard() {
       if (pid <= 0) return;
       kill(pid, SIGKILL);
       reap(pid, 5s);
+      *killed = std::chrono::steady_clock::now();
     }
-  } doomed{spawn_child(spec, "DdsChild.DISABLED_WeightsWriterThatStays")};
+  } doomed{spawn_child(spec, "DdsChild.DISABLED_WeightsWriterThatStays"), &last_kill_};
   ASSERT_GT(doomed.pid, 0) << "cannot spawn the child writer";
   PolicyWeights got;
   WriterId doomed_writer = 0, other_writer = 0;
   ASSERT_TRUE(weights.take(got, 15s, doomed_writer)) << "no weights from the first child writer";
-  Guard other{spawn_child(spec, "DdsChild.DISABLED_WeightsWriterThatStays")};
+  Guard other{spawn_child(spec, "DdsChild.DISABLED_WeightsWriterThatStays"), &last_kill_};
   ASSERT_GT(other.pid, 0) << "cannot spawn the second child writer";
   const auto until = std::chrono::steady_clock::now() + 15s;
   for (WriterId from = 0; other_writer == 0 && std::chrono::steady_clock::now() < until;) {
