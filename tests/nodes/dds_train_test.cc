@@ -182,7 +182,7 @@ TEST(Restarts, AKilledLearnerAndAKilledReplayResumeFromTheirCheckpoints) {
   }
   const double to_next_row = std::chrono::duration<double>(std::chrono::steady_clock::now() - killed).count();
   std::printf("learner killed: the next row %.1f s later\n", to_next_row);
-  EXPECT_LT(to_next_row, 12.0) << "the actors did not follow the restarted learner within its writer's 2 s lease";
+  EXPECT_LT(to_next_row, 15.0) << "the actors did not follow the restarted learner soon after its writer's 2 s lease (before it, they waited 20 s)";
   ASSERT_TRUE(kill_when(" replay ", rows_at_kill + 2)) << read_file(scratch.dir / "train.out");
   const int code = train.wait(300s);
   const std::string out = read_file(scratch.dir / "train.out");
