@@ -25,8 +25,8 @@ struct QosSpec {
   std::chrono::milliseconds max_blocking{1000};  // a reliable write waits this long for room
   // MANUAL_BY_TOPIC liveliness with this lease (0: the vendors' AUTOMATIC, infinite one),
   // offered by writers, which a LivelinessAsserter thread asserts every quarter lease, and
-  // requested by readers (a writer that offers AUTOMATIC liveliness or a longer lease does not match them). A
-  // reader sees the writer of a stopped or crashed process as not alive after about this long,
+  // requested by readers (a writer that offers AUTOMATIC liveliness or a longer lease does not
+  // match them). A reader sees the writer of a stopped or crashed process as not alive after about this long,
   // long before that participant's lease (20 s with Fast DDS) unmatches it. Not AUTOMATIC: Fast
   // DDS 2.9 counts any participant's automatic assertion for every automatic writer (eProsima
   // Fast-DDS #4373, fixed in 2.10.x and later), so a restarted learner kept its dead
@@ -38,23 +38,23 @@ QosSpec qos_for(Kind kind);
 const char* topic_suffix(Kind kind);
 std::string make_topic_name(std::string_view run, Kind kind);
 
-// Calls `assert_fn` every `period` on a thread of its own until destroyed: a writer's manual
-// liveliness that lasts exactly as long as its process runs.
+// Calls `assert_fn` every quarter of `lease` on a thread of its own until destroyed: a writer's
+// manual liveliness that lasts exactly as long as its process runs.
 class LivelinessAsserter {
  public:
-  LivelinessAsserter(std::chrono::milliseconds period, std::function<void()> assert_fn)
-      : thread_([this, period, fn = std::move(assert_fn)](std::stop_token stop) {
+  LivelinessAsserter(std::chrono::milliseconds lease, std::function<void()> assert_fn)
+      : thread_([period = lease / 4, fn = std::move(assert_fn)](std::stop_token stop) {
           std::mutex mu;
+          std::condition_variable_any cv;  // only to sleep until the period passes or stop
           std::unique_lock lock(mu);
           while (!stop.stop_requested()) {
             fn();
-            wake_.wait_for(lock, stop, period, [] { return false; });
+            cv.wait_for(lock, stop, period, [] { return false; });
           }
         }) {}
 
  private:
-  std::condition_variable_any wake_;
-  std::jthread thread_;  // last: stopped and joined first
+  std::jthread thread_;  // its destructor stops and joins it
 };
 
 // One vendor participant. Endpoints hold a shared_ptr to it, so it outlives them.

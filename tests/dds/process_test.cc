@@ -41,6 +41,21 @@ ParticipantOptions child_options(Vendor vendor, int domain, const std::string& r
   return o;
 }
 
+// What a parent puts in kChildEnv, and what a child makes of it (nullopt: not a child).
+std::string child_spec(Vendor vendor, int domain, const std::string& run, const std::string& profile, bool shared) {
+  return std::string(vendor_name(vendor)) + " " + std::to_string(domain) + " " + run + " " + profile +
+         (shared ? " shared" : " -");
+}
+std::optional<ParticipantOptions> options_from_child_env(std::string& run) {
+  const char* spec = std::getenv(kChildEnv);
+  if (spec == nullptr) return std::nullopt;
+  std::istringstream in(spec);
+  std::string vendor, profile, shared;
+  int domain = -1;
+  in >> vendor >> domain >> run >> profile >> shared;
+  return child_options(parse_vendor(vendor), domain, run, profile, shared == "shared");
+}
+
 // The default profile with its discovery peer replaced by one where nobody listens.
 std::string write_peerless_profile(Vendor vendor, const std::string& run) {
   std::ifstream in(profile_path(options(vendor, 0, "x")));
@@ -60,13 +75,10 @@ std::string write_peerless_profile(Vendor vendor, const std::string& run) {
 
 // The child: echoes each weights version back, with learner_id = 1 when the contents matched.
 TEST(DdsChild, DISABLED_EchoWeights) {
-  const char* spec = std::getenv(kChildEnv);
-  if (spec == nullptr) GTEST_SKIP() << "only runs as the child of DdsProcess";
-  std::istringstream in(spec);
-  std::string vendor, run, profile, shared;
-  int domain = -1;
-  in >> vendor >> domain >> run >> profile >> shared;
-  Participant p(child_options(parse_vendor(vendor), domain, run, profile, shared == "shared"));
+  std::string run;
+  const auto o = options_from_child_env(run);
+  if (!o) GTEST_SKIP() << "only runs as the child of DdsProcess";
+  Participant p(*o);
   auto weights = p.reader<PolicyWeights>();
   auto pong = p.writer<BatchRequest>();
   // A volatile sample written before the writer matches is lost: wait, as every node must.
@@ -140,8 +152,7 @@ TEST_P(DdsProcess, OneMegabyteWeightsToAnotherProcess) {
     child_profile = write_peerless_profile(pair.reader, run + "_child");
     ASSERT_FALSE(parent_profile.empty() || child_profile.empty()) << "no peer list found in the default profiles";
   }
-  const pid_t child = spawn_child(std::string(vendor_name(pair.reader)) + " " + std::to_string(pair.domain) + " " +
-                                  run + " " + child_profile + (pair.shared ? " shared" : " -"));
+  const pid_t child = spawn_child(child_spec(pair.reader, pair.domain, run, child_profile, pair.shared));
   ASSERT_GT(child, 0) << "cannot spawn the child reader";
   // Kills the child if an assertion below returns early, so no process outlives the test.
   struct Guard {
@@ -211,13 +222,10 @@ INSTANTIATE_TEST_SUITE_P(Pairs, DdsProcess,
 // until it is killed (its parent stops, continues and kills it). Cyclone readers count a writer
 // alive again only on its next sample, Fast DDS readers on its participant's next assertion.
 TEST(DdsChild, DISABLED_WeightsWriterThatStays) {
-  const char* spec = std::getenv(kChildEnv);
-  if (spec == nullptr) GTEST_SKIP() << "only runs as the child of WriterLiveliness";
-  std::istringstream in(spec);
-  std::string vendor, run, shared;
-  int domain = -1;
-  in >> vendor >> domain >> run >> shared;
-  Participant p(child_options(parse_vendor(vendor), domain, run, "-", shared == "shared"));
+  std::string run;
+  const auto o = options_from_child_env(run);
+  if (!o) GTEST_SKIP() << "only runs as the child of WriterLiveliness";
+  Participant p(*o);
   auto weights = p.writer<PolicyWeights>();
   for (std::uint32_t v = 1; v <= 600; ++v) {  // 120 s: the parent kills it long before
     ASSERT_TRUE(weights.write(make_weights(run, v, kMegabyteFloats)));  // transient-local: v 1 reaches a late reader
@@ -269,8 +277,7 @@ TEST_P(WriterLiveliness, AStoppedOrKilledWritersProcessIsNotAliveWithinSeconds) 
   }
   auto weights = created->reader<PolicyWeights>();
   // Two writer processes: `doomed` is stopped, continued and killed; `other` lives on.
-  const std::string spec = std::string(vendor_name(pair.writer)) + " " + std::to_string(pair.domain) + " " + run +
-                           (pair.shared ? " shared" : " -");
+  const std::string spec = child_spec(pair.writer, pair.domain, run, "-", pair.shared);
   struct Guard {
     pid_t pid;
     std::chrono::steady_clock::time_point* killed;

@@ -180,7 +180,7 @@ class CycloneWriter final : public detail::Endpoint {
   CycloneWriter(std::shared_ptr<CycloneParticipant> owner, dds_entity_t w, std::string topic,
                 std::chrono::milliseconds liveliness_lease)
       : owner_(std::move(owner)), writer_(w), topic_(std::move(topic)) {
-    if (liveliness_lease.count() > 0) asserter_.emplace(liveliness_lease / 4, [w] { dds_assert_liveliness(w); });
+    if (liveliness_lease.count() > 0) asserter_.emplace(liveliness_lease, [w] { dds_assert_liveliness(w); });
   }
   ~CycloneWriter() override {
     asserter_.reset();

@@ -221,7 +221,7 @@ class FastWriter final : public detail::Endpoint {
              std::uint32_t max_params, std::chrono::milliseconds liveliness_lease)
       : owner_(std::move(owner)), pub_(pub), writer_(w), topic_(std::move(topic)), max_params_(max_params) {
     if (liveliness_lease.count() > 0) {
-      asserter_.emplace(liveliness_lease / 4, [w] { w->assert_liveliness(); });
+      asserter_.emplace(liveliness_lease, [w] { w->assert_liveliness(); });
     }
   }
   ~FastWriter() override {
