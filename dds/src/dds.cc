@@ -89,7 +89,7 @@ QosSpec qos_for(Kind kind) {
     // Only the newest weights matter; transient-local hands them to late-joining actors. The
     // liveliness lease: actors follow a restarted learner once its crashed predecessor's writer
     // is not alive (ActorProcess::adopt_waiting_weights), 2 s after the crash.
-    case Kind::kPolicyWeights: return {true, true, false, 1, milliseconds(2000), milliseconds(2000)};
+    case Kind::kPolicyWeights: return {true, true, false, 1, milliseconds(2000), kWeightsLivelinessLease};
     // Credits bound what is in flight, so these limits are never reached in normal operation.
     case Kind::kBatchRequest: return {true, false, true, 256, milliseconds(1000)};
     // Keep-last 64, so that a reliable reader that never reads (an outsider's) cannot fill the

@@ -2,9 +2,11 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
+#include <map>
 #include <mutex>
 #include <optional>
 #include <cstdio>
@@ -52,6 +54,7 @@ class ActorProcess : NodeBase {
   void publish_eval(const experiment::EvalReport& report);
   void take_weights();
   void adopt_waiting_weights();
+  std::chrono::steady_clock::time_point first_seen_of(dds::WriterId writer);
   void take_flow_control();
   // A paused worker sleeps until this thread sees what it waits for change (the replay's flow
   // control, new weights) or `timeout` passes, instead of polling: on a host whose cores the
@@ -72,10 +75,20 @@ class ActorProcess : NodeBase {
   dds::Reader<dds::PolicyWeights> weights_;
   dds::Reader<dds::FlowControl> flow_;
   experiment::NewestPolicy newest_;
-  // The learner's weights writer: the first whose weights passed every check. Weights of another
-  // writer wait (one slot: the lowest version above ours, or that writer's newest) until it is gone.
+  // The learner's weights writer: the first whose weights passed every check, and when this thread
+  // last saw it alive. Weights of another writer wait in one slot (those of the writer first seen
+  // last: a restarted learner's rather than one that has been writing all along) until it is gone.
   std::optional<dds::WriterId> learner_writer_;
-  std::optional<std::pair<dds::WriterId, dds::PolicyWeights>> waiting_;
+  std::chrono::steady_clock::time_point learner_seen_alive_;
+  struct Waiting {
+    dds::WriterId writer;
+    std::chrono::steady_clock::time_point first_seen;  // when that writer's first weights came
+    dds::PolicyWeights weights;
+  };
+  std::optional<Waiting> waiting_;
+  // When each other writer's first weights came (16 writers; the one first seen earliest goes).
+  std::map<dds::WriterId, std::chrono::steady_clock::time_point> others_first_seen_;
+  int refused_successors_ = 0;
   std::atomic<bool> throttled_{false};
   std::mutex wake_mu_;
   std::condition_variable wake_cv_;
@@ -164,7 +177,9 @@ void ActorProcess::worker(int id) {
 // writer is the first that sent weights which passed; another writer's weights are kept aside
 // until that one is gone (a restarted learner's writer is a new one: the old one goes when its
 // process ends, or 2 s after a crash, its liveliness lease on the weights topic), so that a
-// participant which copied the run id cannot take over a live learner's actors. With
+// participant which copied the run id cannot take over a live learner's actors; and only if it
+// first wrote after the learner's last sign of life, so that one which was writing all along
+// cannot take over either when the learner's lease lapses for a moment (a loaded host). With
 // dds.security only the learner's certificate may write weights at all.
 void ActorProcess::take_weights() {
   adopt_waiting_weights();
@@ -181,8 +196,9 @@ void ActorProcess::take_weights() {
   if (problem.empty() && learner_writer_ && from != *learner_writer_) {
     problem = "from a writer other than the learner's (kept aside until that one is gone)";
     reason = &counters_.drops.unexpected;
-    if (!waiting_ || waiting_->first == from || w.version < waiting_->second.version) {
-      waiting_.emplace(from, std::move(w));  // w.version stays readable below
+    const auto first_seen = first_seen_of(from);
+    if (!waiting_ || waiting_->writer == from || first_seen > waiting_->first_seen) {
+      waiting_.emplace(Waiting{from, first_seen, std::move(w)});  // w.version stays readable below
     }
   }
   if (!problem.empty()) {
@@ -194,20 +210,47 @@ void ActorProcess::take_weights() {
     return;
   }
   learner_writer_ = from;
+  learner_seen_alive_ = std::chrono::steady_clock::now();
   newest_.offer({w.version, std::move(w.params)});
   wake();
 }
 
+std::chrono::steady_clock::time_point ActorProcess::first_seen_of(dds::WriterId writer) {
+  constexpr std::size_t kRemembered = 16;
+  const auto [it, added] = others_first_seen_.try_emplace(writer, std::chrono::steady_clock::now());
+  if (added && others_first_seen_.size() > kRemembered) {
+    others_first_seen_.erase(std::min_element(others_first_seen_.begin(), others_first_seen_.end(),
+                                              [](const auto& a, const auto& b) { return a.second < b.second; }));
+  }
+  return it->second;
+}
+
 // Once the learner's writer is gone, the weights kept aside from a writer that is still there
-// are the (restarted) learner's.
+// and first wrote after the learner's last sign of life (at most a lease before this thread last
+// saw it alive) are the restarted learner's.
 void ActorProcess::adopt_waiting_weights() {
-  if (!waiting_ || !learner_writer_ || weights_.writer_alive(*learner_writer_)) return;
-  auto [writer, w] = std::move(*waiting_);
+  if (!learner_writer_) return;
+  const auto now = std::chrono::steady_clock::now();
+  if (weights_.writer_alive(*learner_writer_)) {
+    learner_seen_alive_ = now;
+    return;
+  }
+  if (!waiting_) return;
+  auto [writer, first_seen, w] = std::move(*waiting_);
   waiting_.reset();
   const auto newest = newest_.get();
   if (!weights_.writer_alive(writer) || (newest && w.version <= newest->version)) return;
+  if (first_seen < learner_seen_alive_ - dds::kWeightsLivelinessLease) {
+    if (++refused_successors_ <= 10 && o_.verbose) {
+      std::fprintf(stderr, "actor: the learner's weights writer is not alive; not following weights version %u of a "
+                   "writer that wrote while the learner lived\n", w.version);
+    }
+    return;
+  }
   if (o_.verbose) std::fprintf(stderr, "actor: the learner's weights writer is gone; following its successor from version %u\n", w.version);
   learner_writer_ = writer;
+  learner_seen_alive_ = now;
+  others_first_seen_.erase(writer);
   newest_.offer({w.version, std::move(w.params)});
   wake();
 }

@@ -19,6 +19,10 @@
 
 namespace tdaher::dds {
 
+// The liveliness lease of a PolicyWeights writer (manual by topic, asserted by a thread of its
+// own): a reader sees the writer of a crashed or stopped process not alive this long after.
+inline constexpr std::chrono::milliseconds kWeightsLivelinessLease{2000};
+
 // ---- Messages: field for field the IDL types; matrices are row-major float32.
 
 struct Episode {
