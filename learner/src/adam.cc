@@ -19,13 +19,23 @@ void Adam::step(std::span<float> params, std::span<const float> grads) {
   if (params.size() != state_.m.size() || grads.size() != state_.m.size()) {
     throw std::invalid_argument("Adam::step: params and grads must have size() elements");
   }
+  apply(params, grads, 0, params.size(), advance());
+}
+
+float Adam::advance() {
   ++state_.t;
   const double t = static_cast<double>(state_.t);
-  const auto step_size =
-      static_cast<float>(lr_ * std::sqrt(1.0 - std::pow(beta2_, t)) / (1.0 - std::pow(beta1_, t)));
-  const auto n = static_cast<Eigen::Index>(params.size());
-  Eigen::Map<Eigen::ArrayXf> p(params.data(), n), m(state_.m.data(), n), v(state_.v.data(), n);
-  const Eigen::Map<const Eigen::ArrayXf> g(grads.data(), n);
+  return static_cast<float>(lr_ * std::sqrt(1.0 - std::pow(beta2_, t)) / (1.0 - std::pow(beta1_, t)));
+}
+
+void Adam::apply(std::span<float> params, std::span<const float> grads, std::size_t begin, std::size_t end,
+                 float step_size) {
+  if (params.size() != state_.m.size() || grads.size() != state_.m.size() || begin > end || end > params.size()) {
+    throw std::invalid_argument("Adam::apply: params and grads must have size() elements, and the range lie in them");
+  }
+  const auto n = static_cast<Eigen::Index>(end - begin);
+  Eigen::Map<Eigen::ArrayXf> p(params.data() + begin, n), m(state_.m.data() + begin, n), v(state_.v.data() + begin, n);
+  const Eigen::Map<const Eigen::ArrayXf> g(grads.data() + begin, n);
   m = beta1_ * m + (1.0f - beta1_) * g;
   v = beta2_ * v + (1.0f - beta2_) * g.square();
   p -= step_size * m / (v.sqrt() + eps_);

@@ -5,6 +5,9 @@
 #include <exception>
 #include <stdexcept>
 #include <string>
+#include <utility>
+
+#include <omp.h>
 
 #include "actor_io.h"
 
@@ -37,6 +40,16 @@ void check_batch(const TransitionBatch& batch, const DdpgConfig& config) {
 
 detail::InputNormalization input_normalization(const Normalizer& obs, const Normalizer& goal) {
   return {obs.mean(), obs.stddev(), goal.mean(), goal.stddev()};
+}
+
+// Part k of `parts` of n values: [begin, end), cut at multiples of 16 floats (64 bytes, one
+// AVX-512 register), so that each part's vectorised loop takes the values one loop over all of
+// them would, with the same operations.
+std::pair<std::size_t, std::size_t> part_of(std::size_t n, int k, int parts) {
+  const auto cut = [&](int i) {
+    return i == parts ? n : n * static_cast<std::size_t>(i) / static_cast<std::size_t>(parts) / 16 * 16;
+  };
+  return {cut(k), cut(k + 1)};
 }
 
 void polyak_average(float polyak, std::span<const float> main, std::span<float> target) {
@@ -178,18 +191,9 @@ Ddpg::SliceSums Ddpg::slice_gradients(SliceNets nets, SliceBuffers& b, const Tra
   return sums;
 }
 
-Ddpg::SliceSums Ddpg::replica_gradients(Replica& r, const TransitionBatch& batch, int begin, int end) const {
-  r.actor.set_parameters(actor_.parameters());
-  r.critic.set_parameters(critic_.parameters());
-  r.target_actor.set_parameters(target_actor_.parameters());
-  r.target_critic.set_parameters(target_critic_.parameters());
-  if (twin_) {
-    r.critic2->set_parameters(twin_->critic.parameters());
-    r.target_critic2->set_parameters(twin_->target.parameters());
-  }
-  const SliceNets nets{r.actor, r.critic, r.target_actor, r.target_critic,
-                       r.critic2 ? &*r.critic2 : nullptr, r.target_critic2 ? &*r.target_critic2 : nullptr};
-  return slice_gradients(nets, r.buffers, batch, begin, end);
+Ddpg::SliceNets Ddpg::replica_nets(Replica& r) {
+  return {r.actor, r.critic, r.target_actor, r.target_critic, r.critic2 ? &*r.critic2 : nullptr,
+          r.target_critic2 ? &*r.target_critic2 : nullptr};
 }
 
 UpdateStats Ddpg::update(const TransitionBatch& batch) {
@@ -199,59 +203,118 @@ UpdateStats Ddpg::update(const TransitionBatch& batch) {
   const auto slice_begin = [&](int s) {
     return static_cast<int>(static_cast<std::int64_t>(n) * s / slices);
   };
-
-  // One thread: the whole batch through these nets, outside any OpenMP region. More: slice 0
-  // through these nets and slice s through replica s - 1, on a team of OpenMP threads.
+  const SliceNets own = own_nets();
   std::vector<SliceSums> sums(static_cast<std::size_t>(slices));
-  if (slices == 1) {
-    sums[0] = slice_gradients(own_nets(), buffers_, batch, 0, n);
-  } else {
-    std::vector<std::exception_ptr> errors(static_cast<std::size_t>(slices));
-#pragma omp parallel for num_threads(slices) schedule(static, 1)
-    for (int s = 0; s < slices; ++s) {
+  std::vector<std::exception_ptr> errors(static_cast<std::size_t>(slices));
+  std::vector<char> finite(static_cast<std::size_t>(slices), 1);
+  UpdateStats stats{};
+  float actor_step = 0, critic_step = 0, critic2_step = 0;
+  bool target_due = false;
+
+  // Slice 0 of the batch runs through these nets, slice s through replica s - 1, on a team of
+  // OpenMP threads (one thread: no team). The parameter-wise work around the slices (the
+  // replicas' copies of the parameters, the gradients' sum in slice order, the finite check,
+  // Adam, the targets) is cut into a part per thread, so that no core waits for another's serial
+  // part: it was 0.34 ms of a 3.4 ms update on 2 threads. Each value gets the same operations in
+  // the same order whatever the number of parts.
+#pragma omp parallel num_threads(slices) if (slices > 1)
+  {
+    const int t = omp_get_thread_num(), team = omp_get_num_threads();
+    const auto part = [&](std::span<const float> v) { return part_of(v.size(), t, team); };
+    const auto copy_part = [&](const Mlp& from, Mlp& to) {
+      const auto [b, e] = part(from.parameters());
+      std::copy(from.parameters().begin() + b, from.parameters().begin() + e, to.parameters().begin() + b);
+    };
+    // The replicas of this batch's slices (a batch smaller than the thread count has fewer).
+    const std::span<Replica> used(replicas_.data(), static_cast<std::size_t>(slices - 1));
+    for (Replica& r : used) {
+      const SliceNets copy = replica_nets(r);
+      copy_part(own.actor, copy.actor);
+      copy_part(own.critic, copy.critic);
+      copy_part(own.target_actor, copy.target_actor);
+      copy_part(own.target_critic, copy.target_critic);
+      if (own.critic2) {
+        copy_part(*own.critic2, *copy.critic2);
+        copy_part(*own.target_critic2, *copy.target_critic2);
+      }
+    }
+#pragma omp barrier
+    for (int s = t; s < slices; s += team) {
       const auto i = static_cast<std::size_t>(s);
       try {
-        sums[i] = s == 0 ? slice_gradients(own_nets(), buffers_, batch, 0, slice_begin(1))
-                         : replica_gradients(replicas_[i - 1], batch, slice_begin(s), slice_begin(s + 1));
+        sums[i] = s == 0 ? slice_gradients(own, buffers_, batch, 0, slice_begin(1))
+                         : slice_gradients(replica_nets(replicas_[i - 1]), replicas_[i - 1].buffers, batch,
+                                           slice_begin(s), slice_begin(s + 1));
       } catch (...) {
         errors[i] = std::current_exception();
       }
     }
-    for (const std::exception_ptr& error : errors) {
-      if (error) std::rethrow_exception(error);
+#pragma omp barrier
+    const bool failed = std::any_of(errors.begin(), errors.end(), [](const auto& e) { return e != nullptr; });
+    // The slices' gradients added in slice order, and checked.
+    const auto add_and_check = [&](Mlp& net, auto replica_net) {
+      const auto [b, e] = part(net.gradients());
+      const auto len = static_cast<Eigen::Index>(e - b);
+      Eigen::Map<Eigen::ArrayXf> g(net.gradients().data() + b, len);
+      for (Replica& r : used) g += Eigen::Map<const Eigen::ArrayXf>(replica_net(r).gradients().data() + b, len);
+      return g.isFinite().all();
+    };
+    if (!failed) {
+      bool ok = add_and_check(own.actor, [](Replica& r) -> Mlp& { return r.actor; });
+      ok = add_and_check(own.critic, [](Replica& r) -> Mlp& { return r.critic; }) && ok;
+      if (own.critic2) ok = add_and_check(*own.critic2, [](Replica& r) -> Mlp& { return *r.critic2; }) && ok;
+      finite[static_cast<std::size_t>(t)] = ok ? 1 : 0;
+    }
+#pragma omp barrier
+#pragma omp single
+    {
+      if (!failed) {
+        SliceSums total = sums[0];
+        for (std::size_t s = 1; s < sums.size(); ++s) {
+          total.q_pi += sums[s].q_pi;
+          total.pi_squared += sums[s].pi_squared;
+          total.q += sums[s].q;
+          total.squared_error += sums[s].squared_error;
+        }
+        const auto batch_size = static_cast<float>(n);
+        stats.actor_loss = -(total.q_pi / batch_size) + config_.action_l2 * total.pi_squared /
+                                                            (batch_size * static_cast<float>(config_.action_dim));
+        stats.q_mean = total.q / batch_size;
+        stats.critic_loss = total.squared_error / batch_size;
+        stats.skipped = !std::isfinite(stats.critic_loss) || !std::isfinite(stats.actor_loss) ||
+                        std::find(finite.begin(), finite.end(), 0) != finite.end();
+        if (!stats.skipped) {
+          actor_step = actor_adam_.advance();
+          critic_step = critic_adam_.advance();
+          if (twin_) critic2_step = twin_->adam.advance();
+          ++num_updates_;
+          target_due = config_.target_update_every > 0 && num_updates_ % config_.target_update_every == 0;
+        }
+      }
+    }  // the single's barrier: every thread sees its results
+    if (!failed && !stats.skipped) {
+      const auto step_part = [&](Mlp& net, Adam& adam, float step_size) {
+        const auto [b, e] = part(net.parameters());
+        adam.apply(net.parameters(), net.gradients(), b, e, step_size);
+      };
+      step_part(own.actor, actor_adam_, actor_step);
+      step_part(own.critic, critic_adam_, critic_step);
+      if (twin_) step_part(twin_->critic, twin_->adam, critic2_step);
+      if (target_due) {
+        const auto polyak_part = [&](const Mlp& net, Mlp& target) {
+          const auto [b, e] = part(net.parameters());
+          polyak_average(config_.polyak, net.parameters().subspan(b, e - b), target.parameters().subspan(b, e - b));
+        };
+        polyak_part(actor_, target_actor_);
+        polyak_part(critic_, target_critic_);
+        if (twin_) polyak_part(twin_->critic, twin_->target);
+      }
     }
   }
-  SliceSums total = sums[0];
-  for (std::size_t s = 1; s < sums.size(); ++s) {
-    const Replica& r = replicas_[s - 1];
-    actor_.add_gradients(r.actor.gradients());
-    critic_.add_gradients(r.critic.gradients());
-    if (twin_) twin_->critic.add_gradients(r.critic2->gradients());
-    total.q_pi += sums[s].q_pi;
-    total.pi_squared += sums[s].pi_squared;
-    total.q += sums[s].q;
-    total.squared_error += sums[s].squared_error;
+  for (const std::exception_ptr& error : errors) {
+    if (error) std::rethrow_exception(error);
   }
-  const auto batch_size = static_cast<float>(n);
-  const float actor_loss = -(total.q_pi / batch_size) +
-                           config_.action_l2 * total.pi_squared /
-                               (batch_size * static_cast<float>(config_.action_dim));
-  const float q_mean = total.q / batch_size;
-  const float critic_loss = total.squared_error / batch_size;
-
-  const auto finite = [](std::span<const float> v) {
-    return Eigen::Map<const Eigen::ArrayXf>(v.data(), static_cast<Eigen::Index>(v.size())).isFinite().all();
-  };
-  if (!std::isfinite(critic_loss) || !std::isfinite(actor_loss) || !finite(actor_.gradients()) ||
-      !finite(critic_.gradients()) || (twin_ && !finite(twin_->critic.gradients()))) {
-    return {critic_loss, actor_loss, q_mean, /*skipped=*/true};
-  }
-  actor_adam_.step(actor_.parameters(), actor_.gradients());
-  critic_adam_.step(critic_.parameters(), critic_.gradients());
-  if (twin_) twin_->adam.step(twin_->critic.parameters(), twin_->critic.gradients());
-  ++num_updates_;
-  if (config_.target_update_every > 0 && num_updates_ % config_.target_update_every == 0) update_target();
-  return {critic_loss, actor_loss, q_mean};
+  return stats;
 }
 
 void Ddpg::update_target() {

@@ -174,12 +174,4 @@ void Mlp::set_parameters(std::span<const float> values) {
   parameters_ = Eigen::Map<const Eigen::VectorXf>(values.data(), parameters_.size());
 }
 
-void Mlp::add_gradients(std::span<const float> other) {
-  if (other.size() != size()) {
-    throw std::invalid_argument("Mlp::add_gradients: got " + std::to_string(other.size()) +
-                                " values, the net has " + std::to_string(parameters_.size()));
-  }
-  gradients_ += Eigen::Map<const Eigen::VectorXf>(other.data(), gradients_.size());
-}
-
 }  // namespace tdaher::learner

@@ -25,6 +25,11 @@ class Adam {
   int size() const { return static_cast<int>(state_.m.size()); }
   // Throws std::invalid_argument unless both spans have size() elements.
   void step(std::span<float> params, std::span<const float> grads);
+  // The same step in parts, for threads that each take a range: advance() once (it counts the
+  // step and returns its size), then apply() on ranges that cover [0, size()) once each.
+  float advance();
+  void apply(std::span<float> params, std::span<const float> grads, std::size_t begin, std::size_t end,
+             float step_size);
 
   const AdamState& state() const { return state_; }
   // Throws std::invalid_argument if m or v do not have size() elements or t < 0.

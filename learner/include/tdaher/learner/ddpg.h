@@ -132,8 +132,8 @@ class Ddpg {
   SliceSums slice_gradients(SliceNets nets, SliceBuffers& buffers, const TransitionBatch& batch,
                             int begin, int end) const;
 
-  // The same through a replica, after copying the nets' parameters into it.
-  SliceSums replica_gradients(Replica& replica, const TransitionBatch& batch, int begin, int end) const;
+  // A replica's nets, as a slice runs through them.
+  static SliceNets replica_nets(Replica& replica);
 
   SliceBuffers buffers_;           // slice 0's
   std::vector<Replica> replicas_;  // config.threads - 1

@@ -47,13 +47,11 @@ class Mlp {
   // this loss does not train (the critic inside the actor loss); skips the weight GEMMs.
   void backward_input(const Eigen::Ref<const Eigen::MatrixXf>& grad_out, Eigen::MatrixXf& grad_in);
   void zero_grad() { gradients_.setZero(); }
-  // gradients() += other; for adding up the gradients of a batch's slices. Throws
-  // std::invalid_argument unless other.size() == num_parameters().
-  void add_gradients(std::span<const float> other);
 
   std::span<float> parameters() { return {parameters_.data(), size()}; }
   std::span<const float> parameters() const { return {parameters_.data(), size()}; }
   std::span<const float> gradients() const { return {gradients_.data(), size()}; }
+  std::span<float> gradients() { return {gradients_.data(), size()}; }
   // Throws std::invalid_argument unless values.size() == num_parameters().
   void set_parameters(std::span<const float> values);
 
