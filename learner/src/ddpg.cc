@@ -300,15 +300,7 @@ UpdateStats Ddpg::update(const TransitionBatch& batch) {
       step_part(own.actor, actor_adam_, actor_step);
       step_part(own.critic, critic_adam_, critic_step);
       if (twin_) step_part(twin_->critic, twin_->adam, critic2_step);
-      if (target_due) {
-        const auto polyak_part = [&](const Mlp& net, Mlp& target) {
-          const auto [b, e] = part(net.parameters());
-          polyak_average(config_.polyak, net.parameters().subspan(b, e - b), target.parameters().subspan(b, e - b));
-        };
-        polyak_part(actor_, target_actor_);
-        polyak_part(critic_, target_critic_);
-        if (twin_) polyak_part(twin_->critic, twin_->target);
-      }
+      if (target_due) update_target_part(t, team);
     }
   }
   for (const std::exception_ptr& error : errors) {
@@ -317,10 +309,16 @@ UpdateStats Ddpg::update(const TransitionBatch& batch) {
   return stats;
 }
 
-void Ddpg::update_target() {
-  polyak_average(config_.polyak, actor_.parameters(), target_actor_.parameters());
-  polyak_average(config_.polyak, critic_.parameters(), target_critic_.parameters());
-  if (twin_) polyak_average(config_.polyak, twin_->critic.parameters(), twin_->target.parameters());
+void Ddpg::update_target() { update_target_part(0, 1); }
+
+void Ddpg::update_target_part(int part, int parts) {
+  const auto average = [&](const Mlp& net, Mlp& target) {
+    const auto [b, e] = part_of(net.parameters().size(), part, parts);
+    polyak_average(config_.polyak, net.parameters().subspan(b, e - b), target.parameters().subspan(b, e - b));
+  };
+  average(actor_, target_actor_);
+  average(critic_, target_critic_);
+  if (twin_) average(twin_->critic, twin_->target);
 }
 
 std::vector<float> Ddpg::policy_parameters() const {

@@ -515,7 +515,7 @@ void expect_weights_of_another_writer_to_be_refused(const std::string& vendor, i
   ASSERT_TRUE(std::regex_search(out, m, id_line)) << out;
   const Forgery f{run, std::stoull(m[1].str(), nullptr, 16)};
   int written = 0;
-  bool paused = false;
+  pid_t stopped = 0;
   for (std::uint32_t k = 0; train.running() && std::chrono::steady_clock::now() < until; ++k) {
     written += outsider->weights(f, 1000000 + k, untrained) ? 1 : 0;
     // Once the outsider has written for 2 s, the learner stops for 3 s (a loaded host): its
@@ -523,16 +523,9 @@ void expect_weights_of_another_writer_to_be_refused(const std::string& vendor, i
     // still not the learner's successor.
     if (k == 10) {
       const auto learners = children_running(train.pid(), " learner ");
-      if (!learners.empty() && ::kill(learners.front(), SIGSTOP) == 0) {
-        paused = true;
-        for (int i = 0; i < 15; ++i) {
-          written += outsider->weights(f, 1000000 + k + static_cast<std::uint32_t>(i), untrained) ? 1 : 0;
-          std::this_thread::sleep_for(200ms);
-        }
-        ::kill(learners.front(), SIGCONT);
-        k += 15;
-      }
+      if (!learners.empty() && ::kill(learners.front(), SIGSTOP) == 0) stopped = learners.front();
     }
+    if (k == 25 && stopped != 0) ::kill(stopped, SIGCONT);
     std::this_thread::sleep_for(200ms);
   }
   const int code = train.wait(60s);
@@ -545,7 +538,7 @@ void expect_weights_of_another_writer_to_be_refused(const std::string& vendor, i
   std::string actors;
   for (int i = 0; i < 2; ++i) actors += read_file((run_dir / "logs" / ("actor-" + std::to_string(i) + ".log")).string());
   EXPECT_NE(actors.find("from a writer other than the learner's"), std::string::npos) << actors;
-  EXPECT_TRUE(paused) << "the learner was not paused: its lease never lapsed\n" << out;
+  EXPECT_NE(stopped, 0) << "the learner was not paused: its lease never lapsed\n" << out;
   EXPECT_NE(actors.find("not following weights version"), std::string::npos)
       << "the learner's lease did not lapse while it was stopped\n" << actors;
   EXPECT_EQ(actors.find("following its successor"), std::string::npos) << actors;

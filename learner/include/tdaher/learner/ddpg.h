@@ -134,6 +134,8 @@ class Ddpg {
 
   // A replica's nets, as a slice runs through them.
   static SliceNets replica_nets(Replica& replica);
+  // update_target() on part `part` of `parts` of each net's parameters (Ddpg::update's threads).
+  void update_target_part(int part, int parts);
 
   SliceBuffers buffers_;           // slice 0's
   std::vector<Replica> replicas_;  // config.threads - 1
