@@ -51,6 +51,8 @@ namespace {
 
 using tdaher::nodes::test::children_running;
 using tdaher::nodes::test::last_row;
+using tdaher::nodes::test::node_logs;
+using tdaher::nodes::test::recent_test_success;
 using tdaher::nodes::test::Process;
 using tdaher::nodes::test::read_file;
 using tdaher::nodes::test::rows_without_wall_time;
@@ -475,7 +477,7 @@ void expect_a_forging_outsider_changes_nothing(const std::string& vendor, int do
   const auto [steps, success] = last_row(run_dir / "progress.csv");
   EXPECT_GE(steps, 10000) << out;
   EXPECT_LE(steps, 12000) << "the budget was counted from forged data\n" << out;
-  EXPECT_GE(success, 0.9) << "the forged weights or eval results reached the run\n" << out;
+  EXPECT_GE(recent_test_success(run_dir / "progress.csv"), 0.8) << "the forged weights or eval results reached the run\n" << out;
   // Every node that took a forged message counted it.
   std::string actors;
   for (int i = 0; i < 2; ++i) actors += read_file((run_dir / "logs" / ("actor-" + std::to_string(i) + ".log")).string());
@@ -534,7 +536,7 @@ void expect_weights_of_another_writer_to_be_refused(const std::string& vendor, i
   ASSERT_GT(written, 0) << "the outsider wrote nothing: the test proves nothing";
   const auto [steps, success] = last_row(run_dir / "progress.csv");
   EXPECT_GE(steps, 10000) << out;
-  EXPECT_GE(success, 0.9) << "the outsider's weights reached the actors\n" << out;
+  EXPECT_GE(recent_test_success(run_dir / "progress.csv"), 0.8) << "the outsider's weights reached the actors\n" << out;
   std::string actors;
   for (int i = 0; i < 2; ++i) actors += read_file((run_dir / "logs" / ("actor-" + std::to_string(i) + ".log")).string());
   EXPECT_NE(actors.find("from a writer other than the learner's"), std::string::npos) << actors;
@@ -640,8 +642,8 @@ void expect_a_secured_run_keeps_everyone_else_out(const std::string& vendor, int
   ASSERT_EQ(code, 0) << out;
   EXPECT_TRUE(asked_the_other_ca) << out;
   const auto [steps, success] = last_row(run_dir / "progress.csv");
-  EXPECT_GE(steps, 10000) << out;
-  EXPECT_GE(success, 0.9) << out;
+  EXPECT_GE(steps, 10000) << out << node_logs(run_dir);  // a run without rows: where it lost weights or evals
+  EXPECT_GE(recent_test_success(run_dir / "progress.csv"), 0.8) << out;
   EXPECT_EQ(reader->matched_writers(), 0) << "an unsecured reader matched the run's batch writer";
   EXPECT_EQ(writer->weights_readers(), 0) << "the run's actors matched an unsecured weights writer";
   std::printf("%s, secured: the run ended at %lld env steps, test success %.2f; no outsider matched (%d forged "

@@ -9,6 +9,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <sstream>
@@ -93,15 +94,21 @@ struct Scratch {
   }
 };
 
+// The comma-separated fields of one progress.csv row.
+std::vector<std::string> csv_fields(const std::string& row) {
+  std::vector<std::string> fields;
+  std::istringstream in(row);
+  for (std::string f; std::getline(in, f, ',');) fields.push_back(f);
+  return fields;
+}
+
 // progress.csv without its wall_s column (the only one that depends on the machine).
 std::vector<std::string> rows_without_wall_time(const fs::path& csv) {
   std::vector<std::string> rows;
   std::istringstream in(read_file(csv.string()));
   for (std::string line; std::getline(in, line);) {
     if (line.empty()) continue;
-    std::vector<std::string> cols;
-    std::istringstream fields(line);
-    for (std::string f; std::getline(fields, f, ',');) cols.push_back(f);
+    std::vector<std::string> cols = csv_fields(line);
     if (cols.size() > 4) cols.erase(cols.begin() + 4);
     std::string joined;
     for (const auto& c : cols) joined += (joined.empty() ? "" : ",") + c;
@@ -114,10 +121,39 @@ std::vector<std::string> rows_without_wall_time(const fs::path& csv) {
 std::pair<long long, double> last_row(const fs::path& csv) {
   const auto rows = rows_without_wall_time(csv);
   if (rows.size() < 2) return {-1, -1};
-  std::vector<std::string> f;
-  std::istringstream fields(rows.back());
-  for (std::string x; std::getline(fields, x, ',');) f.push_back(x);
+  const auto f = csv_fields(rows.back());
   return {std::stoll(f.at(1)), std::stod(f.at(4))};
+}
+
+// The last `lines` lines of each node log in RUN_DIR/logs, headed by their names: what a failed
+// run's message shows of where it broke.
+std::string node_logs(const fs::path& run_dir, std::size_t lines = 40) {
+  std::string all;
+  if (!fs::is_directory(run_dir / "logs")) return "(no logs folder in " + run_dir.string() + ")\n";
+  std::vector<fs::path> logs;
+  for (const auto& e : fs::directory_iterator(run_dir / "logs")) logs.push_back(e.path());
+  std::sort(logs.begin(), logs.end());
+  for (const auto& log : logs) {
+    std::vector<std::string> text;
+    std::istringstream in(read_file(log.string()));
+    for (std::string line; std::getline(in, line);) text.push_back(line);
+    const std::size_t from = text.size() > lines ? text.size() - lines : 0;
+    all += "--- " + log.filename().string() + " (last " + std::to_string(text.size() - from) + " lines)\n";
+    for (std::size_t i = from; i < text.size(); ++i) all += text[i] + "\n";
+  }
+  return all;
+}
+
+// The mean test_success_rate of the last n progress rows (fewer if the run has fewer), -1 without
+// rows. An async run's last row alone is one round of 10 test episodes on whichever weights the
+// actors had: a trained FetchReach policy scores 0.8 in it now and then, an untrained one ~0.1.
+double recent_test_success(const fs::path& csv, std::size_t n = 3) {
+  const auto rows = rows_without_wall_time(csv);
+  if (rows.size() < 2) return -1;
+  const std::size_t from = rows.size() - std::min(n, rows.size() - 1);
+  double sum = 0;
+  for (std::size_t i = from; i < rows.size(); ++i) sum += std::stod(csv_fields(rows[i]).at(4));
+  return sum / static_cast<double>(rows.size() - from);
 }
 
 }  // namespace tdaher::nodes::test
