@@ -53,7 +53,9 @@ header=$(screen | grep -E '^ROLE +ACTOR +HOST +PID +RESTARTS +STATE +EPISODES/S 
 [ -n "$header" ] || fail "no table header"
 screen | grep -q "run run on fastdds domain $domain" || fail "the title does not name run 'run' on domain $domain"
 [ "$(actor_rows | awk '{print $2}' | sort | tr '\n' ' ')" = "0 1 2 " ] || fail "actor ids are not 0 1 2"
-screen | awk '$1 == "replay" || $1 == "learner"' | grep -q . || fail "no replay or learner row"
+# The monitor lists each node when it first sees its status: the actors' three rows may come first.
+replay_or_learner() { screen | awk '$1 == "replay" || $1 == "learner"' | grep -q .; }
+wait_for "no replay or learner row within 60 s" replay_or_learner
 episodes_of() { actor_rows | awk -v id="$1" '$2 == id {print $8}'; }
 first=$(episodes_of 0)
 grows() { [ "$(episodes_of 0)" -gt "$first" ] 2>/dev/null; }
