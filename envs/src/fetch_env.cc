@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <string>
@@ -33,6 +34,19 @@ int offset_of(const ObsLayout& layout, std::string_view name) {
   return e ? e->offset : -1;
 }
 
+// MuJoCo's own warning handler prints to stdout and appends to MUJOCO_LOG.TXT in the working
+// directory, which litters the user's folder (and once our repository). Each env counts its
+// warnings itself (count_warnings); this keeps MuJoCo's text on stderr and writes no file.
+void warn_on_stderr(const char* message) { std::fprintf(stderr, "MuJoCo warning: %s\n", message); }
+
+void install_warning_handler() {
+  static const bool installed = [] {
+    mju_user_warning = warn_on_stderr;
+    return true;
+  }();
+  (void)installed;
+}
+
 }  // namespace
 
 std::string default_asset_dir() {
@@ -43,6 +57,7 @@ std::string default_asset_dir() {
 
 FetchEnv::FetchEnv(const TaskSpec& spec, RewardType reward_type, const std::string& asset_dir)
     : spec_(spec), reward_type_(reward_type) {
+  install_warning_handler();
   const std::string path = (std::filesystem::path(asset_dir) / spec.xml_file).string();
   if (!std::filesystem::exists(path)) {
     throw EnvError("MJCF file not found: '" + path + "' (set TDAHER_ASSETS to the asset folder)");

@@ -267,6 +267,12 @@ TEST(FetchEnvTest, FindsTasksByNameAndRejectsUnknownOnes) {
 // A numerically broken state is not silent: MuJoCo's warning (here a NaN velocity, which MuJoCo
 // answers by resetting the simulation) is counted by step() with its text.
 TEST(FetchEnvTest, CountsMuJoCoWarningsOfUnstableSteps) {
+  // Run in a folder of its own: MuJoCo's default handler would write MUJOCO_LOG.TXT here.
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("tdaher_warnings_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::filesystem::path before = std::filesystem::current_path();
+  std::filesystem::current_path(dir);
   FetchEnv env(*find_task("FetchPush"));
   Observation obs = env.make_observation();
   env.reset(1, &obs);
@@ -284,6 +290,9 @@ TEST(FetchEnvTest, CountsMuJoCoWarningsOfUnstableSteps) {
   env.reset(2, &obs);
   env.step(still, &obs);
   EXPECT_EQ(env.sim_warnings(), after);  // the count is the env's, across episodes
+  EXPECT_FALSE(std::filesystem::exists(dir / "MUJOCO_LOG.TXT")) << "MuJoCo wrote its log file into the working folder";
+  std::filesystem::current_path(before);
+  std::filesystem::remove_all(dir);
 }
 
 TEST(FetchEnvTest, StepRewardMatchesComputeReward) {
