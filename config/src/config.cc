@@ -382,18 +382,25 @@ class Loader {
     return std::any_of(fields_.begin(), fields_.end(),
                        [&](const Field& f) { return f.path.rfind(path + ".", 0) == 0; });
   }
+  // Names the keys beside the unknown one, under its nearest known section ('foo.bar' lists the
+  // top-level keys, 'dds.security.nope' those under dds.security).
   std::string unknown_key_message(const std::string& path) const {
-    const auto dot = path.rfind('.');
-    const std::string parent = dot == std::string::npos ? "" : path.substr(0, dot + 1);
+    std::string parent = path;
     std::vector<std::string> siblings;
-    for (const Field& f : fields_) {
-      if (f.path.rfind(parent, 0) != 0) continue;
-      std::string rest = f.path.substr(parent.size());
-      rest = rest.substr(0, rest.find('.'));
-      if (std::find(siblings.begin(), siblings.end(), rest) == siblings.end()) siblings.push_back(rest);
+    while (siblings.empty()) {
+      const auto dot = parent.rfind('.');
+      parent = dot == std::string::npos ? "" : parent.substr(0, dot);
+      const std::string prefix = parent.empty() ? "" : parent + ".";
+      for (const Field& f : fields_) {
+        if (f.path.rfind(prefix, 0) != 0) continue;
+        std::string rest = f.path.substr(prefix.size());
+        rest = rest.substr(0, rest.find('.'));
+        if (std::find(siblings.begin(), siblings.end(), rest) == siblings.end()) siblings.push_back(rest);
+      }
+      if (parent.empty()) break;
     }
-    return "unknown key '" + path + "' (known keys" + (parent.empty() ? "" : " under " + parent.substr(0, dot)) +
-           ": " + join(siblings) + ")";
+    return "unknown key '" + path + "' (known keys" + (parent.empty() ? "" : " under " + parent) + ": " +
+           join(siblings) + ")";
   }
   YAML::Node lookup(const std::string& path) const {
     YAML::Node node = root_;

@@ -106,6 +106,15 @@ TEST(ConfigTest, UnknownKeysNameTheFileTheKeyAndTheKnownOnes) {
 
   const std::string top = error_of("tsak: FetchPush\n");
   EXPECT_NE(top.find("unknown key 'tsak'"), std::string::npos) << top;
+  EXPECT_NE(top.find("task"), std::string::npos) << top;
+
+  // An unknown section lists the keys of the nearest known one: here the top level.
+  const std::string section = error_of("task: FetchReach\n", {"foo.bar=1"});
+  EXPECT_NE(section.find("unknown key 'foo.bar' (known keys: "), std::string::npos) << section;
+  EXPECT_NE(section.find("ddpg"), std::string::npos) << section;
+  const std::string nested = error_of("task: FetchReach\n", {"dds.security.nope=1"});
+  EXPECT_NE(nested.find("under dds.security: "), std::string::npos) << nested;
+  EXPECT_NE(nested.find("enabled"), std::string::npos) << nested;
 
   const std::string set_error = error_of("task: FetchReach\n", {"train.epochz=3"});
   EXPECT_NE(set_error.find("--set train.epochz"), std::string::npos) << set_error;
