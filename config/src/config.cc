@@ -121,6 +121,7 @@ std::vector<Field> fields(RunConfig& c) {
       {"dds.min_replay_size", &c.dds.min_replay_size, 0, 1e10, {}, "transitions stored before the first batch (0: one cycle)"},
       {"dds.error_buffer", &c.dds.error_buffer, 0, 1e12, {}, "rate limiter tolerance in samples (0: two cycles)"},
       {"dds.credits", &c.dds.credits, 1, 1024, {}, "batches the learner keeps requested ahead"},
+      {"dds.weights_timeout", &c.dds.weights_timeout, 0, 86400, {}, "async actors: seconds without any weights once the learner's writer is gone while another is matched, before the actor exits to be restarted (0: never)"},
       {"dds.eval", &c.dds.eval, 0, 0, {"inline", "background"}, "async actors' test episodes: inline (between exploring episodes) or background (a nice-19 thread beside exploring, on the cores training leaves idle)"},
       {"dds.peers", &c.dds.peers, 0, 0, {}, "unicast discovery peers: the other hosts (multi-host runs)", Format::kIpv4},
       {"dds.interfaces", &c.dds.interfaces, 0, 0, {}, "local addresses DDS may use (empty: the profile's)", Format::kIpv4},

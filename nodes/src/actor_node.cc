@@ -55,6 +55,7 @@ class ActorProcess : NodeBase {
   void take_weights();
   void adopt_waiting_weights();
   std::chrono::steady_clock::time_point first_seen_of(dds::WriterId writer);
+  void exit_if_weights_reader_is_stuck();
   void take_flow_control();
   // A paused worker sleeps until this thread sees what it waits for change (the replay's flow
   // control, new weights) or `timeout` passes, instead of polling: on a host whose cores the
@@ -89,6 +90,7 @@ class ActorProcess : NodeBase {
   // When each other writer's first weights came (16 writers; the one first seen earliest goes).
   std::map<dds::WriterId, std::chrono::steady_clock::time_point> others_first_seen_;
   int refused_successors_ = 0;
+  Clock::time_point last_weights_sample_ = Clock::now();  // any sample the weights reader took
   std::atomic<bool> throttled_{false};
   std::mutex wake_mu_;
   std::condition_variable wake_cv_;
@@ -185,7 +187,9 @@ void ActorProcess::take_weights() {
   adopt_waiting_weights();
   dds::PolicyWeights w;
   dds::WriterId from = 0;
-  if (!weights_.take(w, 50ms, from) || !ours(w, counters_.drops, "weights")) return;
+  if (!weights_.take(w, 50ms, from)) return;
+  last_weights_sample_ = Clock::now();
+  if (!ours(w, counters_.drops, "weights")) return;
   const auto newest = newest_.get();
   std::string problem = learner::policy_parameters_problem(dc_, w.params);
   std::atomic<std::int64_t>* reason = &counters_.drops.invalid;
@@ -253,6 +257,28 @@ void ActorProcess::adopt_waiting_weights() {
   others_first_seen_.erase(writer);
   newest_.offer({w.version, std::move(w.params)});
   wake();
+}
+
+// Fast DDS 2.9's data-sharing reader can spin on one slot of a dead writer's pool for good
+// (eProsima/Fast-DDS#6490): it then delivers nothing from any writer, a restarted learner's
+// included, and deleting it never returns. So once the learner's writer is gone, a matched writer
+// is there (a successor, whose weights come at once: transient-local) and yet no sample at all
+// came for dds.weights_timeout, this process ends without cleaning up, and a new one, whose new
+// reader takes the successor's weights, is started in its place. No writer matched: nothing to
+// wait for but the successor, so no restart.
+void ActorProcess::exit_if_weights_reader_is_stuck() {
+  if (sched_.lockstep || c_.dds.weights_timeout <= 0 || !learner_writer_) return;
+  const auto timeout = std::chrono::duration<double>(c_.dds.weights_timeout);
+  const auto quiet_since = std::max(learner_seen_alive_, last_weights_sample_);
+  if (Clock::now() - quiet_since < timeout || weights_.matched() == 0) return;
+  std::fprintf(stderr,
+               "actor: the weights reader took nothing for %.0f s since the learner's writer was last alive, "
+               "while %zu weights writer(s) are matched: it is stuck (Fast DDS data-sharing, docs/distributed.md); "
+               "exiting (code %d) to be restarted\n",
+               std::chrono::duration<double>(Clock::now() - quiet_since).count(), weights_.matched(),
+               kExitWeightsReaderStuck);
+  std::fflush(stderr);
+  ::_exit(kExitWeightsReaderStuck);  // not exit(): the stuck reader's deletion would never return
 }
 
 void ActorProcess::take_flow_control() {
@@ -324,6 +350,7 @@ void ActorProcess::run() {
   }
   while (!stopping(o_)) {
     take_weights();
+    exit_if_weights_reader_is_stuck();
     report();
   }
   for (auto& t : threads) t.join();

@@ -1,15 +1,19 @@
 // The actor node refuses weights it must not act on (a NaN, a zero normaliser stddev), whoever
 // sent them: each is dropped and counted, and the workers go on with the policy they had, as the
-// version their episodes carry shows. Domain 116.
+// version their episodes carry shows (domain 116). An actor process whose weights stop coming
+// once the learner's writer is gone, while another writer is matched, exits to be restarted
+// (domains 160 and 161).
 #include <gtest/gtest.h>
 
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <optional>
 #include <thread>
 
 #include "dds_test_util.h"
 #include "node_test_util.h"
+#include "tdaher_process.h"
 #include "tdaher/experiment/builders.h"
 #include "tdaher/learner/ddpg.h"
 #include "tdaher/nodes/actor_node.h"
@@ -79,6 +83,65 @@ TEST(ActorNodeTest, RefusesNonFiniteWeightsAndKeepsItsPolicy) {
         30s));
     EXPECT_EQ(drops.total(), 4);
   }
+}
+
+// Fast DDS 2.9's data-sharing reader can stop delivering for good after its writer's process dies
+// (docs/distributed.md). That hang cannot be called up at will, so the actor's way out is shown
+// with what it looks like from the actor: the learner's writer gone, another writer matched, and no
+// weights from anyone. A quiet but live learner and a dead learner without a successor are not
+// reasons to exit; a matched writer that sends nothing for dds.weights_timeout is.
+void expect_an_actor_without_weights_to_exit(const std::string& vendor, int domain) {
+  constexpr auto kTimeout = 3s;
+  test::Scratch scratch("weights_timeout_" + vendor, domain);
+  const std::string run = dds::test::unique_run("weights_timeout");
+  const std::vector<std::string> sets = {"dds.domain_id=" + std::to_string(domain), "dds.weights_timeout=3",
+                                         "dds.vendor=" + vendor};
+  const config::RunConfig c = config::load(TDAHER_CONFIG_DIR "/fetch_reach.yaml", sets);
+  dds::Participant learner(participant_options(c, run));
+  std::optional<dds::Writer<dds::PolicyWeights>> weights(learner.writer<dds::PolicyWeights>());
+  auto episodes = learner.reader<dds::Episode>();  // the actor publishes once a replay is matched
+
+  const std::filesystem::path log = scratch.dir / "actor.log";
+  test::Process actor({"actor", "--config", TDAHER_CONFIG_DIR "/fetch_reach.yaml", "--run", run, "--count", "1",
+                       "--set", sets[0], "--set", sets[1], "--set", sets[2]},
+                      log);
+  ASSERT_TRUE(actor.started());
+  ASSERT_TRUE(weights->wait_for_matched(1, dds::test::scaled(dds::test::kMatchTimeout))) << test::read_file(log.string());
+  learner::Ddpg ddpg(experiment::ddpg_config(c));
+  ASSERT_TRUE(weights->write({run, default_run_id(run), 1, ddpg.policy_parameters()}));
+  dds::Episode e;
+  ASSERT_TRUE(eventually([&] { return episodes.take(e, 10ms) && e.policy_version == 1; }, dds::test::scaled(60s)))
+      << "the actor never acted on version 1\n" << test::read_file(log.string());
+
+  // A live learner that writes nothing for twice the timeout (a long epoch, a stall): no exit.
+  std::this_thread::sleep_for(2 * kTimeout);
+  ASSERT_TRUE(actor.running()) << test::read_file(log.string());
+  // The learner's writer gone and none other there: nothing but a successor to wait for.
+  weights.reset();
+  std::this_thread::sleep_for(2 * kTimeout);
+  ASSERT_TRUE(actor.running()) << test::read_file(log.string());
+
+  // A successor's writer is matched, but no weights come through: the reader is as good as stuck.
+  dds::Participant successor(participant_options(c, run));
+  // (Not waited for on this side: the actor may see the match, and exit, first.)
+  const auto created = std::chrono::steady_clock::now();
+  auto silent = successor.writer<dds::PolicyWeights>();
+  const int code = actor.wait(30s);
+  const double after = std::chrono::duration<double>(std::chrono::steady_clock::now() - created).count();
+  const std::string text = test::read_file(log.string());
+  EXPECT_EQ(code, kExitWeightsReaderStuck) << text;
+  EXPECT_NE(text.find("the weights reader took nothing for"), std::string::npos) << text;
+  EXPECT_NE(text.find("exiting (code 75) to be restarted"), std::string::npos) << text;
+  std::printf("%s: the actor exited %.1f s after a silent successor's writer was created (code %d)\n", vendor.c_str(),
+              after, code);
+}
+
+TEST(ActorNodeTest, AnActorWhoseWeightsStopWhileAWriterIsMatchedExitsToBeRestartedWithFastDds) {
+  expect_an_actor_without_weights_to_exit("fastdds", 160);
+}
+
+TEST(ActorNodeTest, AnActorWhoseWeightsStopWhileAWriterIsMatchedExitsToBeRestartedWithCycloneDds) {
+  expect_an_actor_without_weights_to_exit("cyclonedds", 161);
 }
 
 }  // namespace

@@ -95,7 +95,7 @@ struct Scratch {
 };
 
 // The comma-separated fields of one progress.csv row.
-std::vector<std::string> csv_fields(const std::string& row) {
+inline std::vector<std::string> csv_fields(const std::string& row) {
   std::vector<std::string> fields;
   std::istringstream in(row);
   for (std::string f; std::getline(in, f, ',');) fields.push_back(f);
@@ -103,7 +103,7 @@ std::vector<std::string> csv_fields(const std::string& row) {
 }
 
 // progress.csv without its wall_s column (the only one that depends on the machine).
-std::vector<std::string> rows_without_wall_time(const fs::path& csv) {
+inline std::vector<std::string> rows_without_wall_time(const fs::path& csv) {
   std::vector<std::string> rows;
   std::istringstream in(read_file(csv.string()));
   for (std::string line; std::getline(in, line);) {
@@ -118,7 +118,7 @@ std::vector<std::string> rows_without_wall_time(const fs::path& csv) {
 }
 
 // The last progress row's (env_steps, test_success_rate), wall_s removed.
-std::pair<long long, double> last_row(const fs::path& csv) {
+inline std::pair<long long, double> last_row(const fs::path& csv) {
   const auto rows = rows_without_wall_time(csv);
   if (rows.size() < 2) return {-1, -1};
   const auto f = csv_fields(rows.back());
@@ -127,7 +127,7 @@ std::pair<long long, double> last_row(const fs::path& csv) {
 
 // The last `lines` lines of each node log in RUN_DIR/logs, headed by their names: what a failed
 // run's message shows of where it broke.
-std::string node_logs(const fs::path& run_dir, std::size_t lines = 40) {
+inline std::string node_logs(const fs::path& run_dir, std::size_t lines = 40) {
   std::string all;
   if (!fs::is_directory(run_dir / "logs")) return "(no logs folder in " + run_dir.string() + ")\n";
   std::vector<fs::path> logs;
@@ -147,7 +147,7 @@ std::string node_logs(const fs::path& run_dir, std::size_t lines = 40) {
 // The mean test_success_rate of the last n progress rows (fewer if the run has fewer), -1 without
 // rows. An async run's last row alone is one round of 10 test episodes on whichever weights the
 // actors had: a trained FetchReach policy scores 0.8 in it now and then, an untrained one ~0.1.
-double recent_test_success(const fs::path& csv, std::size_t n = 3) {
+inline double recent_test_success(const fs::path& csv, std::size_t n = 3) {
   const auto rows = rows_without_wall_time(csv);
   if (rows.size() < 2) return -1;
   const std::size_t from = rows.size() - std::min(n, rows.size() - 1);

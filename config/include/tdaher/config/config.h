@@ -92,6 +92,9 @@ struct DdsParams {
   std::int64_t min_replay_size = 0; // transitions before the first batch (0: one cycle's worth)
   double error_buffer = 0;          // rate limiter tolerance, samples (0: two cycles' samples)
   int credits = 4;                  // batches the learner keeps requested ahead
+  // Async actors: seconds without any weights sample, once the learner's weights writer is gone
+  // while a weights writer is matched, before the actor exits to be restarted (0: never).
+  double weights_timeout = 30;
   // Async actors' test episodes: inline (between exploring episodes, as lockstep always does) or
   // background (a nice-19 thread of their own, beside exploring; docs/results/scaling.md).
   std::string eval = "inline";

@@ -15,6 +15,13 @@
 
 namespace tdaher::nodes {
 
+// An async actor whose weights reader has taken nothing for dds.weights_timeout seconds since the
+// learner's writer was last alive, while a weights writer is matched, ends with this code so that
+// its supervisor (or systemd) starts a fresh one: Fast DDS 2.9's data-sharing reader can stop
+// delivering for good after its writer's process died (docs/distributed.md, "Restarts"). 75 is
+// sysexits.h's EX_TEMPFAIL.
+inline constexpr int kExitWeightsReaderStuck = 75;
+
 struct ActorCounters {
   std::atomic<std::int64_t> episodes{0}, env_steps{0}, evals{0};
   Drops drops;
