@@ -386,19 +386,19 @@ class Loader {
   // Names the keys beside the unknown one, under its nearest known section ('foo.bar' lists the
   // top-level keys, 'dds.security.nope' those under dds.security).
   std::string unknown_key_message(const std::string& path) const {
-    std::string parent = path;
+    const auto section_of = [](const std::string& p) {
+      const auto dot = p.rfind('.');
+      return dot == std::string::npos ? std::string() : p.substr(0, dot);
+    };
+    std::string parent = section_of(path);
+    while (!parent.empty() && !has_children(parent)) parent = section_of(parent);
+    const std::string prefix = parent.empty() ? "" : parent + ".";
     std::vector<std::string> siblings;
-    while (siblings.empty()) {
-      const auto dot = parent.rfind('.');
-      parent = dot == std::string::npos ? "" : parent.substr(0, dot);
-      const std::string prefix = parent.empty() ? "" : parent + ".";
-      for (const Field& f : fields_) {
-        if (f.path.rfind(prefix, 0) != 0) continue;
-        std::string rest = f.path.substr(prefix.size());
-        rest = rest.substr(0, rest.find('.'));
-        if (std::find(siblings.begin(), siblings.end(), rest) == siblings.end()) siblings.push_back(rest);
-      }
-      if (parent.empty()) break;
+    for (const Field& f : fields_) {
+      if (f.path.rfind(prefix, 0) != 0) continue;
+      std::string rest = f.path.substr(prefix.size());
+      rest = rest.substr(0, rest.find('.'));
+      if (std::find(siblings.begin(), siblings.end(), rest) == siblings.end()) siblings.push_back(rest);
     }
     return "unknown key '" + path + "' (known keys" + (parent.empty() ? "" : " under " + parent) + ": " +
            join(siblings) + ")";

@@ -268,15 +268,15 @@ void ActorProcess::adopt_waiting_weights() {
 // wait for but the successor, so no restart.
 void ActorProcess::exit_if_weights_reader_is_stuck() {
   if (sched_.lockstep || c_.dds.weights_timeout <= 0 || !learner_writer_) return;
-  const auto timeout = std::chrono::duration<double>(c_.dds.weights_timeout);
-  const auto quiet_since = std::max(learner_seen_alive_, last_weights_sample_);
-  if (Clock::now() - quiet_since < timeout || weights_.matched() == 0) return;
+  const std::chrono::duration<double> quiet = Clock::now() - std::max(learner_seen_alive_, last_weights_sample_);
+  if (quiet.count() < c_.dds.weights_timeout) return;
+  const std::size_t matched = weights_.matched();
+  if (matched == 0) return;
   std::fprintf(stderr,
                "actor: the weights reader took nothing for %.0f s since the learner's writer was last alive, "
                "while %zu weights writer(s) are matched: it is stuck (Fast DDS data-sharing, docs/distributed.md); "
                "exiting (code %d) to be restarted\n",
-               std::chrono::duration<double>(Clock::now() - quiet_since).count(), weights_.matched(),
-               kExitWeightsReaderStuck);
+               quiet.count(), matched, kExitWeightsReaderStuck);
   std::fflush(stderr);
   ::_exit(kExitWeightsReaderStuck);  // not exit(): the stuck reader's deletion would never return
 }

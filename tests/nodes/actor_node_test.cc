@@ -94,7 +94,8 @@ void expect_an_actor_without_weights_to_exit(const std::string& vendor, int doma
   constexpr auto kTimeout = 3s;
   test::Scratch scratch("weights_timeout_" + vendor, domain);
   const std::string run = dds::test::unique_run("weights_timeout");
-  const std::vector<std::string> sets = {"dds.domain_id=" + std::to_string(domain), "dds.weights_timeout=3",
+  const std::vector<std::string> sets = {"dds.domain_id=" + std::to_string(domain),
+                                         "dds.weights_timeout=" + std::to_string(kTimeout.count()),
                                          "dds.vendor=" + vendor};
   const config::RunConfig c = config::load(TDAHER_CONFIG_DIR "/fetch_reach.yaml", sets);
   dds::Participant learner(participant_options(c, run));
