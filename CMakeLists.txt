@@ -17,6 +17,8 @@ option(TDAHER_FUZZ "Build the libFuzzer harnesses in fuzz/ (clang only: the fuzz
 if(TDAHER_NATIVE)
   add_compile_options(-march=native)
 endif()
+# The Python module (python/) is a shared object that links our static libraries.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 # Every dependency comes from Debian 12's packages (deploy/setup.sh installs them).
 find_package(mujoco 2.2 REQUIRED)
@@ -32,6 +34,24 @@ pkg_check_modules(TDAHER_GL REQUIRED IMPORTED_TARGET egl opengl)
 pkg_check_modules(TDAHER_FFMPEG REQUIRED IMPORTED_TARGET libavcodec libavformat libswscale libavutil)
 # PLplot (libplplot-dev) ships no CMake package, only pkg-config files; `tdaher plot` draws with it.
 pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot)
+# `tdaher export --onnx`: ONNX's protobuf classes and its model checker (libonnx-dev).
+find_package(Protobuf REQUIRED)
+find_package(ONNX REQUIRED)
+# `import tdaher` (python/): pybind11 for Debian's own python3, where setup.sh installs NumPy and
+# ONNX's Python package (a python3 earlier on PATH, e.g. pyenv's, has neither).
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3)
+endif()
+find_package(Python3 COMPONENTS Interpreter Development.Module)
+if(Python3_FOUND)
+  find_package(pybind11 CONFIG)
+endif()
+if(Python3_FOUND AND pybind11_FOUND)
+  set(TDAHER_PYTHON_DEFAULT ON)
+else()
+  set(TDAHER_PYTHON_DEFAULT OFF)
+endif()
+option(TDAHER_PYTHON "Build the Python module (import tdaher; needs python3-dev and pybind11-dev)" ${TDAHER_PYTHON_DEFAULT})
 
 # Warnings for our own code only; vendor headers are included as system headers.
 add_library(tdaher_warnings INTERFACE)
@@ -40,12 +60,15 @@ target_compile_options(tdaher_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshad
 
 add_subdirectory(paths)
 add_subdirectory(envs)
-foreach(lib config replay augment learner actor experiment train launch dds console nodes render plot)
+foreach(lib config replay augment learner actor experiment train launch dds console nodes render plot policy_export)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${lib}/CMakeLists.txt)
     add_subdirectory(${lib})
   endif()
 endforeach()
 add_subdirectory(app)
+if(TDAHER_PYTHON)
+  add_subdirectory(python)
+endif()
 
 if(TDAHER_BUILD_TESTS)
   enable_testing()

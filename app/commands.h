@@ -22,6 +22,8 @@ void add_monitor_command(CLI::App& app);
 void add_render_command(CLI::App& app);
 // `tdaher plot`: learning curves of runs, mean ± std over seeds, as a PNG.
 void add_plot_command(CLI::App& app);
+// `tdaher export --onnx`: a run's policy as an ONNX graph.
+void add_export_command(CLI::App& app);
 // `tdaher security init`: a run's DDS Security files (CA, identities, signed documents).
 void add_security_command(CLI::App& app);
 
@@ -34,6 +36,11 @@ std::string sanitize_run_name(std::string name);
 // The run name of a run dir whose config.yaml is `recorded`: its dds.run, or for a run dir written
 // before dds.run was recorded, run_name_of_dir.
 std::string recorded_run_name(const std::string& run_dir, const config::RunConfig& recorded);
+
+// Where `tdaher train` (without --resume) puts a run asked to go into `requested`:
+// experiment::fresh_run_dir, and when that is another folder the first line of the output says
+// so, with the command that would continue the run found there.
+std::string new_run_dir(const std::string& requested);
 
 // `tdaher train` without --inproc: replay, learner and `actors` actor processes of this binary
 // under a launch::Supervisor. Returns the learner's exit code.

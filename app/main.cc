@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   tdaher::app::add_monitor_command(app);
   tdaher::app::add_render_command(app);
   tdaher::app::add_plot_command(app);
+  tdaher::app::add_export_command(app);
   tdaher::app::add_security_command(app);
   try {
     app.parse(argc, argv);

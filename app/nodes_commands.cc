@@ -210,8 +210,14 @@ int run_distributed_train(const DistributedTrain& opt) {
     throw CLI::ValidationError("--resume", "a lockstep run cannot resume: it reproduces --inproc from the start");
   }
   std::string run_dir = opt.run_dir;
-  const std::string run = resolve_run_name(opt, cfg);
+  std::string run = resolve_run_name(opt, cfg);
   if (run_dir.empty()) run_dir = experiment::default_run_dir(run);
+  if (!opt.resume) {
+    const std::string fresh = new_run_dir(run_dir);
+    // the run name follows a numbered folder, unless --run or dds.run chose it
+    if (fresh != run_dir && opt.run.empty() && cfg.dds.run.empty()) run = run_name_of_dir(fresh);
+    run_dir = fresh;
+  }
   if (opt.resume && !std::filesystem::exists(std::filesystem::path(run_dir) / "config.yaml")) {
     throw CLI::ValidationError("--resume", "no run to resume in '" + run_dir + "' (" + run_dir +
                                                "/config.yaml is missing); start it without --resume");

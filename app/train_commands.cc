@@ -28,6 +28,19 @@ struct TrainOptions {
   bool resume = false;
 };
 
+}  // namespace
+
+std::string new_run_dir(const std::string& requested) {
+  const std::string dir = experiment::fresh_run_dir(requested);
+  if (dir != requested) {
+    std::printf("%s holds a run: this one goes to %s (to continue that one instead: --resume --run-dir %s)\n",
+                requested.c_str(), dir.c_str(), requested.c_str());
+  }
+  return dir;
+}
+
+namespace {
+
 void run_train(const TrainOptions& opt) {
   if (!opt.inproc) {
     const int code = run_distributed_train({opt.config_path, opt.overrides, opt.run, opt.run_dir, opt.actors, opt.resume});
@@ -35,7 +48,8 @@ void run_train(const TrainOptions& opt) {
     return;
   }
   const config::RunConfig cfg = config::load(opt.config_path, opt.overrides);
-  const std::string run_dir = opt.run_dir.empty() ? experiment::default_run_dir(experiment::default_run_name(cfg)) : opt.run_dir;
+  std::string run_dir = opt.run_dir.empty() ? experiment::default_run_dir(experiment::default_run_name(cfg)) : opt.run_dir;
+  if (!opt.resume) run_dir = new_run_dir(run_dir);
   const auto& t = cfg.train;
   if (opt.resume && !std::filesystem::exists(train::LockstepTrainer::checkpoint_path(run_dir)) &&
       !std::filesystem::exists(train::LockstepTrainer::previous_checkpoint_path(run_dir))) {

@@ -33,6 +33,43 @@ std::string default_run_name(const config::RunConfig& config) {
 
 std::string default_run_dir(const std::string& run) { return "runs/" + run; }
 
+bool holds_run(const std::string& dir) {
+  const std::filesystem::path d(dir);
+  std::error_code ec;
+  return std::filesystem::exists(d / "config.yaml", ec) || std::filesystem::exists(d / "progress.csv", ec) ||
+         std::filesystem::exists(d / "checkpoints", ec);
+}
+
+namespace {
+
+// The first of make(2), make(3), ... that `taken` says is free (make(1) is the caller's own).
+template <class Make, class Taken>
+std::string first_free(Make&& make, Taken&& taken) {
+  for (int n = 2;; ++n) {
+    std::string candidate = make(n);
+    if (!taken(candidate)) return candidate;
+  }
+}
+
+}  // namespace
+
+std::string fresh_run_dir(const std::string& dir) {
+  std::filesystem::path p = std::filesystem::path(dir).lexically_normal();
+  if (!p.has_filename()) p = p.parent_path();  // "runs/x/" is "runs/x"
+  const std::string base = p.string();
+  if (!holds_run(base)) return dir;
+  return first_free([&](int n) { return base + "-" + std::to_string(n); }, holds_run);
+}
+
+std::string fresh_file_path(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return path;
+  const std::filesystem::path p(path);
+  return first_free(
+      [&](int n) { return (p.parent_path() / (p.stem().string() + "-" + std::to_string(n) + p.extension().string())).string(); },
+      [&](const std::string& candidate) { return std::filesystem::exists(candidate, ec); });
+}
+
 void start_run_dir(const std::string& run_dir, const config::RunConfig& config) {
   std::filesystem::create_directories(std::filesystem::path(run_dir) / "checkpoints");
   std::ofstream(std::filesystem::path(run_dir) / "config.yaml") << config::to_yaml(config);

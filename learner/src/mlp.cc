@@ -10,10 +10,6 @@
 namespace tdaher::learner {
 
 namespace {
-constexpr float kLayerNormEps = 1e-5f;  // added to the variance, as torch.nn.LayerNorm does
-}  // namespace
-
-namespace {
 
 // Calls f(in, out, offset, normed) for each layer of the flat layout; returns the total size.
 template <class F>
@@ -76,6 +72,19 @@ Mlp::VectorMap Mlp::norm_gain(Eigen::VectorXf& flat, const Layer& layer) {
 
 Mlp::VectorMap Mlp::norm_offset(Eigen::VectorXf& flat, const Layer& layer) {
   return {flat.data() + layer.offset + static_cast<std::size_t>((layer.in + 2) * layer.out), layer.out};
+}
+
+std::vector<Mlp::LayerParameters> Mlp::layer_parameters() const {
+  std::vector<LayerParameters> out;
+  for (const Layer& l : layers_) {
+    const float* at = parameters_.data() + l.offset;
+    const auto out_n = static_cast<std::size_t>(l.out), weights_n = static_cast<std::size_t>(l.in) * out_n;
+    const std::span<const float> none;
+    out.push_back({l.in, l.out, {at, weights_n}, {at + weights_n, out_n},
+                   l.normed ? std::span<const float>(at + weights_n + out_n, out_n) : none,
+                   l.normed ? std::span<const float>(at + weights_n + 2 * out_n, out_n) : none});
+  }
+  return out;
 }
 
 const Eigen::MatrixXf& Mlp::forward(const Eigen::Ref<const Eigen::MatrixXf>& x) {

@@ -117,8 +117,9 @@ class ScriptedEpisodes {
 }  // namespace
 
 std::string default_output(const EpisodeVideoOptions& o) {
-  if (!o.run_dir.empty()) return (fs::path(o.run_dir) / ("render-" + o.policy + ".mp4")).string();
-  return "render-" + o.task + "-" + o.policy + ".mp4";
+  // numbered when taken (render-checkpoint-2.mp4), so that a second render keeps the first video
+  if (!o.run_dir.empty()) return experiment::fresh_file_path((fs::path(o.run_dir) / ("render-" + o.policy + ".mp4")).string());
+  return experiment::fresh_file_path("render-" + o.task + "-" + o.policy + ".mp4");
 }
 
 void validate(const EpisodeVideoOptions& o) {

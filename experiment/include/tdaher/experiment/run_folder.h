@@ -50,6 +50,16 @@ std::string default_run_name(const config::RunConfig& config);
 // The run dir of a run named `run` when none is given: runs/RUN, below the working directory.
 std::string default_run_dir(const std::string& run);
 
+// Whether `dir` holds a run: its config.yaml, progress.csv or checkpoints/ exists.
+bool holds_run(const std::string& dir);
+// Where a new run asked to go into `dir` goes, so that no run is ever overwritten: `dir` itself
+// when it holds no run, else the first of DIR-2, DIR-3, ... that holds none ("runs/x/" counts as
+// "runs/x"). A run dir the user names is numbered the same way as a default one.
+std::string fresh_run_dir(const std::string& dir);
+// The same for an output file: `path` when nothing is there, else the first free STEM-2.EXT,
+// STEM-3.EXT, ... beside it ("render-checkpoint.mp4" -> "render-checkpoint-2.mp4").
+std::string fresh_file_path(const std::string& path);
+
 // Creates run_dir/checkpoints and writes run_dir/config.yaml (resolved) and progress.csv's header.
 void start_run_dir(const std::string& run_dir, const config::RunConfig& config);
 // Appends progress_line(row) to run_dir/progress.csv.

@@ -16,6 +16,8 @@ enum class OutputActivation { kIdentity, kTanh };
 // scales and shifts it by learned per-unit gains (init 1) and offsets (init 0), before the ReLU
 // (the "Linear -> LayerNorm -> ReLU" bodies of mrl's tuned DDPG+HER).
 enum class HiddenNorm { kNone, kLayerNorm };
+// Added to the variance of a layer norm, as torch.nn.LayerNorm (and ONNX's LayerNormalization) do.
+inline constexpr float kLayerNormEps = 1e-5f;
 
 // ReLU hidden layers, then a linear output layer followed by `OutputActivation`.
 // Initialisation follows the TensorFlow dense layers of baselines HER: weights Glorot/Xavier
@@ -54,6 +56,16 @@ class Mlp {
   std::span<float> gradients() { return {gradients_.data(), size()}; }
   // Throws std::invalid_argument unless values.size() == num_parameters().
   void set_parameters(std::span<const float> values);
+
+  // Layer l's parameters, views into parameters(), for exporters: W (out x in, column-major), b,
+  // and for a layer-normed hidden layer its gains and offsets (empty spans otherwise). Every layer
+  // but the last is followed by a ReLU, the last by output_activation().
+  struct LayerParameters {
+    int in, out;
+    std::span<const float> weights, bias, norm_gain, norm_offset;
+  };
+  std::vector<LayerParameters> layer_parameters() const;
+  OutputActivation output_activation() const { return activation_; }
 
  private:
   struct Layer {

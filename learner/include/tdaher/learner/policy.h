@@ -39,6 +39,12 @@ class Policy {
   // u (n x action_dim, row-major) = pi(o, g) for n rows of o and g.
   void act(const float* o, const float* g, int n, float* u);
 
+  // What act() computes with, for exporters: the actor net (its tanh output times max_u is pi)
+  // and the input normalisation, the vector's tail: obs mean, obs stddev, goal mean, goal stddev.
+  const DdpgConfig& config() const { return config_; }
+  const Mlp& actor() const { return actor_; }
+  std::span<const float> normalization() const { return normalization_; }
+
  private:
   DdpgConfig config_;
   Mlp actor_;

@@ -10,7 +10,8 @@
 namespace tdaher::paths {
 
 // PREFIX/share/tdaher/<relative> for the executable's PREFIX (from /proc/self/exe), if that
-// folder exists; else "".
+// folder exists; else, in a shared object such as the Python module
+// (PREFIX/lib/python3/dist-packages/tdaher/_core.so), the first of its ancestors that has it; else "".
 std::string installed_data_dir(std::string_view relative);
 
 }  // namespace tdaher::paths

@@ -31,7 +31,9 @@ struct EpisodeVideoOptions {
   Camera camera;
 };
 
-// DIR/render-POLICY.mp4 with a run dir, else render-TASK-POLICY.mp4 in the working directory.
+// DIR/render-POLICY.mp4 with a run dir, else render-TASK-POLICY.mp4 in the working directory;
+// numbered (render-POLICY-2.mp4, ...) when that file exists, so that no video is overwritten. An
+// explicit `out` is the caller's choice and is replaced.
 std::string default_output(const EpisodeVideoOptions& options);
 
 // Throws RenderError (or VideoError for the size) with a message naming what is wrong: unknown
