@@ -26,7 +26,7 @@ function(tdaher_add_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120 PROPERTIES ${props})
 endfunction()
 
-foreach(dir envs config augment replay learner actor experiment train launch dds console nodes render plot app)
+foreach(dir envs config augment replay learner actor experiment train launch dds console nodes render plot app python)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

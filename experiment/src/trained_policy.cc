@@ -45,7 +45,10 @@ void TrainedPolicy::act(const float* o, const float* g, int n, float* u) {
     learner::relay::widen_goals(learner::relay::Task::kGoal, g, n, wide_goals_.data());
     g = wide_goals_.data();
   }
-  policy_->act(o, g, n, u);
+  // Row by row, as a test episode acts (one row per step): a product over many rows may round
+  // in another order, by about 1e-6.
+  const int od = net_.obs_dim, gd = net_.goal_dim, ad = net_.action_dim;
+  for (int i = 0; i < n; ++i) policy_->act(o + i * od, g + i * gd, 1, u + i * ad);
 }
 
 }  // namespace tdaher::experiment

@@ -35,7 +35,8 @@ class TrainedPolicy {
   int obs_dim() const { return net_.obs_dim; }
   int action_dim() const { return net_.action_dim; }
 
-  // u (n x action_dim, row-major) for n row-major rows of o (n x obs_dim) and task goals g (n x 3).
+  // u (n x action_dim, row-major) for n row-major rows of o (n x obs_dim) and task goals g (n x 3):
+  // each row's action bit for bit as a test episode of `tdaher eval` computes it.
   void act(const float* o, const float* g, int n, float* u);
 
  private:
