@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <map>
 #include <set>
 #include <sstream>
 #include <string>
@@ -225,6 +227,40 @@ TEST(CliTest, AnInProcessRunResumesWithALargerBudget) {
   EXPECT_NE(changed.exit_code, 0);
   EXPECT_NE(changed.output.find("cannot resume " + dir + " with ddpg.hidden = 64"), std::string::npos) << changed.output;
   std::filesystem::remove_all(dir);
+}
+
+// Every file of a folder, with its bytes.
+std::map<std::string, std::string> files_of(const std::filesystem::path& dir) {
+  std::map<std::string, std::string> files;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(dir)) {
+    if (!e.is_regular_file()) continue;
+    std::ifstream in(e.path(), std::ios::binary);
+    files[std::filesystem::relative(e.path(), dir).string()] = std::string(std::istreambuf_iterator<char>(in), {});
+  }
+  return files;
+}
+
+// A second in-process `train` into a finished run's folder changes none of its files: it goes to
+// DIR-2 and says so first. (tests/nodes/dds_train_test.cc: the distributed runs, both vendors.)
+TEST(CliTest, ASecondTrainIntoAFinishedRunLeavesItAndNumbersTheNewOne) {
+  const std::string dir = ::testing::TempDir() + "tdaher_cli_numbered_" + std::to_string(::getpid());
+  std::filesystem::remove_all(dir);
+  std::filesystem::remove_all(dir + "-2");
+  const std::string train = "train --config " TDAHER_SOURCE_DIR "/config/fetch_reach.yaml --inproc --run-dir " + dir +
+                            " --set train.epochs=1 --set train.cycles_per_epoch=2 --set train.batches_per_cycle=5 --set train.n_test_rollouts=2";
+  const Result first = run_tdaher(train);
+  ASSERT_EQ(first.exit_code, 0) << first.output;
+  EXPECT_EQ(first.output.find("holds a run"), std::string::npos) << first.output;
+  const auto before = files_of(dir);
+  ASSERT_TRUE(before.count("progress.csv") && before.count("config.yaml") && before.count("checkpoints/learner.bin"));
+  const Result second = run_tdaher(train + " --set seed=1");
+  ASSERT_EQ(second.exit_code, 0) << second.output;
+  EXPECT_EQ(second.output.rfind(dir + " holds a run: this one goes to " + dir + "-2 (to continue that one instead: --resume --run-dir " + dir + ")\n", 0), 0u)
+      << second.output;
+  EXPECT_EQ(files_of(dir), before) << "the finished run was changed";
+  EXPECT_NE(files_of(dir + "-2")["config.yaml"].find("\nseed: 1\n"), std::string::npos);
+  std::filesystem::remove_all(dir);
+  std::filesystem::remove_all(dir + "-2");
 }
 
 TEST(CliTest, RenderHelpAndErrorsAreClear) {

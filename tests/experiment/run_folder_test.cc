@@ -19,6 +19,39 @@ std::filesystem::path temp_run(const std::string& name) {
   return dir;
 }
 
+// A folder that holds a run is never a new run's: the next free DIR-N is (a folder without a
+// run, or missing, is taken as it is); a taken output file gets STEM-N.EXT.
+TEST(RunFolderTest, ANewRunGoesBesideAnyRunItWouldOverwrite) {
+  const auto dir = temp_run("fresh");
+  const std::string run = (dir / "FetchReach-seed0").string();
+  EXPECT_EQ(fresh_run_dir(run), run);  // missing
+  std::filesystem::create_directories(dir / "FetchReach-seed0" / "logs");
+  EXPECT_EQ(fresh_run_dir(run), run);  // a folder with no run in it (a start refused before the learner wrote)
+  for (const char* marker : {"config.yaml", "progress.csv", "checkpoints"}) {
+    const auto at = dir / "FetchReach-seed0" / marker;
+    if (std::string(marker) == "checkpoints") {
+      std::filesystem::create_directories(at);
+    } else {
+      std::ofstream(at) << "x";
+    }
+    EXPECT_EQ(fresh_run_dir(run), run + "-2") << marker;
+    EXPECT_EQ(fresh_run_dir(run + "/"), run + "-2") << marker;
+    std::filesystem::remove_all(at);
+  }
+  start_run_dir(run, config::RunConfig{});
+  start_run_dir(run + "-2", config::RunConfig{});
+  std::filesystem::create_directories(run + "-3");  // empty: free
+  EXPECT_EQ(fresh_run_dir(run), run + "-3");
+
+  const std::string video = (dir / "render-checkpoint.mp4").string();
+  EXPECT_EQ(fresh_file_path(video), video);
+  std::ofstream(video) << "x";
+  EXPECT_EQ(fresh_file_path(video), (dir / "render-checkpoint-2.mp4").string());
+  std::ofstream(dir / "render-checkpoint-2.mp4") << "x";
+  EXPECT_EQ(fresh_file_path(video), (dir / "render-checkpoint-3.mp4").string());
+  std::filesystem::remove_all(dir);
+}
+
 // A damaged checkpoint (a flipped byte, cut short, empty) is refused with a message naming the
 // file and what is wrong, never loaded.
 TEST(RunFolderTest, EvalRefusesADamagedCheckpointNamingIt) {

@@ -6,9 +6,9 @@
 //    (domain 105);
 //  - a SIGKILLed learner, then a SIGKILLed replay, are restarted from their checkpoints and the
 //    run goes on to learn and end cleanly (domain 106);
-//  - run names: the README's other-vendor command with the default run name (FetchReach-seed0)
-//    learns on Cyclone DDS (domain 107), a run dir named like mktemp's (a '.') runs on each vendor
-//    (domains 108, 109), a second run with a live run's name is refused (domains 118, 119), and a
+//  - run names: the README's two train commands (Fast DDS, then the other vendor) leave two runs,
+//    the second numbered FetchReach-seed0-2, learning on Cyclone DDS (domain 107); a run dir named
+//    like mktemp's (a '.') runs on each vendor (domains 108, 109), a second run with a live run's name is refused (domains 118, 119), and a
 //    node that fails at every start ends the run and a broken DDS profile is refused before any
 //    node starts (domain 113);
 //  - RHER's relay in lockstep reproduces --inproc on FetchPush (domain 117).
@@ -24,6 +24,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -214,10 +215,30 @@ TEST(Restarts, AKilledLearnerAndAKilledReplayResumeFromTheirCheckpoints) {
   EXPECT_GE(recent_test_success(run_dir / "progress.csv"), 0.8) << out;
 }
 
-// The README's way to pick the other vendor, as a user types it: no --run, no --run-dir, so the
-// run is named FetchReach-seed0, whose '-' Cyclone DDS refuses in a topic name as it is.
-TEST(RunNames, TheDefaultRunNameTrainsWithCycloneDds) {
+// Every file of a folder with its bytes.
+std::map<std::string, std::string> files_of(const fs::path& dir) {
+  std::map<std::string, std::string> files;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    if (e.is_regular_file()) files[fs::relative(e.path(), dir).string()] = read_file(e.path());
+  }
+  return files;
+}
+
+// The README's two training commands one after the other, as a user types them: no --run, no
+// --run-dir. The first (Fast DDS) trains runs/FetchReach-seed0; the second, the other vendor's,
+// finds a run there, says so first and trains runs/FetchReach-seed0-2 as run FetchReach-seed0-2
+// (whose '-' Cyclone DDS refuses in a topic name as it is), changing no file of the first.
+TEST(RunNames, TheReadmesTwoTrainCommandsLeaveTwoRunsOnTheDefaultName) {
   Scratch scratch("default_name", 107);
+  const fs::path first_dir = scratch.dir / "runs" / "FetchReach-seed0", second_dir = scratch.dir / "runs" / "FetchReach-seed0-2";
+  Process first({"train", "--config", TDAHER_CONFIG_DIR "/fetch_reach.yaml", "--set", "dds.domain_id=107"},
+                scratch.dir / "first.out", scratch.dir);
+  ASSERT_TRUE(first.started());
+  ASSERT_EQ(first.wait(300s), 0) << read_file(scratch.dir / "first.out");
+  EXPECT_NE(read_file(scratch.dir / "first.out").find("run FetchReach-seed0 (id "), std::string::npos);
+  const auto before = files_of(first_dir);
+  ASSERT_TRUE(before.count("progress.csv") && before.count("checkpoints/learner.bin") && before.count("logs/replay.log"));
+
   Process train({"train", "--config", TDAHER_CONFIG_DIR "/fetch_reach.yaml", "--set", "dds.vendor=cyclonedds",
                  "--set", "dds.domain_id=107"},
                 scratch.dir / "train.out", scratch.dir);
@@ -226,14 +247,16 @@ TEST(RunNames, TheDefaultRunNameTrainsWithCycloneDds) {
   const std::string out = read_file(scratch.dir / "train.out");
   ASSERT_EQ(code, 0) << out;
   EXPECT_EQ(out.find("restarted"), std::string::npos) << out;
-  const fs::path run_dir = scratch.dir / "runs" / "FetchReach-seed0";
-  EXPECT_NE(out.find("run FetchReach-seed0 (id "), std::string::npos) << out;
+  EXPECT_EQ(out.rfind("runs/FetchReach-seed0 holds a run: this one goes to runs/FetchReach-seed0-2 (to continue that one "
+                      "instead: --resume --run-dir runs/FetchReach-seed0)\n", 0), 0u) << out;
+  EXPECT_NE(out.find("run FetchReach-seed0-2 (id "), std::string::npos) << out;
   EXPECT_NE(out.find(") on cyclonedds domain 107"), std::string::npos) << out;
-  EXPECT_NE(read_file(run_dir / "config.yaml").find("  run: FetchReach-seed0\n"), std::string::npos);
-  const auto [steps, success] = last_row(run_dir / "progress.csv");
-  std::printf("default run name on Cyclone DDS: env steps %lld, test success %.3f\n", steps, success);
+  EXPECT_NE(read_file(second_dir / "config.yaml").find("  run: FetchReach-seed0-2\n"), std::string::npos);
+  EXPECT_TRUE(files_of(first_dir) == before) << "the second run changed the first";
+  const auto [steps, success] = last_row(second_dir / "progress.csv");
+  std::printf("default run name, second run on Cyclone DDS: env steps %lld, test success %.3f\n", steps, success);
   EXPECT_GE(steps, 10000);
-  EXPECT_GE(recent_test_success(run_dir / "progress.csv"), 0.8) << out;
+  EXPECT_GE(recent_test_success(second_dir / "progress.csv"), 0.8) << out;
 }
 
 // dds.eval background: the actors' test episodes on their own threads. Every epoch gets its row,

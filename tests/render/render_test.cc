@@ -234,6 +234,13 @@ TEST(EpisodeVideoTest, CheckpointVideoShowsTheEpisodesEvalMeasures) {
   EXPECT_EQ(static_cast<int>(decode(s.output).frames.size()), s.frames);
   const double rate = static_cast<double>(std::count(s.success.begin(), s.success.end(), true)) / 4;
   EXPECT_EQ(rate, experiment::evaluate_run(o.run_dir, 4));
+  // a second video goes beside the first, which stays as it was
+  const auto first_size = fs::file_size(s.output);
+  o.episodes = 1;
+  const EpisodeVideoSummary again = render_episodes(o);
+  EXPECT_EQ(again.output, (dir / "run" / "render-checkpoint-2.mp4").string());
+  EXPECT_EQ(fs::file_size(s.output), first_size);
+  EXPECT_EQ(static_cast<int>(decode(again.output).frames.size()), envs::kMaxEpisodeSteps + 1);
   fs::remove_all(dir);
 }
 
