@@ -7,7 +7,7 @@
 # from: a broken asset or a missing profile in the unpacked tree must make it fail with that
 # tree's path in the message, and (with strace) it opens nothing under the source tree. Then
 # `envs`, a scripted rollout, a short `train --inproc` and a short distributed `train` (DDS
-# domain 141) from there. Prints one PASS/FAIL line per check and a verdict; exit 1 on any
+# domain 141), `export --onnx` and `import tdaher` from there. Prints one PASS/FAIL line per check and a verdict; exit 1 on any
 # failure. Takes about 20-30 s on 2 cores.
 # Usage: deploy/check_package.sh [BUILD_DIR]    (default build/, after cmake --build)
 set -uo pipefail
@@ -154,6 +154,25 @@ check "tdaher train (distributed, 1 actor, 500 env steps, domain $domain)" \
 check "the distributed run wrote a progress.csv row with updates" \
   awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "updates") c = i } NR == 2 && $c > 0 { ok = 1 } END { exit !ok }' \
   "$tmp/work/runs/dist/progress.csv"
+
+# The exported policy and the Python module from the unpacked tree (from this folder, so nothing
+# of the build tree's package is on the path): the env finds the unpacked tree's assets from the
+# module's own location, and a trained run's policy loads.
+check "tdaher export --onnx of the in-process run" \
+  "$bin" export --run-dir runs/FetchReach-seed0 --onnx "$tmp/work/reach.onnx"
+pkg=$root/usr/lib/python3/dist-packages
+if [ -d "$pkg/tdaher" ]; then
+  check "python3: import tdaher from $pkg; FetchPush reset and step; the run's policy acts" \
+    env PYTHONPATH="$pkg" /usr/bin/python3 -c "
+import tdaher, sys
+assert tdaher._core.default_asset_dir().startswith('$share'), tdaher._core.default_asset_dir()
+e = tdaher.make('FetchPush'); o, _ = e.reset(seed=0); print(e.step(e.action_space.sample())[1])
+print(tdaher.load_policy('runs/FetchReach-seed0')(tdaher.make('FetchReach').reset(seed=0)[0]))"
+  check "the module is the unpacked one" env PYTHONPATH="$pkg" /usr/bin/python3 -c "
+import tdaher; assert tdaher.__file__.startswith('$pkg'), tdaher.__file__"
+else
+  echo "SKIP: the package holds no Python module (built with TDAHER_PYTHON=OFF)"
+fi
 
 if [ "$failed" -eq 0 ]; then
   echo "check_package: PASS ($checks checks, $(basename "$deb"))"

@@ -2,7 +2,8 @@
 # source root) after a build. Paths below are relative to the install prefix, /usr in the package:
 # the binary in bin/ (app/CMakeLists.txt), its data in share/tdaher/ (found from the binary, see
 # paths/include/tdaher/paths/install_dir.h), the docs in share/doc/tdaher/, systemd unit
-# templates for cluster hosts in lib/systemd/system/ (docs/cluster.md). Tests and benchmarks
+# templates for cluster hosts in lib/systemd/system/ (docs/cluster.md), the Python module in
+# lib/python3/dist-packages/tdaher/ (python/CMakeLists.txt). Tests and benchmarks
 # have no install rules and stay out.
 install(DIRECTORY envs/assets/fetch/ DESTINATION share/tdaher/assets/fetch)
 file(GLOB tdaher_configs CONFIGURE_DEPENDS config/*.yaml)
@@ -40,6 +41,13 @@ set(CPACK_DEBIAN_PACKAGE_MAINTAINER "${TDAHER_PACKAGE_MAINTAINER}")
 # `tdaher security init` runs): each is loaded or run at run time, so dpkg-shlibdeps cannot see it.
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
 set(CPACK_DEBIAN_PACKAGE_DEPENDS "adduser, plplot-driver-cairo, libegl-mesa0, libgl1-mesa-dri, openssl")
+# The Python module (lib/python3/dist-packages/tdaher) is built for this Python's ABI (cpython-311
+# on Debian 12) and imports NumPy.
+if(TDAHER_PYTHON)
+  math(EXPR tdaher_next_python_minor "${Python3_VERSION_MINOR} + 1")
+  string(APPEND CPACK_DEBIAN_PACKAGE_DEPENDS ", python3 (>= ${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}), "
+         "python3 (<< ${Python3_VERSION_MAJOR}.${tdaher_next_python_minor}), python3-numpy")
+endif()
 set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA
     ${PROJECT_SOURCE_DIR}/deploy/debian/postinst ${PROJECT_SOURCE_DIR}/deploy/debian/prerm ${PROJECT_SOURCE_DIR}/deploy/debian/postrm)
 set(CPACK_DEBIAN_PACKAGE_CONTROL_STRICT_PERMISSION TRUE)

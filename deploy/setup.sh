@@ -37,6 +37,9 @@ packages=(
   libplplot-dev plplot-driver-cairo
   # a real terminal for the monitor's test (tests/app/monitor_tmux_test.sh)
   tmux
+  # `import tdaher` (python/): pybind11 for Debian's python3, NumPy; `tdaher export --onnx`: ONNX's
+  # C++ protobuf classes and checker; its tests check the graph with ONNX's Python package
+  python3-dev pybind11-dev python3-numpy libonnx-dev libprotobuf-dev python3-onnx
   # fuzzing (fuzz/run.sh, in CI): clang with libFuzzer and the sanitizer runtimes
   clang-14 libclang-rt-14-dev
   # OpenMP for clang (the learner's threads; GCC's libgomp comes with build-essential)
