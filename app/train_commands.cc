@@ -98,7 +98,8 @@ void add_train_commands(CLI::App& app) {
       ->required()
       ->check(CLI::ExistingFile);
   train->add_option("--set", opt->overrides, "Override a config key: --set train.epochs=5 (repeatable)");
-  train->add_option("--run-dir", opt->run_dir, "Where config.yaml, progress.csv and checkpoints go (default runs/TASK-seedN)");
+  train->add_option("--run-dir", opt->run_dir, "Where config.yaml, progress.csv and checkpoints go (default runs/TASK-seedN); without --resume, a "
+                  "folder that holds a run is left as it is and the run goes to the first free DIR-2, DIR-3, ...");
   train->add_flag("--inproc", opt->inproc, "Run the lockstep trainer in this one process (no DDS)");
   train->add_option("--run", opt->run, "Distributed: run name (DDS topic prefix; default the run dir's name)");
   train->add_option("--actors", opt->actors, "Distributed: actor processes (default 8; lockstep: train.n_actors)")
