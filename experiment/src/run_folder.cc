@@ -37,7 +37,7 @@ bool holds_run(const std::string& dir) {
   const std::filesystem::path d(dir);
   std::error_code ec;
   return std::filesystem::exists(d / "config.yaml", ec) || std::filesystem::exists(d / "progress.csv", ec) ||
-         std::filesystem::exists(d / "checkpoints", ec);
+         std::filesystem::is_directory(d / "checkpoints", ec);
 }
 
 namespace {

@@ -227,7 +227,8 @@ std::map<std::string, std::string> files_of(const fs::path& dir) {
 // The README's two training commands one after the other, as a user types them: no --run, no
 // --run-dir. The first (Fast DDS) trains runs/FetchReach-seed0; the second, the other vendor's,
 // finds a run there, says so first and trains runs/FetchReach-seed0-2 as run FetchReach-seed0-2
-// (whose '-' Cyclone DDS refuses in a topic name as it is), changing no file of the first.
+// (whose '-' Cyclone DDS refuses in a topic name as it is), changing no file of the first; a third
+// on Fast DDS goes to FetchReach-seed0-3.
 TEST(RunNames, TheReadmesTwoTrainCommandsLeaveTwoRunsOnTheDefaultName) {
   Scratch scratch("default_name", 107);
   const fs::path first_dir = scratch.dir / "runs" / "FetchReach-seed0", second_dir = scratch.dir / "runs" / "FetchReach-seed0-2";
@@ -257,6 +258,21 @@ TEST(RunNames, TheReadmesTwoTrainCommandsLeaveTwoRunsOnTheDefaultName) {
   std::printf("default run name, second run on Cyclone DDS: env steps %lld, test success %.3f\n", steps, success);
   EXPECT_GE(steps, 10000);
   EXPECT_GE(recent_test_success(second_dir / "progress.csv"), 0.8) << out;
+
+  // A third, short, on Fast DDS: numbered past both, which stay as they were.
+  const auto second_files = files_of(second_dir);
+  Process third({"train", "--config", TDAHER_CONFIG_DIR "/fetch_reach.yaml", "--set", "dds.domain_id=107", "--set",
+                 "train.max_env_steps=1000"},
+                scratch.dir / "third.out", scratch.dir);
+  ASSERT_TRUE(third.started());
+  ASSERT_EQ(third.wait(300s), 0) << read_file(scratch.dir / "third.out");
+  const std::string third_out = read_file(scratch.dir / "third.out");
+  EXPECT_EQ(third_out.rfind("runs/FetchReach-seed0 holds a run: this one goes to runs/FetchReach-seed0-3 ", 0), 0u) << third_out;
+  EXPECT_NE(third_out.find("run FetchReach-seed0-3 (id "), std::string::npos) << third_out;
+  EXPECT_NE(third_out.find(") on fastdds domain 107"), std::string::npos) << third_out;
+  EXPECT_GE(last_row(scratch.dir / "runs" / "FetchReach-seed0-3" / "progress.csv").first, 1000) << third_out;
+  EXPECT_TRUE(files_of(first_dir) == before) << "the third run changed the first";
+  EXPECT_TRUE(files_of(second_dir) == second_files) << "the third run changed the second";
 }
 
 // dds.eval background: the actors' test episodes on their own threads. Every epoch gets its row,

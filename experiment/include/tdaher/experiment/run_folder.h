@@ -50,7 +50,7 @@ std::string default_run_name(const config::RunConfig& config);
 // The run dir of a run named `run` when none is given: runs/RUN, below the working directory.
 std::string default_run_dir(const std::string& run);
 
-// Whether `dir` holds a run: its config.yaml, progress.csv or checkpoints/ exists.
+// Whether `dir` holds a run: its config.yaml, progress.csv or checkpoints/ folder exists.
 bool holds_run(const std::string& dir);
 // Where a new run asked to go into `dir` goes, so that no run is ever overwritten: `dir` itself
 // when it holds no run, else the first of DIR-2, DIR-3, ... that holds none ("runs/x/" counts as
