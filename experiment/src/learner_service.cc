@@ -217,11 +217,13 @@ int LearnerService::resume(const std::string& run_dir) {
   const std::string checkpoint = learner_checkpoint_path(run_dir), state = state_path(run_dir).string();
   NodeState s;
   resume_warning_.clear();
+  resumed_from_ = checkpoint;
   try {
     s = load_pair(checkpoint, state, ddpg_);
   } catch (const std::exception& e) {
     if (!std::filesystem::exists(previous_path(checkpoint)) || !std::filesystem::exists(previous_path(state))) throw;
     s = load_pair(previous_path(checkpoint), previous_path(state), ddpg_);
+    resumed_from_ = previous_path(checkpoint);
     resume_warning_ = std::string(e.what()) + "; resumed from the previous checkpoint " + previous_path(checkpoint);
     // The newest version published is in the newer state file, if it can still be read.
     try {
@@ -232,9 +234,11 @@ int LearnerService::resume(const std::string& run_dir) {
   env_steps_ = saved_env_steps_ = s.env_steps;
   episodes_ = saved_episodes_ = s.episodes;
   saved_rows_ = s.rows;
-  // A fresh eval round above every version the previous learner published: actors take the
-  // restored policy at once and evaluate it.
-  version_ = (s.last_version / per_ + 1) * per_;
+  // The version after every one the previous learner published: actors take the restored policy
+  // at once. It starts an eval round only where the next version would have: a fresh round here
+  // tested the restored policy at once, a row at the env steps of the row before it when the run
+  // had stopped right after that row (a resume after Ctrl-C).
+  version_ = s.last_version + 1;
   return s.rows;
 }
 

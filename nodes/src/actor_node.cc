@@ -91,7 +91,10 @@ class ActorProcess : NodeBase {
   std::map<dds::WriterId, std::chrono::steady_clock::time_point> others_first_seen_;
   int refused_successors_ = 0;
   Clock::time_point last_weights_sample_ = Clock::now();  // any sample the weights reader took
-  std::atomic<bool> throttled_{false};
+  // Async: paused until the replay's first FlowControl lets episodes in. Actors that ran before
+  // it spoke flooded a resumed run (whose restored limiter wants samples first) with episodes
+  // the learner counted toward its budget without a single update (issue 35).
+  std::atomic<bool> throttled_{!sched_.lockstep};
   std::mutex wake_mu_;
   std::condition_variable wake_cv_;
   std::uint64_t wake_generation_ = 0;  // guarded by wake_mu_

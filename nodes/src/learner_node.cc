@@ -85,10 +85,10 @@ void LearnerLoop::start(bool resume) {
     rows_written_ = service_.resume(run_dir_);
     if (!service_.resume_warning().empty()) std::fprintf(stderr, "learner: %s\n", service_.resume_warning().c_str());
     experiment::keep_progress_rows(run_dir_, rows_written_);
-    rounds_.skip_before(service_.round_key());
+    rounds_.skip_before(service_.first_new_round());
     if (o_.verbose) {
       std::fprintf(stderr, "learner: resumed from %s: %d rows, %lld env steps, %lld updates; weights version %u\n",
-                   experiment::learner_checkpoint_path(run_dir_).c_str(), rows_written_,
+                   service_.resumed_from().c_str(), rows_written_,
                    static_cast<long long>(service_.env_steps()), static_cast<long long>(service_.ddpg().num_updates()),
                    service_.version());
     }

@@ -120,7 +120,7 @@ TEST(LearnerServiceTest, BadBatchesInARowMeanDiverged) {
 }
 
 // The distributed checkpoint: a resumed learner has the nets, the counts and progress rows at the
-// checkpoint, and a version in a fresh round above every one published since.
+// checkpoint, and the version just above every one published since.
 TEST(LearnerServiceTest, ResumesAboveEveryPublishedVersion) {
   const config::RunConfig c = reach();
   const NodeSchedule s = node_schedule(c);
@@ -137,7 +137,9 @@ TEST(LearnerServiceTest, ResumesAboveEveryPublishedVersion) {
   ASSERT_TRUE(LearnerService::can_resume(dir.string()));
   LearnerService b(c, s);
   EXPECT_EQ(b.resume(dir.string()), 0);
-  EXPECT_EQ(b.version(), 4u) << "round 2's first version";
+  EXPECT_EQ(b.version(), 4u) << "the version after 3, the newest published";
+  EXPECT_EQ(b.resumed_from(), learner_checkpoint_path(dir.string()));
+  EXPECT_EQ(b.first_new_round(), 2) << "version 4 starts round 2";
   EXPECT_EQ(b.env_steps(), 200);
   EXPECT_EQ(b.ddpg().num_updates(), 3);
 
@@ -158,7 +160,9 @@ TEST(LearnerServiceTest, ResumesAboveEveryPublishedVersion) {
   EXPECT_EQ(e.resume(dir.string()), 0) << "the first checkpoint's rows";
   EXPECT_EQ(e.env_steps(), 200);
   EXPECT_EQ(e.ddpg().num_updates(), 3);
-  EXPECT_EQ(e.version(), 6u) << "above version 4, the newest published";
+  EXPECT_EQ(e.version(), 5u) << "above version 4, the newest published";
+  EXPECT_EQ(e.resumed_from(), previous_path(bin)) << "the file it loaded, not the one it refused";
+  EXPECT_EQ(e.first_new_round(), 3) << "round 2 (versions 4, 5) began before the resume";
   EXPECT_NE(e.resume_warning().find("refusing the learner checkpoint " + bin), std::string::npos) << e.resume_warning();
   EXPECT_NE(e.resume_warning().find("resumed from the previous checkpoint " + previous_path(bin)), std::string::npos);
   damage(previous_path(bin));

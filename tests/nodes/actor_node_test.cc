@@ -48,10 +48,12 @@ TEST(ActorNodeTest, RefusesNonFiniteWeightsAndKeepsItsPolicy) {
     dds::Participant p(participant_options(o.config, run));
     auto weights = p.writer<dds::PolicyWeights>();
     auto episodes = p.reader<dds::Episode>();
+    auto flow = p.writer<dds::FlowControl>();  // as the replay: async actors wait for its word
     ASSERT_TRUE(weights.wait_for_matched(1, dds::test::kMatchTimeout));
     learner::Ddpg ddpg(experiment::ddpg_config(o.config));
     const std::vector<float> good = ddpg.policy_parameters();
     const std::uint64_t id = default_run_id(run);  // the node was started without --run-id
+    ASSERT_TRUE(flow.write({run, id, true, 0, 0}));
     ASSERT_TRUE(weights.write({run, id, 1, good}));
     // the worker picks version 1 up between episodes
     dds::Episode e;
@@ -101,6 +103,8 @@ void expect_an_actor_without_weights_to_exit(const std::string& vendor, int doma
   dds::Participant learner(participant_options(c, run));
   std::optional<dds::Writer<dds::PolicyWeights>> weights(learner.writer<dds::PolicyWeights>());
   auto episodes = learner.reader<dds::Episode>();  // the actor publishes once a replay is matched
+  auto flow = learner.writer<dds::FlowControl>();  // and steps once the replay lets it (transient-local)
+  ASSERT_TRUE(flow.write({run, default_run_id(run), true, 0, 0}));
 
   const std::filesystem::path log = scratch.dir / "actor.log";
   test::Process actor({"actor", "--config", TDAHER_CONFIG_DIR "/fetch_reach.yaml", "--run", run, "--count", "1",

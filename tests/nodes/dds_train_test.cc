@@ -11,7 +11,9 @@
 //    like mktemp's (a '.') runs on each vendor (domains 108, 109), a second run with a live run's name is refused (domains 118, 119), and a
 //    node that fails at every start ends the run and a broken DDS profile is refused before any
 //    node starts (domain 113);
-//  - RHER's relay in lockstep reproduces --inproc on FetchPush (domain 117).
+//  - RHER's relay in lockstep reproduces --inproc on FetchPush (domain 117);
+//  - a run stopped with Ctrl-C after 3 rows resumes with `train --resume` to its budget, on each
+//    vendor (domains 171, 172).
 #include <gtest/gtest.h>
 #include <fcntl.h>
 #include <signal.h>
@@ -223,6 +225,63 @@ std::map<std::string, std::string> files_of(const fs::path& dir) {
   }
   return files;
 }
+
+// A run stopped with Ctrl-C after 3 rows and resumed with `train --resume`, as a user does it (8
+// actors, the default config): the resumed run trains to its budget, its updates grow as they
+// would have, every row's env steps exceed the one before it (no row twice) and the learner names
+// the checkpoint it loaded. (Before, actors that ran before the replay spoke flooded the resumed
+// run, whose restored rate limiter wanted samples first: the learner counted 10,000 env steps
+// and ended at its budget without one update.)
+void expect_a_resumed_run_to_train_to_its_budget(const std::string& vendor, int domain) {
+  Scratch scratch("resume_" + vendor, domain);
+  const fs::path run_dir = scratch.dir / "run";
+  const std::vector<std::string> args = {"train", "--config", TDAHER_CONFIG_DIR "/fetch_reach.yaml", "--run-dir",
+                                         run_dir.string(), "--set", "dds.vendor=" + vendor, "--set",
+                                         "dds.domain_id=" + std::to_string(domain)};
+  const auto rows = [&] { return rows_without_wall_time(run_dir / "progress.csv"); };
+  {
+    Process first(args, scratch.dir / "first.out");
+    ASSERT_TRUE(first.started());
+    for (int i = 0; i < 2400 && rows().size() < 4 && first.wait(0s) == -1; ++i) std::this_thread::sleep_for(100ms);
+    ASSERT_GE(rows().size(), 4u) << read_file(scratch.dir / "first.out");
+    ::kill(first.pid(), SIGINT);
+    ASSERT_EQ(first.wait(60s), 0) << read_file(scratch.dir / "first.out");
+  }
+  const std::vector<std::string> stopped = rows();
+  std::vector<std::string> resume_args = args;
+  resume_args.push_back("--resume");
+  Process resumed(resume_args, scratch.dir / "resumed.out");
+  ASSERT_TRUE(resumed.started());
+  const int code = resumed.wait(300s);
+  const std::string out = read_file(scratch.dir / "resumed.out");
+  ASSERT_EQ(code, 0) << out << node_logs(run_dir);
+  EXPECT_NE(out.find("learner: resumed from " + (run_dir / "checkpoints" / "learner.bin").string() + ": "), std::string::npos) << out;
+  const std::vector<std::string> all = rows();
+  ASSERT_GT(all.size(), stopped.size() + 3) << out;
+  for (std::size_t i = 0; i < stopped.size(); ++i) EXPECT_EQ(all[i], stopped[i]) << "row " << i << " changed";
+  long long last_steps = -1, last_updates = -1;
+  int last_epoch = -1;
+  for (std::size_t i = 1; i < all.size(); ++i) {
+    const auto f = csv_fields(all[i]);
+    const int epoch = std::stoi(f.at(0));
+    const long long steps = std::stoll(f.at(1)), updates = std::stoll(f.at(3));
+    EXPECT_GT(epoch, last_epoch) << "row " << i << ": " << all[i];
+    EXPECT_GT(steps, last_steps) << "row " << i << ": " << all[i];
+    // In an unbroken run each row adds about 400 updates (FetchReach: an epoch of 10 versions of 40).
+    if (i >= stopped.size()) EXPECT_GE(updates - last_updates, 200) << "row " << i << ": " << all[i] << "\n" << out;
+    last_epoch = epoch;
+    last_steps = steps;
+    last_updates = updates;
+  }
+  EXPECT_GE(last_steps, 10000) << out;
+  EXPECT_GE(last_updates, 3000) << out;
+  EXPECT_GE(recent_test_success(run_dir / "progress.csv"), 0.8) << out;
+  std::printf("%s: resumed after %zu rows; %zu rows, last at %lld env steps and %lld updates\n", vendor.c_str(),
+              stopped.size() - 1, all.size() - 1, last_steps, last_updates);
+}
+
+TEST(Resume, ARunStoppedWithCtrlCResumesToItsBudgetWithFastDds) { expect_a_resumed_run_to_train_to_its_budget("fastdds", 171); }
+TEST(Resume, ARunStoppedWithCtrlCResumesToItsBudgetWithCycloneDds) { expect_a_resumed_run_to_train_to_its_budget("cyclonedds", 172); }
 
 // The README's two training commands one after the other, as a user types them: no --run, no
 // --run-dir. The first (Fast DDS) trains runs/FetchReach-seed0; the second, the other vendor's,

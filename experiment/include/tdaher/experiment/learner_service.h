@@ -89,11 +89,16 @@ class LearnerService {
   // The newest version is written at every publication, so a resumed learner's are newer.
   void save_last_version(const std::string& run_dir) const;
   static bool can_resume(const std::string& run_dir);
-  // Loads both files, moves the version to a fresh round above every one published; returns the
-  // progress rows at the checkpoint. A refused pair falls back to the previous one
-  // (resume_warning() then says why); throws std::runtime_error naming the file when neither loads.
+  // Loads both files and moves the version just above every one published; returns the progress
+  // rows at the checkpoint. A refused pair falls back to the previous one (resume_warning() then
+  // says why); throws std::runtime_error naming the file when neither loads.
   int resume(const std::string& run_dir);
   const std::string& resume_warning() const { return resume_warning_; }
+  // The learner checkpoint resume() loaded: learner.bin, or learner.bin.prev after a fallback.
+  const std::string& resumed_from() const { return resumed_from_; }
+  // The first eval round whose first version is version() or later: the rounds before it were
+  // published by the learner before a resume, and their rows are on disk or lost with it.
+  int first_new_round() const { return static_cast<int>((version_ + per_ - 1) / per_); }
 
  private:
   struct RowStats {
@@ -112,7 +117,7 @@ class LearnerService {
   int bad_in_a_row_ = 0;
   std::map<int, RowStats> stats_;
   std::int64_t saved_env_steps_ = 0, saved_episodes_ = 0;  // at the newest save() (or resumed one)
-  std::string resume_warning_;
+  std::string resume_warning_, resumed_from_;
   int saved_rows_ = 0;
   std::map<std::uint32_t, std::pair<std::int64_t, std::int64_t>> at_version_;  // round versions: env steps, updates
 };
