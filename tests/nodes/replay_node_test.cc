@@ -113,7 +113,8 @@ TEST(ReplayNodeTest, DropsAndCountsMalformedEpisodesAndKeepsServing) {
     EXPECT_EQ(node.counters().drops.total(), static_cast<std::int64_t>(bad.size()));
     EXPECT_EQ(node.counters().drops.foreign.load(), foreign);
     EXPECT_EQ(node.counters().drops.invalid.load(), static_cast<std::int64_t>(bad.size()) - foreign);
-    EXPECT_EQ(node.counters().inserted.load(), good);
+    // (inserted is counted at the end of the replay's loop turn, received as each one comes)
+    EXPECT_TRUE(eventually([&] { return node.counters().inserted.load() == good; }, 10s)) << node.counters().inserted.load();
 
     // Batches only against credits: none has been served yet.
     EXPECT_EQ(node.counters().batches.load(), 0);
