@@ -120,7 +120,7 @@ void add_train_commands(CLI::App& app) {
   eval->callback([run_dir, episodes, json] {
     console::ProgressLine bar;
     const auto start = std::chrono::steady_clock::now();
-    const double rate = experiment::evaluate_run(*run_dir, *episodes, [&](int done) {
+    const double rate = experiment::evaluate_run(*run_dir, *episodes, [&](int done, const actor::EpisodeResult&) {
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       bar.update({"eval", "episode", done, *episodes, s > 0 ? done * envs::kMaxEpisodeSteps / s : -1, -1, s / done * (*episodes - done)});
     });

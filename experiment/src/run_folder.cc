@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "tdaher/experiment/builders.h"
+#include "tdaher/experiment/trained_policy.h"
 
 namespace tdaher::experiment {
 
@@ -157,25 +158,23 @@ void load_learner_checkpoint(const std::string& path, learner::Ddpg& ddpg) {
 
 RunPolicy load_run_policy(const std::string& run_dir, std::optional<std::uint64_t> seed) {
   const auto config_path = std::filesystem::path(run_dir) / "config.yaml";
-  const std::string checkpoint = learner_checkpoint_path(run_dir);
   if (!std::filesystem::exists(config_path)) throw std::runtime_error("no run at '" + run_dir + "': " + config_path.string() + " is missing");
-  if (!std::filesystem::exists(checkpoint)) throw std::runtime_error("run '" + run_dir + "' has no checkpoint yet (" + checkpoint + ")");
-  RunPolicy run{config::load(config_path.string()), nullptr};
+  const TrainedPolicy trained(run_dir);  // names a missing or refused checkpoint
+  RunPolicy run{trained.config(), nullptr};
   config::RunConfig c = run.config;
   if (seed) c.seed = *seed;
-  learner::Ddpg ddpg(ddpg_config(c));
-  load_learner_checkpoint(checkpoint, ddpg);
   run.worker = make_worker(c, stream_seed(c.seed, kEvalStream));
-  run.worker->set_policy(ddpg.policy_parameters());
+  run.worker->set_policy(trained.parameters());
   return run;
 }
 
-double evaluate_run(const std::string& run_dir, int episodes, const std::function<void(int)>& on_episode) {
+double evaluate_run(const std::string& run_dir, int episodes, const EpisodeCallback& on_episode) {
   RunPolicy run = load_run_policy(run_dir);
   double successes = 0;
   for (int i = 0; i < episodes; ++i) {
-    successes += run.worker->run_episode(/*explore=*/false).success;
-    if (on_episode) on_episode(i + 1);
+    const actor::EpisodeResult r = run.worker->run_episode(/*explore=*/false);
+    successes += r.success;
+    if (on_episode) on_episode(i + 1, r);
   }
   return successes / episodes;
 }

@@ -160,8 +160,11 @@ std::string onnx_model(const experiment::TrainedPolicy& policy, OnnxSummary* sum
       GraphBuilder::attribute(ln, "epsilon", learner::kLayerNormEps);
       x = ln->output(0);
     }
-    const bool last = l + 1 == layers.size();
-    x = g.node(last ? "Tanh" : "Relu", {x}, name + (last ? "_tanh" : "_relu"))->output(0);
+    if (l + 1 < layers.size()) {
+      x = g.node("Relu", {x}, name + "_relu")->output(0);
+    } else if (pi.actor().output_activation() == learner::OutputActivation::kTanh) {
+      x = g.node("Tanh", {x}, name + "_tanh")->output(0);
+    }
   }
   g.node("Mul", {x, g.constant("max_u", {}, {net.max_u})}, "action");
 

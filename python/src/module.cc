@@ -180,15 +180,12 @@ py::array_t<float> rows(const std::vector<float>& v, py::ssize_t width) {
 py::tuple evaluate(const std::string& run_dir, int episodes, bool return_episodes) {
   if (episodes < 1) throw std::invalid_argument("episodes must be at least 1 (got " + std::to_string(episodes) + ")");
   std::vector<actor::EpisodeResult> results;
-  double successes = 0;
+  double rate = 0;
   {
     py::gil_scoped_release release;
-    experiment::RunPolicy run = experiment::load_run_policy(run_dir);
-    for (int i = 0; i < episodes; ++i) {
-      actor::EpisodeResult r = run.worker->run_episode(/*explore=*/false);
-      successes += r.success;
-      if (return_episodes) results.push_back(std::move(r));
-    }
+    rate = experiment::evaluate_run(run_dir, episodes, [&](int, const actor::EpisodeResult& r) {
+      if (return_episodes) results.push_back(r);
+    });
   }
   py::list out;
   for (const actor::EpisodeResult& r : results) {
@@ -202,7 +199,7 @@ py::tuple evaluate(const std::string& run_dir, int episodes, bool return_episode
     d["return"] = r.episode_return;
     out.append(d);
   }
-  return py::make_tuple(successes / episodes, out);
+  return py::make_tuple(rate, out);
 }
 
 py::dict read_progress(const std::string& path) {

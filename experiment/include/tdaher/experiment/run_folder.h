@@ -99,8 +99,9 @@ struct RunPolicy {
 RunPolicy load_run_policy(const std::string& run_dir, std::optional<std::uint64_t> seed = {});
 
 // Loads DIR/config.yaml and DIR/checkpoints/learner.bin and measures test success over
-// `episodes` deterministic episodes (seeded apart from training), calling on_episode(done) after
-// each. Throws on a missing run.
-double evaluate_run(const std::string& run_dir, int episodes, const std::function<void(int)>& on_episode = {});
+// `episodes` deterministic episodes (seeded apart from training), calling on_episode(done, the
+// episode) after each. Throws on a missing run.
+using EpisodeCallback = std::function<void(int done, const actor::EpisodeResult& episode)>;
+double evaluate_run(const std::string& run_dir, int episodes, const EpisodeCallback& on_episode = {});
 
 }  // namespace tdaher::experiment
