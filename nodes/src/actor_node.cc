@@ -342,8 +342,21 @@ void ActorProcess::report() {
 }
 
 void ActorProcess::run() {
-  // Episodes are volatile: publish only once the replay is matched.
+  // Episodes are volatile: publish only once the replay is matched. Until then the monitor lists
+  // this process as starting (a restarted actor that no replay matches is seen, not hidden).
+  const auto starting = [&](dds::NodeStatus& s, double dt) {
+    fill_status(s, dt);
+    s.state = dds::NodeState::kStarting;
+  };
+  heartbeat_.beat(starting, /*now=*/true);
+  const auto waiting_since = Clock::now();
+  bool said_waiting = false;
   while (!stopping(o_) && !episodes_.wait_for_matched(1, 200ms)) {
+    heartbeat_.beat(starting);
+    if (!said_waiting && Clock::now() - waiting_since > 10s) {
+      std::fprintf(stderr, "actor: no replay of run %s matched in 10 s; still waiting for one\n", o_.run.c_str());
+      said_waiting = true;
+    }
   }
   std::vector<std::thread> threads;
   for (int i = 0; i < count_; ++i) threads.emplace_back([this, id = first_id_ + i] { worker(id); });

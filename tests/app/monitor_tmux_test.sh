@@ -28,7 +28,14 @@ cleanup() {
   rm -rf "$dir"
 }
 trap cleanup EXIT
-fail() { echo "FAIL: $*"; echo "--- screen:"; tmux capture-pane -p -t "$session" 2>/dev/null; echo "--- train:"; tail -20 "$dir/train.out"; exit 1; }
+fail() {
+  echo "FAIL: $*"; echo "--- screen:"; tmux capture-pane -p -t "$session" 2>/dev/null
+  echo "--- train (supervisor lines, then the last 10):"; grep -a 'supervisor' "$dir/train.out"; tail -10 "$dir/train.out"
+  for log in "$dir"/run/logs/actor-1.log "$dir"/run/logs/replay.log; do
+    [ -f "$log" ] && { echo "--- $log (last 20 lines):"; tail -20 "$log"; }
+  done
+  exit 1
+}
 
 # The run dir is mktemp's (a '.' in its name); the monitor finds the run through its config.yaml.
 "$tdaher" train --config "$config" --actors 3 --run-dir "$dir/run" --set dds.domain_id="$domain" \
