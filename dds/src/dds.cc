@@ -82,6 +82,8 @@ namespace detail {
 
 QosSpec qos_for(Kind kind) {
   using std::chrono::milliseconds;
+  // The control topics carry a liveliness lease so that a node sees its bound sender's writer
+  // gone 2 s after a crash and follows the restarted node's (nodes/sender_binding.h).
   switch (kind) {
     // Keep-all: keep-last N drops unkeyed samples before they are acknowledged (dds_probe.md
     // §3). 1024 Fetch episodes are about 7 MB; a full history blocks the actor (back-pressure).
@@ -91,20 +93,20 @@ QosSpec qos_for(Kind kind) {
     // is not alive (ActorProcess::adopt_waiting_weights), 2 s after the crash.
     case Kind::kPolicyWeights: return {true, true, false, 1, milliseconds(2000), kWeightsLivelinessLease};
     // Credits bound what is in flight, so these limits are never reached in normal operation.
-    case Kind::kBatchRequest: return {true, false, true, 256, milliseconds(1000)};
+    case Kind::kBatchRequest: return {true, false, true, 256, milliseconds(1000), kControlLivelinessLease};
     // Keep-last 64, so that a reliable reader that never reads (an outsider's) cannot fill the
     // history and block every write (keep-all did: Outsider tests). In flight are at most
     // dds.credits training batches and the normaliser batches between them, far below 64, so
     // none of the learner's is overwritten; batches sent while no learner is matched are lost
     // either way, and the learner grants their credits anew (learner_node.cc).
-    case Kind::kBatch: return {true, false, false, 64, milliseconds(2000)};
+    case Kind::kBatch: return {true, false, false, 64, milliseconds(2000), kControlLivelinessLease};
     // Best effort, keep-last: a lost report is replaced by the next. Depth 64 because all nodes
     // share the one unkeyed instance, and a reader must not lose one node's report to another's.
     case Kind::kNodeStatus: return {false, false, false, 64, milliseconds(0)};
     // Keep-all rather than DESIGN's keep-last: every actor's result counts in the epoch's rate.
-    case Kind::kEvalResult: return {true, false, true, 256, milliseconds(1000)};
+    case Kind::kEvalResult: return {true, false, true, 256, milliseconds(1000), kControlLivelinessLease};
     // Only the newest matters; transient-local hands it to late-joining actors.
-    case Kind::kFlowControl: return {true, true, false, 1, milliseconds(1000)};
+    case Kind::kFlowControl: return {true, true, false, 1, milliseconds(1000), kControlLivelinessLease};
   }
   throw Error("tdaher::dds: unknown message kind");
 }

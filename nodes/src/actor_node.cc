@@ -6,7 +6,6 @@
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
-#include <map>
 #include <mutex>
 #include <optional>
 #include <cstdio>
@@ -21,6 +20,7 @@
 #include "tdaher/experiment/schedule.h"
 #include "node_base.h"
 #include "tdaher/learner/policy.h"
+#include "tdaher/nodes/sender_binding.h"
 
 namespace tdaher::nodes {
 namespace {
@@ -43,6 +43,8 @@ class ActorProcess : NodeBase {
         heartbeat_(participant_, o_.run, run_id_, "actor"),
         weights_(participant_.reader<dds::PolicyWeights>()),
         flow_(participant_.reader<dds::FlowControl>()),
+        learner_("learner", [this](dds::WriterId w) { return weights_.writer_alive(w); }, dds::kWeightsLivelinessLease),
+        replay_("replay", [this](dds::WriterId w) { return flow_.writer_alive(w); }),
         sim_warnings_(static_cast<std::size_t>(count)) {}
 
   void run();
@@ -54,7 +56,6 @@ class ActorProcess : NodeBase {
   void publish_eval(const experiment::EvalReport& report);
   void take_weights();
   void adopt_waiting_weights();
-  std::chrono::steady_clock::time_point first_seen_of(dds::WriterId writer);
   void exit_if_weights_reader_is_stuck();
   void take_flow_control();
   // A paused worker sleeps until this thread sees what it waits for change (the replay's flow
@@ -76,19 +77,17 @@ class ActorProcess : NodeBase {
   dds::Reader<dds::PolicyWeights> weights_;
   dds::Reader<dds::FlowControl> flow_;
   experiment::NewestPolicy newest_;
-  // The learner's weights writer: the first whose weights passed every check, and when this thread
-  // last saw it alive. Weights of another writer wait in one slot (those of the writer first seen
-  // last: a restarted learner's rather than one that has been writing all along) until it is gone.
-  std::optional<dds::WriterId> learner_writer_;
-  std::chrono::steady_clock::time_point learner_seen_alive_;
+  // The learner's weights writer (the first whose weights passed every check) and the replay's
+  // flow control writer. Weights of another writer wait in one slot (those of the writer first
+  // seen last: a restarted learner's rather than one that has been writing all along) until the
+  // learner's is gone.
+  SenderBinding learner_, replay_;
   struct Waiting {
     dds::WriterId writer;
     std::chrono::steady_clock::time_point first_seen;  // when that writer's first weights came
     dds::PolicyWeights weights;
   };
   std::optional<Waiting> waiting_;
-  // When each other writer's first weights came (16 writers; the one first seen earliest goes).
-  std::map<dds::WriterId, std::chrono::steady_clock::time_point> others_first_seen_;
   int refused_successors_ = 0;
   Clock::time_point last_weights_sample_ = Clock::now();  // any sample the weights reader took
   // Async: paused until the replay's first FlowControl lets episodes in. Actors that ran before
@@ -200,10 +199,11 @@ void ActorProcess::take_weights() {
     problem = "not newer than version " + std::to_string(newest->version);
     reason = &counters_.drops.unexpected;
   }
-  if (problem.empty() && learner_writer_ && from != *learner_writer_) {
-    problem = "from a writer other than the learner's (kept aside until that one is gone)";
+  const auto verdict = problem.empty() ? learner_.judge(from) : SenderBinding::Verdict::kOther;
+  if (problem.empty() && verdict == SenderBinding::Verdict::kOther) {
+    problem = learner_.why() + " (kept aside until that one is gone)";
     reason = &counters_.drops.unexpected;
-    const auto first_seen = first_seen_of(from);
+    const auto first_seen = learner_.first_seen(from);
     if (!waiting_ || waiting_->writer == from || first_seen > waiting_->first_seen) {
       waiting_.emplace(Waiting{from, first_seen, std::move(w)});  // w.version stays readable below
     }
@@ -216,38 +216,23 @@ void ActorProcess::take_weights() {
     }
     return;
   }
-  learner_writer_ = from;
-  learner_seen_alive_ = std::chrono::steady_clock::now();
+  if (verdict == SenderBinding::Verdict::kSuccessor && o_.verbose) {
+    std::fprintf(stderr, "actor: the learner's weights writer is gone; following its successor from version %u\n", w.version);
+  }
   newest_.offer({w.version, std::move(w.params)});
   wake();
-}
-
-std::chrono::steady_clock::time_point ActorProcess::first_seen_of(dds::WriterId writer) {
-  constexpr std::size_t kRemembered = 16;
-  const auto [it, added] = others_first_seen_.try_emplace(writer, std::chrono::steady_clock::now());
-  if (added && others_first_seen_.size() > kRemembered) {
-    others_first_seen_.erase(std::min_element(others_first_seen_.begin(), others_first_seen_.end(),
-                                              [](const auto& a, const auto& b) { return a.second < b.second; }));
-  }
-  return it->second;
 }
 
 // Once the learner's writer is gone, the weights kept aside from a writer that is still there
 // and first wrote after the learner's last sign of life (at most a lease before this thread last
 // saw it alive) are the restarted learner's.
 void ActorProcess::adopt_waiting_weights() {
-  if (!learner_writer_) return;
-  const auto now = std::chrono::steady_clock::now();
-  if (weights_.writer_alive(*learner_writer_)) {
-    learner_seen_alive_ = now;
-    return;
-  }
-  if (!waiting_) return;
+  if (!learner_.bound() || learner_.bound_alive() || !waiting_) return;
   auto [writer, first_seen, w] = std::move(*waiting_);
   waiting_.reset();
   const auto newest = newest_.get();
   if (!weights_.writer_alive(writer) || (newest && w.version <= newest->version)) return;
-  if (first_seen < learner_seen_alive_ - dds::kWeightsLivelinessLease) {
+  if (!learner_.may_succeed(writer)) {
     if (++refused_successors_ <= 10 && o_.verbose) {
       std::fprintf(stderr, "actor: the learner's weights writer is not alive; not following weights version %u of a "
                    "writer that wrote while the learner lived\n", w.version);
@@ -255,9 +240,7 @@ void ActorProcess::adopt_waiting_weights() {
     return;
   }
   if (o_.verbose) std::fprintf(stderr, "actor: the learner's weights writer is gone; following its successor from version %u\n", w.version);
-  learner_writer_ = writer;
-  learner_seen_alive_ = now;
-  others_first_seen_.erase(writer);
+  learner_.bind(writer);
   newest_.offer({w.version, std::move(w.params)});
   wake();
 }
@@ -270,8 +253,8 @@ void ActorProcess::adopt_waiting_weights() {
 // reader takes the successor's weights, is started in its place. No writer matched: nothing to
 // wait for but the successor, so no restart.
 void ActorProcess::exit_if_weights_reader_is_stuck() {
-  if (sched_.lockstep || c_.dds.weights_timeout <= 0 || !learner_writer_) return;
-  const std::chrono::duration<double> quiet = Clock::now() - std::max(learner_seen_alive_, last_weights_sample_);
+  if (sched_.lockstep || c_.dds.weights_timeout <= 0 || !learner_.bound()) return;
+  const std::chrono::duration<double> quiet = Clock::now() - std::max(learner_.bound_seen_alive(), last_weights_sample_);
   if (quiet.count() < c_.dds.weights_timeout) return;
   const std::size_t matched = weights_.matched();
   if (matched == 0) return;
@@ -286,8 +269,10 @@ void ActorProcess::exit_if_weights_reader_is_stuck() {
 
 void ActorProcess::take_flow_control() {
   bool changed = false;
-  for (dds::FlowControl f; flow_.take(f, 0ms);) {
+  dds::WriterId from = 0;
+  for (dds::FlowControl f; flow_.take(f, 0ms, from);) {
     if (!ours(f, counters_.drops, "flow control")) continue;
+    if (!replay_.admit(from, counters_.drops.unexpected, "actor", "flow control", o_.verbose)) continue;
     changed |= throttled_.exchange(!f.accept_episodes) != !f.accept_episodes;
   }
   if (changed) wake();

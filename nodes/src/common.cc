@@ -248,9 +248,13 @@ int eval_actors(const experiment::NodeSchedule& schedule, int actors) {
   return schedule.lockstep ? schedule.actors : std::min(actors, schedule.actors);
 }
 
+bool EvalRounds::plausible(const dds::EvalResult& r, std::uint32_t newest_version) const {
+  return r.actor_id < static_cast<std::uint32_t>(expected_) && r.policy_version <= newest_version &&
+         r.success_rate >= 0.0f && r.success_rate <= 1.0f && std::isfinite(r.mean_return) && r.episodes <= 100000;
+}
+
 bool EvalRounds::add(const dds::EvalResult& r, std::uint32_t newest_version) {
-  if (r.actor_id >= static_cast<std::uint32_t>(expected_) || r.policy_version > newest_version) return false;
-  if (!(r.success_rate >= 0.0f && r.success_rate <= 1.0f) || !std::isfinite(r.mean_return) || r.episodes > 100000) return false;
+  if (!plausible(r, newest_version)) return false;
   const int k = static_cast<int>(r.policy_version / static_cast<std::uint32_t>(per_));
   if (k < next_ || r.episodes == 0) return true;
   auto& seen = seen_[k];

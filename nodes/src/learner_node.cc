@@ -11,6 +11,7 @@
 #include "node_base.h"
 #include "tdaher/launch/supervisor.h"
 #include "tdaher/learner/policy.h"
+#include "tdaher/nodes/sender_binding.h"
 
 namespace tdaher::nodes {
 namespace {
@@ -38,7 +39,10 @@ class LearnerLoop : NodeBase {
         requests_(participant_.writer<dds::BatchRequest>()),
         weights_(participant_.writer<dds::PolicyWeights>()),
         heartbeat_(participant_, o_.run, run_id_, "learner"),
-        statuses_(participant_.reader<dds::NodeStatus>()) {}
+        flow_(participant_.reader<dds::FlowControl>()),
+        replay_batches_("replay", [this](dds::WriterId w) { return batches_.writer_alive(w); }),
+        replay_flow_("replay", [this](dds::WriterId w) { return flow_.writer_alive(w); }),
+        eval_senders_("actor", [this](dds::WriterId w) { return evals_.writer_alive(w); }) {}
 
   void start(bool resume);
   int run();
@@ -65,10 +69,13 @@ class LearnerLoop : NodeBase {
   dds::Writer<dds::BatchRequest> requests_;
   dds::Writer<dds::PolicyWeights> weights_;
   Heartbeat heartbeat_;
-  dds::Reader<dds::NodeStatus> statuses_;  // the replay's: a new pid is a restart
+  dds::Reader<dds::FlowControl> flow_;  // the replay's: a successor's writer is a restarted replay
+  // Batches and flow control only from the replay's writers, eval results of actor i only from
+  // the writer that sent actor i's first (nodes/sender_binding.h).
+  SenderBinding replay_batches_, replay_flow_;
+  SenderBindings eval_senders_;
   dds::Batch batch_;
   learner::TransitionBatch tb_;
-  std::string replay_id_;  // host/pid of the replay serving us
   std::int64_t outstanding_ = 0;
   std::uint64_t request_seq_ = 0;
   Drops drops_;
@@ -108,14 +115,16 @@ void LearnerLoop::start(bool resume) {
 // Keeps dds.credits batches requested, once the replay is there to get them; a restarted replay
 // knows nothing of the credits its predecessor held, so they are granted anew.
 void LearnerLoop::grant_credits() {
-  for (dds::NodeStatus s; statuses_.take(s, 0ms);) {
-    if (s.run != o_.run || s.run_id != run_id_ || s.role != "replay") continue;
-    const std::string id = s.host + "/" + std::to_string(s.pid);
-    if (!replay_id_.empty() && id != replay_id_) {
+  dds::WriterId from = 0;
+  for (dds::FlowControl f; flow_.take(f, 0ms, from);) {
+    if (!ours(f, drops_, "flow control")) continue;
+    const auto verdict = replay_flow_.judge(from);
+    if (verdict == SenderBinding::Verdict::kOther) {
+      if (++drops_.unexpected <= 10 && o_.verbose) std::fprintf(stderr, "learner: dropped flow control %s\n", replay_flow_.why().c_str());
+    } else if (verdict == SenderBinding::Verdict::kSuccessor) {
       outstanding_ = 0;
-      if (o_.verbose) std::fprintf(stderr, "learner: a new replay (%s): credits granted anew\n", id.c_str());
+      if (o_.verbose) std::fprintf(stderr, "learner: a new replay: credits granted anew\n");
     }
-    replay_id_ = id;
   }
   // Batches sent while no reader of ours was matched (a restart on either side) are lost, and
   // their credits with them: after kCreditTimeout without a training batch they are granted
@@ -129,17 +138,21 @@ void LearnerLoop::grant_credits() {
   if (requests_.write(stamp(r))) outstanding_ += r.credits;
 }
 
+// A batch costs a credit only once it is known to be the replay's and well formed: a forged
+// one neither spends a credit nor reaches the nets.
 void LearnerLoop::take_batch() {
-  if (!batches_.take(batch_, 20ms) || !ours(batch_, drops_, "a batch")) return;
-  const bool training = batch_.kind == dds::BatchKind::kTraining;
-  if (training) {
-    outstanding_ = std::max<std::int64_t>(0, outstanding_ - 1);  // a predecessor's credit too
-    last_training_batch_ = Clock::now();
-  }
+  dds::WriterId from = 0;
+  if (!batches_.take(batch_, 20ms, from) || !ours(batch_, drops_, "a batch")) return;
   if (!batch_fits(batch_, batch_shape_)) {
     if (++drops_.invalid <= 10 && o_.verbose) std::fprintf(stderr, "learner: dropped a malformed or non-finite batch\n");
     service_.reject_batch();
     return;
+  }
+  if (!replay_batches_.admit(from, drops_.unexpected, "learner", "a batch", o_.verbose)) return;
+  const bool training = batch_.kind == dds::BatchKind::kTraining;
+  if (training) {
+    outstanding_ = std::max<std::int64_t>(0, outstanding_ - 1);  // a predecessor's credit too
+    last_training_batch_ = Clock::now();
   }
   tb_.size = static_cast<int>(batch_.size);
   tb_.o.swap(batch_.o);
@@ -189,9 +202,15 @@ void LearnerLoop::publish() {
 }
 
 void LearnerLoop::write_rows(bool flush) {
-  for (dds::EvalResult e; evals_.take(e, 0ms);) {
-    // Results only from the run's actors, for a version it has published.
-    if (ours(e, drops_, "an eval result") && !rounds_.add(e, service_.version())) ++drops_.unexpected;
+  dds::WriterId from = 0;
+  for (dds::EvalResult e; evals_.take(e, 0ms, from);) {
+    // Results only from the run's actors, for a version it has published, each actor id's from its writer.
+    if (!ours(e, drops_, "an eval result")) continue;
+    if (!rounds_.plausible(e, service_.version())) {
+      ++drops_.unexpected;
+    } else if (eval_senders_[e.actor_id].admit(from, drops_.unexpected, "learner", "an eval result", o_.verbose)) {
+      rounds_.add(e, service_.version());
+    }
   }
   for (const auto& round : rounds_.take_complete(flush)) {
     const double wall_s = std::chrono::duration<double>(Clock::now() - start_).count();

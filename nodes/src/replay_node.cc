@@ -11,6 +11,7 @@
 #include "tdaher/experiment/replay_service.h"
 #include "tdaher/experiment/schedule.h"
 #include "node_base.h"
+#include "tdaher/nodes/sender_binding.h"
 
 namespace tdaher::nodes {
 namespace {
@@ -34,7 +35,9 @@ class ReplayLoop : NodeBase {
         evals_(participant_.reader<dds::EvalResult>()),
         batches_(participant_.writer<dds::Batch>()),
         flow_(participant_.writer<dds::FlowControl>()),
-        heartbeat_(participant_, o_.run, run_id_, "replay") {}
+        heartbeat_(participant_, o_.run, run_id_, "replay"),
+        learner_("learner", [this](dds::WriterId w) { return requests_.writer_alive(w); }),
+        eval_senders_("actor", [this](dds::WriterId w) { return evals_.writer_alive(w); }) {}
 
   void resume();
   void say_hello() const;
@@ -66,6 +69,10 @@ class ReplayLoop : NodeBase {
   dds::Writer<dds::Batch> batches_;
   dds::Writer<dds::FlowControl> flow_;
   Heartbeat heartbeat_;
+  // Batch requests only from the learner's writer, eval results of actor i only from the writer
+  // that sent actor i's first (nodes/sender_binding.h).
+  SenderBinding learner_;
+  SenderBindings eval_senders_;
   dds::Episode message_;
   experiment::ReplayBatch made_;  // what the service made; its buffers and batch_'s trade places
   dds::Batch batch_;
@@ -175,7 +182,8 @@ bool ReplayLoop::take_episodes() {
 // Credits from the learner; eval rounds, each moving eps (and, every checkpoint_every, a checkpoint).
 bool ReplayLoop::take_requests_and_evals() {
   bool any = false;
-  for (dds::BatchRequest r; requests_.take(r, 0ms);) {
+  dds::WriterId from = 0;
+  for (dds::BatchRequest r; requests_.take(r, 0ms, from);) {
     if (!ours(r, counters_.drops, "a batch request")) continue;
     // The learner never asks for more than dds.credits ahead; what the replay holds is capped
     // there too, so a re-grant after lost batches cannot pile up credits.
@@ -183,14 +191,20 @@ bool ReplayLoop::take_requests_and_evals() {
       counters_.drops.unexpected++;
       continue;
     }
+    if (!learner_.admit(from, counters_.drops.unexpected, "replay", "a batch request", o_.verbose)) continue;
     const std::int64_t grant = std::min<std::int64_t>(r.credits, c_.dds.credits - service_.credits());
     if (grant > 0) service_.grant(grant);
     counters_.credits += r.credits;
     request_seq_ = r.request_seq;
     any = true;
   }
-  for (dds::EvalResult e; evals_.take(e, 0ms);) {
-    if (ours(e, counters_.drops, "an eval result") && !rounds_.add(e)) counters_.drops.unexpected++;
+  for (dds::EvalResult e; evals_.take(e, 0ms, from);) {
+    if (!ours(e, counters_.drops, "an eval result")) continue;
+    if (!rounds_.plausible(e)) {
+      counters_.drops.unexpected++;
+    } else if (eval_senders_[e.actor_id].admit(from, counters_.drops.unexpected, "replay", "an eval result", o_.verbose)) {
+      rounds_.add(e);
+    }
   }
   for (const auto& round : rounds_.take_complete()) {
     service_.observe(round.success_rate(), round.mean_return());

@@ -269,9 +269,12 @@ void expect_a_resumed_run_to_train_to_its_budget(const std::string& vendor, int 
     EXPECT_GT(steps, last_steps) << "row " << i << ": " << all[i];
     // In an unbroken run each row adds about 400 updates (FetchReach: an epoch of 10 versions of
     // 40); the last, at the budget, a part of that.
-    const bool resumed = i >= stopped.size(), last = i + 1 == all.size();
-    if (resumed && !last) EXPECT_GE(updates - last_updates, 200) << "row " << i << ": " << all[i] << "\n" << out;
-    if (resumed && last) EXPECT_GT(updates, last_updates) << "row " << i << ": " << all[i] << "\n" << out;
+    const bool after_resume = i >= stopped.size(), last = i + 1 == all.size();
+    if (after_resume && !last) {
+      EXPECT_GE(updates - last_updates, 200) << "row " << i << ": " << all[i] << "\n" << out;
+    } else if (after_resume) {
+      EXPECT_GT(updates, last_updates) << "row " << i << ": " << all[i] << "\n" << out;
+    }
     last_epoch = epoch;
     last_steps = steps;
     last_updates = updates;

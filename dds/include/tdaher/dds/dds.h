@@ -22,6 +22,9 @@ namespace tdaher::dds {
 // The liveliness lease of a PolicyWeights writer (manual by topic, asserted by a thread of its
 // own): a reader sees the writer of a crashed or stopped process not alive this long after.
 inline constexpr std::chrono::milliseconds kWeightsLivelinessLease{2000};
+// The same lease on the control topics each node binds to its sender (nodes/sender_binding.h):
+// batches, batch requests, flow control and eval results.
+inline constexpr std::chrono::milliseconds kControlLivelinessLease{2000};
 
 // ---- Messages: field for field the IDL types; matrices are row-major float32.
 

@@ -166,6 +166,9 @@ class EvalRounds {
   // 0..expected-1, or a version above `newest_version` (the newest published, where known).
   // A repeat (a restarted actor's) or a result for a finished round is ignored (true).
   bool add(const dds::EvalResult& result, std::uint32_t newest_version = UINT32_MAX);
+  // Whether add() would keep or ignore `result` rather than refuse it (checked before its
+  // sender is bound: nodes/sender_binding.h).
+  bool plausible(const dds::EvalResult& result, std::uint32_t newest_version = UINT32_MAX) const;
   // Rounds below `round` are over (a resumed learner's earlier ones): their results are ignored.
   void skip_before(int round);
   // Completed rounds not yet returned, in order. `flush`: every pending round counts as complete.
