@@ -107,7 +107,7 @@ std::vector<Grant> grants(const std::string& run, int actors) {
                     flow = dds::topic_name<dds::FlowControl>(run);
   std::vector<Grant> g = {
       {"replay", {batches, flow, status}, {episodes, requests, eval}},
-      {"learner", {weights, requests, status}, {batches, eval, status}},
+      {"learner", {weights, requests, status}, {batches, eval, flow}},
       {"monitor", {}, {status, eval}},  // tdaher monitor, and train's check for a live run
   };
   for (int i = 0; i < actors; ++i) g.push_back({nodes::actor_identity(i), {episodes, eval, status}, {weights, flow}});

@@ -105,8 +105,11 @@ QosSpec qos_for(Kind kind) {
     case Kind::kNodeStatus: return {false, false, false, 64, milliseconds(0)};
     // Keep-all rather than DESIGN's keep-last: every actor's result counts in the epoch's rate.
     case Kind::kEvalResult: return {true, false, true, 256, milliseconds(1000), kControlLivelinessLease};
-    // Only the newest matters; transient-local hands it to late-joining actors.
-    case Kind::kFlowControl: return {true, true, false, 1, milliseconds(1000), kControlLivelinessLease};
+    // Only the newest matters; transient-local hands it to late-joining actors. Keep-last 64, not
+    // 1: on this one unkeyed instance another writer's samples would displace the replay's in a
+    // reader's history before the actor takes them (an outsider's 20 stops a second left the
+    // actors deaf to the replay's pauses: Outsider.ForgedControlMessages…).
+    case Kind::kFlowControl: return {true, true, false, 64, milliseconds(1000), kControlLivelinessLease};
   }
   throw Error("tdaher::dds: unknown message kind");
 }

@@ -120,7 +120,7 @@ void LearnerLoop::grant_credits() {
     if (!ours(f, drops_, "flow control")) continue;
     const auto verdict = replay_flow_.judge(from);
     if (verdict == SenderBinding::Verdict::kOther) {
-      if (++drops_.unexpected <= 10 && o_.verbose) std::fprintf(stderr, "learner: dropped flow control %s\n", replay_flow_.why().c_str());
+      replay_flow_.refuse(drops_.unexpected, "learner", "flow control", o_.verbose);
     } else if (verdict == SenderBinding::Verdict::kSuccessor) {
       outstanding_ = 0;
       if (o_.verbose) std::fprintf(stderr, "learner: a new replay: credits granted anew\n");
@@ -139,16 +139,20 @@ void LearnerLoop::grant_credits() {
 }
 
 // A batch costs a credit only once it is known to be the replay's and well formed: a forged
-// one neither spends a credit nor reaches the nets.
+// one neither spends a credit nor reaches the nets. Once the replay's writer is known, another
+// writer's batch is dropped before its contents are checked (a flood costs no scans); the first
+// writer is bound only by a batch that passed them.
 void LearnerLoop::take_batch() {
   dds::WriterId from = 0;
   if (!batches_.take(batch_, 20ms, from) || !ours(batch_, drops_, "a batch")) return;
+  const bool replay_known = replay_batches_.bound().has_value();
+  if (replay_known && !replay_batches_.admit(from, drops_.unexpected, "learner", "a batch", o_.verbose)) return;
   if (!batch_fits(batch_, batch_shape_)) {
     if (++drops_.invalid <= 10 && o_.verbose) std::fprintf(stderr, "learner: dropped a malformed or non-finite batch\n");
     service_.reject_batch();
     return;
   }
-  if (!replay_batches_.admit(from, drops_.unexpected, "learner", "a batch", o_.verbose)) return;
+  if (!replay_known && !replay_batches_.admit(from, drops_.unexpected, "learner", "a batch", o_.verbose)) return;
   const bool training = batch_.kind == dds::BatchKind::kTraining;
   if (training) {
     outstanding_ = std::max<std::int64_t>(0, outstanding_ - 1);  // a predecessor's credit too

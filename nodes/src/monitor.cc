@@ -55,7 +55,7 @@ void Monitor::poll(std::chrono::milliseconds timeout) {
 }
 
 void Monitor::accept(const dds::NodeStatus& s, Clock::time_point now) {
-  if (s.run != options_.run || s.role.empty()) {
+  if (s.run != options_.run || s.role.empty() || !dds::known(s.state)) {
     ++ignored_;
     return;
   }

@@ -34,8 +34,13 @@ bool SenderBinding::admit(dds::WriterId from, std::atomic<std::int64_t>& refused
       return true;
     case Verdict::kOther: break;
   }
-  if (++refused <= 10 && log) std::fprintf(stderr, "%s: dropped %s %s\n", node, what, why().c_str());
+  refuse(refused, node, what, log);
   return false;
+}
+
+void SenderBinding::refuse(std::atomic<std::int64_t>& refused, const char* node, const char* what, bool log) {
+  ++refused;
+  if (log && ++refusals_named_ <= 10) std::fprintf(stderr, "%s: dropped %s %s\n", node, what, why().c_str());
 }
 
 bool SenderBinding::bound_alive(Clock::time_point now) {

@@ -24,6 +24,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <memory>
 #include <random>
@@ -173,6 +174,8 @@ class Attacker {
   // A FetchReach episode whose goals are reached at every step (so its return, 0, agrees).
   virtual bool episode(const Forgery& f, std::uint32_t actor, std::uint64_t seq) = 0;
   virtual bool request(const Forgery& f, std::uint32_t credits) = 0;
+  // The replay's flow control: `accept` false tells the actors to pause.
+  virtual bool flow(const Forgery& f, bool accept) = 0;
   virtual int weights_readers() = 0;  // readers its weights writer has matched
 };
 
@@ -195,6 +198,7 @@ class FastAttacker : public Attacker {
     evals_ = writer(new tdaher::EvalResultPubSubType(), run + "/eval");
     episodes_ = writer(new tdaher::EpisodePubSubType(), run + "/episodes");
     requests_ = writer(new tdaher::BatchRequestPubSubType(), run + "/batch_requests");
+    flow_ = writer(new tdaher::FlowControlPubSubType(), run + "/flow");
   }
   ~FastAttacker() override {
     participant_->delete_contained_entities();
@@ -264,6 +268,13 @@ class FastAttacker : public Attacker {
     r.request_seq(0);
     return requests_->write(&r);
   }
+  bool flow(const Forgery& f, bool accept) override {
+    tdaher::FlowControl c;
+    c.run(f.run);
+    c.run_id(f.run_id);
+    c.accept_episodes(accept);
+    return flow_->write(&c);
+  }
   int weights_readers() override {
     fdds::PublicationMatchedStatus st;
     weights_->get_publication_matched_status(st);
@@ -292,7 +303,8 @@ class FastAttacker : public Attacker {
 
   fdds::DomainParticipant* participant_ = nullptr;
   fdds::Publisher* publisher_ = nullptr;
-  fdds::DataWriter *weights_ = nullptr, *batches_ = nullptr, *evals_ = nullptr, *episodes_ = nullptr, *requests_ = nullptr;
+  fdds::DataWriter *weights_ = nullptr, *batches_ = nullptr, *evals_ = nullptr, *episodes_ = nullptr, *requests_ = nullptr,
+                   *flow_ = nullptr;
 };
 
 // A view of a vector as an idlc sequence (dds_write serialises before it returns).
@@ -316,6 +328,7 @@ class CycloneAttacker : public Attacker {
     evals_ = writer(&tdaher_EvalResult_desc, run + "/eval");
     episodes_ = writer(&tdaher_Episode_desc, run + "/episodes");
     requests_ = writer(&tdaher_BatchRequest_desc, run + "/batch_requests");
+    flow_ = writer(&tdaher_FlowControl_desc, run + "/flow");
   }
   ~CycloneAttacker() override {
     dds_delete(participant_);
@@ -389,6 +402,13 @@ class CycloneAttacker : public Attacker {
     r.request_seq = 0;
     return dds_write(requests_, &r) == DDS_RETCODE_OK;
   }
+  bool flow(const Forgery& f, bool accept) override {
+    tdaher_FlowControl c{};
+    c.run = const_cast<char*>(f.run.c_str());
+    c.run_id = f.run_id;
+    c.accept_episodes = accept;
+    return dds_write(flow_, &c) == DDS_RETCODE_OK;
+  }
   int weights_readers() override {
     dds_publication_matched_status_t st{};
     dds_get_publication_matched_status(weights_, &st);
@@ -410,7 +430,7 @@ class CycloneAttacker : public Attacker {
   }
 
   dds_entity_t domain_ = 0, participant_ = 0;
-  dds_entity_t weights_ = 0, batches_ = 0, evals_ = 0, episodes_ = 0, requests_ = 0;
+  dds_entity_t weights_ = 0, batches_ = 0, evals_ = 0, episodes_ = 0, requests_ = 0, flow_ = 0;
 };
 
 // The count before `what` ("of another run instance", "unexpected") in the drops of a node's last
@@ -550,6 +570,132 @@ void expect_weights_of_another_writer_to_be_refused(const std::string& vendor, i
               vendor.c_str(), written, steps, success, drops(actors, "actor", "unexpected"));
 }
 
+// The run id from train's first line ("run NAME (id HEX)"), once the run has written its first
+// row; 0 if it ended or `until` passed first.
+std::uint64_t run_id_after_first_row(Process& train, const fs::path& out_file, const std::string& run,
+                                     const fs::path& run_dir, std::chrono::steady_clock::time_point until) {
+  const std::regex id_line("run " + run + " \\(id ([0-9a-f]{16})\\)");
+  std::smatch m;
+  std::string out;
+  while (train.running() && std::chrono::steady_clock::now() < until) {
+    out = read_file(out_file.string());
+    if (std::regex_search(out, m, id_line) && rows_without_wall_time(run_dir / "progress.csv").size() >= 2) {
+      return std::stoull(m[1].str(), nullptr, 16);
+    }
+    std::this_thread::sleep_for(100ms);
+  }
+  return 0;
+}
+
+// The last row's wall_s (progress.csv's fifth column).
+double last_wall_s(const fs::path& csv) {
+  const std::string text = read_file(csv.string());
+  std::istringstream in(text);
+  std::string line, last;
+  while (std::getline(in, line)) {
+    if (!line.empty()) last = line;
+  }
+  return std::stod(tdaher::nodes::test::csv_fields(last).at(4));
+}
+
+// An outsider that has the run id (it travels in clear in every message; here from train's
+// first line) forges, from its own writers, the messages that steer a run: FlowControl stops at
+// 20/s (the actors would pause), a normaliser batch of 2,000 episodes and then one of 200 every
+// second (the learner would count the whole budget from them), eval results of 0.0 at the versions
+// of the coming rounds, 5/s (the first result per actor id would be the round's), and batch
+// requests. Each
+// node binds those topics to their sender (nodes/sender_binding.h): the run's budget, rows and
+// success are its own, and every node counts what it dropped as unexpected. With
+// TDAHER_OUTSIDER_BASELINE=1 the same run first goes unattacked, and the attacked one may take
+// at most 1.2 times its wall time (the bar; not in CI: two runs on a shared host vary).
+void expect_forged_control_messages_with_the_run_id_to_change_nothing(const std::string& vendor, int domain) {
+  Scratch scratch("steered_" + vendor, domain);
+  const std::string run = "steered";
+  double baseline_wall_s = -1;
+  if (const char* b = std::getenv("TDAHER_OUTSIDER_BASELINE"); b != nullptr && std::string(b) == "1") {
+    Process alone(reach_train_args(run, scratch.dir / "alone", vendor, domain), scratch.dir / "alone.out");
+    ASSERT_TRUE(alone.started());
+    ASSERT_EQ(alone.wait(300s), 0) << read_file(scratch.dir / "alone.out");
+    baseline_wall_s = last_wall_s(scratch.dir / "alone" / "progress.csv");
+  }
+  const fs::path run_dir = scratch.dir / "run";
+  std::unique_ptr<Attacker> outsider;
+  if (vendor == "fastdds") outsider = std::make_unique<FastAttacker>(domain, run);
+  else outsider = std::make_unique<CycloneAttacker>(domain, run);
+  Process train(reach_train_args(run, run_dir, vendor, domain), scratch.dir / "train.out");
+  ASSERT_TRUE(train.started());
+  const auto until = std::chrono::steady_clock::now() + tdaher::dds::test::scaled(240s);
+  const std::uint64_t id = run_id_after_first_row(train, scratch.dir / "train.out", run, run_dir, until);
+  ASSERT_NE(id, 0u) << read_file(scratch.dir / "train.out");
+  const Forgery f{run, id};
+  int stops = 0, evals = 0;
+  bool big_batch = false;
+  for (int k = 0; train.running() && std::chrono::steady_clock::now() < until; ++k) {
+    stops += outsider->flow(f, false) ? 1 : 0;
+    if (!big_batch) big_batch = outsider->normalizer_batch(f, 2000);  // 100,000 env steps: ten budgets
+    if (k % 20 == 0) outsider->normalizer_batch(f, 200);
+    if (k % 4 == 0) {
+      outsider->request(f, 4);
+      // FetchReach: 10 weights versions per round; rounds past the last row's are still to come.
+      const auto rows = rows_without_wall_time(run_dir / "progress.csv");
+      const auto round = static_cast<std::uint32_t>(std::stoi(tdaher::nodes::test::csv_fields(rows.back()).at(0)));
+      for (std::uint32_t r = round; r < round + 4; ++r) {
+        for (std::uint32_t actor = 0; actor < 2; ++actor) evals += outsider->eval(f, actor, r * 10, 0.0f) ? 1 : 0;
+      }
+    }
+    std::this_thread::sleep_for(50ms);
+  }
+  const int code = train.wait(60s);
+  const std::string out = read_file((scratch.dir / "train.out").string());
+  ASSERT_EQ(code, 0) << out << node_logs(run_dir);
+  ASSERT_TRUE(big_batch) << "the outsider could not write its normaliser batch: the test proves nothing";
+  const auto rows = rows_without_wall_time(run_dir / "progress.csv");
+  ASSERT_GE(rows.size(), 3u) << out;
+  // Rows as an undisturbed run has them: about 1,000 env steps and 400 updates each (10 versions
+  // of 40). Actors deaf to the replay's pauses ran ahead: rows of 5,000-8,000 env steps, and the
+  // budget reached with a third of the updates.
+  bool passed_09 = false;
+  long long steps_before = 0;
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    const auto fields = tdaher::nodes::test::csv_fields(rows[i]);
+    EXPECT_EQ(fields.at(0), std::to_string(i - 1)) << "a row out of order: " << rows[i];
+    const long long row_steps = std::stoll(fields.at(1));
+    EXPECT_LE(row_steps - steps_before, 2500) << "the actors ran ahead of the replay's pauses: " << rows[i] << "\n" << out;
+    steps_before = row_steps;
+    const double success = std::stod(fields.at(4));
+    if (passed_09) {
+      EXPECT_GE(success, 0.5) << "a forged eval result reached row " << rows[i] << "\n" << out;
+    }
+    passed_09 |= success >= 0.9;
+  }
+  const auto [steps, success] = last_row(run_dir / "progress.csv");
+  EXPECT_GE(steps, 10000) << out;
+  EXPECT_LE(steps, 12000) << "the budget was counted from the forged normaliser batches\n" << out;
+  EXPECT_GE(std::stoll(tdaher::nodes::test::csv_fields(rows.back()).at(3)), 3000) << "too few updates\n" << out;
+  EXPECT_GE(recent_test_success(run_dir / "progress.csv"), 0.8) << out;
+  std::string actors;
+  for (int i = 0; i < 2; ++i) actors += read_file((run_dir / "logs" / ("actor-" + std::to_string(i) + ".log")).string());
+  const std::string replay = read_file((run_dir / "logs" / "replay.log").string());
+  EXPECT_NE(actors.find("dropped flow control from a writer other than the replay's"), std::string::npos) << actors;
+  EXPECT_NE(out.find("learner: dropped a batch from a writer other than the replay's"), std::string::npos) << out;
+  EXPECT_NE(out.find("learner: dropped an eval result from a writer other than the actor "), std::string::npos) << out;
+  EXPECT_NE(replay.find("replay: dropped a batch request from a writer other than the learner's"), std::string::npos) << replay;
+  EXPECT_GT(drops(actors, "actor", "unexpected"), 0) << actors;
+  EXPECT_GT(drops(out, "learner", "unexpected"), 0) << out;
+  EXPECT_GT(drops(replay, "replay", "unexpected"), 0) << replay;
+  EXPECT_GT(stops, 100) << "the outsider wrote few flow control stops: the test proves little";
+  const double wall_s = last_wall_s(run_dir / "progress.csv");
+  std::printf("%s: with the run id, %d flow control stops, %d eval results and normaliser batches of 2,000 and 200 "
+              "episodes forged; the run ended at %lld env steps, test success %.2f, %.1f s; dropped as unexpected: "
+              "learner %lld, replay %lld, actors %lld\n",
+              vendor.c_str(), stops, evals, steps, success, wall_s, drops(out, "learner", "unexpected"),
+              drops(replay, "replay", "unexpected"), drops(actors, "actor", "unexpected"));
+  if (baseline_wall_s > 0) {
+    std::printf("%s: unattacked %.1f s, attacked %.1f s: %.2fx\n", vendor.c_str(), baseline_wall_s, wall_s, wall_s / baseline_wall_s);
+    EXPECT_LE(wall_s, 1.2 * baseline_wall_s);
+  }
+}
+
 // ---- A secured run (dds.security): nothing without the run's certificates gets in.
 
 tdaher::dds::ParticipantOptions identity_options(const std::string& vendor, int domain, const std::string& run,
@@ -668,6 +814,12 @@ TEST(Outsider, WeightsFromAWriterOtherThanTheLearnersAreRefusedWithFastDds) {
 }
 TEST(Outsider, WeightsFromAWriterOtherThanTheLearnersAreRefusedWithCycloneDds) {
   expect_weights_of_another_writer_to_be_refused("cyclonedds", 129);
+}
+TEST(Outsider, ForgedControlMessagesWithTheRunIdChangeNothingWithFastDds) {
+  expect_forged_control_messages_with_the_run_id_to_change_nothing("fastdds", 173);
+}
+TEST(Outsider, ForgedControlMessagesWithTheRunIdChangeNothingWithCycloneDds) {
+  expect_forged_control_messages_with_the_run_id_to_change_nothing("cyclonedds", 174);
 }
 TEST(Outsider, ASecuredRunKeepsOutEveryoneWithoutItsCertificatesWithFastDds) {
   expect_a_secured_run_keeps_everyone_else_out("fastdds", 126);

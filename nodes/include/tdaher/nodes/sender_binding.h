@@ -54,10 +54,12 @@ class SenderBinding {
   // When `writer`'s first message was judged (recorded now if it was not yet).
   Clock::time_point first_seen(dds::WriterId writer, Clock::time_point now = Clock::now());
 
-  // judge() in a node's loop: a refused message is counted in `refused` and, the first 10 when
-  // `log`, named on stderr ("learner: dropped a batch from a writer other than the replay's");
+  // judge() in a node's loop: a refused message is counted in `refused` and, the first 10 of
+  // this binding when `log`, named on stderr ("learner: dropped a batch from a writer other than the replay's");
   // a successor is named too. True: use the message.
   bool admit(dds::WriterId from, std::atomic<std::int64_t>& refused, const char* node, const char* what, bool log);
+  // Counts a message judge() refused in `refused`, naming the first 10 of this binding on stderr when `log`.
+  void refuse(std::atomic<std::int64_t>& refused, const char* node, const char* what, bool log);
 
   const std::optional<dds::WriterId>& bound() const { return bound_; }
   Clock::time_point bound_seen_alive() const { return bound_seen_alive_; }
@@ -68,6 +70,7 @@ class SenderBinding {
   Alive alive_;
   Clock::duration lease_;
   std::optional<dds::WriterId> bound_;
+  int refusals_named_ = 0;
   Clock::time_point bound_seen_alive_{};
   // When each other writer's first message came: the 16 seen last (the one seen earliest goes),
   // so that a flood of new writers cannot grow it.
