@@ -26,7 +26,7 @@ run_one() {  # "seed<TAB>name: settings"
   for kv in $settings; do args+=(--set "$kv"); done
   mkdir -p "$out/$name"
   local mode=start resume=()
-  if [[ -e "$dir/checkpoints/trainer.bin" || -e "$dir/checkpoints/trainer.prev.bin" ]]; then
+  if [[ -e "$dir/checkpoints/trainer.bin" || -e "$dir/checkpoints/trainer.bin.prev" ]]; then
     mode=resume resume=(--resume)
   elif [[ -e "$dir" ]]; then
     rm -rf "$dir"  # stopped before its first checkpoint: nothing to keep

@@ -1,6 +1,7 @@
 #include "tdaher/experiment/checked_file.h"
 
 #include <algorithm>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 
@@ -43,6 +44,18 @@ std::string read_checked_file(const std::string& path, const Magic& magic, std::
   if (payload.size() > size) head.fail("the " + what + " has bytes after its end");
   if (learner::crc32_of(payload) != crc) head.fail("the " + what + "'s checksum does not match: its bytes have changed");
   return payload;
+}
+
+void CheckpointSlot::save(std::string_view payload) const {
+  write_checked_file(path_, magic_, version_, payload, /*keep_previous=*/true);
+}
+
+LoadedCheckpoint CheckpointSlot::load(const std::function<void(std::string_view payload, const std::string& file)>& use) const {
+  return load_newest(path_, [&](const std::string& file) {
+    std::error_code ec;
+    if (!std::filesystem::exists(file, ec)) throw std::runtime_error(file + ": no " + what_ + " to resume from");
+    use(read_checked_file(file, magic_, version_, what_), file);
+  });
 }
 
 }  // namespace tdaher::experiment

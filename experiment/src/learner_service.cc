@@ -216,15 +216,13 @@ bool LearnerService::can_resume(const std::string& run_dir) {
 int LearnerService::resume(const std::string& run_dir) {
   const std::string checkpoint = learner_checkpoint_path(run_dir), state = state_path(run_dir).string();
   NodeState s;
-  resume_warning_.clear();
-  resumed_from_ = checkpoint;
-  try {
-    s = load_pair(checkpoint, state, ddpg_);
-  } catch (const std::exception& e) {
-    if (!std::filesystem::exists(previous_path(checkpoint)) || !std::filesystem::exists(previous_path(state))) throw;
-    s = load_pair(previous_path(checkpoint), previous_path(state), ddpg_);
-    resumed_from_ = previous_path(checkpoint);
-    resume_warning_ = std::string(e.what()) + "; resumed from the previous checkpoint " + previous_path(checkpoint);
+  // learner.bin and learner_node.txt are saved as a pair, and their .prev files as the pair before.
+  const LoadedCheckpoint loaded = load_newest(checkpoint, [&](const std::string& file) {
+    s = load_pair(file, file == checkpoint ? state : previous_path(state), ddpg_);
+  });
+  resumed_from_ = loaded.path;
+  resume_warning_ = loaded.warning;
+  if (loaded.path != checkpoint) {
     // The newest version published is in the newer state file, if it can still be read.
     try {
       s.last_version = std::max(s.last_version, read_state(state).last_version);

@@ -196,19 +196,13 @@ std::string ReplayService::checkpoint_path(const std::string& run_dir) {
 
 void ReplayService::save_file(const std::string& path) const {
   std::filesystem::create_directories(std::filesystem::path(path).parent_path());
-  write_checked_file(path, kReplayMagic, kReplayVersion, save(), /*keep_previous=*/true);
+  CheckpointSlot(path, kReplayMagic, kReplayVersion, "replay checkpoint").save(save());
 }
 
 std::string ReplayService::load_file(const std::string& path) {
-  try {
-    load(read_checked_file(path, kReplayMagic, kReplayVersion, "replay checkpoint"), path);
-    return "";
-  } catch (const std::exception& e) {
-    const std::string prev = previous_path(path);
-    if (!std::filesystem::exists(prev)) throw;
-    load(read_checked_file(prev, kReplayMagic, kReplayVersion, "replay checkpoint"), prev);  // throws naming it
-    return std::string(e.what()) + "; resumed from the previous checkpoint " + prev;
-  }
+  return CheckpointSlot(path, kReplayMagic, kReplayVersion, "replay checkpoint")
+      .load([&](std::string_view payload, const std::string& file) { load(payload, file); })
+      .warning;
 }
 
 }  // namespace tdaher::experiment

@@ -83,6 +83,23 @@ void append_progress_row(const std::string& run_dir, const EpochRow& row) {
 
 std::string previous_path(const std::string& path) { return path + ".prev"; }
 
+LoadedCheckpoint load_newest(const std::string& path, const std::function<void(const std::string& file)>& load) {
+  try {
+    load(path);
+    return {path, ""};
+  } catch (const std::exception& newest) {
+    const std::string prev = previous_path(path);
+    std::error_code ec;
+    if (!std::filesystem::exists(prev, ec)) throw std::runtime_error(newest.what());
+    try {
+      load(prev);
+    } catch (const std::exception& also) {
+      throw std::runtime_error(std::string(newest.what()) + "; and the previous one, " + also.what());
+    }
+    return {prev, std::string(newest.what()) + "; resumed from the previous checkpoint " + prev};
+  }
+}
+
 void write_file_atomically(const std::string& path, const std::function<void(std::ostream&)>& write, bool keep_previous) {
   const std::string tmp = path + ".tmp";
   // On any failure the temporary goes and `path` keeps its last good contents.

@@ -51,7 +51,10 @@ py::dict to_dict(const envs::Observation& obs) {
 std::vector<py::ssize_t> leading_shape(const py::array& a, py::ssize_t last, const std::string& what) {
   if (a.ndim() < 1 || a.shape(a.ndim() - 1) != last) {
     std::string shape = "(";
-    for (py::ssize_t i = 0; i < a.ndim(); ++i) shape += (i ? ", " : "") + std::to_string(a.shape(i));
+    for (py::ssize_t i = 0; i < a.ndim(); ++i) {
+      if (i > 0) shape += ", ";
+      shape += std::to_string(a.shape(i));
+    }
     throw std::invalid_argument(what + " must have shape (..., " + std::to_string(last) + "), got " + shape +
                                 (a.ndim() == 1 ? ",)" : ")"));
   }

@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include "tdaher/experiment/builders.h"
+#include "tdaher/experiment/checked_file.h"
 #include "tdaher/experiment/run_folder.h"
 
 namespace tdaher::experiment {
@@ -107,6 +108,54 @@ TEST(RunFolderTest, AFailedCheckpointWriteKeepsTheLastGoodFile) {
     ADD_FAILURE() << "wrote into a missing folder";
   } catch (const std::runtime_error& e) {
     EXPECT_EQ(std::string(e.what()), "cannot write " + missing + ": cannot create " + missing + ".tmp: No such file or directory");
+  }
+  std::filesystem::remove_all(dir);
+}
+
+// Every checkpoint's one fallback rule (load_newest) and the framed slot on it: a save keeps the
+// file it replaces; a refused newest falls back once to PATH.prev with a warning naming both; both
+// refused, the error names both; no PATH.prev, the newest's error alone.
+TEST(RunFolderTest, ACheckpointFallsBackOnceToTheOneBefore) {
+  const auto dir = temp_run("slot");
+  std::filesystem::create_directories(dir);
+  const std::string path = (dir / "state.bin").string(), prev = previous_path(path);
+  const CheckpointSlot slot(path, Magic{'T', 'E', 'S', 'T', 'S', 'L', 'O', 'T'}, 1, "test checkpoint");
+  std::string got, from;
+  const auto use = [&](std::string_view payload, const std::string& file) {
+    if (payload == "refuse me") throw std::runtime_error(file + ": refused");
+    got = payload;
+    from = file;
+  };
+  try {
+    slot.load(use);
+    ADD_FAILURE() << "loaded a missing checkpoint";
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()), path + ": no test checkpoint to resume from");
+  }
+  slot.save("first");
+  slot.save("second");
+  EXPECT_EQ(slot.load(use).warning, "");
+  EXPECT_EQ(got, "second");
+  EXPECT_EQ(from, path);
+  slot.save("refuse me");  // the newest: framed well, refused by its user
+  const LoadedCheckpoint loaded = slot.load(use);
+  EXPECT_EQ(got, "second");
+  EXPECT_EQ(loaded.path, prev);
+  EXPECT_EQ(loaded.warning, path + ": refused; resumed from the previous checkpoint " + prev);
+  std::ofstream(prev, std::ios::binary) << "not framed";
+  try {
+    slot.load(use);
+    ADD_FAILURE() << "loaded from two refused checkpoints";
+  } catch (const std::runtime_error& e) {
+    const std::string what = e.what();
+    EXPECT_EQ(what.rfind(path + ": refused; and the previous one, " + prev + ": ", 0), 0u) << what;
+  }
+  std::filesystem::remove(prev);
+  try {
+    load_newest(path, [](const std::string& file) { throw std::runtime_error(file + ": broken"); });
+    ADD_FAILURE() << "a refused checkpoint without a previous one loaded";
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()), path + ": broken");
   }
   std::filesystem::remove_all(dir);
 }

@@ -1,5 +1,5 @@
 // LockstepTrainer's whole state in RUN_DIR/checkpoints/trainer.bin (and the one before it in
-// trainer.prev.bin), so that `train --inproc --resume` goes on with the run it would have run. The
+// trainer.bin.prev), so that `train --inproc --resume` goes on with the run it would have run. The
 // file is framed and checksummed (experiment/checked_file.h); its payload: the counters (epochs
 // done, progress rows, sim warnings reported: i64 each), the last row's wall_s (f64), then as
 // length-prefixed strings each worker's random streams (count first), the learner service
@@ -30,7 +30,7 @@ std::string LockstepTrainer::checkpoint_path(const std::string& run_dir) {
 }
 
 std::string LockstepTrainer::previous_checkpoint_path(const std::string& run_dir) {
-  return (std::filesystem::path(run_dir) / "checkpoints" / "trainer.prev.bin").string();
+  return experiment::previous_path(checkpoint_path(run_dir));
 }
 
 void LockstepTrainer::save_state(int epochs_done, double wall_s) const {
@@ -45,41 +45,24 @@ void LockstepTrainer::save_state(int epochs_done, double wall_s) const {
   p.put_string(learner_.save_state());
   p.put_string(replay_.save());
   // Two are kept: should this one be lost or broken, a resume falls back to the one before.
-  const std::string path = checkpoint_path(run_dir_);
-  if (std::filesystem::exists(path)) std::filesystem::rename(path, previous_checkpoint_path(run_dir_));
-  experiment::write_checked_file(path, kMagic, kVersion, p.bytes());
+  experiment::CheckpointSlot(checkpoint_path(run_dir_), kMagic, kVersion, kWhat).save(p.bytes());
 }
 
-namespace {
-
-std::string checked_payload(const std::string& path) {
-  if (!std::filesystem::exists(path)) {
-    throw std::runtime_error(path + ": no trainer checkpoint to resume from (has the run finished an epoch?)");
-  }
-  return experiment::read_checked_file(path, kMagic, kVersion, kWhat);
-}
-
-}  // namespace
-
+// Called only by the constructor: a bad file throws and the trainer is never made. The newest
+// checkpoint that reads whole: trainer.bin, else the one before it (its workers, learner and
+// replay loaded over the refused one's parts).
 void LockstepTrainer::load_state() {
-  // The newest checkpoint whose framing and checksum hold: trainer.bin, else the one before it.
-  std::string path = checkpoint_path(run_dir_), bytes;
-  constexpr const char* kAdvice = "; start the run anew without --resume";
+  experiment::LoadedCheckpoint loaded;
   try {
-    bytes = checked_payload(path);
-  } catch (const std::runtime_error& newest) {
-    const std::string previous = previous_checkpoint_path(run_dir_);
-    if (!std::filesystem::exists(previous)) throw std::runtime_error(newest.what() + std::string(kAdvice));
-    try {
-      bytes = checked_payload(previous);
-    } catch (const std::runtime_error& also) {
-      throw std::runtime_error(std::string(newest.what()) + "; and the previous one, " + also.what() + kAdvice);
-    }
-    std::fprintf(stderr, "warning: %s; resuming from the previous checkpoint, %s\n", newest.what(), previous.c_str());
-    path = previous;
+    loaded = experiment::CheckpointSlot(checkpoint_path(run_dir_), kMagic, kVersion, kWhat)
+                 .load([&](std::string_view bytes, const std::string& path) { load_payload(bytes, path); });
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(std::string(e.what()) + "; start the run anew without --resume");
   }
+  if (!loaded.warning.empty()) std::fprintf(stderr, "warning: %s\n", loaded.warning.c_str());
+}
 
-  // Called only by the constructor: a bad file throws and the trainer is never made.
+void LockstepTrainer::load_payload(std::string_view bytes, const std::string& path) {
   experiment::PayloadReader r(bytes, path);
   const auto epochs_done = r.get<std::int64_t>(), rows = r.get<std::int64_t>(), warnings = r.get<std::int64_t>();
   const auto wall_s = r.get<double>();

@@ -1,5 +1,5 @@
 // Run configuration: typed structs with the baselines HER defaults, loaded from YAML with
-// `--set key.path=value` overrides and validated against one table of fields (schema.cc), so an
+// `--set key.path=value` overrides and validated against one table of fields (config.cc), so an
 // unknown key, a wrong type or an out-of-range value is an error naming file, key and expectation.
 #pragma once
 

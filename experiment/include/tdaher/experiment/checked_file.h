@@ -16,6 +16,9 @@
 #include <string>
 #include <string_view>
 #include <type_traits>
+#include <utility>
+
+#include "tdaher/experiment/run_folder.h"
 
 namespace tdaher::experiment {
 
@@ -27,6 +30,25 @@ void write_checked_file(const std::string& path, const Magic& magic, std::int64_
 // The payload of `path`, its framing checked. `what` names the kind of file in errors ("trainer
 // checkpoint"). Throws std::runtime_error "PATH: why".
 std::string read_checked_file(const std::string& path, const Magic& magic, std::int64_t version, const std::string& what);
+
+// One framed checkpoint file of a run folder and the one before it: save() writes it atomically
+// and keeps the file it replaces as PATH.prev; load() hands `use` the newest payload whose framing
+// holds and that `use` takes (it throws to refuse one), falling back once to PATH.prev
+// (load_newest). A missing file is refused as "PATH: no WHAT to resume from".
+class CheckpointSlot {
+ public:
+  CheckpointSlot(std::string path, const Magic& magic, std::int64_t version, std::string what)
+      : path_(std::move(path)), magic_(magic), version_(version), what_(std::move(what)) {}
+  const std::string& path() const { return path_; }
+  void save(std::string_view payload) const;
+  LoadedCheckpoint load(const std::function<void(std::string_view payload, const std::string& file)>& use) const;
+
+ private:
+  std::string path_;
+  Magic magic_;
+  std::int64_t version_;
+  std::string what_;
+};
 
 // Fields of a payload: trivially copyable values and length-prefixed byte strings.
 class PayloadWriter {

@@ -77,6 +77,17 @@ void write_file_atomically(const std::string& path, const std::function<void(std
                            bool keep_previous = false);
 // "PATH.prev": the checkpoint before the newest.
 std::string previous_path(const std::string& path);
+// What load_newest loaded: `path` or previous_path(path), and, after a fallback, why the newest was
+// refused ("PATH: why; resumed from the previous checkpoint PATH.prev"; "" when it loaded).
+struct LoadedCheckpoint {
+  std::string path;
+  std::string warning;
+};
+// The one fallback rule of every checkpoint: `load(path)`, and when that throws, once
+// `load(previous_path(path))` if that file exists. Throws std::runtime_error with the newest's
+// error, joined with the previous one's ("...; and the previous one, PATH.prev: why") when both
+// fail. `load` must leave its target usable or throw (the fallback loads over a failed attempt).
+LoadedCheckpoint load_newest(const std::string& path, const std::function<void(const std::string& file)>& load);
 // run_dir/checkpoints/learner.bin.
 std::string learner_checkpoint_path(const std::string& run_dir);
 // Writes run_dir/checkpoints/learner.bin atomically (a crash never leaves half a file), the one

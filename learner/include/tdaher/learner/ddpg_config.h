@@ -15,7 +15,8 @@ struct DdpgConfig : DdpgHyperparams {
   float max_u = 1.0f;           // actions lie in [-max_u, max_u]
   std::uint64_t seed = 0;       // network initialisation
   // Threads of an update: its batch is cut into this many slices, one per thread (Ddpg::update).
-  // A run is reproduced by the same count; 1 is the one-thread computation.
+  // A run is reproduced by the same count; 1 is the one-thread computation. The resolved count:
+  // the config's ddpg.threads, whose 0 means one per core (experiment::ddpg_config).
   int threads = 1;
 };
 

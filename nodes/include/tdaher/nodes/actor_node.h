@@ -1,9 +1,11 @@
 // The actor node: `count` RolloutWorkers, one thread each, with actor ids first_id ..
-// first_id + count - 1, publishing exploring episodes and, at each eval round (weights version
-// v with v / train.cycles_per_epoch above the last round evaluated), train.n_test_rollouts
-// deterministic episodes as one EvalResult. One NodeStatus a second.
+// first_id + count - 1, publishing exploring episodes and, at each eval round (weights version v
+// with v / schedule.versions_per_eval above the last round evaluated), train.n_test_rollouts
+// deterministic episodes as one EvalResult. One NodeStatus a second (state "starting" until a replay matches it).
 //  - async: each worker takes the newest PolicyWeights between episodes (random actions before
-//    the first) and pauses while the replay's NodeStatus says "throttled" (the rate limiter);
+//    the first) and pauses while the replay's FlowControl says so (the rate limiter), from the
+//    start until the first one arrives; weights only from the learner's writer and flow control
+//    only from the replay's (sender_binding.h);
 //  - lockstep: worker i is the in-process trainer's worker i (its seed stream); with every
 //    version v it evaluates first if v starts a round, then runs train.rollouts_per_actor episodes.
 #pragma once

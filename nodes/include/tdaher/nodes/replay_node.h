@@ -1,14 +1,15 @@
 // The replay node: stores the actors' episodes, owns HER relabelling, TDA and its participation
-// factor eps, and serves batches only against the learner's credits, gated by the rate limiter
-// (async) or by the cycle (lockstep: every actor's episodes of version v, then batches_per_cycle).
+// factor eps, and serves batches only against the learner's credits (BatchRequests, from the
+// learner's writer only: sender_binding.h), gated by the rate limiter (async) or by the cycle
+// (lockstep: every actor's episodes of version v, then batches_per_cycle).
 //
-// Every Episode message is validated (run, dims, steps, sizes, finite values); a bad one is
-// dropped and counted, never stored. Alongside the training batches it sends the learner one
-// "normaliser batch" (Batch.request_seq = 0) per group of newly inserted episodes: T
-// HER-relabelled transitions per episode, the baselines normaliser input, whose size is also the
-// learner's count of env steps; its `augmented` field counts the successful episodes among them
-// (the learner's train_success_rate). eps is computed here, from the actors' EvalResults (one observe()
-// per eval round), and reported in every Batch.
+// Every Episode message is checked (run instance, dims, steps, sizes, finite and plausible
+// values); a bad one is dropped and counted, never stored. Alongside the training batches it
+// sends the learner one normaliser batch (kind NORMALIZER) per group of newly inserted episodes:
+// T HER-relabelled transitions per episode, the baselines normaliser input, whose `episodes` are
+// the learner's count of env steps and `successes` its train_success_rate. eps is computed here,
+// from the actors' EvalResults (one observe() per eval round), and sent in every Batch. Its
+// FlowControl (on change and once a second) pauses and resumes the actors.
 #pragma once
 
 #include <atomic>

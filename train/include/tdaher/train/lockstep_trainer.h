@@ -9,6 +9,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "tdaher/actor/rollout_worker.h"
@@ -51,7 +52,7 @@ class LockstepTrainer {
   static constexpr const char* kResumableKeys[] = {"train.epochs", "train.max_env_steps", "train.rollout_threads",
                                                    "ddpg.threads"};
   static std::string checkpoint_path(const std::string& run_dir);  // run_dir/checkpoints/trainer.bin
-  // The checkpoint before it (trainer.prev.bin): a resume falls back to it, with a warning on
+  // The checkpoint before it (trainer.bin.prev): a resume falls back to it, with a warning on
   // stderr, when trainer.bin is missing, cut short or changed.
   static std::string previous_checkpoint_path(const std::string& run_dir);
 
@@ -73,6 +74,7 @@ class LockstepTrainer {
   // checkpoints/trainer.bin (trainer_checkpoint.cc); load_state only from the constructor.
   void save_state(int epochs_done, double wall_s) const;
   void load_state();
+  void load_payload(std::string_view bytes, const std::string& path);  // one checkpoint's payload
   void resume_run_dir();
   // Takes the test round, moves the participation schedule, appends the row to progress.csv.
   // `epsilon`: the participation factor the row's batches were sampled with.
