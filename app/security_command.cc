@@ -2,7 +2,7 @@
 // Debian's openssl command: a run CA, one identity certificate and key per node, and the
 // governance and permissions documents signed by the CA. Each identity's certificate subject is
 // a single CN ("tdaher-RUN-IDENTITY"), which both vendors read the same way (a multi-part subject
-// is written in different orders by Fast DDS and Cyclone DDS, research/dds_probe.md §6).
+// is written in different orders by Fast DDS 2.9 and Cyclone DDS 0.10, as tried on Debian 12).
 #include <fcntl.h>
 #include <spawn.h>
 #include <sys/stat.h>

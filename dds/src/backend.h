@@ -1,4 +1,4 @@
-// What the two vendor backends share: per-topic-kind QoS (DESIGN §3), topic naming, and the
+// What the two vendor backends share: per-topic-kind QoS (qos_for, docs/distributed.md), topic naming, and the
 // participant interface that Participant forwards to. Internal to dds/src.
 #pragma once
 

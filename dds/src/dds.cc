@@ -85,8 +85,8 @@ QosSpec qos_for(Kind kind) {
   // The control topics carry a liveliness lease so that a node sees its bound sender's writer
   // gone 2 s after a crash and follows the restarted node's (nodes/sender_binding.h).
   switch (kind) {
-    // Keep-all: keep-last N drops unkeyed samples before they are acknowledged (dds_probe.md
-    // §3). 1024 Fetch episodes are about 7 MB; a full history blocks the actor (back-pressure).
+    // Keep-all: keep-last N drops unkeyed samples before they are acknowledged (seen with both
+    // vendors). 1024 Fetch episodes are about 7 MB; a full history blocks the actor (back-pressure).
     case Kind::kEpisode: return {true, false, true, 1024, milliseconds(2000)};
     // Only the newest weights matter; transient-local hands them to late-joining actors. The
     // liveliness lease: actors follow a restarted learner once its crashed predecessor's writer
@@ -103,7 +103,7 @@ QosSpec qos_for(Kind kind) {
     // Best effort, keep-last: a lost report is replaced by the next. Depth 64 because all nodes
     // share the one unkeyed instance, and a reader must not lose one node's report to another's.
     case Kind::kNodeStatus: return {false, false, false, 64, milliseconds(0)};
-    // Keep-all rather than DESIGN's keep-last: every actor's result counts in the epoch's rate.
+    // Keep-all, not keep-last: every actor's result counts in the epoch's rate.
     case Kind::kEvalResult: return {true, false, true, 256, milliseconds(1000), kControlLivelinessLease};
     // Only the newest matters; transient-local hands it to late-joining actors. Keep-last 64, not
     // 1: on this one unkeyed instance another writer's samples would displace the replay's in a

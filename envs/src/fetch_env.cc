@@ -16,7 +16,7 @@
 namespace tdaher::envs {
 namespace {
 
-// Offset of the mocap target from the grip site at setup (fetch_envs.md §6.1 step 3).
+// Offset of the mocap target from the grip site at setup (Gymnasium-Robotics' fetch.py _env_setup).
 constexpr double kSetupMocapOffset[3] = {-0.498, 0.005, -0.431};
 // The fixed gripper orientation command, added element-wise to the re-anchored quaternion (§2).
 constexpr double kGripperQuatCommand[4] = {1.0, 0.0, 1.0, 0.0};
@@ -98,7 +98,7 @@ FetchEnv::~FetchEnv() {
   mj_deleteModel(model_);
 }
 
-// fetch_envs.md §6.1: initial qpos, identity weld, mocap target, 200 settle substeps, save state.
+// Gymnasium-Robotics' fetch.py _env_setup: initial qpos, identity weld, mocap target, 200 settle substeps, save state.
 void FetchEnv::one_time_setup() {
   mj_resetData(model_, data_);
   const char* slides[3] = {"robot0:slide0", "robot0:slide1", "robot0:slide2"};
@@ -138,7 +138,8 @@ void FetchEnv::reset(std::uint64_t seed, Observation* obs) {
   reset(obs);
 }
 
-// fetch_envs.md §6.2: restore the saved state, sample object then goal (in that RNG order).
+// Gymnasium-Robotics' fetch.py _reset_sim and _sample_goal: restore the saved state, sample
+// object then goal (in that RNG order).
 void FetchEnv::reset(Observation* obs) {
   mj_resetData(model_, data_);
   data_->time = reset_time_;
@@ -219,7 +220,7 @@ StepResult FetchEnv::step(std::span<const double> action, Observation* obs) {
   return {reward, d < spec_.distance_threshold};
 }
 
-// fetch_envs.md §2: gripper servos relative to the current finger position; mocap re-anchored on
+// Gymnasium-Robotics' fetch.py _set_action: gripper servos relative to the current finger position; mocap re-anchored on
 // gripper_link, displaced by 0.05 a, and its quaternion summed with (1, 0, 1, 0).
 void FetchEnv::set_action(const double* a) {
   const double grip_cmd = spec_.block_gripper ? 0.0 : a[3];
@@ -247,7 +248,7 @@ void FetchEnv::sync_observation(Observation* obs) {
   write_observation(obs);
 }
 
-// fetch_envs.md §3: world-frame positions; velocities from site Jacobians, scaled by dt.
+// Gymnasium-Robotics' fetch.py _get_obs: world-frame positions; velocities from site Jacobians, scaled by dt.
 void FetchEnv::write_observation(Observation* obs) {
   const ObsLayout& L = spec_.layout;
   if (obs->observation.size() != static_cast<std::size_t>(L.dim)) *obs = make_observation();

@@ -5,7 +5,7 @@
 
 namespace tdaher::envs {
 
-// Gymnasium-Robotics utils/rotations.py mat2euler (fetch_envs.md §3.2), on a row-major matrix.
+// Gymnasium-Robotics utils/rotations.py mat2euler, on a row-major matrix.
 void mat2euler(double euler[3], const double m[9]) {
   auto R = [m](int i, int j) { return m[3 * i + j]; };
   const double cy = std::sqrt(R(2, 2) * R(2, 2) + R(1, 2) * R(1, 2));

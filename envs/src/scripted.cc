@@ -54,7 +54,8 @@ Action toward(const Vec3& target, const Vec3& grip, double gain, double gripper)
   return a;
 }
 
-// Fraction of a commanded displacement the gripper achieves in one step (fetch_envs.md §2).
+// Fraction of a commanded displacement the gripper achieves in one step (measured on
+// Gymnasium-Robotics' fetch.py _set_action: docs/results/envs.md).
 constexpr double kWeldTracking = 0.6;
 
 double norm_xy(double x, double y) { return std::hypot(x, y); }

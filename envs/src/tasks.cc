@@ -6,7 +6,7 @@
 namespace tdaher::envs {
 namespace {
 
-// fetch_envs.md §3.1: observation = concat(grip_pos, object_pos, object_rel_pos, gripper_state,
+// Gymnasium-Robotics' fetch.py _get_obs: observation = concat(grip_pos, object_pos, object_rel_pos, gripper_state,
 // object_rot, object_velp, object_velr, grip_velp, gripper_vel); velocities are x dt.
 constexpr ObsEntry kObjectEntries[] = {
     {"grip_pos", 0, 3, EntryKind::kPosition},

@@ -13,7 +13,7 @@
 namespace tdaher::augment {
 namespace {
 
-// How each joint's coordinates change under y -> 2 y0 - y (DESIGN §1 applied to joint space):
+// How each joint's coordinates change under y -> 2 y0 - y (the mirror of augment/transform.h applied to joint space):
 // a hinge about x or z and a slide along y flip sign, a hinge about y and slides along x or z keep
 // theirs; the two fingers swap; the base's y slide is an offset from y = 0.2641.
 void mirror_state(const mjModel* m, const mjData* in, mjData* out, double y0) {

@@ -17,7 +17,8 @@ void exchange(Vendor from, Vendor to, int domain, const std::vector<std::string>
   auto ww = pub.writer<PolicyWeights>();
   auto wr = sub.reader<PolicyWeights>();
   // The reader side must have matched too: across vendors a "matched" writer does not mean the
-  // reader knows it yet, and volatile samples sent before that are lost (dds_probe.md §5).
+  // reader knows it yet, and volatile samples sent before that are lost (seen with Fast DDS 2.9 and
+  // Cyclone DDS 0.10).
   for (const auto* what : {"episodes", "weights"}) {
     const bool episodes = std::string(what) == "episodes";
     ASSERT_TRUE(episodes ? w.wait_for_matched(1, kMatchTimeout) : ww.wait_for_matched(1, kMatchTimeout))

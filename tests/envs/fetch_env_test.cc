@@ -117,7 +117,7 @@ TEST_P(EveryTask, SamplesObjectAndGoalInTheirRanges) {
   }
 }
 
-// fetch_envs.md §6.1, measured on the original model in MuJoCo 2.2.2 (our MJCF is primitives,
+// Gymnasium-Robotics' fetch.py _env_setup, measured on the original model in MuJoCo 2.2.2 (our MJCF is primitives,
 // so it agrees to a few millimetres, not bit for bit).
 TEST(FetchEnvTest, InitialGripperPositionsMatchTheFactSheet) {
   struct Expect {
@@ -141,7 +141,8 @@ TEST(FetchEnvTest, InitialGripperPositionsMatchTheFactSheet) {
   EXPECT_NEAR(slide.height_offset(), 0.4140, 0.001);
 }
 
-// fetch_envs.md §2 (measured, arm mid-air): a full +x action moves the grip site 0.029-0.032 m per
+// Gymnasium-Robotics' fetch.py _set_action (measured on the original, arm mid-air): a full +x
+// action moves the grip site 0.029-0.032 m per
 // step, full -z about 0.033 m, and a zero action sags about 0.19 mm per step.
 TEST(FetchEnvTest, PerStepGripperMotionForAFullAction) {
   FetchEnv env(task("FetchReach"));

@@ -63,7 +63,7 @@ TEST_P(LayoutAgreesWithSimulator, AlongARandomEpisode) {
     // velocities are world-frame site velocities x dt (dt = 20 x 0.002 s)
     const double dt = 0.04;
     // PickAndPlace reads kinematics one substep stale (no mj_forward after the step, as in the
-    // original, fetch_envs.md §3.3): its Jacobian and qvel are 2 ms apart, so compare loosely
+    // original, Gymnasium-Robotics' fetch.py _get_obs): its Jacobian and qvel are 2 ms apart, so compare loosely
     const double tol = t.block_gripper ? 1e-12 : 2e-3;
     double grip_vel[6];
     mj_objectVelocity(m, d, mjOBJ_SITE, grip_site, grip_vel, 0);

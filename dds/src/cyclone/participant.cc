@@ -115,7 +115,7 @@ std::string strip_element(std::string xml, const std::string& tag) {
 // (checked with the config trace). So with interfaces given, the profile goes in as text without
 // its <Interfaces> and <Peers>; everything else in it stays (AllowMulticast false in ours).
 // The builtin security plugins (Cyclone DDS 0.10). Debian ships them outside the loader's path,
-// so each is named by its full path (research/dds_probe.md §6).
+// so each is named by its full path (libddsc0debian's /usr/lib/x86_64-linux-gnu/libddsc0debian/).
 std::string security_config(const ParticipantOptions::Security& sec) {
   if (!sec.enabled()) return "";
   const std::string dir = TDAHER_CYCLONE_SECURITY_DIR;

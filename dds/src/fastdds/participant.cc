@@ -104,7 +104,7 @@ void add_peer(eprosima::fastrtps::rtps::LocatorList_t& list, const std::string& 
 }
 
 // ParticipantOptions' interfaces, udp_only and peers applied to the profile's participant QoS.
-// The builtin security plugins' properties (Fast DDS 2.9, research/dds_probe.md §6).
+// The builtin security plugins' properties (Fast DDS 2.9's documented dds.sec.* names).
 void apply_security(const ParticipantOptions::Security& sec, fdds::DomainParticipantQos& qos) {
   if (!sec.enabled()) return;
   auto& props = qos.properties().properties();
@@ -428,7 +428,7 @@ class FastParticipant final : public detail::ParticipantImpl {
         // not overwritten before 3 newer ones were written.
         if (shared) q.resource_limits().extra_samples = 3;
         // 100 ms instead of 3 s: a fragment lost toward a Cyclone reader is repaired on the next
-        // heartbeat (dds_probe.md §3).
+        // heartbeat (Fast DDS's default heartbeat period is 3 s).
         q.reliable_writer_qos().times.heartbeatPeriod = Duration_t(0, 100'000'000);
         q.publish_mode().kind = fdds::SYNCHRONOUS_PUBLISH_MODE;
         fdds::DataWriter* w = publisher_->create_datawriter(topic, q);

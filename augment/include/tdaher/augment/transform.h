@@ -1,6 +1,6 @@
 // Isometries of the workspace, x' = A x + t, with A a rotation about the vertical axis, possibly
 // composed with the mirror across a vertical plane y = y0 (det A = -1 then). They act on whole
-// transitions through the task's observation layout (fetch_envs.md §3, DESIGN §1):
+// transitions through the task's observation layout (Gymnasium-Robotics' fetch.py _get_obs; docs/results/tda.md):
 //   positions p' = A p + t;  vectors v' = A v;  angular velocities w' = det(A) A w;
 //   orientations R' = A R (det +1) or A R M (det -1, M the mirror's matrix, which keeps R'
 //   a proper rotation: valid for bodies symmetric under M, as the block and the puck are);

@@ -11,7 +11,7 @@ struct TransformRanges {
   double rotate_max_deg = 15.0;  // uniform angle in +-range about the vertical through the pivot
   double pivot_x = 1.3, pivot_y = 0.75;
   bool mirror = true;
-  double mirror_y = 0.7441;  // the robot's own sagittal plane (base_link y, fetch_envs.md §6.1)
+  double mirror_y = 0.7441;  // the robot's own sagittal plane (base_link y, Gymnasium-Robotics' fetch.py _env_setup)
   double mirror_prob = 0.5;
   int max_resample = 10;
 };

@@ -1,6 +1,6 @@
 // The vendor-neutral DDS interface of TDAHER: plain message structs (mirrors of idl/tdaher.idl),
 // a Participant on one domain, and typed Writer<T> / Reader<T> whose QoS is fixed per topic kind
-// (DESIGN §3). The vendor (Fast DDS or Cyclone DDS) is chosen at run time; no vendor header is
+// (dds.cc's qos_for). The vendor (Fast DDS or Cyclone DDS) is chosen at run time; no vendor header is
 // visible here. Setup failures throw tdaher::dds::Error with a message naming what failed.
 //
 // Lifetime: writers and readers keep their participant's DDS entities alive, so they may
@@ -245,7 +245,7 @@ class Writer {
   // the topic's max blocking time, or the vendor refused it.
   [[nodiscard]] bool write(const T& sample) { return ep_->write(&sample); }
   std::size_t matched() const { return ep_->matched(); }
-  // Gate publishing on this, not on a sleep: discovery takes 5 ms to 3 s (dds_probe.md §3).
+  // Gate publishing on this, not on a sleep: discovery takes 5 ms to 3 s (loopback, both vendors).
   [[nodiscard]] bool wait_for_matched(std::size_t n, std::chrono::milliseconds timeout) const {
     return ep_->wait_for_matched(n, timeout);
   }

@@ -1,5 +1,5 @@
 // A Fetch task on the MuJoCo 2.2 C API, with the step, reset and observation semantics of the
-// Gymnasium-Robotics v4 tasks (fetch_envs.md). One env owns one mjModel and one mjData; a step
+// Gymnasium-Robotics v4 tasks (Gymnasium-Robotics fetch/). One env owns one mjModel and one mjData; a step
 // allocates nothing. Not thread-safe; run one env per thread.
 #pragma once
 
@@ -42,7 +42,7 @@ std::string default_asset_dir();
 
 class FetchEnv {
  public:
-  // Loads `spec.xml_file` from `asset_dir` and runs the one-time setup (fetch_envs.md §6.1).
+  // Loads `spec.xml_file` from `asset_dir` and runs the one-time setup (Gymnasium-Robotics' fetch.py _env_setup).
   // Throws EnvError naming the file and MuJoCo's message if the model cannot be loaded.
   explicit FetchEnv(const TaskSpec& spec, RewardType reward_type = RewardType::kSparse,
                     const std::string& asset_dir = default_asset_dir());

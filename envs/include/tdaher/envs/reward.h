@@ -1,4 +1,5 @@
-// Reward and success of the Fetch tasks (fetch_envs.md §4), batched for HER relabelling.
+// Reward and success of the Fetch tasks (Gymnasium-Robotics' fetch.py compute_reward and
+// _is_success), batched for HER relabelling.
 #pragma once
 
 #include <cstddef>

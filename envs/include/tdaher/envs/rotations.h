@@ -1,4 +1,4 @@
-// Rotation helpers in the convention of the Fetch observations (fetch_envs.md §3.2):
+// Rotation helpers in the convention of the Fetch observations (Gymnasium-Robotics' utils/rotations.py):
 // MuJoCo 'xyz' Euler angles with rotating axes, from a row-major 3x3 matrix.
 #pragma once
 

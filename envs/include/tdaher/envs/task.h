@@ -1,4 +1,5 @@
-// The four Fetch tasks as data: every number that differs between them (fetch_envs.md §1.1).
+// The four Fetch tasks as data: every number that differs between them (Gymnasium-Robotics'
+// fetch/{reach,push,slide,pick_and_place}.py).
 #pragma once
 
 #include <array>
