@@ -194,13 +194,19 @@ std::string ReplayService::checkpoint_path(const std::string& run_dir) {
   return (std::filesystem::path(run_dir) / "checkpoints" / "replay.bin").string();
 }
 
+namespace {
+CheckpointSlot replay_slot(const std::string& path) {
+  return CheckpointSlot(path, kReplayMagic, kReplayVersion, "replay checkpoint");
+}
+}  // namespace
+
 void ReplayService::save_file(const std::string& path) const {
   std::filesystem::create_directories(std::filesystem::path(path).parent_path());
-  CheckpointSlot(path, kReplayMagic, kReplayVersion, "replay checkpoint").save(save());
+  replay_slot(path).save(save());
 }
 
 std::string ReplayService::load_file(const std::string& path) {
-  return CheckpointSlot(path, kReplayMagic, kReplayVersion, "replay checkpoint")
+  return replay_slot(path)
       .load([&](std::string_view payload, const std::string& file) { load(payload, file); })
       .warning;
 }

@@ -168,7 +168,7 @@ bool batch_fits(const dds::Batch& b, const BatchShape& shape) {
   const auto n = static_cast<std::size_t>(b.size);
   const auto obs = static_cast<std::size_t>(shape.obs_dim), goal = static_cast<std::size_t>(shape.goal_dim);
   const auto action = static_cast<std::size_t>(shape.action_dim);
-  // A kind outside the IDL's (dds::known) fails here: it is neither branch's.
+  // A kind outside the IDL's fails here: it is neither branch's.
   const bool counts_ok =
       b.kind == dds::BatchKind::kNormalizer
           ? n == std::size_t{b.episodes} * static_cast<std::size_t>(shape.steps_per_episode) && b.successes <= b.episodes

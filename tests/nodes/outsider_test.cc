@@ -511,6 +511,23 @@ void expect_a_forging_outsider_changes_nothing(const std::string& vendor, int do
               foreign_drops(actors, "actor"));
 }
 
+// The run id from train's first line ("run NAME (id HEX)"), once the run has written its first
+// row; 0 if it ended or `until` passed first.
+std::uint64_t run_id_after_first_row(Process& train, const fs::path& out_file, const std::string& run,
+                                     const fs::path& run_dir, std::chrono::steady_clock::time_point until) {
+  const std::regex id_line("run " + run + " \\(id ([0-9a-f]{16})\\)");
+  std::smatch m;
+  std::string out;
+  while (train.running() && std::chrono::steady_clock::now() < until) {
+    out = read_file(out_file.string());
+    if (std::regex_search(out, m, id_line) && rows_without_wall_time(run_dir / "progress.csv").size() >= 2) {
+      return std::stoull(m[1].str(), nullptr, 16);
+    }
+    std::this_thread::sleep_for(100ms);
+  }
+  return 0;
+}
+
 // An outsider that has the run id (from any message it read; here from train's first line, which
 // prints it) writes weights of an untrained policy with ever higher versions through the run,
 // from its own writer: the actors keep following the learner's writer.
@@ -525,17 +542,11 @@ void expect_weights_of_another_writer_to_be_refused(const std::string& vendor, i
   Process train(reach_train_args(run, run_dir, vendor, domain), scratch.dir / "train.out");
   ASSERT_TRUE(train.started());
   // The run id, and the actors following the learner (a first row means they had its weights).
-  const std::regex id_line("run " + run + " \\(id ([0-9a-f]{16})\\)");
-  std::smatch m;
-  std::string out;
   const auto until = std::chrono::steady_clock::now() + tdaher::dds::test::scaled(240s);
-  while (train.running() && std::chrono::steady_clock::now() < until &&
-         !(std::regex_search(out = read_file((scratch.dir / "train.out").string()), m, id_line) &&
-           rows_without_wall_time(run_dir / "progress.csv").size() >= 2)) {
-    std::this_thread::sleep_for(100ms);
-  }
-  ASSERT_TRUE(std::regex_search(out, m, id_line)) << out;
-  const Forgery f{run, std::stoull(m[1].str(), nullptr, 16)};
+  const std::uint64_t id = run_id_after_first_row(train, scratch.dir / "train.out", run, run_dir, until);
+  ASSERT_NE(id, 0u) << read_file(scratch.dir / "train.out");
+  const Forgery f{run, id};
+  std::string out;
   int written = 0;
   pid_t stopped = 0;
   for (std::uint32_t k = 0; train.running() && std::chrono::steady_clock::now() < until; ++k) {
@@ -568,23 +579,6 @@ void expect_weights_of_another_writer_to_be_refused(const std::string& vendor, i
   std::printf("%s: %d weights written with the run id by an outsider; the run ended at %lld env steps, test success "
               "%.2f; the actors dropped %lld weights as unexpected\n",
               vendor.c_str(), written, steps, success, drops(actors, "actor", "unexpected"));
-}
-
-// The run id from train's first line ("run NAME (id HEX)"), once the run has written its first
-// row; 0 if it ended or `until` passed first.
-std::uint64_t run_id_after_first_row(Process& train, const fs::path& out_file, const std::string& run,
-                                     const fs::path& run_dir, std::chrono::steady_clock::time_point until) {
-  const std::regex id_line("run " + run + " \\(id ([0-9a-f]{16})\\)");
-  std::smatch m;
-  std::string out;
-  while (train.running() && std::chrono::steady_clock::now() < until) {
-    out = read_file(out_file.string());
-    if (std::regex_search(out, m, id_line) && rows_without_wall_time(run_dir / "progress.csv").size() >= 2) {
-      return std::stoull(m[1].str(), nullptr, 16);
-    }
-    std::this_thread::sleep_for(100ms);
-  }
-  return 0;
 }
 
 // The last row's wall_s (progress.csv's fifth column).

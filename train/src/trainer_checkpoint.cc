@@ -29,6 +29,12 @@ std::string LockstepTrainer::checkpoint_path(const std::string& run_dir) {
   return (std::filesystem::path(run_dir) / "checkpoints" / "trainer.bin").string();
 }
 
+namespace {
+experiment::CheckpointSlot trainer_slot(const std::string& run_dir) {
+  return experiment::CheckpointSlot(LockstepTrainer::checkpoint_path(run_dir), kMagic, kVersion, kWhat);
+}
+}  // namespace
+
 std::string LockstepTrainer::previous_checkpoint_path(const std::string& run_dir) {
   return experiment::previous_path(checkpoint_path(run_dir));
 }
@@ -45,7 +51,7 @@ void LockstepTrainer::save_state(int epochs_done, double wall_s) const {
   p.put_string(learner_.save_state());
   p.put_string(replay_.save());
   // Two are kept: should this one be lost or broken, a resume falls back to the one before.
-  experiment::CheckpointSlot(checkpoint_path(run_dir_), kMagic, kVersion, kWhat).save(p.bytes());
+  trainer_slot(run_dir_).save(p.bytes());
 }
 
 // Called only by the constructor: a bad file throws and the trainer is never made. The newest
@@ -54,8 +60,7 @@ void LockstepTrainer::save_state(int epochs_done, double wall_s) const {
 void LockstepTrainer::load_state() {
   experiment::LoadedCheckpoint loaded;
   try {
-    loaded = experiment::CheckpointSlot(checkpoint_path(run_dir_), kMagic, kVersion, kWhat)
-                 .load([&](std::string_view bytes, const std::string& path) { load_payload(bytes, path); });
+    loaded = trainer_slot(run_dir_).load([&](std::string_view bytes, const std::string& path) { load_payload(bytes, path); });
   } catch (const std::runtime_error& e) {
     throw std::runtime_error(std::string(e.what()) + "; start the run anew without --resume");
   }

@@ -64,9 +64,9 @@ enum class BatchKind : std::uint32_t { kTraining = 0, kNormalizer = 1 };
 enum class NodeState : std::uint32_t { kStarting = 0, kRunning, kThrottling, kPaused, kFinishing, kStopping };
 // "starting", "running", "throttling", "paused", "finishing", "stopping"; "invalid" outside them.
 const char* node_state_name(NodeState state);
-// Whether a received value is one of the IDL's. Fast DDS's generated code hands any 32-bit value
-// through (the taker checks it with these); Cyclone DDS's decoder drops such a sample uncounted.
-constexpr bool known(BatchKind k) { return k == BatchKind::kTraining || k == BatchKind::kNormalizer; }
+// Whether a received state is one of the IDL's. Fast DDS's generated code hands any 32-bit value
+// through (the taker checks it: a BatchKind by nodes::batch_fits); Cyclone DDS's decoder drops
+// such a sample uncounted.
 constexpr bool known(NodeState s) { return static_cast<std::uint32_t>(s) <= static_cast<std::uint32_t>(NodeState::kStopping); }
 
 struct Batch {

@@ -39,7 +39,6 @@ class CheckpointSlot {
  public:
   CheckpointSlot(std::string path, const Magic& magic, std::int64_t version, std::string what)
       : path_(std::move(path)), magic_(magic), version_(version), what_(std::move(what)) {}
-  const std::string& path() const { return path_; }
   void save(std::string_view payload) const;
   LoadedCheckpoint load(const std::function<void(std::string_view payload, const std::string& file)>& use) const;
 

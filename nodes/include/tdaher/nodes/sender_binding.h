@@ -40,7 +40,6 @@ class SenderBinding {
 
   // The verdict on a message from `from` that passed every other check.
   Verdict judge(dds::WriterId from, Clock::time_point now = Clock::now());
-  bool accepts(dds::WriterId from, Clock::time_point now = Clock::now()) { return judge(from, now) != Verdict::kOther; }
   // "from a writer other than the replay's", for the log line of a refused message.
   std::string why() const { return "from a writer other than the " + role_ + "'s"; }
 
@@ -63,7 +62,6 @@ class SenderBinding {
 
   const std::optional<dds::WriterId>& bound() const { return bound_; }
   Clock::time_point bound_seen_alive() const { return bound_seen_alive_; }
-  const std::string& role() const { return role_; }
 
  private:
   std::string role_;
@@ -72,8 +70,8 @@ class SenderBinding {
   std::optional<dds::WriterId> bound_;
   int refusals_named_ = 0;
   Clock::time_point bound_seen_alive_{};
-  // When each other writer's first message came: the 16 seen last (the one seen earliest goes),
-  // so that a flood of new writers cannot grow it.
+  // When each other writer's first message came, for 16 writers (first_seen says which go), so
+  // that a flood of new writers cannot grow it.
   std::map<dds::WriterId, Clock::time_point> others_first_seen_;
 };
 
