@@ -433,6 +433,13 @@ class CycloneAttacker : public Attacker {
   dds_entity_t weights_ = 0, batches_ = 0, evals_ = 0, episodes_ = 0, requests_ = 0, flow_ = 0;
 };
 
+// The outsider for `vendor` ("fastdds" or "cyclonedds"), written with that vendor's own API.
+std::unique_ptr<Attacker> make_attacker(const std::string& vendor, int domain, const std::string& run,
+                                        bool weights_only = false) {
+  if (vendor == "fastdds") return std::make_unique<FastAttacker>(domain, run, weights_only);
+  return std::make_unique<CycloneAttacker>(domain, run, weights_only);
+}
+
 // The count before `what` ("of another run instance", "unexpected") in the drops of a node's last
 // line ("N dropped (F of another run instance, I invalid, U unexpected, W unsent)"), summed over
 // the lines that have one.
@@ -464,9 +471,7 @@ void expect_a_forging_outsider_changes_nothing(const std::string& vendor, int do
   Scratch scratch("forged_" + vendor, domain);
   const std::string run = "forged";
   const fs::path run_dir = scratch.dir / "run";
-  std::unique_ptr<Attacker> outsider;
-  if (vendor == "fastdds") outsider = std::make_unique<FastAttacker>(domain, run);
-  else outsider = std::make_unique<CycloneAttacker>(domain, run);
+  const std::unique_ptr<Attacker> outsider = make_attacker(vendor, domain, run);
   const std::vector<float> untrained = untrained_reach_policy();
   Process train(reach_train_args(run, run_dir, vendor, domain), scratch.dir / "train.out");
   ASSERT_TRUE(train.started());
@@ -535,9 +540,7 @@ void expect_weights_of_another_writer_to_be_refused(const std::string& vendor, i
   Scratch scratch("pinned_" + vendor, domain);
   const std::string run = "pinned";
   const fs::path run_dir = scratch.dir / "run";
-  std::unique_ptr<Attacker> outsider;
-  if (vendor == "fastdds") outsider = std::make_unique<FastAttacker>(domain, run, /*weights_only=*/true);
-  else outsider = std::make_unique<CycloneAttacker>(domain, run, /*weights_only=*/true);
+  const std::unique_ptr<Attacker> outsider = make_attacker(vendor, domain, run, /*weights_only=*/true);
   const std::vector<float> untrained = untrained_reach_policy();
   Process train(reach_train_args(run, run_dir, vendor, domain), scratch.dir / "train.out");
   ASSERT_TRUE(train.started());
@@ -613,9 +616,7 @@ void expect_forged_control_messages_with_the_run_id_to_change_nothing(const std:
     baseline_wall_s = last_wall_s(scratch.dir / "alone" / "progress.csv");
   }
   const fs::path run_dir = scratch.dir / "run";
-  std::unique_ptr<Attacker> outsider;
-  if (vendor == "fastdds") outsider = std::make_unique<FastAttacker>(domain, run);
-  else outsider = std::make_unique<CycloneAttacker>(domain, run);
+  const std::unique_ptr<Attacker> outsider = make_attacker(vendor, domain, run);
   Process train(reach_train_args(run, run_dir, vendor, domain), scratch.dir / "train.out");
   ASSERT_TRUE(train.started());
   const auto until = std::chrono::steady_clock::now() + tdaher::dds::test::scaled(240s);
