@@ -1,7 +1,7 @@
 # FetchPickAndPlace in the few-env-steps regime of config/fetch_push_fast.yaml
 # (docs/results/efficiency.md): TDAHER with RHER's relay (her.relay), 2 workers x 1 episode per
 # cycle (100 env steps) and 80 task + 80 reach updates of batch 256 per cycle (1.6 updates per env
-# step); an epoch is 50 cycles = 5,000 env steps with a test round of 20 episodes. The learner is
+# step); an epoch is 50 cycles = 5,000 env steps with a test round of 50 episodes (20 in the runs quoted below). The learner is
 # config/fetch_pick_and_place.yaml's. 0.8 test success at 45k, 55k and 60k env steps on seeds 0, 1
 # and 2 (mean 53k), against 360k-480k (2 of 3 seeds by 480k) for config/fetch_pick_and_place.yaml.
 task: FetchPickAndPlace
@@ -13,7 +13,7 @@ train:
   rollouts_per_actor: 1
   batches_per_cycle: 80
   batch_size: 256
-  n_test_rollouts: 10
+  n_test_rollouts: 25  # x 2 workers: 50 test episodes per round (the sustained rule, efficiency.md)
   max_env_steps: 200000
 ddpg:
   hidden: 256

@@ -2,7 +2,7 @@
 # (her.relay: the nets also learn to bring the gripper to the object, and exploration uses that
 # half the time while the gripper is away from it), 2 workers x 1 episode per cycle (100 env steps)
 # and 80 task + 80 reach updates of batch 256 per cycle: 1.6 updates per env step, RHER's ratio.
-# An epoch is 50 cycles = 5,000 env steps with a test round of 20 episodes. 0.8 test success at
+# An epoch is 50 cycles = 5,000 env steps with a test round of 50 episodes (20 in the runs quoted below). 0.8 test success at
 # 30k, 20k and 25k env steps on seeds 0, 1 and 2, against 200k on each seed for
 # config/fetch_push.yaml (the paper's scale) and 100k / 105k / > 120k for this file without the
 # relay (--set her.relay=false: 0.8 updates per env step). The learner does 2x the updates per env
@@ -16,7 +16,7 @@ train:
   rollouts_per_actor: 1
   batches_per_cycle: 80
   batch_size: 256
-  n_test_rollouts: 10
+  n_test_rollouts: 25  # x 2 workers: 50 test episodes per round (the sustained rule, efficiency.md)
   max_env_steps: 100000
 ddpg:
   hidden: 256
