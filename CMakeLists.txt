@@ -53,9 +53,10 @@ else()
 endif()
 option(TDAHER_PYTHON "Build the Python module (import tdaher; needs python3-dev and pybind11-dev)" ${TDAHER_PYTHON_DEFAULT})
 
-# Warnings for our own code only; vendor headers are included as system headers.
+# Warnings for our own code only; vendor headers are included as system headers. -Werror=switch: a
+# switch over an enum that misses one of its values (a message kind of dds/messages.def) does not build.
 add_library(tdaher_warnings INTERFACE)
-target_compile_options(tdaher_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
+target_compile_options(tdaher_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Werror=switch
                        -Wno-sign-conversion)
 
 add_subdirectory(paths)

@@ -94,23 +94,27 @@ void write_host_folders(const fs::path& dir, const std::vector<HostShare>& share
   }
 }
 
-// What each role may write (publish) and read (subscribe), by topic: the wire contract's roles.
+// What each identity may write (publish) and read (subscribe), by topic: its role's in the wire
+// contract (dds/messages.def).
 struct Grant {
   std::string identity;
   std::vector<std::string> publish, subscribe;
 };
 
+Grant grant(const std::string& run, const std::string& identity, dds::Role role) {
+  Grant g{identity, {}, {}};
+  for (const dds::MessageInfo& m : dds::kMessages) {
+    if (dds::has(m.writers, role)) g.publish.push_back(dds::topic_name(run, m));
+    if (dds::has(m.readers, role)) g.subscribe.push_back(dds::topic_name(run, m));
+  }
+  return g;
+}
+
 std::vector<Grant> grants(const std::string& run, int actors) {
-  const std::string episodes = dds::topic_name<dds::Episode>(run), weights = dds::topic_name<dds::PolicyWeights>(run),
-                    requests = dds::topic_name<dds::BatchRequest>(run), batches = dds::topic_name<dds::Batch>(run),
-                    status = dds::topic_name<dds::NodeStatus>(run), eval = dds::topic_name<dds::EvalResult>(run),
-                    flow = dds::topic_name<dds::FlowControl>(run);
-  std::vector<Grant> g = {
-      {"replay", {batches, flow, status}, {episodes, requests, eval}},
-      {"learner", {weights, requests, status}, {batches, eval, flow}},
-      {"monitor", {}, {status, eval}},  // tdaher monitor, and train's check for a live run
-  };
-  for (int i = 0; i < actors; ++i) g.push_back({nodes::actor_identity(i), {episodes, eval, status}, {weights, flow}});
+  // The monitor identity: tdaher monitor, and train's check for a live run.
+  std::vector<Grant> g = {grant(run, "replay", dds::Role::kReplay), grant(run, "learner", dds::Role::kLearner),
+                          grant(run, "monitor", dds::Role::kMonitor)};
+  for (int i = 0; i < actors; ++i) g.push_back(grant(run, nodes::actor_identity(i), dds::Role::kActor));
   return g;
 }
 

@@ -510,7 +510,7 @@ void weights_subscriber(const Options& o, const std::string& run, std::uint32_t 
     dds::BatchRequest b;
     while (!g_stop && ping) {
       if (!ping->take(b, 100ms)) continue;
-      if (answer.write(dds::EvalResult{run, 0, id, static_cast<std::uint32_t>(b.request_seq), kPingAnswer, 1.0f, 0.0f})) {
+      if (answer.write(dds::EvalResult{run, 0, id, static_cast<std::uint32_t>(b.run_id), kPingAnswer, 1.0f, 0.0f})) {
         ++pings;
       }
     }
@@ -643,7 +643,7 @@ BroadcastResult measure_broadcast(const Options& o) {
       if (!ping_on) continue;
       std::this_thread::sleep_until(start + k * period + period / 2);
       const auto t1 = Clock::now();
-      if (!ping.write(dds::BatchRequest{run, 0, 0, static_cast<std::uint64_t>(k)})) {
+      if (!ping.write(dds::BatchRequest{run, static_cast<std::uint64_t>(k), 0})) {
         std::fprintf(stderr, "dds_bench: ping %d not written\n", k);
       }
       Round pong_round;

@@ -1,5 +1,5 @@
-// What the two vendor backends share: per-topic-kind QoS (qos_for, docs/distributed.md), topic naming, and the
-// participant interface that Participant forwards to. Internal to dds/src.
+// What the two vendor backends share: each message's QoS (qos_for, from messages.def), topic names, and
+// the participant interface that Participant forwards to. Internal to dds/src.
 #pragma once
 
 #include <chrono>
@@ -35,7 +35,6 @@ struct QosSpec {
 };
 
 QosSpec qos_for(Kind kind);
-const char* topic_suffix(Kind kind);
 std::string make_topic_name(std::string_view run, Kind kind);
 
 // Calls `assert_fn` every quarter of `lease` on a thread of its own until destroyed: a writer's
@@ -75,17 +74,13 @@ std::shared_ptr<ParticipantImpl> make_cyclone_participant(const ParticipantOptio
                                                           const std::string& profile);
 
 // Calls f(std::type_identity<Msg>{}) for the message struct of `kind`: the one switch over kinds
-// each backend needs to instantiate its typed endpoints.
+// each backend needs to instantiate its typed endpoints (messages.def's list).
 template <class F>
 decltype(auto) dispatch(Kind kind, F&& f) {
   switch (kind) {
-    case Kind::kEpisode: return f(std::type_identity<Episode>{});
-    case Kind::kPolicyWeights: return f(std::type_identity<PolicyWeights>{});
-    case Kind::kBatchRequest: return f(std::type_identity<BatchRequest>{});
-    case Kind::kBatch: return f(std::type_identity<Batch>{});
-    case Kind::kNodeStatus: return f(std::type_identity<NodeStatus>{});
-    case Kind::kEvalResult: return f(std::type_identity<EvalResult>{});
-    case Kind::kFlowControl: return f(std::type_identity<FlowControl>{});
+#define TDAHER_MESSAGE(Type, suffix, writers, readers, qos) \
+  case Kind::k##Type: return f(std::type_identity<Type>{});
+#include "tdaher/dds/messages.def"
   }
   throw Error("tdaher::dds: unknown message kind " + std::to_string(static_cast<int>(kind)));
 }

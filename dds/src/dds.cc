@@ -81,55 +81,16 @@ const char* node_state_name(NodeState state) {
 namespace detail {
 
 QosSpec qos_for(Kind kind) {
-  using std::chrono::milliseconds;
-  // The control topics carry a liveliness lease so that a node sees its bound sender's writer
-  // gone 2 s after a crash and follows the restarted node's (nodes/sender_binding.h).
+  using ms = std::chrono::milliseconds;  // as messages.def writes its QoS
   switch (kind) {
-    // Keep-all: keep-last N drops unkeyed samples before they are acknowledged (seen with both
-    // vendors). 1024 Fetch episodes are about 7 MB; a full history blocks the actor (back-pressure).
-    case Kind::kEpisode: return {true, false, true, 1024, milliseconds(2000)};
-    // Only the newest weights matter; transient-local hands them to late-joining actors. The
-    // liveliness lease: actors follow a restarted learner once its crashed predecessor's writer
-    // is not alive (ActorProcess::adopt_waiting_weights), 2 s after the crash.
-    case Kind::kPolicyWeights: return {true, true, false, 1, milliseconds(2000), kWeightsLivelinessLease};
-    // Credits bound what is in flight, so these limits are never reached in normal operation.
-    case Kind::kBatchRequest: return {true, false, true, 256, milliseconds(1000), kControlLivelinessLease};
-    // Keep-last 64, so that a reliable reader that never reads (an outsider's) cannot fill the
-    // history and block every write (keep-all did: Outsider tests). In flight are at most
-    // dds.credits training batches and the normaliser batches between them, far below 64, so
-    // none of the learner's is overwritten; batches sent while no learner is matched are lost
-    // either way, and the learner grants their credits anew (learner_node.cc).
-    case Kind::kBatch: return {true, false, false, 64, milliseconds(2000), kControlLivelinessLease};
-    // Best effort, keep-last: a lost report is replaced by the next. Depth 64 because all nodes
-    // share the one unkeyed instance, and a reader must not lose one node's report to another's.
-    case Kind::kNodeStatus: return {false, false, false, 64, milliseconds(0)};
-    // Keep-all, not keep-last: every actor's result counts in the epoch's rate.
-    case Kind::kEvalResult: return {true, false, true, 256, milliseconds(1000), kControlLivelinessLease};
-    // Only the newest matters; transient-local hands it to late-joining actors. Keep-last 64, not
-    // 1: on this one unkeyed instance another writer's samples would displace the replay's in a
-    // reader's history before the actor takes them (an outsider's 20 stops a second left the
-    // actors deaf to the replay's pauses: Outsider.ForgedControlMessages…).
-    case Kind::kFlowControl: return {true, true, false, 64, milliseconds(1000), kControlLivelinessLease};
+#define TDAHER_MESSAGE(Type, suffix, writers, readers, qos) \
+  case Kind::k##Type: return qos;
+#include "tdaher/dds/messages.def"
   }
   throw Error("tdaher::dds: unknown message kind");
 }
 
-const char* topic_suffix(Kind kind) {
-  switch (kind) {
-    case Kind::kEpisode: return "episodes";
-    case Kind::kPolicyWeights: return "weights";
-    case Kind::kBatchRequest: return "batch_requests";
-    case Kind::kBatch: return "batches";
-    case Kind::kNodeStatus: return "status";
-    case Kind::kEvalResult: return "eval";
-    case Kind::kFlowControl: return "flow";
-  }
-  throw Error("tdaher::dds: unknown message kind");
-}
-
-std::string make_topic_name(std::string_view run, Kind kind) {
-  return topic_prefix(run) + "/" + topic_suffix(kind);
-}
+std::string make_topic_name(std::string_view run, Kind kind) { return topic_name(run, kMessages[static_cast<int>(kind)]); }
 
 bool Endpoint::wait_for_matched(std::size_t n, std::chrono::milliseconds timeout) const {
   // Polling keeps this vendor-neutral; it only runs at start-up.
@@ -143,17 +104,9 @@ bool Endpoint::wait_for_matched(std::size_t n, std::chrono::milliseconds timeout
 
 }  // namespace detail
 
-template <class T>
-std::string topic_name(std::string_view run) {
-  return detail::make_topic_name(run, detail::KindOf<T>::value);
+std::string topic_name(std::string_view run, const MessageInfo& message) {
+  return topic_prefix(run) + "/" + message.topic_suffix;
 }
-template std::string topic_name<Episode>(std::string_view);
-template std::string topic_name<PolicyWeights>(std::string_view);
-template std::string topic_name<BatchRequest>(std::string_view);
-template std::string topic_name<Batch>(std::string_view);
-template std::string topic_name<NodeStatus>(std::string_view);
-template std::string topic_name<FlowControl>(std::string_view);
-template std::string topic_name<EvalResult>(std::string_view);
 
 namespace {
 

@@ -77,7 +77,6 @@ class LearnerLoop : NodeBase {
   dds::Batch batch_;
   learner::TransitionBatch tb_;
   std::int64_t outstanding_ = 0;
-  std::uint64_t request_seq_ = 0;
   Drops drops_;
   std::int64_t unpublishable_ = 0;
   Clock::time_point last_training_batch_ = Clock::now();
@@ -134,7 +133,7 @@ void LearnerLoop::grant_credits() {
     last_training_batch_ = Clock::now();
   }
   if (service_.budget_reached() || outstanding_ > c_.dds.credits / 2 || requests_.matched() == 0) return;
-  dds::BatchRequest r{{}, 0, static_cast<std::uint32_t>(c_.dds.credits - outstanding_), ++request_seq_};
+  dds::BatchRequest r{{}, 0, static_cast<std::uint32_t>(c_.dds.credits - outstanding_)};
   if (requests_.write(stamp(r))) outstanding_ += r.credits;
 }
 

@@ -76,7 +76,6 @@ class ReplayLoop : NodeBase {
   dds::Episode message_;
   experiment::ReplayBatch made_;  // what the service made; its buffers and batch_'s trade places
   dds::Batch batch_;
-  std::uint64_t request_seq_ = 0;  // the newest request's, stamped on the batches it pays for
   // Per actor id: the writer its episodes come from and the episode_seq expected next from it.
   struct Sequence {
     dds::WriterId writer;
@@ -195,7 +194,6 @@ bool ReplayLoop::take_requests_and_evals() {
     const std::int64_t grant = std::min<std::int64_t>(r.credits, c_.dds.credits - service_.credits());
     if (grant > 0) service_.grant(grant);
     counters_.credits += r.credits;
-    request_seq_ = r.request_seq;
     any = true;
   }
   for (dds::EvalResult e; evals_.take(e, 0ms, from);) {
@@ -236,7 +234,6 @@ bool ReplayLoop::send_normalizer_batch() {
   service_.normalizer_batch(made_);
   fill();
   batch_.kind = dds::BatchKind::kNormalizer;
-  batch_.request_seq = 0;
   batch_.episodes = static_cast<std::uint32_t>(made_.episodes);
   batch_.successes = static_cast<std::uint32_t>(made_.successes);
   batch_.augmented = batch_.resampled = batch_.rejected = 0;
@@ -254,7 +251,6 @@ bool ReplayLoop::send_training_batches() {
     service_.next_batch(made_);
     fill();
     batch_.kind = dds::BatchKind::kTraining;
-    batch_.request_seq = request_seq_;
     batch_.episodes = batch_.successes = 0;
     batch_.augmented = static_cast<std::uint32_t>(made_.augmented);
     batch_.resampled = static_cast<std::uint32_t>(made_.resampled);

@@ -114,11 +114,11 @@ TEST_P(DdsVendor, EveryMessageTypeRoundTrips) {
 
   Episode empty;  // empty strings and sequences must survive too
   round_trip(pub, sub, empty);
-  round_trip(pub, sub, BatchRequest{o.run, 0xfedcba9876543210ull, 8, 123456789012ull});
-  Batch b{o.run, 2, BatchKind::kTraining, 99, 4, 25, 3, 4, ramp(100, 1), ramp(12, 2), ramp(16, 3), ramp(100, 4),
+  round_trip(pub, sub, BatchRequest{o.run, 0xfedcba9876543210ull, 8});
+  Batch b{o.run, 2, BatchKind::kTraining, 4, 25, 3, 4, ramp(100, 1), ramp(12, 2), ramp(16, 3), ramp(100, 4),
           {-1, 0, -1, 0}, 0.75f, 0, 0, 2, 1, 0};
   round_trip(pub, sub, b);
-  Batch n{o.run, 3, BatchKind::kNormalizer, 0, 4, 25, 3, 4, ramp(100, 5), ramp(12, 6), ramp(16, 7), ramp(100, 8),
+  Batch n{o.run, 3, BatchKind::kNormalizer, 4, 25, 3, 4, ramp(100, 5), ramp(12, 6), ramp(16, 7), ramp(100, 8),
           {0, 0, -1, 0}, 1.0f, 2, 1, 0, 0, 0};
   round_trip(pub, sub, n);
   NodeStatus s{o.run, 4, "replay", "host-a", 4242, NodeState::kThrottling, 12.5, 625.0, 40.25, 1000000, 0.5f, 31, 2,

@@ -73,7 +73,7 @@ std::string write_peerless_profile(Vendor vendor, const std::string& run) {
   return path;
 }
 
-// The child: echoes each weights version back, with learner_id = 1 when the contents matched.
+// The child: echoes each weights version back (in credits), with run_id 1 when the contents matched.
 TEST(DdsChild, DISABLED_EchoWeights) {
   std::string run;
   const auto o = options_from_child_env(run);
@@ -87,7 +87,7 @@ TEST(DdsChild, DISABLED_EchoWeights) {
   for (int i = 0; i < kRounds; ++i) {
     ASSERT_TRUE(weights.take(got, 15s)) << "child: no weights in round " << i;
     const bool same = got == make_weights(run, got.version, kMegabyteFloats);
-    ASSERT_TRUE(pong.write(BatchRequest{run, 0, got.version, same ? 1u : 0u}));  // credits: the version; seq: same?
+    ASSERT_TRUE(pong.write(BatchRequest{run, same ? 1u : 0u, got.version}));  // run_id: same?; credits: the version
   }
   ASSERT_TRUE(pong.wait_for_acks(5s)) << "child: last pong not acknowledged";
 }
@@ -186,7 +186,7 @@ TEST_P(DdsProcess, OneMegabyteWeightsToAnotherProcess) {
       ASSERT_TRUE(pong.take(answer, kTakeTimeout)) << "no answer from the child for weights v" << v;
       ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
       EXPECT_EQ(answer.credits, v);
-      EXPECT_EQ(answer.request_seq, 1u) << "the child received weights v" << v << " with different contents";
+      EXPECT_EQ(answer.run_id, 1u) << "the child received weights v" << v << " with different contents";
       if (v == 1) {  // the child reads the writer's pool only by data-sharing
         const bool both_fast = pair.writer == Vendor::kFastDds && pair.reader == Vendor::kFastDds;
         EXPECT_EQ(mapped_writer_pools(child) > 0, pair.shared && both_fast)

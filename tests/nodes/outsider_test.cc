@@ -265,7 +265,6 @@ class FastAttacker : public Attacker {
     r.run(f.run);
     r.run_id(f.run_id);
     r.credits(credits);
-    r.request_seq(0);
     return requests_->write(&r);
   }
   bool flow(const Forgery& f, bool accept) override {
@@ -399,7 +398,6 @@ class CycloneAttacker : public Attacker {
     r.run = const_cast<char*>(f.run.c_str());
     r.run_id = f.run_id;
     r.credits = credits;
-    r.request_seq = 0;
     return dds_write(requests_, &r) == DDS_RETCODE_OK;
   }
   bool flow(const Forgery& f, bool accept) override {

@@ -119,9 +119,9 @@ TEST(ReplayNodeTest, DropsAndCountsMalformedEpisodesAndKeepsServing) {
     // Batches only against credits: none has been served yet.
     EXPECT_EQ(node.counters().batches.load(), 0);
     // More credits than dds.credits (4) allow: refused.
-    ASSERT_TRUE(requests.write(dds::BatchRequest{run, default_run_id(run), 1000, 1}));
+    ASSERT_TRUE(requests.write(dds::BatchRequest{run, default_run_id(run), 1000}));
     ASSERT_TRUE(eventually([&] { return node.counters().drops.unexpected.load() == 1; }, 10s));
-    ASSERT_TRUE(requests.write(dds::BatchRequest{run, default_run_id(run), 3, 1}));
+    ASSERT_TRUE(requests.write(dds::BatchRequest{run, default_run_id(run), 3}));
     int training = 0, normaliser_steps = 0;
     dds::Batch b;
     const auto end = std::chrono::steady_clock::now() + 10s;
@@ -130,12 +130,10 @@ TEST(ReplayNodeTest, DropsAndCountsMalformedEpisodesAndKeepsServing) {
       ASSERT_EQ(b.run, run);
       if (b.kind == dds::BatchKind::kNormalizer) {
         EXPECT_EQ(b.size, b.episodes * 50u);
-        EXPECT_EQ(b.request_seq, 0u);
         normaliser_steps += static_cast<int>(b.size);
         continue;
       }
       ASSERT_EQ(b.kind, dds::BatchKind::kTraining);
-      EXPECT_EQ(b.request_seq, 1u);
       EXPECT_EQ(b.episodes, 0u);
       ++training;
       EXPECT_EQ(b.size, 32u);

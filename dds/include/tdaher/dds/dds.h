@@ -1,6 +1,6 @@
-// The vendor-neutral DDS interface of TDAHER: plain message structs (mirrors of idl/tdaher.idl),
-// a Participant on one domain, and typed Writer<T> / Reader<T> whose QoS is fixed per topic kind
-// (dds.cc's qos_for). The vendor (Fast DDS or Cyclone DDS) is chosen at run time; no vendor header is
+// The vendor-neutral DDS interface of TDAHER: plain message structs (messages.def, the one list
+// of the wire contract: idl/tdaher.idl's types with their topics, QoS and roles), a Participant on
+// one domain, and typed Writer<T> / Reader<T> whose QoS is fixed per message (messages.def). The vendor (Fast DDS or Cyclone DDS) is chosen at run time; no vendor header is
 // visible here. Setup failures throw tdaher::dds::Error with a message naming what failed.
 //
 // Lifetime: writers and readers keep their participant's DDS entities alive, so they may
@@ -26,38 +26,7 @@ inline constexpr std::chrono::milliseconds kWeightsLivelinessLease{2000};
 // batches, batch requests, flow control and eval results.
 inline constexpr std::chrono::milliseconds kControlLivelinessLease{2000};
 
-// ---- Messages: field for field the IDL types; matrices are row-major float32.
-
-struct Episode {
-  std::string run;
-  std::uint64_t run_id = 0;  // the run instance (idl/tdaher.idl)
-  std::uint32_t actor_id = 0;
-  std::uint64_t episode_seq = 0;
-  std::uint32_t policy_version = 0;
-  std::uint32_t obs_dim = 0, goal_dim = 0, action_dim = 0;
-  std::uint32_t steps = 0;      // T
-  std::vector<float> o, ag;     // (T+1) x obs_dim, (T+1) x goal_dim
-  std::vector<float> g, u;      // T x goal_dim, T x action_dim
-  bool success = false;
-  float episode_return = 0.0f;
-  bool operator==(const Episode&) const = default;
-};
-
-struct PolicyWeights {
-  std::string run;
-  std::uint64_t run_id = 0;
-  std::uint32_t version = 0;
-  std::vector<float> params;
-  bool operator==(const PolicyWeights&) const = default;
-};
-
-struct BatchRequest {
-  std::string run;
-  std::uint64_t run_id = 0;
-  std::uint32_t credits = 0;
-  std::uint64_t request_seq = 0;
-  bool operator==(const BatchRequest&) const = default;
-};
+// ---- Messages: declared once, in messages.def (topic, QoS, roles, fields: the IDL's field for field)
 
 // The IDL's enums; a received value outside them is the sender's fault (check before use).
 enum class BatchKind : std::uint32_t { kTraining = 0, kNormalizer = 1 };
@@ -69,58 +38,27 @@ const char* node_state_name(NodeState state);
 // such a sample uncounted.
 constexpr bool known(NodeState s) { return static_cast<std::uint32_t>(s) <= static_cast<std::uint32_t>(NodeState::kStopping); }
 
-struct Batch {
-  std::string run;
-  std::uint64_t run_id = 0;
-  BatchKind kind = BatchKind::kTraining;
-  std::uint64_t request_seq = 0;
-  std::uint32_t size = 0;
-  std::uint32_t obs_dim = 0, goal_dim = 0, action_dim = 0;
-  std::vector<float> o, g, u, o2, r;
-  float epsilon = 0.0f;
-  std::uint32_t episodes = 0, successes = 0;             // normaliser batches
-  std::uint32_t augmented = 0, resampled = 0, rejected = 0;  // training batches
-  bool operator==(const Batch&) const = default;
-};
+// The roles of a run's participants, as messages.def says who writes and reads each topic.
+enum class Role : unsigned { kActor = 1, kReplay = 2, kLearner = 4, kMonitor = 8 };
+constexpr Role operator|(Role a, Role b) { return static_cast<Role>(static_cast<unsigned>(a) | static_cast<unsigned>(b)); }
+constexpr bool has(Role set, Role role) { return (static_cast<unsigned>(set) & static_cast<unsigned>(role)) != 0; }
 
-struct FlowControl {
-  std::string run;
-  std::uint64_t run_id = 0;
-  bool accept_episodes = true;
-  std::uint64_t inserted = 0, sampled = 0;
-  bool operator==(const FlowControl&) const = default;
-};
-struct NodeStatus {
-  std::string run;
-  std::uint64_t run_id = 0;
-  std::string role, host;
-  std::uint32_t pid = 0;
-  NodeState state = NodeState::kStarting;
-  double episodes_per_s = 0.0, env_steps_per_s = 0.0, updates_per_s = 0.0;
-  std::uint64_t buffer_size = 0;
-  float epsilon = 0.0f;
-  std::uint32_t weight_version = 0;
-  std::uint32_t policy_lag = 0;
-  std::uint64_t dropped = 0;
-  std::uint64_t dropped_foreign = 0, dropped_invalid = 0, dropped_unexpected = 0;  // by reason
-  std::uint64_t timestamp_ns = 0;
-  std::int32_t actor_id = -1;
-  std::uint32_t actor_workers = 0;
-  std::uint32_t restarts = 0;
-  std::uint64_t episodes = 0;
-  std::uint64_t sim_warnings = 0;
-  bool operator==(const NodeStatus&) const = default;
-};
+#define TDAHER_MESSAGE(Type, suffix, writers, readers, qos) struct Type {
+#define TDAHER_FIELD(type, name, init) type name{init};
+#define TDAHER_END(Type) \
+  bool operator==(const Type&) const = default; \
+  };
+#include "tdaher/dds/messages.def"
 
-struct EvalResult {
-  std::string run;
-  std::uint64_t run_id = 0;
-  std::uint32_t actor_id = 0;
-  std::uint32_t policy_version = 0;
-  std::uint32_t episodes = 0;
-  float success_rate = 0.0f;
-  float mean_return = 0.0f;
-  bool operator==(const EvalResult&) const = default;
+// One message of the table, for code that goes over all of them (the security permissions).
+struct MessageInfo {
+  const char* type;          // "Episode", as in the IDL
+  const char* topic_suffix;  // "episodes": the topic is "<topic_prefix(run)>/<suffix>"
+  Role writers, readers;     // who may write and read it
+};
+inline constexpr MessageInfo kMessages[] = {
+#define TDAHER_MESSAGE(Type, suffix, writers, readers, qos) {#Type, suffix, writers, readers},
+#include "tdaher/dds/messages.def"
 };
 
 // ---- Errors, vendors, options
@@ -207,15 +145,15 @@ using WriterId = std::uint64_t;
 
 namespace detail {
 
-enum class Kind { kEpisode, kPolicyWeights, kBatchRequest, kBatch, kNodeStatus, kEvalResult, kFlowControl };
+// One value per message of messages.def, in its order.
+enum class Kind {
+#define TDAHER_MESSAGE(Type, suffix, writers, readers, qos) k##Type,
+#include "tdaher/dds/messages.def"
+};
 template <class T> struct KindOf;
-template <> struct KindOf<Episode> { static constexpr Kind value = Kind::kEpisode; };
-template <> struct KindOf<PolicyWeights> { static constexpr Kind value = Kind::kPolicyWeights; };
-template <> struct KindOf<BatchRequest> { static constexpr Kind value = Kind::kBatchRequest; };
-template <> struct KindOf<Batch> { static constexpr Kind value = Kind::kBatch; };
-template <> struct KindOf<NodeStatus> { static constexpr Kind value = Kind::kNodeStatus; };
-template <> struct KindOf<EvalResult> { static constexpr Kind value = Kind::kEvalResult; };
-template <> struct KindOf<FlowControl> { static constexpr Kind value = Kind::kFlowControl; };
+#define TDAHER_MESSAGE(Type, suffix, writers, readers, qos) \
+  template <> struct KindOf<Type> { static constexpr Kind value = Kind::k##Type; };
+#include "tdaher/dds/messages.def"
 
 // One vendor DataWriter or DataReader. Samples cross as pointers to the message struct of the
 // endpoint's Kind; Writer<T>/Reader<T> guarantee the match.
@@ -334,8 +272,11 @@ void check_run_name(std::string_view run);
 // digits and '_' stay, so distinct run names give distinct prefixes. Throws as check_run_name.
 std::string topic_prefix(std::string_view run);
 
-// "<prefix>/episodes", "<prefix>/weights", "<prefix>/batch_requests", "<prefix>/batches",
-// "<prefix>/status", "<prefix>/eval" with topic_prefix(run): the names other DDS tools subscribe to.
-template <class T> std::string topic_name(std::string_view run);
+// "<topic_prefix(run)>/<suffix>" with the message's topic suffix in messages.def ("episodes",
+// "weights", ...): the names other DDS tools subscribe to.
+std::string topic_name(std::string_view run, const MessageInfo& message);
+template <class T> std::string topic_name(std::string_view run) {
+  return topic_name(run, kMessages[static_cast<int>(detail::KindOf<T>::value)]);
+}
 
 }  // namespace tdaher::dds
