@@ -25,7 +25,9 @@
 #include "tdaher/launch/stop_signals.h"
 #include "tdaher/config/config.h"
 #include "tdaher/dds/dds.h"
+#include "tdaher/nodes/heartbeat.h"
 #include "tdaher/nodes/monitor.h"
+#include "tdaher/nodes/run_id.h"
 
 namespace tdaher::app {
 namespace {

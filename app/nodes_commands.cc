@@ -20,7 +20,9 @@
 #include "tdaher/nodes/actor_node.h"
 #include "tdaher/nodes/learner_node.h"
 #include "tdaher/nodes/monitor.h"
+#include "tdaher/nodes/participant.h"
 #include "tdaher/nodes/replay_node.h"
+#include "tdaher/nodes/run_id.h"
 
 namespace tdaher::app {
 namespace {

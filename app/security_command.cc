@@ -19,7 +19,7 @@
 
 #include "commands.h"
 #include "tdaher/dds/dds.h"
-#include "tdaher/nodes/common.h"
+#include "tdaher/nodes/participant.h"
 
 extern char** environ;
 

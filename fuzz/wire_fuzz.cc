@@ -17,7 +17,8 @@
 #include "fuzz_util.h"
 #include "tdaher/envs/task.h"
 #include "tdaher/experiment/builders.h"
-#include "tdaher/nodes/common.h"
+#include "tdaher/experiment/eval_rounds.h"
+#include "tdaher/nodes/wire_checks.h"
 
 namespace {
 
@@ -134,7 +135,7 @@ void batch(Input& in) {
 void eval_rounds(Input& in) {
   const int per = 1 + static_cast<int>(in.byte() % 4), expected = 1 + static_cast<int>(in.byte() % 4);
   const std::uint32_t newest = in.u16();
-  nodes::EvalRounds rounds(per, expected);
+  tdaher::experiment::EvalRounds rounds(per, expected);
   int last = 0;
   const auto take = [&](bool flush) {
     for (const auto& r : rounds.take_complete(flush)) {
@@ -157,7 +158,7 @@ void eval_rounds(Input& in) {
     const bool plausible = r.actor_id < static_cast<std::uint32_t>(expected) && r.policy_version <= newest &&
                            r.success_rate >= 0.0f && r.success_rate <= 1.0f && std::isfinite(r.mean_return) &&
                            r.episodes <= 100000;
-    FUZZ_CHECK(rounds.add(r, newest) == plausible);
+    FUZZ_CHECK(rounds.add(nodes::round_result(r), newest) == plausible);
     if (in.byte() % 4 == 0) take(false);
   }
   take(true);

@@ -209,10 +209,10 @@ void LearnerLoop::write_rows(bool flush) {
   for (dds::EvalResult e; evals_.take(e, 0ms, from);) {
     // Results only from the run's actors, for a version it has published, each actor id's from its writer.
     if (!ours(e, drops_, "an eval result")) continue;
-    if (!rounds_.plausible(e, service_.version())) {
+    if (!rounds_.plausible(round_result(e), service_.version())) {
       ++drops_.unexpected;
     } else if (eval_senders_[e.actor_id].admit(from, drops_.unexpected, "learner", "an eval result", o_.verbose)) {
-      rounds_.add(e, service_.version());
+      rounds_.add(round_result(e), service_.version());
     }
   }
   for (const auto& round : rounds_.take_complete(flush)) {

@@ -3,6 +3,8 @@
 #include <algorithm>
 
 #include "tdaher/experiment/schedule.h"
+#include "tdaher/nodes/participant.h"
+#include "tdaher/nodes/wire_checks.h"
 
 namespace tdaher::nodes {
 namespace {
@@ -15,7 +17,7 @@ int role_rank(const std::string& role) {
   return 3;
 }
 
-Monitor::TestSuccess test_success(const EvalRounds::Round& r, bool complete) {
+Monitor::TestSuccess test_success(const experiment::EvalRounds::Round& r, bool complete) {
   Monitor::TestSuccess t;
   t.round = r.round;
   t.epoch = r.round - 1;
@@ -38,7 +40,7 @@ Monitor::Monitor(MonitorOptions options)
       evals_(participant_.reader<dds::EvalResult>()) {
   if (options_.expected_actors > 0) {
     rounds_.emplace(versions_per_eval_,
-                    eval_actors(experiment::node_schedule(options_.config), options_.expected_actors));
+                    experiment::eval_actors(experiment::node_schedule(options_.config), options_.expected_actors));
   }
 }
 
@@ -71,7 +73,7 @@ void Monitor::accept(const dds::EvalResult& r, Clock::time_point now) {
     return;
   }
   if (rounds_) {
-    rounds_->add(r);
+    rounds_->add(round_result(r));
     for (const auto& round : rounds_->take_complete()) {
       test_ = test_success(round, true);
       test_received_ = now;
@@ -82,7 +84,7 @@ void Monitor::accept(const dds::EvalResult& r, Clock::time_point now) {
   const int k = static_cast<int>(r.policy_version / static_cast<std::uint32_t>(versions_per_eval_));
   if (k < 1 || r.episodes == 0 || k < latest_.round) return;
   if (k > latest_.round) {
-    latest_ = EvalRounds::Round{};
+    latest_ = experiment::EvalRounds::Round{};
     latest_.round = k;
     latest_.policy_version = r.policy_version;
     latest_actors_.clear();

@@ -8,9 +8,17 @@
 
 #include "tdaher/experiment/builders.h"
 #include "tdaher/experiment/schedule.h"
+#include "tdaher/experiment/eval_rounds.h"
 #include "tdaher/nodes/common.h"
+#include "tdaher/nodes/heartbeat.h"
+#include "tdaher/nodes/participant.h"
+#include "tdaher/nodes/run_id.h"
+#include "tdaher/nodes/wire_checks.h"
 
 namespace tdaher::nodes {
+
+using experiment::eval_actors;
+using experiment::EvalRounds;
 
 struct NodeBase {
   NodeBase(const NodeOptions& options, const char* role)

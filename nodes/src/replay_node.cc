@@ -198,10 +198,10 @@ bool ReplayLoop::take_requests_and_evals() {
   }
   for (dds::EvalResult e; evals_.take(e, 0ms, from);) {
     if (!ours(e, counters_.drops, "an eval result")) continue;
-    if (!rounds_.plausible(e)) {
+    if (!rounds_.plausible(round_result(e))) {
       counters_.drops.unexpected++;
     } else if (eval_senders_[e.actor_id].admit(from, counters_.drops.unexpected, "replay", "an eval result", o_.verbose)) {
-      rounds_.add(e);
+      rounds_.add(round_result(e));
     }
   }
   for (const auto& round : rounds_.take_complete()) {

@@ -17,6 +17,8 @@
 #include "tdaher/experiment/builders.h"
 #include "tdaher/learner/ddpg.h"
 #include "tdaher/nodes/actor_node.h"
+#include "tdaher/nodes/participant.h"
+#include "tdaher/nodes/run_id.h"
 
 namespace tdaher::nodes {
 namespace {

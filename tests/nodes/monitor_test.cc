@@ -26,7 +26,10 @@
 
 #include "dds_test_util.h"
 #include "node_test_util.h"
+#include "tdaher/nodes/heartbeat.h"
 #include "tdaher/nodes/monitor.h"
+#include "tdaher/nodes/participant.h"
+#include "tdaher/nodes/run_id.h"
 
 namespace tdaher::nodes {
 namespace {

@@ -11,7 +11,9 @@
 
 #include "dds_test_util.h"
 #include "node_test_util.h"
+#include "tdaher/nodes/participant.h"
 #include "tdaher/nodes/replay_node.h"
+#include "tdaher/nodes/run_id.h"
 
 namespace tdaher::nodes {
 namespace {
@@ -147,25 +149,6 @@ TEST(ReplayNodeTest, DropsAndCountsMalformedEpisodesAndKeepsServing) {
   }
 }
 
-TEST(EvalRoundsTest, ClosesARoundWhenAllActorsReportedOrALaterRoundStarted) {
-  EvalRounds rounds(10, 2);
-  rounds.add({"r", 0, 0, 10, 10, 1.0f, -5.0f});
-  EXPECT_TRUE(rounds.take_complete().empty());
-  rounds.add({"r", 0, 0, 10, 10, 0.0f, -50.0f});  // the same actor again (a restart): ignored
-  EXPECT_TRUE(rounds.take_complete().empty());
-  rounds.add({"r", 0, 1, 12, 10, 0.5f, -20.0f});
-  auto done = rounds.take_complete();
-  ASSERT_EQ(done.size(), 1u);
-  EXPECT_EQ(done[0].round, 1);
-  EXPECT_DOUBLE_EQ(done[0].success_rate(), 0.75);
-  rounds.add({"r", 0, 0, 20, 10, 1.0f, -5.0f});
-  rounds.add({"r", 0, 1, 31, 10, 1.0f, -5.0f});  // round 3 began: round 2 closes with one actor
-  done = rounds.take_complete();
-  ASSERT_EQ(done.size(), 1u);
-  EXPECT_EQ(done[0].round, 2);
-  EXPECT_EQ(rounds.take_complete(/*flush=*/true).size(), 1u);
-}
-
 // An episode its writer sent before (a vendor re-delivering a reliable stream) is dropped and
 // counted, never stored twice; a restarted actor (a new writer, the same actor id) counts from 0
 // again and is stored.
@@ -189,30 +172,6 @@ TEST(ReplayNodeTest, DropsAnEpisodeDeliveredAgainAndTakesARestartedActorsNewSequ
   EXPECT_EQ(node.counters().inserted.load(), 7);
   EXPECT_EQ(node.counters().repeats.load(), 2);
   EXPECT_EQ(node.counters().lost.load(), 1);
-}
-
-// A round waits for the actors that run it: async, the first train.n_actors of the run's actors
-// (FetchReach's one worker: actor 0 alone, however many actors); lockstep, the n_actors workers.
-TEST(EvalRoundsTest, TheActorsOfARoundAreTheConfigsWorkers) {
-  const auto schedule = [](const std::string& mode, int n_actors) {
-    return experiment::node_schedule(config::from_overrides(
-        {"task=FetchReach", "train.n_actors=" + std::to_string(n_actors), "dds.schedule=" + mode}));
-  };
-  EXPECT_EQ(eval_actors(schedule("async", 1), 8), 1);
-  EXPECT_EQ(eval_actors(schedule("async", 8), 8), 8);
-  EXPECT_EQ(eval_actors(schedule("async", 8), 2), 2) << "fewer actors than workers: each runs its own round";
-  EXPECT_EQ(eval_actors(schedule("lockstep", 8), 8), 8);
-}
-
-TEST(EvalRoundsTest, RefusesResultsThatCannotBeTheRuns) {
-  EvalRounds rounds(10, 2);
-  EXPECT_FALSE(rounds.add({"r", 0, 2, 10, 10, 1.0f, -5.0f})) << "actor id 2 of a 2-actor run";
-  EXPECT_FALSE(rounds.add({"r", 0, 0, 99990, 10, 1.0f, -5.0f}, /*newest_version=*/10)) << "a version not published";
-  EXPECT_FALSE(rounds.add({"r", 0, 0, 10, 10, 1.5f, -5.0f})) << "a success rate above 1";
-  EXPECT_FALSE(rounds.add({"r", 0, 0, 10, 10, 0.5f, std::nanf("")})) << "a NaN return";
-  EXPECT_TRUE(rounds.take_complete(/*flush=*/true).empty()) << "a refused result was kept";
-  EXPECT_TRUE(rounds.add({"r", 0, 1, 10, 10, 1.0f, -5.0f}, 10));
-  EXPECT_EQ(rounds.take_complete(true).size(), 1u);
 }
 
 // The learner's check of every received Batch (fuzzed by fuzz/wire_fuzz.cc).

@@ -14,6 +14,7 @@
 #include <cstdint>
 
 #include "tdaher/nodes/common.h"
+#include "tdaher/nodes/wire_checks.h"
 
 namespace tdaher::nodes {
 

@@ -19,6 +19,7 @@
 
 #include "tdaher/config/config.h"
 #include "tdaher/dds/dds.h"
+#include "tdaher/experiment/eval_rounds.h"
 #include "tdaher/nodes/common.h"
 
 namespace tdaher::nodes {
@@ -90,9 +91,9 @@ class Monitor {
   std::map<Key, Node> nodes_;
   std::uint64_t ignored_ = 0;
   // With expected_actors: rounds close as the learner closes them.
-  std::optional<EvalRounds> rounds_;
+  std::optional<experiment::EvalRounds> rounds_;
   // Otherwise: the highest round seen, and the actor ids counted in it.
-  EvalRounds::Round latest_;
+  experiment::EvalRounds::Round latest_;
   std::vector<std::uint32_t> latest_actors_;
   std::optional<TestSuccess> test_;
   Clock::time_point test_received_{};

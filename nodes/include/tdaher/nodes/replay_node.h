@@ -17,6 +17,7 @@
 #include <string>
 
 #include "tdaher/nodes/common.h"
+#include "tdaher/nodes/wire_checks.h"
 
 namespace tdaher::nodes {
 
