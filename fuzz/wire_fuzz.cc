@@ -135,7 +135,9 @@ void batch(Input& in) {
 void eval_rounds(Input& in) {
   const int per = 1 + static_cast<int>(in.byte() % 4), expected = 1 + static_cast<int>(in.byte() % 4);
   const std::uint32_t newest = in.u16();
-  tdaher::experiment::EvalRounds rounds(per, expected);
+  tdaher::experiment::NodeSchedule clock;
+  clock.versions_per_eval = per;
+  tdaher::experiment::EvalRounds rounds(clock, expected);
   int last = 0;
   const auto take = [&](bool flush) {
     for (const auto& r : rounds.take_complete(flush)) {

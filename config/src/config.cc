@@ -58,7 +58,7 @@ std::vector<Field> fields(RunConfig& c) {
       {"train.batch_size", &c.train.batch_size, 1, 1 << 20, {}, "transitions per gradient step"},
       {"train.n_test_rollouts", &c.train.n_test_rollouts, 1, 1e6, {}, "deterministic test episodes per worker per test round (async distributed: actors 0 .. n_actors-1 run them, however many actors)"},
       {"train.eval_every", &c.train.eval_every, 0, 1e12, {},
-       "--inproc: training env steps between test rounds, one progress row each (0: once per epoch)"},
+       "training env steps between test rounds, one progress row each, besides each epoch's (0: once per epoch)"},
       {"train.max_env_steps", &c.train.max_env_steps, 0, 1e12, {}, "stop after this many training env steps (0: no cap)"},
       {"train.checkpoint_every", &c.train.checkpoint_every, 1, 1e6, {}, "epochs between checkpoints"},
       {"train.rollout_threads", &c.train.rollout_threads, 0, 1024, {}, "--inproc: threads stepping the workers' episodes (0: one per core; any count gives the same run)"},

@@ -78,14 +78,13 @@ bool ActorLoop::step(const std::shared_ptr<const PolicyWeights>& newest, bool pa
 
 bool ActorLoop::step_async(const std::shared_ptr<const PolicyWeights>& newest, bool paused, const ActorSinks& sinks,
                            const std::function<bool()>& stop) {
-  const auto per = static_cast<std::uint32_t>(schedule_.versions_per_eval);
   if (newest && (!has_policy_ || newest->version != version_)) {
     const bool first = !has_policy_;
     try {
       set_policy(*newest);
-      const int round = static_cast<int>(newest->version / per);
+      const int round = schedule_.rounds_by(newest->version);
       // A (re)started actor evaluates only rounds that begin at the version it first sees.
-      if (first) last_round_ = newest->version % per == 0 ? round - 1 : round;
+      if (first) last_round_ = schedule_.round_due(newest->version) ? round - 1 : round;
       if (round > last_round_ && round >= 1 && evaluates_rounds()) {
         last_round_ = round;
         if (sinks.round) {
@@ -118,8 +117,7 @@ bool ActorLoop::step_lockstep(const std::shared_ptr<const PolicyWeights>& newest
     std::fprintf(stderr, "actor %d: ignoring weights %u: %s\n", actor_id_, newest->version, e.what());
     return true;
   }
-  const auto per = static_cast<std::uint32_t>(schedule_.versions_per_eval);
-  if (version_ > 0 && version_ % per == 0) evaluate_round(sinks.eval, stop);
+  if (schedule_.round_due(version_)) evaluate_round(sinks.eval, stop);
   for (int r = 0; r < schedule_.rollouts_per_actor && !(stop && stop()); ++r) {
     publish(worker_->run_episode(/*explore=*/true), sinks);
   }

@@ -16,7 +16,7 @@ bool EvalRounds::plausible(const RoundResult& r, std::uint32_t newest_version) c
 
 bool EvalRounds::add(const RoundResult& r, std::uint32_t newest_version) {
   if (!plausible(r, newest_version)) return false;
-  const int k = static_cast<int>(r.policy_version / static_cast<std::uint32_t>(per_));
+  const int k = clock_.rounds_by(r.policy_version);
   if (k < next_ || r.episodes == 0) return true;
   auto& seen = seen_[k];
   if (std::find(seen.begin(), seen.end(), r.actor_id) != seen.end()) return true;  // a restarted actor's repeat

@@ -76,7 +76,6 @@ NodeState load_pair(const std::string& checkpoint, const std::string& state, lea
 LearnerService::LearnerService(const config::RunConfig& config, const NodeSchedule& schedule)
     : config_(config),
       schedule_(schedule),
-      per_(static_cast<std::uint32_t>(schedule.versions_per_eval)),
       ddpg_(ddpg_config(config)) {}
 
 void LearnerService::normalize(const learner::TransitionBatch& batch, std::int64_t episodes, std::int64_t successes,
@@ -113,7 +112,7 @@ LearnerService::Learned LearnerService::learn(const learner::TransitionBatch& ba
   // Lockstep ends after the cycle that reaches the budget, as the in-process trainer does: that
   // cycle's policy is the final eval round's (the next round's version).
   if (schedule_.lockstep && env_steps_ >= schedule_.budget_env_steps) {
-    version_ = (version_ + per_ - 1) / per_ * per_;
+    version_ = schedule_.next_round_version(version_);
     budget_reached_ = true;
   }
   return Learned::kVersionDone;
@@ -123,12 +122,12 @@ bool LearnerService::finish_if_budget_spent() {
   if (schedule_.lockstep || budget_reached_ || env_steps_ < schedule_.budget_env_steps) return false;
   budget_reached_ = true;
   ddpg_.update_target();
-  version_ = (version_ / per_ + 1) * per_;
+  version_ = schedule_.round_version(schedule_.rounds_by(version_) + 1);
   return true;
 }
 
 void LearnerService::published() {
-  if (version_ % per_ == 0) at_version_[version_] = {env_steps_, ddpg_.num_updates()};
+  if (schedule_.round_due(version_)) at_version_[version_] = {env_steps_, ddpg_.num_updates()};
 }
 
 EpochRow LearnerService::make_row(int key, EpochRow row, std::optional<double> epsilon) {
@@ -154,8 +153,8 @@ EpochRow LearnerService::make_row(int key, EpochRow row, std::optional<double> e
 
 EpochRow LearnerService::round_row(int round, double test_success_rate, double test_mean_return, double wall_s) {
   EpochRow row;
-  row.epoch = round - 1;
-  const auto at = at_version_.lower_bound(static_cast<std::uint32_t>(round) * per_);
+  row.epoch = schedule_.round_epoch(round);
+  const auto at = at_version_.lower_bound(schedule_.round_version(round));
   row.env_steps = at != at_version_.end() ? at->second.first : env_steps_;
   row.updates = at != at_version_.end() ? at->second.second : ddpg_.num_updates();
   row.episodes = row.env_steps / schedule_.steps_per_episode;

@@ -59,10 +59,10 @@ bool ReplayService::cycle_complete() const {
 
 bool ReplayService::start_cycle() {
   if (!schedule_.lockstep || batches_left_ > 0 || !cycle_complete()) return false;
-  // The in-process trainer observes an epoch's round before the next epoch's first cycle.
-  const auto per = static_cast<std::uint32_t>(schedule_.versions_per_eval);
-  const bool epoch_start = cycle_version_ > 0 && cycle_version_ % per == 0;
-  if (participation_ && epoch_start && rounds_observed() < static_cast<int>(cycle_version_ / per)) return false;
+  // The in-process trainer observes a round before the cycle after it.
+  if (participation_ && schedule_.round_due(cycle_version_) && rounds_observed() < schedule_.rounds_by(cycle_version_)) {
+    return false;
+  }
   for (auto& [actor, episodes] : pending_[cycle_version_]) {  // actor-id order, then as published
     for (auto& [e, success] : episodes) {
       store_.insert(e);

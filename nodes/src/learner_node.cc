@@ -63,6 +63,7 @@ class LearnerLoop : NodeBase {
   EvalRounds rounds_;
   const std::string& run_dir_;
   std::vector<experiment::EpochRow>& rows_;
+  int last_round_ = 0;  // the round of the newest row
   int rows_written_ = 0;
   dds::Reader<dds::Batch> batches_;
   dds::Reader<dds::EvalResult> evals_;
@@ -219,9 +220,11 @@ void LearnerLoop::write_rows(bool flush) {
     const double wall_s = std::chrono::duration<double>(Clock::now() - start_).count();
     const experiment::EpochRow row = service_.round_row(round.round, round.success_rate(), round.mean_return(), wall_s);
     rows_.push_back(row);
+    last_round_ = round.round;
     if (!run_dir_.empty()) {
       experiment::append_progress_row(run_dir_, row);
-      if (++rows_written_ % c_.train.checkpoint_every == 0) service_.save(run_dir_, rows_written_);
+      ++rows_written_;
+      if (sched_.checkpoint_after(round.round)) service_.save(run_dir_, rows_written_);
     }
     bar_.clear();
     experiment::print_progress_row(row);
@@ -274,7 +277,7 @@ int LearnerLoop::run() {
       publish();
     }
     if (service_.budget_reached()) {
-      const bool final_written = !rows_.empty() && rows_.back().epoch == service_.final_round() - 1;
+      const bool final_written = last_round_ >= service_.final_round();
       if (final_written || Clock::now() - budget_time_ > 120s) break;
     }
     report();

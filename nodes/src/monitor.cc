@@ -17,10 +17,11 @@ int role_rank(const std::string& role) {
   return 3;
 }
 
-Monitor::TestSuccess test_success(const experiment::EvalRounds::Round& r, bool complete) {
+Monitor::TestSuccess test_success(const experiment::EvalRounds::Round& r, bool complete,
+                                  const experiment::NodeSchedule& clock) {
   Monitor::TestSuccess t;
   t.round = r.round;
-  t.epoch = r.round - 1;
+  t.epoch = clock.round_epoch(r.round);
   t.policy_version = r.policy_version;
   t.actors = r.actors;
   t.episodes = r.episodes;
@@ -34,13 +35,12 @@ Monitor::TestSuccess test_success(const experiment::EvalRounds::Round& r, bool c
 
 Monitor::Monitor(MonitorOptions options)
     : options_(std::move(options)),
-      versions_per_eval_(experiment::node_schedule(options_.config).versions_per_eval),
+      schedule_(experiment::node_schedule(options_.config)),
       participant_(participant_options(options_.config, options_.run, "monitor")),
       statuses_(participant_.reader<dds::NodeStatus>()),
       evals_(participant_.reader<dds::EvalResult>()) {
   if (options_.expected_actors > 0) {
-    rounds_.emplace(versions_per_eval_,
-                    experiment::eval_actors(experiment::node_schedule(options_.config), options_.expected_actors));
+    rounds_.emplace(schedule_, experiment::eval_actors(schedule_, options_.expected_actors));
   }
 }
 
@@ -75,13 +75,13 @@ void Monitor::accept(const dds::EvalResult& r, Clock::time_point now) {
   if (rounds_) {
     rounds_->add(round_result(r));
     for (const auto& round : rounds_->take_complete()) {
-      test_ = test_success(round, true);
+      test_ = test_success(round, true, schedule_);
       test_received_ = now;
     }
     return;
   }
   // the latest round seen, one result per actor (a restarted actor's repeat is not counted)
-  const int k = static_cast<int>(r.policy_version / static_cast<std::uint32_t>(versions_per_eval_));
+  const int k = schedule_.rounds_by(r.policy_version);
   if (k < 1 || r.episodes == 0 || k < latest_.round) return;
   if (k > latest_.round) {
     latest_ = experiment::EvalRounds::Round{};
@@ -96,7 +96,7 @@ void Monitor::accept(const dds::EvalResult& r, Clock::time_point now) {
   latest_.episodes += static_cast<int>(r.episodes);
   latest_.success_sum += static_cast<double>(r.success_rate) * r.episodes;
   latest_.return_sum += static_cast<double>(r.mean_return) * r.episodes;
-  test_ = test_success(latest_, false);
+  test_ = test_success(latest_, false, schedule_);
   test_received_ = now;
 }
 

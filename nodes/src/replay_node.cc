@@ -206,7 +206,7 @@ bool ReplayLoop::take_requests_and_evals() {
   }
   for (const auto& round : rounds_.take_complete()) {
     service_.observe(round.success_rate(), round.mean_return());
-    if (service_.rounds_observed() % c_.train.checkpoint_every == 0) checkpoint();
+    if (sched_.checkpoint_after(service_.rounds_observed())) checkpoint();
   }
   return any;
 }

@@ -12,8 +12,15 @@
 namespace tdaher::experiment {
 namespace {
 
+// A schedule whose rounds are every `versions` versions (epochs of that many cycles).
+NodeSchedule every(int versions) {
+  NodeSchedule s;
+  s.versions_per_eval = versions;
+  return s;
+}
+
 TEST(EvalRoundsTest, ClosesARoundWhenAllActorsReportedOrALaterRoundStarted) {
-  EvalRounds rounds(10, 2);
+  EvalRounds rounds(every(10), 2);
   rounds.add({0, 10, 10, 1.0f, -5.0f});
   EXPECT_TRUE(rounds.take_complete().empty());
   rounds.add({0, 10, 10, 0.0f, -50.0f});  // the same actor again (a restart): ignored
@@ -45,7 +52,7 @@ TEST(EvalRoundsTest, TheActorsOfARoundAreTheConfigsWorkers) {
 }
 
 TEST(EvalRoundsTest, RefusesResultsThatCannotBeTheRuns) {
-  EvalRounds rounds(10, 2);
+  EvalRounds rounds(every(10), 2);
   EXPECT_FALSE(rounds.add({2, 10, 10, 1.0f, -5.0f})) << "actor id 2 of a 2-actor run";
   EXPECT_FALSE(rounds.add({0, 99990, 10, 1.0f, -5.0f}, /*newest_version=*/10)) << "a version not published";
   EXPECT_FALSE(rounds.add({0, 10, 10, 1.5f, -5.0f})) << "a success rate above 1";

@@ -64,7 +64,7 @@ const std::vector<std::string> kLockstepSets = {
 // extra_sets go to both runs (e.g. a learner setting whose distributed code path differs).
 void expect_lockstep_reproduces_inproc(const std::string& vendor, int domain,
                                        const std::vector<std::string>& extra_sets = {},
-                                       const std::string& config_file = "fetch_reach.yaml") {
+                                       const std::string& config_file = "fetch_reach.yaml", std::size_t rows = 3) {
   Scratch scratch("lockstep_" + vendor + "_" + std::to_string(domain), domain);
   const std::string config = TDAHER_CONFIG_DIR "/" + config_file;
   std::vector<std::string> inproc = {"train", "--config", config, "--inproc", "--run-dir", (scratch.dir / "inproc").string()};
@@ -85,7 +85,7 @@ void expect_lockstep_reproduces_inproc(const std::string& vendor, int domain,
 
   const auto want = rows_without_wall_time(scratch.dir / "inproc" / "progress.csv");
   const auto got = rows_without_wall_time(scratch.dir / "dist" / "progress.csv");
-  ASSERT_EQ(want.size(), 4u) << join(want);  // header + epochs 0, 1 and 2 (ended at 5000 env steps)
+  ASSERT_EQ(want.size(), rows + 1) << join(want);  // header + by default epochs 0, 1 and 2 (ended at 5000 env steps)
   EXPECT_EQ(join(got), join(want)) << "distributed lockstep (" << vendor << ") differs from --inproc\n"
                                    << read_file(scratch.dir / "dist.out");
   std::printf("lockstep over %s = in-process, %zu rows:\n%s", vendor.c_str(), want.size() - 1, join(want).c_str());
@@ -99,6 +99,12 @@ TEST(LockstepOverDds, ReproducesTheInProcessTrainerWithFastDds) {
 
 TEST(LockstepOverDds, ReproducesTheInProcessTrainerWithCycloneDds) {
   expect_lockstep_reproduces_inproc("cyclonedds", 103);
+}
+
+// train.eval_every: the nodes keep the in-process trainer's run clock, a row after the cycle that
+// reaches each multiple of 700 env steps (cycles of 200) and at each epoch's end (2000).
+TEST(LockstepOverDds, ReproducesTheInProcessTrainersEvalEveryRowsWithFastDds) {
+  expect_lockstep_reproduces_inproc("fastdds", 175, {"--set", "train.eval_every=700"}, "fetch_reach.yaml", 9);
 }
 
 // RHER's relay: the replay node serves task and reach batches in turn, the learner takes twice the

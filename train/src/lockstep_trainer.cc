@@ -151,14 +151,14 @@ void LockstepTrainer::run(const std::function<void(const experiment::EpochRow&)>
     double epsilon = row_epsilon();
     bool budget_spent = false;
     for (int c = 0; c < t.cycles_per_epoch && !budget_spent; ++c) {
-      const std::int64_t steps_before = learner_.env_steps();
       run_cycle();
       const std::int64_t env_steps = learner_.env_steps();
       budget_spent = t.max_env_steps > 0 && env_steps >= t.max_env_steps;
       const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       if (on_cycle) on_cycle({epoch, c + 1, t.cycles_per_epoch, env_steps, learner_.ddpg().num_updates(), budget, wall_s});
       const bool epoch_end = c + 1 == t.cycles_per_epoch || budget_spent;
-      const bool round_due = t.eval_every > 0 && env_steps / t.eval_every > steps_before / t.eval_every;
+      // The run clock the nodes keep too: a round at each epoch's end and at each eval_every mark.
+      const bool round_due = schedule_.round_due(static_cast<std::uint32_t>(env_steps / schedule_.cycle_env_steps));
       if (!epoch_end && !round_due) continue;
       const experiment::EpochRow row = finish_row(epoch, epsilon, start);
       if (!run_dir_.empty() && epoch_end && ((epoch + 1) % t.checkpoint_every == 0 || epoch + 1 == t.epochs || budget_spent)) {

@@ -24,7 +24,8 @@ struct RoundResult {
 // train.n_actors of the run's `actors` (experiment::ActorLoop::evaluates_rounds).
 int eval_actors(const NodeSchedule& schedule, int actors);
 
-// Collects EvalResults into rounds (round = policy_version / versions_per_eval), one result per
+// Collects EvalResults into rounds (the round a policy_version is in: the run clock's
+// NodeSchedule::rounds_by), one result per
 // actor per round. A round is complete when `expected` actors reported, or when a later round
 // has started (actors that died in between do not hold it up).
 class EvalRounds {
@@ -37,7 +38,7 @@ class EvalRounds {
     double success_rate() const { return episodes ? success_sum / episodes : 0.0; }
     double mean_return() const { return episodes ? return_sum / episodes : 0.0; }
   };
-  EvalRounds(int versions_per_eval, int expected) : per_(versions_per_eval), expected_(expected) {}
+  EvalRounds(const NodeSchedule& clock, int expected) : clock_(clock), expected_(expected) {}
   // false, and nothing kept, for a result that cannot be the run's: an actor id outside
   // 0..expected-1, or a version above `newest_version` (the newest published, where known).
   // A repeat (a restarted actor's) or a result for a finished round is ignored (true).
@@ -51,7 +52,8 @@ class EvalRounds {
   std::vector<Round> take_complete(bool flush = false);
 
  private:
-  int per_, expected_;
+  NodeSchedule clock_;
+  int expected_;
   int next_ = 1;  // the first round not yet returned
   std::map<int, Round> pending_;
   std::map<int, std::vector<std::uint32_t>> seen_;  // actor ids per round

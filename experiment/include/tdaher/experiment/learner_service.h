@@ -4,8 +4,9 @@
 // progress rows, and saves and loads its checkpoint. The in-process trainer calls it in one thread;
 // the learner node feeds it from DDS and publishes what it says to.
 //
-// Versions: 0 at the start, v + 1 after every updates_per_version updates (a cycle); round k
-// (progress.csv's epoch k - 1) is tested with version k x versions_per_eval. The row statistics
+// Versions: 0 at the start, v + 1 after every updates_per_version updates (a cycle); round k is
+// tested with the version the run clock says (NodeSchedule::round_version: k x versions_per_eval
+// without train.eval_every). The row statistics
 // (losses, Q, eps, TDA counts, training success) are summed per key; the node keys them by the
 // round the version is in (round_key()), the in-process trainer by its progress row.
 #pragma once
@@ -57,10 +58,10 @@ class LearnerService {
   bool finish_if_budget_spent();
   bool budget_reached() const { return budget_reached_; }
   // The round whose row ends the run (valid once budget_reached()).
-  int final_round() const { return static_cast<int>(version_ / per_); }
+  int final_round() const { return schedule_.rounds_by(version_); }
 
   std::uint32_t version() const { return version_; }
-  int round_key() const { return static_cast<int>(version_ / per_); }  // the round version() is in
+  int round_key() const { return schedule_.rounds_by(version_); }  // the round version() is in
   // Call when version() is published: a round's first version records the counts its row reports.
   void published();
   std::int64_t env_steps() const { return env_steps_; }
@@ -98,7 +99,7 @@ class LearnerService {
   const std::string& resumed_from() const { return resumed_from_; }
   // The first eval round whose first version is version() or later: the rounds before it were
   // published by the learner before a resume, and their rows are on disk or lost with it.
-  int first_new_round() const { return static_cast<int>((version_ + per_ - 1) / per_); }
+  int first_new_round() const { return version_ == 0 ? 0 : schedule_.rounds_by(version_ - 1) + 1; }
 
  private:
   struct RowStats {
@@ -109,7 +110,6 @@ class LearnerService {
 
   config::RunConfig config_;
   NodeSchedule schedule_;
-  std::uint32_t per_ = 1;  // versions per eval round
   learner::Ddpg ddpg_;
   std::uint32_t version_ = 0;
   std::int64_t env_steps_ = 0, episodes_ = 0;

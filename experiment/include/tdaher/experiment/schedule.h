@@ -35,10 +35,29 @@ struct NodeSchedule {
   std::int64_t min_replay_size = 0;
   double error_buffer = 0;
   int updates_per_version = 1;        // batches_per_cycle (>= 1), twice that with her.relay
-  int versions_per_eval = 1;          // cycles_per_epoch
+  int versions_per_eval = 1;          // cycles_per_epoch: versions per epoch
+  std::int64_t eval_every = 0;        // train.eval_every: env steps between test rounds (0: epochs)
+  int checkpoint_every = 1;           // train.checkpoint_every, in epochs
+
+  // The run clock both drivers keep (the in-process trainer, and the nodes by weights versions):
+  // version v is the policy after v cycles of cycle_env_steps, and a test round (a progress row)
+  // is due after cycle v when v ends an epoch or is the first cycle to reach a multiple of
+  // eval_every env steps. Rounds are numbered 1, 2, ... in version order.
+  bool round_due(std::uint32_t version) const;
+  // The rounds due at versions 1..v: the round that version v is in (its statistics' row key).
+  int rounds_by(std::uint32_t version) const;
+  // The version round k (>= 1) is tested with.
+  std::uint32_t round_version(int round) const;
+  // The first version at or after v (>= 1) that a round is due at.
+  std::uint32_t next_round_version(std::uint32_t version) const {
+    return round_version(version == 0 ? 1 : rounds_by(version - 1) + 1);
+  }
+  // progress.csv's epoch of round k: the epoch its cycle is in (an epoch's rows share its number).
+  int round_epoch(int round) const { return static_cast<int>((round_version(round) - 1) / versions_per_eval); }
+  // Whether round k's row is followed by a checkpoint: it ends an epoch, and every checkpoint_every-th.
+  bool checkpoint_after(int round) const;
 };
-// Throws std::invalid_argument for a config the schedule cannot run (lockstep without updates,
-// train.eval_every other than an epoch).
+// Throws std::invalid_argument for a config the schedule cannot run (lockstep without updates).
 NodeSchedule node_schedule(const config::RunConfig& config);
 // The in-process trainer's: lockstep, whatever dds.schedule says, with any train.eval_every and
 // train.batches_per_cycle (0: a cycle without updates).

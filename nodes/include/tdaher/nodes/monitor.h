@@ -43,7 +43,7 @@ class Monitor {
     bool stale = false;           // heartbeat_age_s > stale_after
   };
 
-  // The test success of the latest eval round (round k is progress.csv's epoch k - 1).
+  // The test success of the latest eval round (its progress.csv epoch: the run clock's round_epoch).
   struct TestSuccess {
     int round = 0;
     int epoch = 0;
@@ -84,7 +84,7 @@ class Monitor {
   void accept(const dds::EvalResult& result, Clock::time_point now);
 
   MonitorOptions options_;
-  int versions_per_eval_ = 1;
+  experiment::NodeSchedule schedule_;  // the run clock: which round a result is of
   dds::Participant participant_;
   dds::Reader<dds::NodeStatus> statuses_;
   dds::Reader<dds::EvalResult> evals_;
