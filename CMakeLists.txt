@@ -26,7 +26,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
-find_package(ZLIB REQUIRED)  # crc32 of the learner checkpoints
+find_package(ZLIB REQUIRED)  # crc32 of the checkpoints (util/crc32.h)
 # rendering (render/): headless EGL with libglvnd's desktop OpenGL (not libGL/GLX: MuJoCo's GL
 # loader must find eglGetProcAddress), and FFmpeg's libraries for H.264 MP4
 find_package(PkgConfig REQUIRED)
@@ -60,6 +60,7 @@ target_compile_options(tdaher_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshad
                        -Wno-sign-conversion)
 
 add_subdirectory(paths)
+add_subdirectory(util)
 add_subdirectory(envs)
 foreach(lib config replay augment learner actor experiment train launch dds console nodes render plot policy_export)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${lib}/CMakeLists.txt)

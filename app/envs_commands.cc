@@ -8,7 +8,7 @@
 
 #include "commands.h"
 #include "tdaher/envs/fetch_env.h"
-#include "tdaher/envs/random.h"
+#include "tdaher/util/random.h"
 #include "tdaher/envs/scripted.h"
 
 namespace tdaher::app {
@@ -38,8 +38,8 @@ void run_envs(bool json) {
   }
   std::printf("%-20s %7s %8s %10s %17s\n", "name", "obs_dim", "goal_dim", "action_dim", "max_episode_steps");
   for (const TaskSpec& t : envs::all_tasks()) {
-    std::printf("%-20s %7d %8d %10d %17d\n", std::string(t.name).c_str(), t.obs_dim(), envs::kGoalDim,
-                envs::kActionDim, envs::kMaxEpisodeSteps);
+    std::printf("%-20s %7d %8d %10d %17d\n", std::string(t.name).c_str(), t.obs_dim(), envs::kGoalDim, envs::kActionDim,
+                envs::kMaxEpisodeSteps);
   }
 }
 
@@ -91,17 +91,15 @@ void run_rollout(const RolloutOptions& opt) {
   const double mean_return = total_return / opt.episodes;
   const double steps_per_s = static_cast<double>(steps) / seconds;
   if (opt.json) {
-    nlohmann::json out = {{"task", task.name},          {"policy", opt.policy},
-                          {"episodes", opt.episodes},   {"seed", opt.seed},
-                          {"success_rate", success_rate}, {"mean_return", mean_return},
-                          {"env_steps", steps},         {"env_steps_per_s", steps_per_s},
-                          {"sim_warnings", env.sim_warnings()}};
+    nlohmann::json out = {{"task", task.name},  {"policy", opt.policy},           {"episodes", opt.episodes},
+                          {"seed", opt.seed},   {"success_rate", success_rate},   {"mean_return", mean_return},
+                          {"env_steps", steps}, {"env_steps_per_s", steps_per_s}, {"sim_warnings", env.sim_warnings()}};
     std::cout << out.dump(2) << "\n";
   } else {
-    std::printf("%s, %s policy, %d episodes from seed %llu\n", std::string(task.name).c_str(),
-                opt.policy.c_str(), opt.episodes, static_cast<unsigned long long>(opt.seed));
-    std::printf("  success rate  %.3f\n  mean return   %.2f\n  env steps/s   %.0f\n", success_rate,
-                mean_return, steps_per_s);
+    std::printf("%s, %s policy, %d episodes from seed %llu\n", std::string(task.name).c_str(), opt.policy.c_str(),
+                opt.episodes, static_cast<unsigned long long>(opt.seed));
+    std::printf("  success rate  %.3f\n  mean return   %.2f\n  env steps/s   %.0f\n", success_rate, mean_return,
+                steps_per_s);
     if (env.sim_warnings() > 0) {
       std::printf("  MuJoCo warnings %lld (the simulation went unstable; last: %s)\n",
                   static_cast<long long>(env.sim_warnings()), env.last_sim_warning().c_str());
@@ -130,7 +128,10 @@ void add_envs_commands(CLI::App& app) {
       ->capture_default_str();
   rollout->add_flag("--dense", opt->dense, "Dense reward (-distance) instead of sparse");
   rollout->add_flag("--json", opt->json, "Print one JSON object");
-  rollout->add_option("--assets", opt->assets, "Folder of the task MJCF files (default: $TDAHER_ASSETS, else an installed PREFIX/share/tdaher/assets/fetch, else the source tree)")
+  rollout
+      ->add_option("--assets", opt->assets,
+                   "Folder of the task MJCF files (default: $TDAHER_ASSETS, else an installed "
+                   "PREFIX/share/tdaher/assets/fetch, else the source tree)")
       ->capture_default_str();
   rollout->callback([opt] { run_rollout(*opt); });
 }

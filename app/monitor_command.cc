@@ -66,7 +66,8 @@ Target resolve(const MonitorArgs& a) {
     return t;
   }
   if (a.config_path.empty()) throw std::runtime_error("tdaher monitor needs --config C --run NAME, or --run-dir DIR");
-  if (a.run.empty()) throw std::runtime_error("--run NAME is needed with --config (the run name `tdaher train` printed)");
+  if (a.run.empty())
+    throw std::runtime_error("--run NAME is needed with --config (the run name `tdaher train` printed)");
   t.config = config::load(a.config_path, a.overrides);
   t.run = a.run;
   return t;
@@ -186,11 +187,11 @@ std::string test_line(const nlohmann::json& test) {
   char buf[256];
   if (test.is_null()) return "latest test success: none yet (actors report at each epoch's end)";
   if (test["source"] == "eval") {
-    std::snprintf(buf, sizeof(buf), "latest test success: %.3f  (epoch %d, weights v%u, %d actor%s%s, %d episodes, %.0f s ago)",
-                  test["success_rate"].get<double>(), test["epoch"].get<int>(), test["policy_version"].get<unsigned>(),
-                  test["actors"].get<int>(), test["actors"].get<int>() == 1 ? "" : "s",
-                  test["complete"].get<bool>() ? ", complete" : "",
-                  test["episodes"].get<int>(), test["age_s"].get<double>());
+    std::snprintf(
+        buf, sizeof(buf), "latest test success: %.3f  (epoch %d, weights v%u, %d actor%s%s, %d episodes, %.0f s ago)",
+        test["success_rate"].get<double>(), test["epoch"].get<int>(), test["policy_version"].get<unsigned>(),
+        test["actors"].get<int>(), test["actors"].get<int>() == 1 ? "" : "s",
+        test["complete"].get<bool>() ? ", complete" : "", test["episodes"].get<int>(), test["age_s"].get<double>());
   } else {
     std::snprintf(buf, sizeof(buf), "latest test success: %.3f  (epoch %d, from progress.csv)",
                   test["success_rate"].get<double>(), test["epoch"].get<int>());
@@ -257,20 +258,19 @@ std::string render_table(const Monitor::Snapshot& s, const nlohmann::json& j) {
     char beat[48], actor[24] = "-";
     std::snprintf(beat, sizeof(beat), "%.1f s ago%s", n.heartbeat_age_s, n.stale ? "  STALE" : "");
     if (st.actor_id >= 0 && st.actor_workers > 1) {
-      std::snprintf(actor, sizeof(actor), "%d-%lld", st.actor_id, static_cast<long long>(st.actor_id) + st.actor_workers - 1);
+      std::snprintf(actor, sizeof(actor), "%d-%lld", st.actor_id,
+                    static_cast<long long>(st.actor_id) + st.actor_workers - 1);
     } else if (st.actor_id >= 0) {
       std::snprintf(actor, sizeof(actor), "%d", st.actor_id);
     }
     std::snprintf(line, sizeof(line), "%-8s %-7s %-*s %8u %8u  %-*s %10s %9llu %8s %7s %9s %7s %6s %4s %8llu  %s\n",
                   r.c_str(), actor, hw, st.host.c_str(), st.pid, st.restarts, sw, nodes::node_state_text(st).c_str(),
                   cell(r, "episodes_per_s", "%.1f", st.episodes_per_s).c_str(),
-                  static_cast<unsigned long long>(st.episodes),
-                  cell(r, "steps", "%.0f", st.env_steps_per_s).c_str(),
+                  static_cast<unsigned long long>(st.episodes), cell(r, "steps", "%.0f", st.env_steps_per_s).c_str(),
                   cell(r, "updates", "%.1f", st.updates_per_s).c_str(),
                   cell(r, "buffer", "%.0f", static_cast<double>(st.buffer_size)).c_str(),
-                  cell(r, "epsilon", "%.3f", st.epsilon).c_str(),
-                  cell(r, "version", "%.0f", st.weight_version).c_str(), cell(r, "lag", "%.0f", st.policy_lag).c_str(),
-                  static_cast<unsigned long long>(st.dropped), beat);
+                  cell(r, "epsilon", "%.3f", st.epsilon).c_str(), cell(r, "version", "%.0f", st.weight_version).c_str(),
+                  cell(r, "lag", "%.0f", st.policy_lag).c_str(), static_cast<unsigned long long>(st.dropped), beat);
     out << line;
   }
   if (s.nodes.empty()) out << "(no node of this run seen yet)\n";
@@ -353,12 +353,18 @@ void add_monitor_command(CLI::App& app) {
       "Live view of a distributed run: every node's role, actor id, host, pid, restarts, state, episodes (per s "
       "and in all), rates, buffer, TDA epsilon, weight version and lag, drops and heartbeat (from NodeStatus over "
       "DDS), and the latest test success");
-  auto* config = cmd->add_option("--config", a->config_path, "The run's YAML config (with --run)")->check(CLI::ExistingFile);
-  cmd->add_option("--run", a->run, "Run name (as `tdaher train` printed it); default with --run-dir: the name DIR/config.yaml records (dds.run)");
+  auto* config =
+      cmd->add_option("--config", a->config_path, "The run's YAML config (with --run)")->check(CLI::ExistingFile);
+  cmd->add_option(
+      "--run", a->run,
+      "Run name (as `tdaher train` printed it); default with --run-dir: the name DIR/config.yaml records (dds.run)");
   cmd->add_option("--run-dir", a->run_dir, "The run's folder: reads DIR/config.yaml (resolved, as the run wrote it)")
       ->excludes(config);
-  cmd->add_option("--set", a->overrides, "Override a config key, e.g. dds.domain_id=3 or dds.vendor=cyclonedds (repeatable)");
-  cmd->add_option("--actors", a->actors, "The run's actor workers: report only complete rounds, those the first train.n_actors of them reported (default: the latest round seen)")
+  cmd->add_option("--set", a->overrides,
+                  "Override a config key, e.g. dds.domain_id=3 or dds.vendor=cyclonedds (repeatable)");
+  cmd->add_option("--actors", a->actors,
+                  "The run's actor workers: report only complete rounds, those the first train.n_actors of them "
+                  "reported (default: the latest round seen)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--once", a->once, "Collect for --wait seconds, print one snapshot and exit (1 if no node reported)");
   cmd->add_flag("--json", a->json, "Print JSON: one object with a `nodes` list (live: one object per line)");

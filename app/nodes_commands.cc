@@ -84,8 +84,12 @@ void add_node_commands(CLI::App& app) {
   auto first_id = std::make_shared<int>(0);
   auto* actor = app.add_subcommand("actor", "Distributed actor: rollout workers publishing episodes over DDS");
   add_common(actor, *actor_args);
-  actor->add_option("--count", *count, "Rollout workers (threads) in this process")->check(CLI::Range(1, 1024))->capture_default_str();
-  actor->add_option("--id", *first_id, "Actor id of the first worker (the others follow)")->check(CLI::NonNegativeNumber)->capture_default_str();
+  actor->add_option("--count", *count, "Rollout workers (threads) in this process")
+      ->check(CLI::Range(1, 1024))
+      ->capture_default_str();
+  actor->add_option("--id", *first_id, "Actor id of the first worker (the others follow)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   actor->callback([actor_args, count, first_id] {
     launch::stop_on_signals();
     nodes::NodeOptions o = node_options(*actor_args);
@@ -100,7 +104,8 @@ void add_node_commands(CLI::App& app) {
   auto* replay = app.add_subcommand("replay", "Distributed replay: stores episodes, serves batches against credits");
   add_common(replay, *replay_args);
   replay->add_option("--actors", replay_args->actors, "Actor workers of the run (eval rounds)")->capture_default_str();
-  replay->add_option("--run-dir", *replay_dir, "Checkpoint the buffer to RUN_DIR/checkpoints/replay.bin (default: none)");
+  replay->add_option("--run-dir", *replay_dir,
+                     "Checkpoint the buffer to RUN_DIR/checkpoints/replay.bin (default: none)");
   replay->add_flag("--resume", *replay_resume, "Start from RUN_DIR's replay checkpoint if it has one");
   replay->callback([replay_args, replay_dir, replay_resume] {
     launch::stop_on_signals();
@@ -111,10 +116,12 @@ void add_node_commands(CLI::App& app) {
   auto learner_args = std::make_shared<NodeArgs>();
   auto run_dir = std::make_shared<std::string>();
   auto resume = std::make_shared<bool>(false);
-  auto* learner = app.add_subcommand("learner", "Distributed learner: DDPG updates, weights, progress.csv, checkpoints");
+  auto* learner =
+      app.add_subcommand("learner", "Distributed learner: DDPG updates, weights, progress.csv, checkpoints");
   add_common(learner, *learner_args);
   learner->add_option("--run-dir", *run_dir, "Where config.yaml, progress.csv and checkpoints go")->required();
-  learner->add_option("--actors", learner_args->actors, "Actor workers of the run (eval rounds)")->capture_default_str();
+  learner->add_option("--actors", learner_args->actors, "Actor workers of the run (eval rounds)")
+      ->capture_default_str();
   learner->add_flag("--resume", *resume, "Continue from RUN_DIR's checkpoint if it has one (else start anew)");
   learner->callback([learner_args, run_dir, resume] {
     launch::stop_on_signals();
@@ -180,16 +187,19 @@ void refuse_a_live_run(const config::RunConfig& cfg, const std::string& run) {
   const auto start = std::chrono::steady_clock::now();
   const auto listening = [&] {
     const auto waited = std::chrono::steady_clock::now() - start;
-    return monitor.nodes_seen() == 0 && (waited < kLiveRunListen || (monitor.matched_writers() > 0 && waited < kLiveRunListenMatched));
+    return monitor.nodes_seen() == 0 &&
+           (waited < kLiveRunListen || (monitor.matched_writers() > 0 && waited < kLiveRunListenMatched));
   };
   while (listening()) monitor.poll(std::chrono::milliseconds(100));
   const nodes::Monitor::Snapshot snap = monitor.snapshot();
   if (snap.nodes.empty()) return;
   const dds::NodeStatus& s = snap.nodes.front().status;
-  throw CLI::ValidationError("--run", "run " + run + " is already running on " + cfg.dds.vendor + " domain " +
-                                          std::to_string(cfg.dds.domain_id) + " (its " + s.role + " on " + s.host +
-                                          ", pid " + std::to_string(s.pid) + ", is reporting); two runs of one name would "
-                                          "share every topic: stop it, or pick another --run, --run-dir or dds.domain_id");
+  throw CLI::ValidationError("--run",
+                             "run " + run + " is already running on " + cfg.dds.vendor + " domain " +
+                                 std::to_string(cfg.dds.domain_id) + " (its " + s.role + " on " + s.host + ", pid " +
+                                 std::to_string(s.pid) +
+                                 ", is reporting); two runs of one name would "
+                                 "share every topic: stop it, or pick another --run, --run-dir or dds.domain_id");
 }
 
 }  // namespace
@@ -264,7 +274,8 @@ int run_distributed_train(const DistributedTrain& opt) {
     return spec;
   };
   std::vector<launch::ChildSpec> children;
-  children.push_back(essential("replay", {"--actors", std::to_string(actors), "--run-dir", run_dir}, logs + "/replay.log"));
+  children.push_back(
+      essential("replay", {"--actors", std::to_string(actors), "--run-dir", run_dir}, logs + "/replay.log"));
   // The learner prints one line per epoch: its stdout and stderr are ours.
   children.push_back(essential("learner", {"--run-dir", run_dir, "--actors", std::to_string(actors)}, ""));
   for (int i = 0; i < actors; ++i) {
@@ -282,15 +293,17 @@ int run_distributed_train(const DistributedTrain& opt) {
               s.lockstep ? "lockstep" : "async", cfg.task.c_str(), static_cast<unsigned long long>(cfg.seed),
               run.c_str(), run_id.c_str(), cfg.dds.vendor.c_str(), cfg.dds.domain_id, run_dir.c_str());
   if (s.lockstep) {
-    std::printf("  %d actor processes x %d episodes per cycle; budget %lld env steps; epoch = %lld env steps; "
-                "%d updates of batch %d per cycle; logs in %s\n",
-                actors, s.rollouts_per_actor, static_cast<long long>(s.budget_env_steps),
-                static_cast<long long>(s.epoch_env_steps), s.updates_per_version, cfg.train.batch_size, logs.c_str());
+    std::printf(
+        "  %d actor processes x %d episodes per cycle; budget %lld env steps; epoch = %lld env steps; "
+        "%d updates of batch %d per cycle; logs in %s\n",
+        actors, s.rollouts_per_actor, static_cast<long long>(s.budget_env_steps),
+        static_cast<long long>(s.epoch_env_steps), s.updates_per_version, cfg.train.batch_size, logs.c_str());
   } else {
-    std::printf("  %d actor processes; budget %lld env steps; epoch = %lld env steps; %.4g samples per inserted "
-                "transition; logs in %s\n",
-                actors, static_cast<long long>(s.budget_env_steps), static_cast<long long>(s.epoch_env_steps),
-                s.samples_per_insert, logs.c_str());
+    std::printf(
+        "  %d actor processes; budget %lld env steps; epoch = %lld env steps; %.4g samples per inserted "
+        "transition; logs in %s\n",
+        actors, static_cast<long long>(s.budget_env_steps), static_cast<long long>(s.epoch_env_steps),
+        s.samples_per_insert, logs.c_str());
   }
   experiment::print_progress_header();
 
@@ -307,7 +320,8 @@ int run_distributed_train(const DistributedTrain& opt) {
                 run_dir.c_str(), run_dir.c_str());
   } else {
     std::printf("stopped (exit %d, %d restarts): %s; logs in %s\n", code, total,
-                sup.failure().empty() ? "the learner failed" : "the supervisor gave up on a child (above)", logs.c_str());
+                sup.failure().empty() ? "the learner failed" : "the supervisor gave up on a child (above)",
+                logs.c_str());
   }
   std::fflush(stdout);
   return code;

@@ -77,7 +77,9 @@ void add_plot_command(CLI::App& app) {
       ->required();
   cmd->add_option("--out", a->out, "The PNG to write")->required();
   cmd->add_option("--metric", a->metric, "The progress.csv column on the y axis")->capture_default_str();
-  cmd->add_option("--x", a->x, "The x axis")->check(CLI::IsMember({"env_steps", "epochs", "wall_s"}))->capture_default_str();
+  cmd->add_option("--x", a->x, "The x axis")
+      ->check(CLI::IsMember({"env_steps", "epochs", "wall_s"}))
+      ->capture_default_str();
   cmd->add_option("--x-max", a->x_max, "Draw only x up to this (e.g. runs of different lengths at one budget)");
   cmd->add_option("--title", a->title, "The figure's title");
   cmd->add_option("--label", a->labels, "A group's name, once per group in order (repeatable)");

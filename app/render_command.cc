@@ -33,8 +33,8 @@ void run_render(RenderCliOptions& cli) {
   for (bool ok : s.success) successes += ok ? 1 : 0;
   std::printf("%s, %s policy: %d/%zu episodes succeeded\n", s.task.c_str(), o.policy.c_str(), successes,
               s.success.size());
-  std::printf("wrote %s: %d frames, %dx%d at %d fps (%.1f s)\n", s.output.c_str(), s.frames, o.width, o.height,
-              o.fps, static_cast<double>(s.frames) / o.fps);
+  std::printf("wrote %s: %d frames, %dx%d at %d fps (%.1f s)\n", s.output.c_str(), s.frames, o.width, o.height, o.fps,
+              static_cast<double>(s.frames) / o.fps);
   std::printf("render %.1f ms per drawn frame (%d), encode %.1f ms per written frame (%s)\n",
               1000.0 * s.render_s / s.rendered, s.rendered, 1000.0 * s.encode_s / s.frames, s.gl.c_str());
 }
@@ -44,8 +44,7 @@ void run_render(RenderCliOptions& cli) {
 void add_render_command(CLI::App& app) {
   auto cli = std::make_shared<RenderCliOptions>();
   render::EpisodeVideoOptions& o = cli->video;
-  auto* cmd = app.add_subcommand(
-      "render", "Render test episodes offscreen (headless EGL, no display) to an H.264 MP4");
+  auto* cmd = app.add_subcommand("render", "Render test episodes offscreen (headless EGL, no display) to an H.264 MP4");
   cmd->footer(
       "Each episode gives 51 frames (after the reset and after each of the 50 steps) plus --hold copies\n"
       "of its last frame, which says success or failure with a green or red border; frames where the\n"
@@ -54,8 +53,7 @@ void add_render_command(CLI::App& app) {
       "Examples:\n"
       "  tdaher render --run-dir runs/push1 --episodes 5            (checkpoint: tdaher eval's episodes)\n"
       "  tdaher render --task FetchPush --policy scripted --out push.mp4 --width 320 --height 240");
-  cmd->add_option("--run-dir", o.run_dir,
-                  "Run folder written by train (DIR/config.yaml, DIR/checkpoints/learner.bin)");
+  cmd->add_option("--run-dir", o.run_dir, "Run folder written by train (DIR/config.yaml, DIR/checkpoints/learner.bin)");
   cmd->add_option("--policy", o.policy,
                   "checkpoint (the run's learner, deterministic) | scripted | random (as tdaher rollout)")
       ->check(CLI::IsMember({"checkpoint", "scripted", "random"}))

@@ -66,15 +66,17 @@ std::vector<HostShare> host_shares(const std::vector<std::string>& hosts, int ac
 void check_hosts(const std::vector<std::string>& hosts, int actors) {
   for (std::size_t i = 0; i < hosts.size(); ++i) {
     const auto& h = hosts[i];
-    const bool ok = !h.empty() && h != "." && h != ".." && h.size() <= 253 &&
-                    h.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789.-_") == std::string::npos;
+    const bool ok =
+        !h.empty() && h != "." && h != ".." && h.size() <= 253 &&
+        h.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789.-_") == std::string::npos;
     if (!ok) throw CLI::ValidationError("--hosts", "'" + h + "' is not a host name (letters, digits, '.', '-', '_')");
     for (std::size_t j = 0; j < i; ++j) {
       if (hosts[j] == h) throw CLI::ValidationError("--hosts", "'" + h + "' is given twice");
     }
   }
   if (hosts.size() > 1 && static_cast<int>(hosts.size()) - 1 > actors) {
-    throw CLI::ValidationError("--hosts", std::to_string(hosts.size() - 1) + " actor hosts for " + std::to_string(actors) +
+    throw CLI::ValidationError("--hosts", std::to_string(hosts.size() - 1) + " actor hosts for " +
+                                              std::to_string(actors) +
                                               " actor workers (--actors): each actor host runs at least one");
   }
 }
@@ -128,7 +130,8 @@ std::string governance_xml() {
 <dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_governance.xsd">
   <domain_access_rules>
     <domain_rule>
-      )") + kDomains + R"(
+      )") +
+         kDomains + R"(
       <allow_unauthenticated_participants>false</allow_unauthenticated_participants>
       <enable_join_access_control>true</enable_join_access_control>
       <discovery_protection_kind>ENCRYPT</discovery_protection_kind>
@@ -164,8 +167,11 @@ std::string permissions_xml(const std::string& run, const std::vector<Grant>& gr
   <permissions>
 )";
   for (const Grant& g : grants) {
-    x += "    <grant name=\"" + g.identity + "\">\n      <subject_name>" + subject(run, g.identity) + "</subject_name>\n" +
-         "      <validity><not_before>2020-01-01T00:00:00</not_before><not_after>2100-01-01T00:00:00</not_after></validity>\n" +
+    x += "    <grant name=\"" + g.identity + "\">\n      <subject_name>" + subject(run, g.identity) +
+         "</subject_name>\n" +
+         "      "
+         "<validity><not_before>2020-01-01T00:00:00</not_before><not_after>2100-01-01T00:00:00</not_after></"
+         "validity>\n" +
          "      <allow_rule>\n        " + kDomains + "\n" + topics_xml("publish", g.publish) +
          topics_xml("subscribe", g.subscribe) + "      </allow_rule>\n      <default>DENY</default>\n    </grant>\n";
   }
@@ -217,8 +223,8 @@ int run_security_init(const SecurityInit& a) {
   }
   const mode_t old_mask = ::umask(077);  // keys readable by their owner only
   new_key(dir, "ca");
-  openssl(dir, {"req", "-x509", "-new", "-key", "ca.key", "-sha256", "-days", "3650", "-subj", "/CN=tdaher-" + a.run + "-ca",
-                "-out", "ca.pem"});
+  openssl(dir, {"req", "-x509", "-new", "-key", "ca.key", "-sha256", "-days", "3650", "-subj",
+                "/CN=tdaher-" + a.run + "-ca", "-out", "ca.pem"});
   const std::vector<Grant> g = grants(a.run, a.actors);
   for (const Grant& grant : g) {
     const std::string& id = grant.identity;
@@ -232,20 +238,24 @@ int run_security_init(const SecurityInit& a) {
   write_text(dir / "permissions.xml", permissions_xml(a.run, g));
   for (const char* doc : {"governance", "permissions"}) {
     const std::string d = doc;
-    openssl(dir, {"smime", "-sign", "-in", d + ".xml", "-text", "-out", d + ".p7s", "-signer", "ca.pem", "-inkey", "ca.key"});
+    openssl(dir, {"smime", "-sign", "-in", d + ".xml", "-text", "-out", d + ".p7s", "-signer", "ca.pem", "-inkey",
+                  "ca.key"});
   }
   const auto shares = a.hosts.empty() ? std::vector<HostShare>{} : host_shares(a.hosts, a.actors);
   write_host_folders(dir, shares);
   ::umask(old_mask);
-  std::printf("DDS Security for run %s in %s: CA ca.pem (its key ca.key: keep it off the run's hosts), "
-              "%zu identities (replay, learner, monitor, actor-0..%d), governance.p7s, permissions.p7s.\n",
-              a.run.c_str(), dir.c_str(), g.size(), a.actors - 1);
+  std::printf(
+      "DDS Security for run %s in %s: CA ca.pem (its key ca.key: keep it off the run's hosts), "
+      "%zu identities (replay, learner, monitor, actor-0..%d), governance.p7s, permissions.p7s.\n",
+      a.run.c_str(), dir.c_str(), g.size(), a.actors - 1);
   if (shares.empty()) {
     std::printf("Train with: --set dds.security.enabled=true --set dds.security.dir=%s\n", dir.c_str());
     return 0;
   }
-  std::printf("Per host, copy %s/hosts/HOST/ to that host's dds.security.dir (docs/cluster.md) and start there, "
-              "with --set dds.security.enabled=true --set dds.security.dir=THAT_DIR:\n", dir.c_str());
+  std::printf(
+      "Per host, copy %s/hosts/HOST/ to that host's dds.security.dir (docs/cluster.md) and start there, "
+      "with --set dds.security.enabled=true --set dds.security.dir=THAT_DIR:\n",
+      dir.c_str());
   for (const HostShare& share : shares) {
     std::printf("  %s:", share.host.c_str());
     if (&share == &shares.front()) {  // the head
@@ -267,15 +277,19 @@ void add_security_command(CLI::App& app) {
   security->require_subcommand(1);
   auto a = std::make_shared<SecurityInit>();
   auto* init = security->add_subcommand(
-      "init", "Create a run CA, one identity per node (replay, learner, monitor, actor-0..N-1) and the signed "
-              "governance and permissions documents (only the learner writes weights, actors episodes, ...)");
+      "init",
+      "Create a run CA, one identity per node (replay, learner, monitor, actor-0..N-1) and the signed "
+      "governance and permissions documents (only the learner writes weights, actors episodes, ...)");
   init->add_option("--run", a->run, "Run name (the topics the permissions name)")->required();
   init->add_option("--out", a->out, "Folder for the files (dds.security.dir); must not hold a CA yet")->required();
-  init->add_option("--actors", a->actors, "Actor identities actor-0 .. actor-(N-1)")->check(CLI::Range(1, 4096))->capture_default_str();
-  init->add_option("--hosts", a->hosts,
-                   "A multi-host run's hosts, the head (replay, learner) first, comma-separated: writes OUT/hosts/HOST/ "
-                   "with only the files and keys that host's nodes need, the actor workers split in ranges over the "
-                   "other hosts, and prints each host's commands")
+  init->add_option("--actors", a->actors, "Actor identities actor-0 .. actor-(N-1)")
+      ->check(CLI::Range(1, 4096))
+      ->capture_default_str();
+  init->add_option(
+          "--hosts", a->hosts,
+          "A multi-host run's hosts, the head (replay, learner) first, comma-separated: writes OUT/hosts/HOST/ "
+          "with only the files and keys that host's nodes need, the actor workers split in ranges over the "
+          "other hosts, and prints each host's commands")
       ->delimiter(',');
   init->callback([a] { run_security_init(*a); });
 }

@@ -72,7 +72,7 @@ constexpr const char* kUsage =
     "  --json     print one JSON object on stdout (the text report goes to stderr)\n";
 
 constexpr int kObsDim = 25, kGoalDim = 3, kActionDim = 4, kSteps = 50;  // FetchPush
-constexpr std::size_t kWeightFloats = (1u << 20) / sizeof(float);      // 1 MiB
+constexpr std::size_t kWeightFloats = (1u << 20) / sizeof(float);       // 1 MiB
 constexpr int kWarmupRounds = 10;
 constexpr auto kMatchTimeout = 30s;  // 9 processes on 2 loaded cores: discovery can take seconds
 
@@ -308,7 +308,8 @@ struct ChildGuard {
 };
 
 // With --security, the participant proves `identity` (a role of the run's permissions).
-dds::ParticipantOptions participant_options(const Options& o, const std::string& run, const std::string& identity = "") {
+dds::ParticipantOptions participant_options(const Options& o, const std::string& run,
+                                            const std::string& identity = "") {
   dds::ParticipantOptions p;
   p.vendor = o.vendor;
   p.domain_id = o.domain;
@@ -440,7 +441,8 @@ void episode_reader(const Options& o, const std::string& run, int writers) {
   if (g_stop) throw dds::Error("stopped");
   // Only whole seconds count for min/max (the last bin is partial when --seconds is fractional).
   const std::size_t whole = static_cast<std::size_t>(std::floor(o.seconds));
-  const auto [lo, hi] = std::minmax_element(per_bin.begin(), per_bin.begin() + static_cast<long>(std::max<std::size_t>(whole, 1)));
+  const auto [lo, hi] =
+      std::minmax_element(per_bin.begin(), per_bin.begin() + static_cast<long>(std::max<std::size_t>(whole, 1)));
   std::ostringstream os;
   os << received << " " << o.seconds << " " << gaps << " " << *lo << " " << *hi << " " << bytes;
   send_result(os.str());
@@ -461,8 +463,8 @@ EpisodeResult measure_episodes(const Options& o, int writers) {
                                    [&, i] { episode_writer(o, run, static_cast<std::uint32_t>(i)); }));
     }
     // The reader reports after matching (<= 30 s), the first sample, 1 s warm-up and the window.
-    std::istringstream in(read_line(reader[0], Clock::now() + kMatchTimeout * 2 +
-                                                   std::chrono::seconds(static_cast<int>(o.seconds) + 5)));
+    std::istringstream in(
+        read_line(reader[0], Clock::now() + kMatchTimeout * 2 + std::chrono::seconds(static_cast<int>(o.seconds) + 5)));
     in >> res.received >> res.seconds >> res.gaps >> res.min_bin >> res.max_bin >> res.wire_bytes;
     res.ok = static_cast<bool>(in);
     // Writers first, while the reader still drains and acknowledges: a Fast DDS 2.9 writer whose
@@ -520,10 +522,12 @@ void weights_subscriber(const Options& o, const std::string& run, std::uint32_t 
   while (!g_stop) {
     if (!weights.take(w, 100ms)) continue;
     const auto now_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count();
-    const auto received_ms = static_cast<float>(static_cast<double>(now_ns - static_cast<std::int64_t>(w.run_id)) / 1e6);
+    const auto received_ms =
+        static_cast<float>(static_cast<double>(now_ns - static_cast<std::int64_t>(w.run_id)) / 1e6);
     const bool intact = w.params.size() == kWeightFloats && w.params.front() == static_cast<float>(w.version) &&
                         w.params.back() == -static_cast<float>(w.version);
-    if (answer.write(dds::EvalResult{run, 0, id, w.version, kWeightsAnswer, intact ? 1.0f : 0.0f, received_ms})) ++versions;
+    if (answer.write(dds::EvalResult{run, 0, id, w.version, kWeightsAnswer, intact ? 1.0f : 0.0f, received_ms}))
+      ++versions;
   }
   pinger.join();
   send_result(std::to_string(versions) + " " + std::to_string(pings.load()));
@@ -683,12 +687,13 @@ void print_episodes_text(std::FILE* f, const EpisodeResult& r) {
     std::fprintf(f, "episodes, %d writer(s): FAILED (see messages above)\n", r.writers);
     return;
   }
-  std::fprintf(f,
-               "episodes, %d writer process(es) -> 1 reader: %.0f msgs/s, %.1f MB/s (%zu B each; per-second "
-               "min %.0f, max %.0f; %llu received in %.1f s; gaps %llu; writes refused %llu, the longest after %.0f ms)\n",
-               r.writers, r.msgs_per_s, r.mb_per_s, r.wire_bytes, r.min_bin, r.max_bin,
-               static_cast<unsigned long long>(r.received), r.seconds, static_cast<unsigned long long>(r.gaps),
-               static_cast<unsigned long long>(r.refused), r.refused_max_ms);
+  std::fprintf(
+      f,
+      "episodes, %d writer process(es) -> 1 reader: %.0f msgs/s, %.1f MB/s (%zu B each; per-second "
+      "min %.0f, max %.0f; %llu received in %.1f s; gaps %llu; writes refused %llu, the longest after %.0f ms)\n",
+      r.writers, r.msgs_per_s, r.mb_per_s, r.wire_bytes, r.min_bin, r.max_bin,
+      static_cast<unsigned long long>(r.received), r.seconds, static_cast<unsigned long long>(r.gaps),
+      static_cast<unsigned long long>(r.refused), r.refused_max_ms);
 }
 
 void print_stats_text(std::FILE* f, const char* what, const Stats& s) {
@@ -709,11 +714,11 @@ void print_broadcast_text(std::FILE* f, const BroadcastResult& r, double rate_hz
   print_stats_text(f, "write -> received by the first", r.received_first);
   print_stats_text(f, "small ping -> all answered (subtract this)", r.ping_all);
   print_stats_text(f, "write() call itself", r.write_call);
-  std::fprintf(f,
-               "  median 1 MiB received by all: %.2f ms (answered, less the ping round trip: %.2f ms); missed rounds %d "
-               "(ping %d); corrupt %d\n",
-               r.received_all.median, r.weights_all.median - r.ping_all.median, r.weights_missed, r.ping_missed,
-               r.corrupt);
+  std::fprintf(
+      f,
+      "  median 1 MiB received by all: %.2f ms (answered, less the ping round trip: %.2f ms); missed rounds %d "
+      "(ping %d); corrupt %d\n",
+      r.received_all.median, r.weights_all.median - r.ping_all.median, r.weights_missed, r.ping_missed, r.corrupt);
 }
 
 std::string json_stats(const Stats& s) {
@@ -725,23 +730,26 @@ std::string json_stats(const Stats& s) {
 
 void print_json(const Options& o, const std::vector<EpisodeResult>& eps, const BroadcastResult* bc) {
   std::ostringstream os;
-  os << "{\"vendor\": \"" << dds::vendor_name(o.vendor) << "\", \"domain\": " << o.domain << ", \"seconds\": " << o.seconds;
+  os << "{\"vendor\": \"" << dds::vendor_name(o.vendor) << "\", \"domain\": " << o.domain
+     << ", \"seconds\": " << o.seconds;
   if (!eps.empty()) {
     os << ", \"episodes\": [";
     for (std::size_t i = 0; i < eps.size(); ++i) {
       const EpisodeResult& r = eps[i];
       os << (i ? ", " : "") << "{\"writers\": " << r.writers << ", \"ok\": " << (r.ok ? "true" : "false")
-         << ", \"msgs_per_s\": " << r.msgs_per_s << ", \"mb_per_s\": " << r.mb_per_s << ", \"bytes_per_msg\": " << r.wire_bytes
-         << ", \"min_per_s\": " << r.min_bin << ", \"max_per_s\": " << r.max_bin << ", \"received\": " << r.received
-         << ", \"gaps\": " << r.gaps << ", \"refused\": " << r.refused
-         << ", \"refused_max_ms\": " << r.refused_max_ms << "}";
+         << ", \"msgs_per_s\": " << r.msgs_per_s << ", \"mb_per_s\": " << r.mb_per_s
+         << ", \"bytes_per_msg\": " << r.wire_bytes << ", \"min_per_s\": " << r.min_bin
+         << ", \"max_per_s\": " << r.max_bin << ", \"received\": " << r.received << ", \"gaps\": " << r.gaps
+         << ", \"refused\": " << r.refused << ", \"refused_max_ms\": " << r.refused_max_ms << "}";
     }
     os << "]";
   }
   if (bc) {
     os << ", \"broadcast\": {\"actors\": " << bc->actors << ", \"ok\": " << (bc->ok ? "true" : "false")
-       << ", \"rate_hz\": " << o.rate_hz << ", \"rounds\": " << bc->rounds << ", \"weights_all\": " << json_stats(bc->weights_all)
-       << ", \"weights_first\": " << json_stats(bc->weights_first) << ", \"received_all\": " << json_stats(bc->received_all)
+       << ", \"rate_hz\": " << o.rate_hz << ", \"rounds\": " << bc->rounds
+       << ", \"weights_all\": " << json_stats(bc->weights_all)
+       << ", \"weights_first\": " << json_stats(bc->weights_first)
+       << ", \"received_all\": " << json_stats(bc->received_all)
        << ", \"received_first\": " << json_stats(bc->received_first) << ", \"ping_all\": " << json_stats(bc->ping_all)
        << ", \"write_call\": " << json_stats(bc->write_call) << ", \"weights_missed\": " << bc->weights_missed
        << ", \"ping_missed\": " << bc->ping_missed << ", \"corrupt\": " << bc->corrupt << "}";
@@ -758,9 +766,9 @@ int main(int argc, char** argv) {
   std::FILE* text = o.json ? stderr : stdout;
   std::fprintf(text, "dds_bench: %s, domain %d, profile %s, weights' size known: %s\n", dds::vendor_name(o.vendor),
                o.domain, dds::profile_path(participant_options(o, "x")).c_str(),
-               !o.data_sharing ? "no" : o.vendor == dds::Vendor::kFastDds && o.security_dir.empty()
-                                            ? "yes (Fast DDS data-sharing)"
-                                            : "yes (unused by this vendor/security)");
+               !o.data_sharing                                               ? "no"
+               : o.vendor == dds::Vendor::kFastDds && o.security_dir.empty() ? "yes (Fast DDS data-sharing)"
+                                                                             : "yes (unused by this vendor/security)");
   bool ok = true;
   std::vector<EpisodeResult> eps;
   std::optional<BroadcastResult> bc;

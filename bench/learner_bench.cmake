@@ -17,7 +17,7 @@ list(TRANSFORM learner_sources PREPEND ${learner_dir}/)
 function(tdaher_learner_bench_variant name)
   add_executable(${name} ${CMAKE_CURRENT_SOURCE_DIR}/learner_bench.cc ${learner_sources})
   target_include_directories(${name} PRIVATE ${learner_dir}/include)
-  target_link_libraries(${name} PRIVATE Eigen3::Eigen ZLIB::ZLIB OpenMP::OpenMP_CXX benchmark::benchmark
+  target_link_libraries(${name} PRIVATE Eigen3::Eigen tdaher::util OpenMP::OpenMP_CXX benchmark::benchmark
                         tdaher_eigen_gcc12_workaround ${ARGN})
 endfunction()
 tdaher_learner_bench_variant(learner_bench_eigen_omp)

@@ -2,11 +2,13 @@
 # (her.relay: the nets also learn to bring the gripper to the object, and exploration uses that
 # half the time while the gripper is away from it), 2 workers x 1 episode per cycle (100 env steps)
 # and 80 task + 80 reach updates of batch 256 per cycle: 1.6 updates per env step, RHER's ratio.
-# An epoch is 50 cycles = 5,000 env steps with a test round of 50 episodes (20 in the runs quoted below). 0.8 test success at
-# 30k, 20k and 25k env steps on seeds 0, 1 and 2, against 200k on each seed for
-# config/fetch_push.yaml (the paper's scale) and 100k / 105k / > 120k for this file without the
-# relay (--set her.relay=false: 0.8 updates per env step). The learner does 2x the updates per env
-# step of the paper-scale config, each 8x smaller.
+# An epoch is 50 cycles = 5,000 env steps with a test round of 50 episodes. Sustained 0.8 (the
+# mean of a round and the two before it, 50 episodes each) at 30k, 25k, 45k, 40k and 30k env steps
+# on seeds 0-4 (mean 34k; first 0.8 at 24k), each of those checkpoints 0.85-0.95 over 100 test
+# episodes; 0.8 first crossed at 200k on each of 3 seeds for config/fetch_push.yaml (the paper's
+# scale) and 100k / 105k / > 120k for this file without the relay (--set her.relay=false: 0.8
+# updates per env step; 20-episode rounds). The learner does 2x the updates per env step of the
+# paper-scale config, each 8x smaller.
 task: FetchPush
 seed: 0
 train:

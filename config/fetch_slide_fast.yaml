@@ -1,9 +1,9 @@
 # FetchSlide in the few-env-steps regime (docs/results/efficiency.md): TDAHER (R_target 0.7) with
 # 2 workers x 1 episode per cycle (100 env steps) and 80 updates of batch 256 per cycle (0.8 updates
 # per env step), target nets every 10 gradient steps; an epoch is 50 cycles = 5,000 env steps with
-# a test round of 50 episodes (20 in the runs quoted below). The relay (her.relay) is not on here: it was not tried on Slide.
-# Short of 0.8 by 300k env steps on 3 seeds (0.60, 0.45, 0.60 at 300k; best 0.65, 0.70, 0.70;
-# docs/results/efficiency.md), against 0.0125-0.125 at 320k for the paper-scale config/fetch_slide.yaml.
+# a test round of 50 episodes. The relay (her.relay) is off: on Slide it did worse (seed 0).
+# Short of 0.8 by 300k env steps on 3 seeds (20-episode rounds: 0.60, 0.45, 0.60 at 300k; best
+# 0.65, 0.70, 0.70), against 0.0125-0.125 at 320k for the paper-scale config/fetch_slide.yaml.
 task: FetchSlide
 seed: 0
 train:

@@ -42,6 +42,8 @@ packages=(
   python3-dev pybind11-dev python3-numpy libonnx-dev libprotobuf-dev python3-onnx
   # fuzzing (fuzz/run.sh, in CI): clang with libFuzzer and the sanitizer runtimes
   clang-14 libclang-rt-14-dev
+  # the format check (.ci/check_format.sh, in CI): the repository's .clang-format
+  clang-format-14
   # OpenMP for clang (the learner's threads; GCC's libgomp comes with build-essential)
   libomp-14-dev
 )

@@ -7,6 +7,6 @@ add_library(tdaher_envs
   src/tasks.cc)
 add_library(tdaher::envs ALIAS tdaher_envs)
 target_include_directories(tdaher_envs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(tdaher_envs PUBLIC mujoco::mujoco PRIVATE tdaher::paths tdaher_warnings)
+target_link_libraries(tdaher_envs PUBLIC mujoco::mujoco tdaher::util PRIVATE tdaher::paths tdaher_warnings)
 target_compile_definitions(tdaher_envs PRIVATE
   TDAHER_SOURCE_ASSET_DIR="${CMAKE_CURRENT_SOURCE_DIR}/assets/fetch")

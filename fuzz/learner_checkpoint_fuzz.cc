@@ -21,7 +21,6 @@ tdaher::learner::DdpgConfig small() {
   return c;
 }
 
-
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

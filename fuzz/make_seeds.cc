@@ -25,7 +25,8 @@ int main(int argc, char** argv) {
     b.size = 4;
     for (auto* v : {&b.o, &b.o2}) v->resize(20);
     b.g.resize(8), b.u.resize(8), b.r.resize(4);
-    for (auto* v : {&b.o, &b.o2, &b.g, &b.u}) for (float& f : *v) f = x(rng);
+    for (auto* v : {&b.o, &b.o2, &b.g, &b.u})
+      for (float& f : *v) f = x(rng);
     for (float& f : b.r) f = -1;
     ddpg.update_normalizers(b.o.data(), b.g.data(), 4);
     for (int i = 0; i < 3; ++i) ddpg.update(b);
@@ -39,7 +40,8 @@ int main(int argc, char** argv) {
   for (int k = 0; k < 2; ++k) {
     tdaher::replay::Episode e;
     e.o.resize(20), e.ag.resize(12), e.g.resize(9), e.u.resize(12);
-    for (auto* v : {&e.o, &e.ag, &e.g, &e.u}) for (float& f : *v) f = x(rng);
+    for (auto* v : {&e.o, &e.ag, &e.g, &e.u})
+      for (float& f : *v) f = x(rng);
     store.insert(e);
   }
   std::ofstream out(dir / "replay_checkpoint" / "two_episodes.bin", std::ios::binary);

@@ -124,9 +124,9 @@ void batch(Input& in) {
   if (!nodes::batch_fits(b, shape)) return;
   FUZZ_CHECK(b.size > 0 && b.o.size() == n * shape.obs_dim && b.g.size() == n * shape.goal_dim &&
              b.u.size() == n * shape.action_dim && b.o2.size() == b.o.size() && b.r.size() == n);
-  FUZZ_CHECK(b.kind == dds::BatchKind::kNormalizer ? n == std::size_t{b.episodes} * envs::kMaxEpisodeSteps &&
-                                                         b.successes <= b.episodes
-                                                   : b.kind == dds::BatchKind::kTraining && n == 8 && b.augmented <= n);
+  FUZZ_CHECK(b.kind == dds::BatchKind::kNormalizer
+                 ? n == std::size_t{b.episodes} * envs::kMaxEpisodeSteps && b.successes <= b.episodes
+                 : b.kind == dds::BatchKind::kTraining && n == 8 && b.augmented <= n);
   for (const auto* a : {&b.o, &b.g, &b.u, &b.o2, &b.r}) {
     for (float x : *a) FUZZ_CHECK(std::isfinite(x));
   }
@@ -143,7 +143,8 @@ void eval_rounds(Input& in) {
     for (const auto& r : rounds.take_complete(flush)) {
       FUZZ_CHECK(r.round > last);  // in order, each once
       last = r.round;
-      FUZZ_CHECK(r.round >= 1 && r.policy_version / static_cast<std::uint32_t>(per) == static_cast<std::uint32_t>(r.round));
+      FUZZ_CHECK(r.round >= 1 &&
+                 r.policy_version / static_cast<std::uint32_t>(per) == static_cast<std::uint32_t>(r.round));
       FUZZ_CHECK(r.policy_version <= newest);
       FUZZ_CHECK(r.actors >= 1 && r.actors <= expected && r.episodes >= r.actors);
       FUZZ_CHECK(r.success_rate() >= 0.0 && r.success_rate() <= 1.0 && std::isfinite(r.mean_return()));

@@ -20,20 +20,20 @@ find_package(CycloneDDS QUIET)
 if(NOT CycloneDDS_FOUND)
   message(FATAL_ERROR "Cyclone DDS not found (CMake package CycloneDDS): install cyclonedds-dev (deploy/setup.sh)")
 endif()
-find_program(TDAHER_FASTDDSGEN fastddsgen)
-if(NOT TDAHER_FASTDDSGEN OR NOT EXISTS "${TDAHER_FASTDDSGEN}")
-  message(FATAL_ERROR "fastddsgen not found (TDAHER_FASTDDSGEN='${TDAHER_FASTDDSGEN}'): install package fastddsgen, "
-                      "or pass -DTDAHER_FASTDDSGEN=/path/to/fastddsgen")
-endif()
+# Finds program NAME into the cache variable VAR, or stops configuring naming Debian's PACKAGE.
+function(tdaher_require_program var name package)
+  find_program(${var} ${name})
+  if(NOT ${var} OR NOT EXISTS "${${var}}")
+    message(FATAL_ERROR "${name} not found (${var}='${${var}}'): install package ${package}, "
+                        "or pass -D${var}=/path/to/${name}")
+  endif()
+endfunction()
+tdaher_require_program(TDAHER_FASTDDSGEN fastddsgen fastddsgen)
 find_program(TDAHER_JAVA java)
 if(NOT TDAHER_JAVA)
   message(FATAL_ERROR "java not found: fastddsgen is a Java program; install default-jre-headless")
 endif()
-find_program(TDAHER_IDLC idlc)
-if(NOT TDAHER_IDLC OR NOT EXISTS "${TDAHER_IDLC}")
-  message(FATAL_ERROR "idlc not found (TDAHER_IDLC='${TDAHER_IDLC}'): install package cyclonedds-tools, "
-                      "or pass -DTDAHER_IDLC=/path/to/idlc")
-endif()
+tdaher_require_program(TDAHER_IDLC idlc cyclonedds-tools)
 
 # Fast DDS. fastddsgen (about 2 s of JVM start-up) reruns only when the IDL changes.
 set(fast_dir ${gen_include}/tdaher/idl/fastdds)

@@ -18,7 +18,7 @@ target_include_directories(tdaher_learner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inc
 # pool runs at once; each slice's GEMMs stay serial (Eigen's own GEMM threads reach 1.24x on two
 # cores against the slices' 1.88x: docs/results/scaling.md), so Eigen must not parallelise too.
 find_package(OpenMP REQUIRED)
-target_link_libraries(tdaher_learner PUBLIC Eigen3::Eigen PRIVATE ZLIB::ZLIB OpenMP::OpenMP_CXX tdaher_warnings)
+target_link_libraries(tdaher_learner PUBLIC Eigen3::Eigen tdaher::util PRIVATE OpenMP::OpenMP_CXX tdaher_warnings)
 target_compile_definitions(tdaher_learner PUBLIC EIGEN_DONT_PARALLELIZE)
 # Eigen's GEMM kernel, a vendor's like libfastrtps or libmujoco, which run uninstrumented anyway:
 # under ASan + UBSan it is 70x slower (58 ms against 0.8 ms for 256^3), so the sanitizer preset

@@ -7,7 +7,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "tdaher/envs/random.h"
+#include "tdaher/util/random.h"
 #include "tdaher/learner/relay.h"
 
 namespace tdaher::actor {
@@ -34,9 +34,9 @@ RolloutWorker::RolloutWorker(const envs::TaskSpec& task, envs::RewardType reward
   }
   const int goal_input = relay_ ? learner::relay::kInputGoalDim : envs::kGoalDim;
   if (policy_config_.goal_dim != goal_input) {
-    throw std::invalid_argument("RolloutWorker: the policy's goal input has " + std::to_string(policy_config_.goal_dim) +
-                                " values; " + (relay_ ? "a relay policy" : "this task") + " needs " +
-                                std::to_string(goal_input));
+    throw std::invalid_argument("RolloutWorker: the policy's goal input has " +
+                                std::to_string(policy_config_.goal_dim) + " values; " +
+                                (relay_ ? "a relay policy" : "this task") + " needs " + std::to_string(goal_input));
   }
 }
 
@@ -129,7 +129,8 @@ EpisodeResult RolloutWorker::run_episode(bool explore, const StepObserver& obser
                    [](double x) { return static_cast<float>(x); });
     if (t == T) break;
     float* g = &ep.g[static_cast<std::size_t>(t * gd)];
-    std::transform(obs_.desired_goal.begin(), obs_.desired_goal.end(), g, [](double x) { return static_cast<float>(x); });
+    std::transform(obs_.desired_goal.begin(), obs_.desired_goal.end(), g,
+                   [](double x) { return static_cast<float>(x); });
     float* u = &ep.u[static_cast<std::size_t>(t * ad)];
     choose_action(explore, o, g, u);
     std::copy_n(u, ad, action.begin());

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "tdaher/envs/random.h"
+#include "tdaher/util/random.h"
 
 namespace tdaher::augment {
 namespace {

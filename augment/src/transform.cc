@@ -34,7 +34,9 @@ constexpr Mat kMirrorY = {1, 0, 0, 0, -1, 0, 0, 0, 1};
 
 bool Transform::mirrors() const { return determinant(A) < 0; }
 
-Transform Transform::translation(double dx, double dy, double dz) { return {{1, 0, 0, 0, 1, 0, 0, 0, 1}, {dx, dy, dz}}; }
+Transform Transform::translation(double dx, double dy, double dz) {
+  return {{1, 0, 0, 0, 1, 0, 0, 0, 1}, {dx, dy, dz}};
+}
 
 Transform Transform::rotation_z(double angle, double px, double py) {
   const double c = std::cos(angle), s = std::sin(angle);
@@ -80,15 +82,9 @@ void apply_observation(const Transform& T, const envs::ObsLayout& layout, const 
     const float* x = in + e.offset;
     float* y = out + e.offset;
     switch (e.kind) {
-      case envs::EntryKind::kPosition:
-        apply_position(T, x, y);
-        break;
-      case envs::EntryKind::kVector:
-        linear(T.A, x, y);
-        break;
-      case envs::EntryKind::kAngularVelocity:
-        linear(T.A, x, y, mirror ? -1.0 : 1.0);
-        break;
+      case envs::EntryKind::kPosition: apply_position(T, x, y); break;
+      case envs::EntryKind::kVector: linear(T.A, x, y); break;
+      case envs::EntryKind::kAngularVelocity: linear(T.A, x, y, mirror ? -1.0 : 1.0); break;
       case envs::EntryKind::kEulerXYZ: {
         const double euler[3] = {x[0], x[1], x[2]};
         Mat R;

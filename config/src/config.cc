@@ -56,21 +56,56 @@ std::vector<Field> fields(RunConfig& c) {
       {"train.rollouts_per_actor", &c.train.rollouts_per_actor, 1, 1024, {}, "episodes per worker per cycle"},
       {"train.batches_per_cycle", &c.train.batches_per_cycle, 0, 1e6, {}, "gradient steps per cycle"},
       {"train.batch_size", &c.train.batch_size, 1, 1 << 20, {}, "transitions per gradient step"},
-      {"train.n_test_rollouts", &c.train.n_test_rollouts, 1, 1e6, {}, "deterministic test episodes per worker per test round (async distributed: actors 0 .. n_actors-1 run them, however many actors)"},
-      {"train.eval_every", &c.train.eval_every, 0, 1e12, {},
+      {"train.n_test_rollouts",
+       &c.train.n_test_rollouts,
+       1,
+       1e6,
+       {},
+       "deterministic test episodes per worker per test round (async distributed: actors 0 .. n_actors-1 run them, "
+       "however many actors)"},
+      {"train.eval_every",
+       &c.train.eval_every,
+       0,
+       1e12,
+       {},
        "training env steps between test rounds, one progress row each, besides each epoch's (0: once per epoch)"},
-      {"train.max_env_steps", &c.train.max_env_steps, 0, 1e12, {}, "stop after this many training env steps (0: no cap)"},
+      {"train.max_env_steps",
+       &c.train.max_env_steps,
+       0,
+       1e12,
+       {},
+       "stop after this many training env steps (0: no cap)"},
       {"train.checkpoint_every", &c.train.checkpoint_every, 1, 1e6, {}, "epochs between checkpoints"},
-      {"train.rollout_threads", &c.train.rollout_threads, 0, 1024, {}, "--inproc: threads stepping the workers' episodes (0: one per core; any count gives the same run)"},
-      {"ddpg.threads", &c.ddpg.threads, 0, 256, {}, "learner threads: each update's batch is split across them (0: one per core; a fixed count reproduces a run)"},
+      {"train.rollout_threads",
+       &c.train.rollout_threads,
+       0,
+       1024,
+       {},
+       "--inproc: threads stepping the workers' episodes (0: one per core; any count gives the same run)"},
+      {"ddpg.threads",
+       &c.ddpg.threads,
+       0,
+       256,
+       {},
+       "learner threads: each update's batch is split across them (0: one per core; a fixed count reproduces a run)"},
       {"ddpg.hidden", &c.ddpg.hidden, 1, 8192, {}, "units per hidden layer"},
       {"ddpg.layers", &c.ddpg.layers, 1, 16, {}, "hidden layers in actor and critic"},
       {"ddpg.layer_norm", &c.ddpg.layer_norm, 0, 0, {}, "LayerNorm before each hidden ReLU, in actor and critic"},
-      {"ddpg.twin_critics", &c.ddpg.twin_critics, 0, 0, {}, "clipped double Q (TD3): two critics learn from the smaller of their targets' values; the actor follows the first"},
+      {"ddpg.twin_critics",
+       &c.ddpg.twin_critics,
+       0,
+       0,
+       {},
+       "clipped double Q (TD3): two critics learn from the smaller of their targets' values; the actor follows the "
+       "first"},
       {"ddpg.actor_lr", &c.ddpg.actor_lr, 0, 1, {}, "actor Adam learning rate"},
       {"ddpg.critic_lr", &c.ddpg.critic_lr, 0, 1, {}, "critic Adam learning rate"},
       {"ddpg.polyak", &c.ddpg.polyak, 0, 1, {}, "target <- polyak * target + (1 - polyak) * main"},
-      {"ddpg.target_update_every", &c.ddpg.target_update_every, 0, 1e6, {},
+      {"ddpg.target_update_every",
+       &c.ddpg.target_update_every,
+       0,
+       1e6,
+       {},
        "gradient steps between target updates (0: once per cycle, after its batches)"},
       {"ddpg.gamma", &c.ddpg.gamma, 0, 1, {}, "discount"},
       {"ddpg.action_l2", &c.ddpg.action_l2, 0, kInf, {}, "weight of the actor's mean squared action"},
@@ -80,17 +115,42 @@ std::vector<Field> fields(RunConfig& c) {
       {"ddpg.clip_obs", &c.ddpg.clip_obs, 0, kInf, {}, "raw observations and goals clipped to +-clip_obs"},
       {"explore.random_eps", &c.explore.random_eps, 0, 1, {}, "probability of a uniformly random action"},
       {"explore.noise_eps", &c.explore.noise_eps, 0, kInf, {}, "Gaussian action noise std (fraction of range)"},
-      {"explore.approach_p", &c.explore.approach_p, 0, 1, {},
-       "per exploring step while the gripper is > 3 cm from the object: probability of a step toward it instead (RHER-style guided exploration; 0: off)"},
-      {"explore.relay_p", &c.explore.relay_p, 0, 1, {},
-       "her.relay: per exploring step while the gripper is > 3 cm from the object, probability that the learned reach policy acts (RHER: 0.5)"},
-      {"her.strategy", &c.her.strategy, 0, 0, {"future", "futureactual", "none"},
-       "hindsight relabelling: future; futureactual (half of the relabelled goals are other episodes' desired goals); none"},
+      {"explore.approach_p",
+       &c.explore.approach_p,
+       0,
+       1,
+       {},
+       "per exploring step while the gripper is > 3 cm from the object: probability of a step toward it instead "
+       "(RHER-style guided exploration; 0: off)"},
+      {"explore.relay_p",
+       &c.explore.relay_p,
+       0,
+       1,
+       {},
+       "her.relay: per exploring step while the gripper is > 3 cm from the object, probability that the learned reach "
+       "policy acts (RHER: 0.5)"},
+      {"her.strategy",
+       &c.her.strategy,
+       0,
+       0,
+       {"future", "futureactual", "none"},
+       "hindsight relabelling: future; futureactual (half of the relabelled goals are other episodes' desired goals); "
+       "none"},
       {"her.replay_k", &c.her.replay_k, 0, 1000, {}, "relabel probability 1 - 1/(1 + k)"},
-      {"her.goal_jitter", &c.her.goal_jitter, 0, 1, {}, "GER: radius (m) of the uniform ball a sampled goal moves in (0: off)"},
+      {"her.goal_jitter",
+       &c.her.goal_jitter,
+       0,
+       1,
+       {},
+       "GER: radius (m) of the uniform ball a sampled goal moves in (0: off)"},
       {"her.goal_jitter_p", &c.her.goal_jitter_p, 0, 1, {}, "GER: probability that a sampled goal is jittered"},
-      {"her.relay", &c.her.relay, 0, 0, {},
-       "RHER's relay: the nets also learn the sub-task 'gripper to the object' (one more update per batch, on a reach batch), and exploration uses it (explore.relay_p)"},
+      {"her.relay",
+       &c.her.relay,
+       0,
+       0,
+       {},
+       "RHER's relay: the nets also learn the sub-task 'gripper to the object' (one more update per batch, on a reach "
+       "batch), and exploration uses it (explore.relay_p)"},
       {"replay.capacity", &c.replay.capacity, 50, 1e10, {}, "replay buffer size in transitions"},
       {"tda.enabled", &c.tda.enabled, 0, 0, {}, "transformed data augmentation on (off: plain HER)"},
       {"tda.copies", &c.tda.copies, 1, 1000, {}, "m: augmented with probability eps m / (1 + eps m)"},
@@ -115,22 +175,87 @@ std::vector<Field> fields(RunConfig& c) {
       {"tda.decay", &c.tda.decay, 0, 1, {}, "exponential schedule: eps *= decay per epoch"},
       {"dds.run", &c.dds.run, 0, 0, {}, "run name, the DDS topic prefix (empty: the run dir's name, else TASK-seedN)"},
       {"dds.vendor", &c.dds.vendor, 0, 0, {"fastdds", "cyclonedds"}, "DDS implementation of the distributed run"},
-      {"dds.schedule", &c.dds.schedule, 0, 0, {"async", "lockstep"}, "async: free-running, rate-limited; lockstep: reproduces --inproc"},
+      {"dds.schedule",
+       &c.dds.schedule,
+       0,
+       0,
+       {"async", "lockstep"},
+       "async: free-running, rate-limited; lockstep: reproduces --inproc"},
       {"dds.domain_id", &c.dds.domain_id, 0, 230, {}, "DDS domain id (concurrent runs: distinct ids)"},
-      {"dds.samples_per_insert", &c.dds.samples_per_insert, 0, 1e6, {}, "sampled per inserted transition (0: as lockstep)"},
-      {"dds.min_replay_size", &c.dds.min_replay_size, 0, 1e10, {}, "transitions stored before the first batch (0: one cycle)"},
+      {"dds.samples_per_insert",
+       &c.dds.samples_per_insert,
+       0,
+       1e6,
+       {},
+       "sampled per inserted transition (0: as lockstep)"},
+      {"dds.min_replay_size",
+       &c.dds.min_replay_size,
+       0,
+       1e10,
+       {},
+       "transitions stored before the first batch (0: one cycle)"},
       {"dds.error_buffer", &c.dds.error_buffer, 0, 1e12, {}, "rate limiter tolerance in samples (0: two cycles)"},
       {"dds.credits", &c.dds.credits, 1, 1024, {}, "batches the learner keeps requested ahead"},
-      {"dds.weights_timeout", &c.dds.weights_timeout, 0, 86400, {}, "async actors: seconds without any weights once the learner's writer is gone while another is matched, before the actor exits to be restarted (0: never)"},
-      {"dds.eval", &c.dds.eval, 0, 0, {"inline", "background"}, "async actors' test episodes: inline (between exploring episodes) or background (a nice-19 thread beside exploring, on the cores training leaves idle)"},
-      {"dds.peers", &c.dds.peers, 0, 0, {}, "unicast discovery peers: the other hosts (multi-host runs)", Format::kIpv4},
-      {"dds.interfaces", &c.dds.interfaces, 0, 0, {}, "local addresses DDS may use (empty: the profile's)", Format::kIpv4},
-      {"dds.transport", &c.dds.transport, 0, 0, {"shm", "udp"}, "shm: the profile's shared memory + UDP; udp: UDP only"},
-      {"dds.max_message_size", &c.dds.max_message_size, 0, 65500, {}, "largest UDP datagram DDS sends, bytes (0: the profile's; 1472 below a 1500-byte MTU: no IP fragments, for links that lose packets)"},
+      {"dds.weights_timeout",
+       &c.dds.weights_timeout,
+       0,
+       86400,
+       {},
+       "async actors: seconds without any weights once the learner's writer is gone while another is matched, before "
+       "the actor exits to be restarted (0: never)"},
+      {"dds.eval",
+       &c.dds.eval,
+       0,
+       0,
+       {"inline", "background"},
+       "async actors' test episodes: inline (between exploring episodes) or background (a nice-19 thread beside "
+       "exploring, on the cores training leaves idle)"},
+      {"dds.peers",
+       &c.dds.peers,
+       0,
+       0,
+       {},
+       "unicast discovery peers: the other hosts (multi-host runs)",
+       Format::kIpv4},
+      {"dds.interfaces",
+       &c.dds.interfaces,
+       0,
+       0,
+       {},
+       "local addresses DDS may use (empty: the profile's)",
+       Format::kIpv4},
+      {"dds.transport",
+       &c.dds.transport,
+       0,
+       0,
+       {"shm", "udp"},
+       "shm: the profile's shared memory + UDP; udp: UDP only"},
+      {"dds.max_message_size",
+       &c.dds.max_message_size,
+       0,
+       65500,
+       {},
+       "largest UDP datagram DDS sends, bytes (0: the profile's; 1472 below a 1500-byte MTU: no IP fragments, for "
+       "links that lose packets)"},
       {"dds.profile", &c.dds.profile, 0, 0, {}, "vendor XML profile (empty: deploy/dds/<vendor>_local.xml)"},
-      {"dds.security.enabled", &c.dds.security.enabled, 0, 0, {}, "DDS Security: authentication, access control, encryption (the files in dds.security.dir)"},
-      {"dds.security.dir", &c.dds.security.dir, 0, 0, {}, "folder of `tdaher security init`: ca.pem, governance.p7s, permissions.p7s, IDENTITY.pem/.key"},
-      {"dds.insecure", &c.dds.insecure, 0, 0, {}, "allow a multi-host run (dds.peers, a non-loopback dds.interfaces) without DDS Security (docs/security.md)"},
+      {"dds.security.enabled",
+       &c.dds.security.enabled,
+       0,
+       0,
+       {},
+       "DDS Security: authentication, access control, encryption (the files in dds.security.dir)"},
+      {"dds.security.dir",
+       &c.dds.security.dir,
+       0,
+       0,
+       {},
+       "folder of `tdaher security init`: ca.pem, governance.p7s, permissions.p7s, IDENTITY.pem/.key"},
+      {"dds.insecure",
+       &c.dds.insecure,
+       0,
+       0,
+       {},
+       "allow a multi-host run (dds.peers, a non-loopback dds.interfaces) without DDS Security (docs/security.md)"},
   };
 }
 
@@ -138,11 +263,16 @@ std::string type_name(const Target& t) {
   return std::visit(
       [](auto* p) -> std::string {
         using T = std::remove_pointer_t<decltype(p)>;
-        if constexpr (std::is_same_v<T, bool>) return "a boolean";
-        else if constexpr (std::is_same_v<T, std::string>) return "a string";
-        else if constexpr (std::is_same_v<T, StringList>) return "a list of strings";
-        else if constexpr (std::is_same_v<T, double> || std::is_same_v<T, float>) return "a number";
-        else return "an integer";
+        if constexpr (std::is_same_v<T, bool>)
+          return "a boolean";
+        else if constexpr (std::is_same_v<T, std::string>)
+          return "a string";
+        else if constexpr (std::is_same_v<T, StringList>)
+          return "a list of strings";
+        else if constexpr (std::is_same_v<T, double> || std::is_same_v<T, float>)
+          return "a number";
+        else
+          return "an integer";
       },
       t);
 }
@@ -153,10 +283,14 @@ std::string value_string(const Target& t) {
   return std::visit(
       [](auto* p) -> std::string {
         using T = std::remove_pointer_t<decltype(p)>;
-        if constexpr (std::is_same_v<T, bool>) return *p ? "true" : "false";
-        else if constexpr (std::is_same_v<T, std::string>) return p->empty() ? "\"\"" : *p;
-        else if constexpr (std::is_same_v<T, StringList>) return std::string("[").append(join(*p)).append("]");
-        else if constexpr (std::is_same_v<T, float>) return float_text(*p);
+        if constexpr (std::is_same_v<T, bool>)
+          return *p ? "true" : "false";
+        else if constexpr (std::is_same_v<T, std::string>)
+          return p->empty() ? "\"\"" : *p;
+        else if constexpr (std::is_same_v<T, StringList>)
+          return std::string("[").append(join(*p)).append("]");
+        else if constexpr (std::is_same_v<T, float>)
+          return float_text(*p);
         else {
           std::ostringstream s;
           s << *p;
@@ -227,7 +361,8 @@ class Loader {
   // key is (the fuzzer's first find here: yaml-cpp's bad conversion escaped the loader).
   std::string key_name(const YAML::Node& key, const std::string& prefix) const {
     if (!key.IsScalar()) {
-      throw ConfigError(file_ + ": a key " + (prefix.empty() ? "at the top level" : "under '" + prefix.substr(0, prefix.size() - 1) + "'") +
+      throw ConfigError(file_ + ": a key " +
+                        (prefix.empty() ? "at the top level" : "under '" + prefix.substr(0, prefix.size() - 1) + "'") +
                         " is a mapping or a list (line " + std::to_string(key.Mark().line + 1) + "), not a name");
     }
     return key.Scalar();
@@ -336,8 +471,7 @@ class Loader {
     return f.format != Format::kIpv4 || inet_pton(AF_INET, text.c_str(), &addr) == 1;
   }
 
-  template <typename T>
-  static void assign(T* out, const YAML::Node& node, const Field& f, const std::string& bad) {
+  template <typename T> static void assign(T* out, const YAML::Node& node, const Field& f, const std::string& bad) {
     if constexpr (std::is_same_v<T, std::string>) {
       *out = node.as<std::string>();
       if (!valid(*out, f)) throw ConfigError(bad);
@@ -422,7 +556,8 @@ class Loader {
 // What one key's range cannot say.
 void check_gaps(const RunConfig& c, const std::string& source) {
   if (c.dds.max_message_size != 0 && c.dds.max_message_size < 1024) {
-    throw ConfigError(source + ": key 'dds.max_message_size' expects 0 (the profile's) or an integer in [1024, 65500], got " +
+    throw ConfigError(source +
+                      ": key 'dds.max_message_size' expects 0 (the profile's) or an integer in [1024, 65500], got " +
                       std::to_string(c.dds.max_message_size));
   }
   if (c.dds.max_message_size != 0 && c.dds.vendor == "fastdds" && c.dds.security.enabled) {
@@ -462,8 +597,10 @@ std::string to_yaml(const RunConfig& config) {
     }
     std::visit(
         [&](auto* p) {
-          if constexpr (std::is_same_v<std::remove_pointer_t<decltype(p)>, float>) node[keys.back()] = float_text(*p);
-          else node[keys.back()] = *p;
+          if constexpr (std::is_same_v<std::remove_pointer_t<decltype(p)>, float>)
+            node[keys.back()] = float_text(*p);
+          else
+            node[keys.back()] = *p;
         },
         f.target);
     if (std::holds_alternative<StringList*>(f.target)) node[keys.back()].SetStyle(YAML::EmitterStyle::Flow);

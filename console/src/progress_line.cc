@@ -48,7 +48,8 @@ std::string format_progress(const Progress& p, int width) {
   std::string line = head;
   if (room >= 5) {
     const int bar = std::min(room, 30);
-    const double f = p.total > 0 ? std::clamp(static_cast<double>(p.done) / static_cast<double>(p.total), 0.0, 1.0) : 0.0;
+    const double f =
+        p.total > 0 ? std::clamp(static_cast<double>(p.done) / static_cast<double>(p.total), 0.0, 1.0) : 0.0;
     const int filled = static_cast<int>(std::lround(f * bar));
     line.push_back('[');
     line.append(static_cast<std::size_t>(filled), '#');

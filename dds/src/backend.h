@@ -21,7 +21,7 @@ struct QosSpec {
   bool reliable = true;
   bool transient_local = false;  // late joiners get the writer's history (weights)
   bool keep_all = true;
-  int depth = 1;  // keep-last depth, or for keep-all the resource limit in samples
+  int depth = 1;                                 // keep-last depth, or for keep-all the resource limit in samples
   std::chrono::milliseconds max_blocking{1000};  // a reliable write waits this long for room
   // MANUAL_BY_TOPIC liveliness with this lease (0: the vendors' AUTOMATIC, infinite one),
   // offered by writers, which a LivelinessAsserter thread asserts every quarter lease, and
@@ -75,12 +75,13 @@ std::shared_ptr<ParticipantImpl> make_cyclone_participant(const ParticipantOptio
 
 // Calls f(std::type_identity<Msg>{}) for the message struct of `kind`: the one switch over kinds
 // each backend needs to instantiate its typed endpoints (messages.def's list).
-template <class F>
-decltype(auto) dispatch(Kind kind, F&& f) {
+template <class F> decltype(auto) dispatch(Kind kind, F&& f) {
   switch (kind) {
+// clang-format off
 #define TDAHER_MESSAGE(Type, suffix, writers, readers, qos) \
   case Kind::k##Type: return f(std::type_identity<Type>{});
 #include "tdaher/dds/messages.def"
+    // clang-format on
   }
   throw Error("tdaher::dds: unknown message kind " + std::to_string(static_cast<int>(kind)));
 }

@@ -23,15 +23,15 @@ Vendor parse_vendor(std::string_view name) {
   throw Error("unknown DDS vendor '" + std::string(name) + "' (expected fastdds | cyclonedds)");
 }
 
-const char* vendor_name(Vendor vendor) {
-  return vendor == Vendor::kFastDds ? "fastdds" : "cyclonedds";
-}
+const char* vendor_name(Vendor vendor) { return vendor == Vendor::kFastDds ? "fastdds" : "cyclonedds"; }
 
 std::string profile_path(const ParticipantOptions& options) {
   if (!options.profile.empty()) return options.profile;
   std::string dir = TDAHER_SOURCE_DDS_PROFILE_DIR;
-  if (const char* env = std::getenv("TDAHER_DDS_PROFILES"); env && *env) dir = env;
-  else if (std::string installed = paths::installed_data_dir("dds"); !installed.empty()) dir = installed;
+  if (const char* env = std::getenv("TDAHER_DDS_PROFILES"); env && *env)
+    dir = env;
+  else if (std::string installed = paths::installed_data_dir("dds"); !installed.empty())
+    dir = installed;
   return dir + "/" + vendor_name(options.vendor) + "_local.xml";
 }
 
@@ -43,8 +43,8 @@ void check_run_name(std::string_view run) {
                 std::to_string(kMaxRunName) + " fit in a DDS topic name");
   }
   for (char c : run) {
-    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
-                    c == '_' || c == '-' || c == '.';
+    const bool ok =
+        (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || c == '-' || c == '.';
     if (!ok) throw Error(quoted + " may only hold letters, digits, '_', '-', '.' (it names the run's DDS topics)");
   }
 }
@@ -83,14 +83,18 @@ namespace detail {
 QosSpec qos_for(Kind kind) {
   using ms = std::chrono::milliseconds;  // as messages.def writes its QoS
   switch (kind) {
+// clang-format off
 #define TDAHER_MESSAGE(Type, suffix, writers, readers, qos) \
   case Kind::k##Type: return qos;
 #include "tdaher/dds/messages.def"
+    // clang-format on
   }
   throw Error("tdaher::dds: unknown message kind");
 }
 
-std::string make_topic_name(std::string_view run, Kind kind) { return topic_name(run, kMessages[static_cast<int>(kind)]); }
+std::string make_topic_name(std::string_view run, Kind kind) {
+  return topic_name(run, kMessages[static_cast<int>(kind)]);
+}
 
 bool Endpoint::wait_for_matched(std::size_t n, std::chrono::milliseconds timeout) const {
   // Polling keeps this vendor-neutral; it only runs at start-up.
@@ -155,7 +159,8 @@ void check_options(const ParticipantOptions& options, const std::string& profile
       // Fast DDS would start anyway, with no usable locator and one log line ("All whitelist
       // interfaces were filtered out"), and it skips interfaces that are not running: a veth
       // just set up takes up to a second to be.
-      const auto it = std::find_if(local.begin(), local.end(), [&](const LocalAddress& a) { return a.address == address; });
+      const auto it =
+          std::find_if(local.begin(), local.end(), [&](const LocalAddress& a) { return a.address == address; });
       if (it == local.end()) {
         std::string list;
         for (const LocalAddress& a : local) list += (list.empty() ? "" : ", ") + a.address;

@@ -9,7 +9,7 @@
 #include <filesystem>
 #include <string>
 
-#include "tdaher/envs/random.h"
+#include "tdaher/util/random.h"
 #include "tdaher/envs/rotations.h"
 #include "tdaher/paths/install_dir.h"
 
@@ -192,14 +192,14 @@ void FetchEnv::sample_goal() {
 
 StepResult FetchEnv::step(std::span<const double> action, Observation* obs) {
   if (action.size() != static_cast<std::size_t>(kActionDim)) {
-    throw EnvError(std::string(spec_.name) + ": action has " + std::to_string(action.size()) +
-                   " entries, expected " + std::to_string(kActionDim));
+    throw EnvError(std::string(spec_.name) + ": action has " + std::to_string(action.size()) + " entries, expected " +
+                   std::to_string(kActionDim));
   }
   double a[kActionDim];
   for (int i = 0; i < kActionDim; ++i) {
     if (!std::isfinite(action[i])) {
-      throw EnvError(std::string(spec_.name) + ": action[" + std::to_string(i) +
-                     "] is not finite (" + std::to_string(action[i]) + ")");
+      throw EnvError(std::string(spec_.name) + ": action[" + std::to_string(i) + "] is not finite (" +
+                     std::to_string(action[i]) + ")");
     }
     a[i] = std::clamp(action[i], -1.0, 1.0);
   }
@@ -215,8 +215,7 @@ StepResult FetchEnv::step(std::span<const double> action, Observation* obs) {
   ++episode_step_;
   write_observation(obs);
   const double d = goal_distance(obs->achieved_goal.data(), goal_);
-  const double reward =
-      reward_type_ == RewardType::kSparse ? (d > spec_.distance_threshold ? -1.0 : 0.0) : -d;
+  const double reward = reward_type_ == RewardType::kSparse ? (d > spec_.distance_threshold ? -1.0 : 0.0) : -d;
   return {reward, d < spec_.distance_threshold};
 }
 
@@ -239,8 +238,7 @@ void FetchEnv::set_action(const double* a) {
 }
 
 Observation FetchEnv::make_observation() const {
-  return {std::vector<double>(spec_.obs_dim()), std::vector<double>(kGoalDim),
-          std::vector<double>(kGoalDim)};
+  return {std::vector<double>(spec_.obs_dim()), std::vector<double>(kGoalDim), std::vector<double>(kGoalDim)};
 }
 
 void FetchEnv::sync_observation(Observation* obs) {

@@ -7,8 +7,8 @@ namespace tdaher::envs {
 namespace {
 
 template <typename T>
-void compute_reward_impl(std::span<const T> achieved, std::span<const T> desired,
-                         std::span<T> rewards, RewardType type, T threshold) {
+void compute_reward_impl(std::span<const T> achieved, std::span<const T> desired, std::span<T> rewards, RewardType type,
+                         T threshold) {
   if (achieved.size() != desired.size() || achieved.size() != rewards.size() * kGoalDim) {
     throw std::invalid_argument("compute_reward: expected n x 3 goals and n rewards");
   }
@@ -29,13 +29,13 @@ double goal_distance(const double* a, const double* b) {
   return std::sqrt(dx * dx + dy * dy + dz * dz);
 }
 
-void compute_reward(std::span<const double> achieved, std::span<const double> desired,
-                    std::span<double> rewards, RewardType type, double threshold) {
+void compute_reward(std::span<const double> achieved, std::span<const double> desired, std::span<double> rewards,
+                    RewardType type, double threshold) {
   compute_reward_impl(achieved, desired, rewards, type, threshold);
 }
 
-void compute_reward(std::span<const float> achieved, std::span<const float> desired,
-                    std::span<float> rewards, RewardType type, float threshold) {
+void compute_reward(std::span<const float> achieved, std::span<const float> desired, std::span<float> rewards,
+                    RewardType type, float threshold) {
   compute_reward_impl(achieved, desired, rewards, type, threshold);
 }
 

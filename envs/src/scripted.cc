@@ -24,9 +24,7 @@ class ObsView {
     Vec3 v = at(o, velp_), g = at(o, grip_velp_);
     return {v[0] + g[0], v[1] + g[1], v[2] + g[2]};
   }
-  static Vec3 goal(const Observation& o) {
-    return {o.desired_goal[0], o.desired_goal[1], o.desired_goal[2]};
-  }
+  static Vec3 goal(const Observation& o) { return {o.desired_goal[0], o.desired_goal[1], o.desired_goal[2]}; }
 
  private:
   static int offset(const ObsLayout& layout, std::string_view name) {
@@ -63,9 +61,7 @@ double norm_xy(double x, double y) { return std::hypot(x, y); }
 class ReachPolicy : public ScriptedPolicy {
  public:
   explicit ReachPolicy(const TaskSpec& t) : view_(t.layout) {}
-  Action act(const Observation& o) override {
-    return toward(ObsView::goal(o), view_.grip(o), 1.5, 0.0);
-  }
+  Action act(const Observation& o) override { return toward(ObsView::goal(o), view_.grip(o), 1.5, 0.0); }
 
  private:
   ObsView view_;
@@ -80,9 +76,9 @@ class BehindObjectPolicy : public ScriptedPolicy {
 
   struct Geometry {
     Vec3 grip, obj, goal;
-    double ux, uy, dist;       // unit object->goal direction in xy and its length
-    double along, lateral;     // gripper position relative to the object on that line
-    Vec3 behind;               // the standoff point behind the object
+    double ux, uy, dist;    // unit object->goal direction in xy and its length
+    double along, lateral;  // gripper position relative to the object on that line
+    Vec3 behind;            // the standoff point behind the object
   };
   Geometry geometry(const Observation& o) const {
     Geometry g{view_.grip(o), view_.object(o), ObsView::goal(o), 0, 0, 0, 0, 0, {}};
@@ -132,8 +128,7 @@ class SlidePolicy : public BehindObjectPolicy {
   static constexpr double kCoastDeceleration = 0.6;  // m/s^2
 
  public:
-  explicit SlidePolicy(const TaskSpec& t)
-      : BehindObjectPolicy(t, 0.05, 0.01), step_time_(kSubsteps * 0.002) {}
+  explicit SlidePolicy(const TaskSpec& t) : BehindObjectPolicy(t, 0.05, 0.01), step_time_(kSubsteps * 0.002) {}
   void reset() override {
     BehindObjectPolicy::reset();
     released_ = false;
@@ -189,8 +184,7 @@ class PickAndPlacePolicy : public ScriptedPolicy {
       case Phase::kClose:
         if (++close_steps_ >= 3) phase_ = Phase::kCarry;
         return toward(obj, grip, 1.0, -1.0);
-      case Phase::kCarry:
-        return toward(goal, grip, 1.2, -1.0);
+      case Phase::kCarry: return toward(goal, grip, 1.2, -1.0);
     }
     return {};
   }

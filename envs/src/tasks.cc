@@ -30,6 +30,8 @@ constexpr ObsLayout kReachLayout{kReachEntries, 10, /*achieved_goal_offset=*/0};
 
 constexpr std::array<double, 7> kBlockQpos = {1.25, 0.53, 0.4, 1, 0, 0, 0};
 
+// One task per row-group, as Gymnasium-Robotics declares them (laid out by hand: a table).
+// clang-format off
 const TaskSpec kTasks[] = {
     {.name = "FetchReach", .xml_file = "reach.xml", .has_object = false, .block_gripper = true,
      .gripper_extra_height = 0.2, .target_in_the_air = true, .target_offset = {0, 0, 0},
@@ -51,6 +53,7 @@ const TaskSpec kTasks[] = {
      .distance_threshold = 0.05, .initial_base_slides = {0.405, 0.48, 0.0},
      .initial_object_qpos = kBlockQpos, .layout = kObjectLayout},
 };
+// clang-format on
 
 }  // namespace
 
@@ -75,8 +78,7 @@ std::string task_names() {
 }
 
 const ObsEntry* ObsLayout::find(std::string_view entry_name) const {
-  auto it = std::find_if(entries.begin(), entries.end(),
-                         [&](const ObsEntry& e) { return e.name == entry_name; });
+  auto it = std::find_if(entries.begin(), entries.end(), [&](const ObsEntry& e) { return e.name == entry_name; });
   return it == entries.end() ? nullptr : &*it;
 }
 

@@ -107,8 +107,10 @@ bool ActorLoop::step_lockstep(const std::shared_ptr<const PolicyWeights>& newest
                               const std::function<bool()>& stop) {
   if (!newest || newest->version < next_) return false;
   if (newest->version != next_ && next_ == 0 && verbose_) {
-    std::fprintf(stderr, "actor %d: joined at weights version %u (a restart?): this run no longer reproduces "
-                         "the in-process one\n", actor_id_, newest->version);
+    std::fprintf(stderr,
+                 "actor %d: joined at weights version %u (a restart?): this run no longer reproduces "
+                 "the in-process one\n",
+                 actor_id_, newest->version);
   }
   next_ = newest->version + 1;
   try {
@@ -180,8 +182,7 @@ void BackgroundEvaluator::run() {
       loop_.set_policy(*weights);
       loop_.evaluate_round(sink_, stopped);
     } catch (const std::invalid_argument& e) {
-      std::fprintf(stderr, "actor %d: not evaluating weights %u: %s\n", loop_.actor_id(), weights->version,
-                   e.what());
+      std::fprintf(stderr, "actor %d: not evaluating weights %u: %s\n", loop_.actor_id(), weights->version, e.what());
     }
     const std::lock_guard<std::mutex> lock(mu_);
     running_ = false;

@@ -90,8 +90,8 @@ learner::DdpgConfig ddpg_config(const config::RunConfig& c) {
 }
 
 std::unique_ptr<actor::RolloutWorker> make_worker(const config::RunConfig& c, std::uint64_t seed) {
-  return std::make_unique<actor::RolloutWorker>(require_task(c.task), reward_type(c), ddpg_config(c), c.explore, c.her.relay,
-                                                seed);
+  return std::make_unique<actor::RolloutWorker>(require_task(c.task), reward_type(c), ddpg_config(c), c.explore,
+                                                c.her.relay, seed);
 }
 
 }  // namespace tdaher::experiment

@@ -6,7 +6,7 @@
 #include <iterator>
 
 #include "tdaher/experiment/run_folder.h"
-#include "tdaher/learner/checksum.h"
+#include "tdaher/util/crc32.h"
 
 namespace tdaher::experiment {
 
@@ -16,14 +16,18 @@ void write_checked_file(const std::string& path, const Magic& magic, std::int64_
   head.put(magic);
   head.put(version);
   head.put<std::uint64_t>(payload.size());
-  head.put(learner::crc32_of(payload));
-  write_file_atomically(path, [&](std::ostream& out) {
-    out << head.bytes();
-    out.write(payload.data(), static_cast<std::streamsize>(payload.size()));
-  }, keep_previous);
+  head.put(util::crc32_of(payload));
+  write_file_atomically(
+      path,
+      [&](std::ostream& out) {
+        out << head.bytes();
+        out.write(payload.data(), static_cast<std::streamsize>(payload.size()));
+      },
+      keep_previous);
 }
 
-std::string read_checked_file(const std::string& path, const Magic& magic, std::int64_t version, const std::string& what) {
+std::string read_checked_file(const std::string& path, const Magic& magic, std::int64_t version,
+                              const std::string& what) {
   std::ifstream file(path, std::ios::binary);
   if (!file) throw std::runtime_error(path + ": cannot read the " + what);
   std::string all(std::istreambuf_iterator<char>(file), {});
@@ -42,7 +46,7 @@ std::string read_checked_file(const std::string& path, const Magic& magic, std::
   std::string payload = all.substr(kHeader);
   if (payload.size() < size) head.fail("the " + what + " is cut short");
   if (payload.size() > size) head.fail("the " + what + " has bytes after its end");
-  if (learner::crc32_of(payload) != crc) head.fail("the " + what + "'s checksum does not match: its bytes have changed");
+  if (util::crc32_of(payload) != crc) head.fail("the " + what + "'s checksum does not match: its bytes have changed");
   return payload;
 }
 
@@ -50,7 +54,8 @@ void CheckpointSlot::save(std::string_view payload) const {
   write_checked_file(path_, magic_, version_, payload, /*keep_previous=*/true);
 }
 
-LoadedCheckpoint CheckpointSlot::load(const std::function<void(std::string_view payload, const std::string& file)>& use) const {
+LoadedCheckpoint CheckpointSlot::load(
+    const std::function<void(std::string_view payload, const std::string& file)>& use) const {
   return load_newest(path_, [&](const std::string& file) {
     std::error_code ec;
     if (!std::filesystem::exists(file, ec)) throw std::runtime_error(file + ": no " + what_ + " to resume from");

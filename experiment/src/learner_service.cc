@@ -10,7 +10,7 @@
 
 #include "tdaher/experiment/builders.h"
 #include "tdaher/experiment/checked_file.h"
-#include "tdaher/learner/checksum.h"
+#include "tdaher/util/crc32.h"
 #include "tdaher/experiment/run_folder.h"
 
 namespace tdaher::experiment {
@@ -29,8 +29,8 @@ struct NodeState {
 // learner_node.txt: four "key value" lines and a last "crc32 N" of the text before it.
 std::string state_text(const NodeState& s) {
   std::ostringstream out;
-  out << "last_version " << s.last_version << "\nenv_steps " << s.env_steps << "\nepisodes " << s.episodes
-      << "\nrows " << s.rows << "\n";
+  out << "last_version " << s.last_version << "\nenv_steps " << s.env_steps << "\nepisodes " << s.episodes << "\nrows "
+      << s.rows << "\n";
   return out.str();
 }
 
@@ -39,7 +39,7 @@ NodeState read_state(const std::string& path) {
   const std::string all((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
   const auto crc_at = all.rfind("crc32 ");
   const std::string text = crc_at == std::string::npos ? all : all.substr(0, crc_at);
-  if (crc_at == std::string::npos || std::to_string(learner::crc32_of(text)) + "\n" != all.substr(crc_at + 6)) {
+  if (crc_at == std::string::npos || std::to_string(util::crc32_of(text)) + "\n" != all.substr(crc_at + 6)) {
     throw std::runtime_error("cannot resume: " + path + " is damaged or incomplete (its checksum does not match)");
   }
   std::istringstream in(text);
@@ -47,11 +47,16 @@ NodeState read_state(const std::string& path) {
   std::string key;
   int seen = 0;
   for (std::int64_t value; in >> key >> value; ++seen) {
-    if (key == "last_version") s.last_version = static_cast<std::uint32_t>(value);
-    else if (key == "env_steps") s.env_steps = value;
-    else if (key == "episodes") s.episodes = value;
-    else if (key == "rows") s.rows = static_cast<int>(value);
-    else --seen;
+    if (key == "last_version")
+      s.last_version = static_cast<std::uint32_t>(value);
+    else if (key == "env_steps")
+      s.env_steps = value;
+    else if (key == "episodes")
+      s.episodes = value;
+    else if (key == "rows")
+      s.rows = static_cast<int>(value);
+    else
+      --seen;
   }
   if (seen != 4) throw std::runtime_error("cannot resume: " + path + " is incomplete");
   return s;
@@ -59,9 +64,9 @@ NodeState read_state(const std::string& path) {
 
 void write_state(const std::string& run_dir, const NodeState& s, bool keep_previous) {
   const std::string text = state_text(s);
-  write_file_atomically(state_path(run_dir).string(), [&](std::ostream& out) {
-    out << text << "crc32 " << learner::crc32_of(text) << "\n";
-  }, keep_previous);
+  write_file_atomically(
+      state_path(run_dir).string(), [&](std::ostream& out) { out << text << "crc32 " << util::crc32_of(text) << "\n"; },
+      keep_previous);
 }
 
 // The checkpoint and its counters; throws naming the file that is refused.
@@ -73,10 +78,10 @@ NodeState load_pair(const std::string& checkpoint, const std::string& state, lea
 
 }  // namespace
 
-LearnerService::LearnerService(const config::RunConfig& config, const NodeSchedule& schedule)
-    : config_(config),
-      schedule_(schedule),
-      ddpg_(ddpg_config(config)) {}
+LearnerParts learner_parts(const config::RunConfig& c) { return {ddpg_config(c), c.tda.enabled}; }
+
+LearnerService::LearnerService(const LearnerParts& parts, const NodeSchedule& schedule)
+    : tda_(parts.tda), schedule_(schedule), ddpg_(parts.ddpg) {}
 
 void LearnerService::normalize(const learner::TransitionBatch& batch, std::int64_t episodes, std::int64_t successes,
                                int key) {
@@ -133,8 +138,9 @@ void LearnerService::published() {
 EpochRow LearnerService::make_row(int key, EpochRow row, std::optional<double> epsilon) {
   const RowStats st = stats_[key];
   stats_.erase(key);
-  row.train_success_rate = st.train_episodes ? static_cast<double>(st.train_successes) / static_cast<double>(st.train_episodes)
-                                             : std::nan("");
+  row.train_success_rate = st.train_episodes
+                               ? static_cast<double>(st.train_successes) / static_cast<double>(st.train_episodes)
+                               : std::nan("");
   row.epsilon = epsilon.value_or(0.0);
   if (st.updates > 0) {
     const auto n = static_cast<double>(st.updates);
@@ -143,7 +149,7 @@ EpochRow LearnerService::make_row(int key, EpochRow row, std::optional<double> e
     row.q_mean = st.q / n;
     if (!epsilon) row.epsilon = st.epsilon / n;
   }
-  if (config_.tda.enabled) {
+  if (tda_) {
     row.aug_fraction = st.offered ? static_cast<double>(st.augmented) / static_cast<double>(st.offered) : 0.0;
     row.aug_resampled = st.resampled;
     row.aug_rejected = st.rejected;
@@ -180,7 +186,8 @@ void LearnerService::load_state(std::string_view bytes, const std::string& conte
   PayloadReader r(bytes, context);
   const auto version = r.get<std::uint32_t>();
   const auto env_steps = r.get<std::int64_t>(), episodes = r.get<std::int64_t>(), bad = r.get<std::int64_t>();
-  if (env_steps < 0 || episodes < 0 || bad < 0 || bad > kMaxBadUpdatesInARow) r.fail("the learner's counters are out of range");
+  if (env_steps < 0 || episodes < 0 || bad < 0 || bad > kMaxBadUpdatesInARow)
+    r.fail("the learner's counters are out of range");
   const std::string ddpg = r.get_string();
   if (!r.done()) r.fail("the learner state has bytes after its end");
   try {

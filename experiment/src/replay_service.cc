@@ -17,16 +17,31 @@ constexpr std::int64_t kReplayVersion = 2;  // 1: unframed, no random streams
 
 }  // namespace
 
-ReplayService::ReplayService(const config::RunConfig& config, const NodeSchedule& schedule)
-    : config_(config),
-      schedule_(schedule),
-      shape_{require_task(config.task).obs_dim(), envs::kGoalDim, envs::kActionDim, envs::kMaxEpisodeSteps},
-      store_(shape_, config.replay.capacity),
-      source_(config),
+ReplayParts replay_parts(const config::RunConfig& c) {
+  ReplayParts p{{require_task(c.task).obs_dim(), envs::kGoalDim, envs::kActionDim, envs::kMaxEpisodeSteps},
+                c.replay.capacity,
+                c.train.batch_size,
+                c.seed,
+                BatchSource(c),
+                {},
+                c.tda.metric == "test_return"};
+  if (c.tda.enabled) p.participation = [tda = c.tda] { return make_schedule(tda); };
+  return p;
+}
+
+ReplayService::ReplayService(ReplayParts parts, const NodeSchedule& schedule)
+    : schedule_(schedule),
+      shape_(parts.shape),
+      capacity_(parts.capacity),
+      batch_size_(parts.batch_size),
+      make_participation_(std::move(parts.participation)),
+      metric_is_return_(parts.metric_is_return),
+      store_(shape_, capacity_),
+      source_(std::move(parts.source)),
       limiter_(schedule.samples_per_insert, schedule.min_replay_size, schedule.error_buffer),
-      sample_rng_(stream_seed(config.seed, kSamplerStream)),
-      augment_rng_(stream_seed(config.seed, kAugmentStream)),
-      participation_(config.tda.enabled ? make_schedule(config.tda) : nullptr) {}
+      sample_rng_(stream_seed(parts.seed, kSamplerStream)),
+      augment_rng_(stream_seed(parts.seed, kAugmentStream)),
+      participation_(make_participation_ ? make_participation_() : nullptr) {}
 
 ReplayService::Added ReplayService::add(replay::Episode episode, const EpisodeOrigin& origin) {
   if (!schedule_.lockstep) {
@@ -37,8 +52,9 @@ ReplayService::Added ReplayService::add(replay::Episode episode, const EpisodeOr
     return Added::kStored;
   }
   if (origin.actor_id >= static_cast<std::uint32_t>(schedule_.actors)) {
-    throw std::invalid_argument("actor id " + std::to_string(origin.actor_id) + " out of range: lockstep runs train.n_actors = " +
-                                std::to_string(schedule_.actors) + " workers");
+    throw std::invalid_argument("actor id " + std::to_string(origin.actor_id) +
+                                " out of range: lockstep runs train.n_actors = " + std::to_string(schedule_.actors) +
+                                " workers");
   }
   const std::uint32_t v = origin.policy_version;
   if (v < cycle_version_ || (v == cycle_version_ && batches_left_ > 0)) return Added::kStale;
@@ -60,7 +76,8 @@ bool ReplayService::cycle_complete() const {
 bool ReplayService::start_cycle() {
   if (!schedule_.lockstep || batches_left_ > 0 || !cycle_complete()) return false;
   // The in-process trainer observes a round before the cycle after it.
-  if (participation_ && schedule_.round_due(cycle_version_) && rounds_observed() < schedule_.rounds_by(cycle_version_)) {
+  if (participation_ && schedule_.round_due(cycle_version_) &&
+      rounds_observed() < schedule_.rounds_by(cycle_version_)) {
     return false;
   }
   for (auto& [actor, episodes] : pending_[cycle_version_]) {  // actor-id order, then as published
@@ -78,7 +95,7 @@ bool ReplayService::start_cycle() {
 }
 
 void ReplayService::observe(double success_rate, double mean_return) {
-  observe_metric(config_.tda.metric == "test_return" ? mean_return : success_rate);
+  observe_metric(metric_is_return_ ? mean_return : success_rate);
 }
 
 void ReplayService::observe_metric(double metric) {
@@ -117,11 +134,11 @@ void ReplayService::normalizer_batch_sent() {
 bool ReplayService::may_sample() const {
   if (credits_ <= 0 || !fresh_.empty()) return false;
   if (schedule_.lockstep) return batches_left_ > 0;
-  return store_.size_episodes() > 0 && limiter_.can_sample(config_.train.batch_size);
+  return store_.size_episodes() > 0 && limiter_.can_sample(batch_size_);
 }
 
 void ReplayService::next_batch(ReplayBatch& b) {
-  size_batch(b, config_.train.batch_size);
+  size_batch(b, batch_size_);
   augment::Augmenter* augmenter = source_.augmenter();
   const augment::AugmentCounts before = augmenter ? augmenter->counts() : augment::AugmentCounts{};
   const double eps = epsilon();
@@ -136,7 +153,7 @@ void ReplayService::next_batch(ReplayBatch& b) {
 }
 
 bool ReplayService::batch_sent() {
-  limiter_.sampled(config_.train.batch_size);
+  limiter_.sampled(batch_size_);
   --credits_;
   if (!schedule_.lockstep || --batches_left_ > 0) return false;
   ++cycle_version_;
@@ -168,7 +185,7 @@ void ReplayService::load(std::string_view bytes, const std::string& context) {
   std::mt19937_64 sample_rng, augment_rng;
   r.get_rng(sample_rng, "sampler's");
   r.get_rng(augment_rng, "augmenter's");
-  replay::EpisodeStore store(shape_, config_.replay.capacity);
+  replay::EpisodeStore store(shape_, capacity_);
   try {
     std::istringstream in(r.get_string());
     store.load(in);
@@ -181,7 +198,7 @@ void ReplayService::load(std::string_view bytes, const std::string& context) {
   limiter_ = replay::RateLimiter(schedule_.samples_per_insert, schedule_.min_replay_size, schedule_.error_buffer);
   limiter_.inserted(inserts);
   limiter_.sampled(samples);
-  participation_ = config_.tda.enabled ? make_schedule(config_.tda) : nullptr;
+  participation_ = make_participation_ ? make_participation_() : nullptr;
   metrics_.clear();
   for (const double m : metrics) observe_metric(m);
   sample_rng_ = sample_rng;

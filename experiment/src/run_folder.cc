@@ -44,8 +44,7 @@ bool holds_run(const std::string& dir) {
 namespace {
 
 // The first of make(2), make(3), ... that `taken` says is free (make(1) is the caller's own).
-template <class Make, class Taken>
-std::string first_free(Make&& make, Taken&& taken) {
+template <class Make, class Taken> std::string first_free(Make&& make, Taken&& taken) {
   for (int n = 2;; ++n) {
     std::string candidate = make(n);
     if (!taken(candidate)) return candidate;
@@ -67,7 +66,9 @@ std::string fresh_file_path(const std::string& path) {
   if (!std::filesystem::exists(path, ec)) return path;
   const std::filesystem::path p(path);
   return first_free(
-      [&](int n) { return (p.parent_path() / (p.stem().string() + "-" + std::to_string(n) + p.extension().string())).string(); },
+      [&](int n) {
+        return (p.parent_path() / (p.stem().string() + "-" + std::to_string(n) + p.extension().string())).string();
+      },
       [&](const std::string& candidate) { return std::filesystem::exists(candidate, ec); });
 }
 
@@ -100,7 +101,8 @@ LoadedCheckpoint load_newest(const std::string& path, const std::function<void(c
   }
 }
 
-void write_file_atomically(const std::string& path, const std::function<void(std::ostream&)>& write, bool keep_previous) {
+void write_file_atomically(const std::string& path, const std::function<void(std::ostream&)>& write,
+                           bool keep_previous) {
   const std::string tmp = path + ".tmp";
   // On any failure the temporary goes and `path` keeps its last good contents.
   const auto fail = [&](const std::string& what, int err) {
@@ -160,7 +162,8 @@ std::string learner_checkpoint_path(const std::string& run_dir) {
 }
 
 void write_learner_checkpoint(const std::string& run_dir, const learner::Ddpg& ddpg) {
-  write_file_atomically(learner_checkpoint_path(run_dir), [&](std::ostream& out) { ddpg.save(out); }, /*keep_previous=*/true);
+  write_file_atomically(
+      learner_checkpoint_path(run_dir), [&](std::ostream& out) { ddpg.save(out); }, /*keep_previous=*/true);
 }
 
 void load_learner_checkpoint(const std::string& path, learner::Ddpg& ddpg) {
@@ -175,7 +178,8 @@ void load_learner_checkpoint(const std::string& path, learner::Ddpg& ddpg) {
 
 RunPolicy load_run_policy(const std::string& run_dir, std::optional<std::uint64_t> seed) {
   const auto config_path = std::filesystem::path(run_dir) / "config.yaml";
-  if (!std::filesystem::exists(config_path)) throw std::runtime_error("no run at '" + run_dir + "': " + config_path.string() + " is missing");
+  if (!std::filesystem::exists(config_path))
+    throw std::runtime_error("no run at '" + run_dir + "': " + config_path.string() + " is missing");
   const TrainedPolicy trained(run_dir);  // names a missing or refused checkpoint
   RunPolicy run{trained.config(), nullptr};
   config::RunConfig c = run.config;

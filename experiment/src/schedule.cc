@@ -11,7 +11,8 @@ namespace tdaher::experiment {
 
 std::int64_t budget_env_steps(const config::RunConfig& c) {
   const auto& t = c.train;
-  const std::int64_t epoch = std::int64_t{t.cycles_per_epoch} * t.n_actors * t.rollouts_per_actor * envs::kMaxEpisodeSteps;
+  const std::int64_t epoch =
+      std::int64_t{t.cycles_per_epoch} * t.n_actors * t.rollouts_per_actor * envs::kMaxEpisodeSteps;
   return t.max_env_steps > 0 ? std::min(epoch * t.epochs, t.max_env_steps) : epoch * t.epochs;
 }
 
@@ -30,13 +31,14 @@ NodeSchedule derive(const config::RunConfig& c, bool lockstep) {
   // her.relay: a reach batch after each task batch, so twice the batches and updates.
   const int per_batch = updates_per_batch(c);
   const double cycle_samples = static_cast<double>(t.batches_per_cycle) * per_batch * t.batch_size;
-  s.samples_per_insert = c.dds.samples_per_insert > 0 ? c.dds.samples_per_insert
-                                                      : std::max(1e-3, cycle_samples / static_cast<double>(s.cycle_env_steps));
+  s.samples_per_insert = c.dds.samples_per_insert > 0
+                             ? c.dds.samples_per_insert
+                             : std::max(1e-3, cycle_samples / static_cast<double>(s.cycle_env_steps));
   s.min_replay_size = c.dds.min_replay_size > 0 ? c.dds.min_replay_size : s.cycle_env_steps;
   // Reverb requires error_buffer >= samples_per_insert; at least one batch must fit too.
   const double derived = 2 * std::max(cycle_samples, static_cast<double>(t.batch_size));
-  s.error_buffer = std::max({c.dds.error_buffer > 0 ? c.dds.error_buffer : derived, s.samples_per_insert,
-                             static_cast<double>(t.batch_size)});
+  s.error_buffer = std::max(
+      {c.dds.error_buffer > 0 ? c.dds.error_buffer : derived, s.samples_per_insert, static_cast<double>(t.batch_size)});
   s.updates_per_version = std::max(1, t.batches_per_cycle) * per_batch;
   s.versions_per_eval = std::max(1, t.cycles_per_epoch);
   s.eval_every = t.eval_every;
@@ -97,7 +99,8 @@ int NodeSchedule::rounds_by(std::uint32_t v) const {
   const std::int64_t epochs = v / per;
   const std::int64_t marks = std::int64_t{v} * steps / eval_every;
   const std::int64_t a = per * steps;
-  const auto both = static_cast<std::int64_t>(floor_sum(epochs, eval_every, a, a) - floor_sum(epochs, eval_every, a, a - steps));
+  const auto both =
+      static_cast<std::int64_t>(floor_sum(epochs, eval_every, a, a) - floor_sum(epochs, eval_every, a, a - steps));
   return static_cast<int>(epochs + marks - both);
 }
 
@@ -109,7 +112,10 @@ std::uint32_t NodeSchedule::round_version(int round) const {
   std::uint64_t lo = 1, hi = std::uint64_t{static_cast<std::uint32_t>(round)} * per;
   while (lo < hi) {
     const std::uint64_t mid = lo + (hi - lo) / 2;
-    if (rounds_by(static_cast<std::uint32_t>(mid)) >= round) hi = mid; else lo = mid + 1;
+    if (rounds_by(static_cast<std::uint32_t>(mid)) >= round)
+      hi = mid;
+    else
+      lo = mid + 1;
   }
   return static_cast<std::uint32_t>(lo);
 }

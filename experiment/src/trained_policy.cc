@@ -26,9 +26,12 @@ TrainedPolicy::TrainedPolicy(const std::string& run_dir_or_checkpoint) {
   const fs::path config_path = fs::path(run_dir_) / "config.yaml";
   if (!fs::exists(config_path)) {
     throw std::runtime_error("no run at '" + run_dir_ + "': " + config_path.string() + " is missing" +
-                             (fs::is_directory(given) ? "" : " (a checkpoint is read with DIR/config.yaml of its run, DIR/checkpoints/FILE)"));
+                             (fs::is_directory(given)
+                                  ? ""
+                                  : " (a checkpoint is read with DIR/config.yaml of its run, DIR/checkpoints/FILE)"));
   }
-  if (!fs::exists(checkpoint_)) throw std::runtime_error("run '" + run_dir_ + "' has no checkpoint yet (" + checkpoint_ + ")");
+  if (!fs::exists(checkpoint_))
+    throw std::runtime_error("run '" + run_dir_ + "' has no checkpoint yet (" + checkpoint_ + ")");
   config_ = config::load(config_path.string());
   net_ = ddpg_config(config_);
   relay_ = config_.her.relay;

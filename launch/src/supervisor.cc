@@ -118,7 +118,8 @@ bool Supervisor::restart_or_give_up(std::size_t i, int status) {
   std::erase_if(s.recent_restarts, [&](auto t) { return now - t >= options_.restart_window; });
   char why[256] = {};
   if (WIFEXITED(status) && WEXITSTATUS(status) == kExitStopRun) {
-    std::snprintf(why, sizeof why, "%s stopped the run (exit code %d: not to be restarted)", c.name.c_str(), kExitStopRun);
+    std::snprintf(why, sizeof why, "%s stopped the run (exit code %d: not to be restarted)", c.name.c_str(),
+                  kExitStopRun);
   } else if (s.startup_failures >= options_.max_startup_failures) {
     std::snprintf(why, sizeof why, "%s failed at start-up %d times in a row (%s, %.1f s after its start)",
                   c.name.c_str(), s.startup_failures, describe_status(status).c_str(), seconds(lived));
@@ -136,7 +137,9 @@ bool Supervisor::restart_or_give_up(std::size_t i, int status) {
   }
   s.recent_restarts.push_back(now);
   ++s.restarts;
-  std::fprintf(stderr, "supervisor: %s restarted (restarts: %d): it exited (%s) %.1f s after its start; %zu of %d restarts allowed within %.3g s\n",
+  std::fprintf(stderr,
+               "supervisor: %s restarted (restarts: %d): it exited (%s) %.1f s after its start; %zu of %d restarts "
+               "allowed within %.3g s\n",
                c.name.c_str(), s.restarts, describe_status(status).c_str(), seconds(lived), s.recent_restarts.size(),
                options_.max_restarts, seconds(options_.restart_window));
   std::this_thread::sleep_for(options_.restart_delay);

@@ -3,8 +3,7 @@
 namespace tdaher::learner::detail {
 
 Mlp make_actor(const DdpgConfig& config, std::uint64_t seed) {
-  return Mlp(config.obs_dim + config.goal_dim,
-             std::vector<int>(static_cast<std::size_t>(config.layers), config.hidden),
+  return Mlp(config.obs_dim + config.goal_dim, std::vector<int>(static_cast<std::size_t>(config.layers), config.hidden),
              config.action_dim, OutputActivation::kTanh, seed, hidden_norm(config));
 }
 
@@ -30,8 +29,8 @@ InputNormalization unpack_normalization(const DdpgConfig& config, std::span<cons
           packed.subspan(2 * obs + goal, goal)};
 }
 
-void write_actor_input(const DdpgConfig& config, const InputNormalization& normalization,
-                       const float* o, const float* g, int n, Eigen::Ref<Eigen::MatrixXf> out) {
+void write_actor_input(const DdpgConfig& config, const InputNormalization& normalization, const float* o,
+                       const float* g, int n, Eigen::Ref<Eigen::MatrixXf> out) {
   const float clip = config.clip_obs;
   auto obs = out.topRows(config.obs_dim);
   auto goal = out.middleRows(config.obs_dim, config.goal_dim);

@@ -33,8 +33,8 @@ InputNormalization unpack_normalization(const DdpgConfig& config, std::span<cons
 
 // Rows [o_norm; g_norm] of `out` (at least obs_dim + goal_dim rows, n columns) from n row-major
 // rows of o and g: clipped to ±clip_obs, then normalised and clipped to ±norm_clip.
-void write_actor_input(const DdpgConfig& config, const InputNormalization& normalization,
-                       const float* o, const float* g, int n, Eigen::Ref<Eigen::MatrixXf> out);
+void write_actor_input(const DdpgConfig& config, const InputNormalization& normalization, const float* o,
+                       const float* g, int n, Eigen::Ref<Eigen::MatrixXf> out);
 
 // u (n x action_dim, row-major) = max_u * the actor's tanh output (action_dim x n).
 void write_actions(const Eigen::MatrixXf& actor_output, float max_u, float* u);

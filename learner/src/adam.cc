@@ -8,8 +8,7 @@
 
 namespace tdaher::learner {
 
-Adam::Adam(int n, float lr, float beta1, float beta2, float eps)
-    : lr_(lr), beta1_(beta1), beta2_(beta2), eps_(eps) {
+Adam::Adam(int n, float lr, float beta1, float beta2, float eps) : lr_(lr), beta1_(beta1), beta2_(beta2), eps_(eps) {
   if (n < 0) throw std::invalid_argument("Adam: negative parameter count");
   state_.m.assign(static_cast<std::size_t>(n), 0.0f);
   state_.v.assign(static_cast<std::size_t>(n), 0.0f);

@@ -17,17 +17,14 @@ class BinaryWriter {
  public:
   explicit BinaryWriter(std::ostream& out) : out_(out) {}
 
-  template <class T>
-  void value(const T& v) {
+  template <class T> void value(const T& v) {
     static_assert(std::is_trivially_copyable_v<T>);
     out_.write(reinterpret_cast<const char*>(&v), sizeof(T));
   }
   // The element count, then the elements.
-  template <class T>
-  void array(std::span<const T> values) {
+  template <class T> void array(std::span<const T> values) {
     value(static_cast<std::uint64_t>(values.size()));
-    out_.write(reinterpret_cast<const char*>(values.data()),
-               static_cast<std::streamsize>(values.size_bytes()));
+    out_.write(reinterpret_cast<const char*>(values.data()), static_cast<std::streamsize>(values.size_bytes()));
   }
 
  private:
@@ -38,24 +35,19 @@ class BinaryReader {
  public:
   BinaryReader(std::istream& in, std::string context) : in_(in), context_(std::move(context)) {}
 
-  [[noreturn]] void fail(const std::string& message) const {
-    throw std::runtime_error(context_ + ": " + message);
-  }
+  [[noreturn]] void fail(const std::string& message) const { throw std::runtime_error(context_ + ": " + message); }
 
-  template <class T>
-  T value(const std::string& what) {
+  template <class T> T value(const std::string& what) {
     static_assert(std::is_trivially_copyable_v<T>);
     T v;
     read(reinterpret_cast<char*>(&v), sizeof(T), what);
     return v;
   }
   // An array written by BinaryWriter::array whose count must be out.size().
-  template <class T>
-  void array(std::span<T> out, const std::string& what) {
+  template <class T> void array(std::span<T> out, const std::string& what) {
     const auto count = value<std::uint64_t>(what);
     if (count != out.size()) {
-      fail(what + " has " + std::to_string(count) + " values, expected " +
-           std::to_string(out.size()));
+      fail(what + " has " + std::to_string(count) + " values, expected " + std::to_string(out.size()));
     }
     read(reinterpret_cast<char*>(out.data()), out.size_bytes(), what);
   }

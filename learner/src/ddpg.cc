@@ -21,8 +21,8 @@ constexpr int kMaxThreads = 256;
 
 Mlp make_critic(const DdpgConfig& config, std::uint64_t seed_offset = kCriticSeedOffset) {
   return Mlp(config.obs_dim + config.goal_dim + config.action_dim,
-             std::vector<int>(static_cast<std::size_t>(config.layers), config.hidden), 1,
-             OutputActivation::kIdentity, config.seed + seed_offset, detail::hidden_norm(config));
+             std::vector<int>(static_cast<std::size_t>(config.layers), config.hidden), 1, OutputActivation::kIdentity,
+             config.seed + seed_offset, detail::hidden_norm(config));
 }
 
 void check_batch(const TransitionBatch& batch, const DdpgConfig& config) {
@@ -31,8 +31,7 @@ void check_batch(const TransitionBatch& batch, const DdpgConfig& config) {
   if (batch.size <= 0 || batch.o.size() != n * obs || batch.o2.size() != n * obs ||
       batch.g.size() != n * static_cast<std::size_t>(config.goal_dim) ||
       batch.u.size() != n * static_cast<std::size_t>(config.action_dim) || batch.r.size() != n) {
-    throw std::invalid_argument("Ddpg::update: TransitionBatch of size " +
-                                std::to_string(batch.size) +
+    throw std::invalid_argument("Ddpg::update: TransitionBatch of size " + std::to_string(batch.size) +
                                 " does not have size x {obs, goal, action, obs, 1} values in "
                                 "{o, g, u, o2, r}");
   }
@@ -64,16 +63,14 @@ void validate(const DdpgConfig& c) {
   auto require = [](bool ok, const char* what) {
     if (!ok) throw std::invalid_argument(std::string("DdpgConfig: ") + what);
   };
-  require(c.obs_dim > 0 && c.goal_dim > 0 && c.action_dim > 0,
-          "obs_dim, goal_dim and action_dim must be positive");
+  require(c.obs_dim > 0 && c.goal_dim > 0 && c.action_dim > 0, "obs_dim, goal_dim and action_dim must be positive");
   require(c.hidden > 0 && c.layers >= 0, "hidden must be positive and layers non-negative");
   require(c.actor_lr > 0 && c.critic_lr > 0, "learning rates must be positive");
   require(c.polyak >= 0 && c.polyak <= 1, "polyak must lie in [0, 1]");
   require(c.target_update_every >= 0, "target_update_every must be non-negative");
   require(c.gamma >= 0 && c.gamma <= 1, "gamma must lie in [0, 1]");
   require(c.action_l2 >= 0, "action_l2 must be non-negative");
-  require(c.max_u > 0 && c.clip_return > 0 && c.clip_obs > 0,
-          "max_u, clip_return and clip_obs must be positive");
+  require(c.max_u > 0 && c.clip_return > 0 && c.clip_obs > 0, "max_u, clip_return and clip_obs must be positive");
   require(c.norm_eps > 0 && c.norm_clip > 0, "norm_eps and norm_clip must be positive");
   require(c.threads >= 1 && c.threads <= kMaxThreads, "threads must lie in [1, 256]");
 }
@@ -107,18 +104,15 @@ Ddpg::Ddpg(const DdpgConfig& config)
 
 void Ddpg::act(const float* o, const float* g, int n, float* u) {
   act_inputs_.resize(config_.obs_dim + config_.goal_dim, n);
-  const detail::InputNormalization normalization =
-      input_normalization(obs_normalizer_, goal_normalizer_);
+  const detail::InputNormalization normalization = input_normalization(obs_normalizer_, goal_normalizer_);
   detail::write_actor_input(config_, normalization, o, g, n, act_inputs_);
   detail::write_actions(actor_.forward(act_inputs_), config_.max_u, u);
 }
 
 void Ddpg::update_normalizers(const float* o, const float* g, int n) {
   const float clip = config_.clip_obs;
-  const Eigen::MatrixXf obs =
-      Eigen::Map<const Eigen::MatrixXf>(o, config_.obs_dim, n).cwiseMax(-clip).cwiseMin(clip);
-  const Eigen::MatrixXf goal =
-      Eigen::Map<const Eigen::MatrixXf>(g, config_.goal_dim, n).cwiseMax(-clip).cwiseMin(clip);
+  const Eigen::MatrixXf obs = Eigen::Map<const Eigen::MatrixXf>(o, config_.obs_dim, n).cwiseMax(-clip).cwiseMin(clip);
+  const Eigen::MatrixXf goal = Eigen::Map<const Eigen::MatrixXf>(g, config_.goal_dim, n).cwiseMax(-clip).cwiseMin(clip);
   obs_normalizer_.update(obs.data(), n);
   goal_normalizer_.update(goal.data(), n);
   obs_normalizer_.recompute_stats();
@@ -126,12 +120,16 @@ void Ddpg::update_normalizers(const float* o, const float* g, int n) {
 }
 
 Ddpg::SliceNets Ddpg::own_nets() {
-  return {actor_, critic_, target_actor_, target_critic_, twin_ ? &twin_->critic : nullptr,
+  return {actor_,
+          critic_,
+          target_actor_,
+          target_critic_,
+          twin_ ? &twin_->critic : nullptr,
           twin_ ? &twin_->target : nullptr};
 }
 
-Ddpg::SliceSums Ddpg::slice_gradients(SliceNets nets, SliceBuffers& b, const TransitionBatch& batch,
-                                      int begin, int end) const {
+Ddpg::SliceSums Ddpg::slice_gradients(SliceNets nets, SliceBuffers& b, const TransitionBatch& batch, int begin,
+                                      int end) const {
   const int n = end - begin;
   const int obs_goal = config_.obs_dim + config_.goal_dim;
   const auto batch_size = static_cast<float>(batch.size);  // every row's loss is weighted by 1 / it
@@ -144,8 +142,7 @@ Ddpg::SliceSums Ddpg::slice_gradients(SliceNets nets, SliceBuffers& b, const Tra
   b.inputs.resize(obs_goal + config_.action_dim, n);
   auto observed = b.inputs.topRows(obs_goal);
   auto action_rows = b.inputs.bottomRows(config_.action_dim);
-  const detail::InputNormalization normalization =
-      input_normalization(obs_normalizer_, goal_normalizer_);
+  const detail::InputNormalization normalization = input_normalization(obs_normalizer_, goal_normalizer_);
   SliceSums sums;
 
   // TD targets from the target nets at o2 (the goal does not change within a transition).
@@ -155,10 +152,7 @@ Ddpg::SliceSums Ddpg::slice_gradients(SliceNets nets, SliceBuffers& b, const Tra
   const Eigen::MatrixXf& q_next =
       nets.target_critic2 ? (b.q_min = q_next1.cwiseMin(nets.target_critic2->forward(b.inputs))) : q_next1;
   const Eigen::Map<const Eigen::RowVectorXf> rewards(batch.r.data() + begin, n);
-  b.targets = (rewards.array() + config_.gamma * q_next.array())
-                  .max(-config_.clip_return)
-                  .min(0.0f)
-                  .matrix();
+  b.targets = (rewards.array() + config_.gamma * q_next.array()).max(-config_.clip_return).min(0.0f).matrix();
 
   // Actor gradient through the critic as it is now. The critic sees pi / max_u, which is the
   // actor net's tanh output itself, so d loss / d output needs no max_u factor.
@@ -169,8 +163,8 @@ Ddpg::SliceSums Ddpg::slice_gradients(SliceNets nets, SliceBuffers& b, const Tra
   sums.pi_squared = pi.squaredNorm();
   b.q_grad.setConstant(1, n, -1.0f / batch_size);
   nets.critic.backward_input(b.q_grad, b.critic_input_grad);
-  b.actor_output_grad = b.critic_input_grad.bottomRows(config_.action_dim) +
-                        (2.0f * config_.action_l2 / (batch_size * actions)) * pi;
+  b.actor_output_grad =
+      b.critic_input_grad.bottomRows(config_.action_dim) + (2.0f * config_.action_l2 / (batch_size * actions)) * pi;
   nets.actor.zero_grad();
   nets.actor.backward(b.actor_output_grad, nullptr);
 
@@ -192,7 +186,11 @@ Ddpg::SliceSums Ddpg::slice_gradients(SliceNets nets, SliceBuffers& b, const Tra
 }
 
 Ddpg::SliceNets Ddpg::replica_nets(Replica& r) {
-  return {r.actor, r.critic, r.target_actor, r.target_critic, r.critic2 ? &*r.critic2 : nullptr,
+  return {r.actor,
+          r.critic,
+          r.target_actor,
+          r.target_critic,
+          r.critic2 ? &*r.critic2 : nullptr,
           r.target_critic2 ? &*r.target_critic2 : nullptr};
 }
 
@@ -200,9 +198,7 @@ UpdateStats Ddpg::update(const TransitionBatch& batch) {
   check_batch(batch, config_);
   const int n = batch.size;
   const int slices = std::min(config_.threads, n);
-  const auto slice_begin = [&](int s) {
-    return static_cast<int>(static_cast<std::int64_t>(n) * s / slices);
-  };
+  const auto slice_begin = [&](int s) { return static_cast<int>(static_cast<std::int64_t>(n) * s / slices); };
   const SliceNets own = own_nets();
   std::vector<SliceSums> sums(static_cast<std::size_t>(slices));
   std::vector<std::exception_ptr> errors(static_cast<std::size_t>(slices));
@@ -277,8 +273,8 @@ UpdateStats Ddpg::update(const TransitionBatch& batch) {
           total.squared_error += sums[s].squared_error;
         }
         const auto batch_size = static_cast<float>(n);
-        stats.actor_loss = -(total.q_pi / batch_size) + config_.action_l2 * total.pi_squared /
-                                                            (batch_size * static_cast<float>(config_.action_dim));
+        stats.actor_loss = -(total.q_pi / batch_size) +
+                           config_.action_l2 * total.pi_squared / (batch_size * static_cast<float>(config_.action_dim));
         stats.q_mean = total.q / batch_size;
         stats.critic_loss = total.squared_error / batch_size;
         stats.skipped = !std::isfinite(stats.critic_loss) || !std::isfinite(stats.actor_loss) ||
@@ -323,8 +319,7 @@ void Ddpg::update_target_part(int part, int parts) {
 
 std::vector<float> Ddpg::policy_parameters() const {
   std::vector<float> flat(actor_.parameters().begin(), actor_.parameters().end());
-  const std::vector<float> normalization =
-      detail::pack_normalization(obs_normalizer_, goal_normalizer_);
+  const std::vector<float> normalization = detail::pack_normalization(obs_normalizer_, goal_normalizer_);
   flat.insert(flat.end(), normalization.begin(), normalization.end());
   return flat;
 }

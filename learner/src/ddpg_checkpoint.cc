@@ -5,8 +5,6 @@
 // second critic's), obs then goal normaliser (sum, sumsq, count, mean, stddev), the update count;
 // from version 3, the CRC-32 (zlib's) of every byte before it, so that a changed byte is refused,
 // not loaded.
-#include <zlib.h>
-
 #include <algorithm>
 #include <array>
 #include <iterator>
@@ -16,19 +14,9 @@
 
 #include "binary_io.h"
 #include "tdaher/learner/ddpg.h"
-#include "tdaher/learner/checksum.h"
+#include "tdaher/util/crc32.h"
 
 namespace tdaher::learner {
-
-std::uint32_t crc32_of(std::string_view bytes) {
-  uLong crc = crc32(0L, Z_NULL, 0);
-  for (std::size_t at = 0; at < bytes.size();) {  // zlib takes at most 4 GiB per call
-    const auto n = static_cast<uInt>(std::min<std::size_t>(bytes.size() - at, 1u << 30));
-    crc = crc32(crc, reinterpret_cast<const Bytef*>(bytes.data() + at), n);
-    at += n;
-  }
-  return static_cast<std::uint32_t>(crc);
-}
 
 namespace {
 
@@ -43,9 +31,9 @@ Architecture architecture(const DdpgConfig& c) {
 }
 
 std::string describe(const Architecture& a) {
-  return "obs " + std::to_string(a[0]) + ", goal " + std::to_string(a[1]) + ", action " +
-         std::to_string(a[2]) + ", " + std::to_string(a[4]) + " x " + std::to_string(a[3]) +
-         " hidden" + (a[5] != 0 ? " with layer norm" : "") + (a[6] != 0 ? ", twin critics" : "");
+  return "obs " + std::to_string(a[0]) + ", goal " + std::to_string(a[1]) + ", action " + std::to_string(a[2]) + ", " +
+         std::to_string(a[4]) + " x " + std::to_string(a[3]) + " hidden" + (a[5] != 0 ? " with layer norm" : "") +
+         (a[6] != 0 ? ", twin critics" : "");
 }
 
 void write_adam(detail::BinaryWriter& w, const Adam& adam) {
@@ -108,7 +96,7 @@ void Ddpg::save(std::ostream& out) const {
   write_normalizer(w, goal_normalizer_);
   w.value(num_updates_);
   const std::string bytes = std::move(body).str();
-  const std::uint32_t crc = crc32_of(bytes);
+  const std::uint32_t crc = util::crc32_of(bytes);
   out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
   out.write(reinterpret_cast<const char*>(&crc), sizeof crc);
   if (!out) throw std::runtime_error("Ddpg::save: writing the checkpoint failed");
@@ -137,8 +125,7 @@ void Ddpg::load(std::istream& file) {
     saved = r.value<Architecture>("architecture");
   }
   if (saved != architecture(config_)) {
-    r.fail("checkpoint is for " + describe(saved) + ", this Ddpg is " +
-           describe(architecture(config_)));
+    r.fail("checkpoint is for " + describe(saved) + ", this Ddpg is " + describe(architecture(config_)));
   }
 
   // Everything is read and checked before any of it replaces the live state.
@@ -167,7 +154,7 @@ void Ddpg::load(std::istream& file) {
     if (bytes.size() != body + sizeof crc) {
       r.fail(std::to_string(bytes.size() - body - sizeof crc) + " bytes after the checksum: not one whole checkpoint");
     }
-    if (crc != crc32_of(std::string_view(bytes).substr(0, body))) {
+    if (crc != util::crc32_of(std::string_view(bytes).substr(0, body))) {
       r.fail("checksum mismatch: the file was changed or damaged after it was written");
     }
   }

@@ -23,8 +23,7 @@ void multiply_transposed(const ConstMatrixRef& a, const ConstMatrixRef& b, Eigen
   out.noalias() = a.transpose() * b;
 }
 
-void add_product_with_transposed(const ConstMatrixRef& a, const ConstMatrixRef& b,
-                                 Eigen::Ref<Eigen::MatrixXf> out) {
+void add_product_with_transposed(const ConstMatrixRef& a, const ConstMatrixRef& b, Eigen::Ref<Eigen::MatrixXf> out) {
   require(a.cols() == b.cols() && out.rows() == a.rows() && out.cols() == b.rows(),
           "add_product_with_transposed: shapes do not match");
   out.noalias() += a * b.transpose();

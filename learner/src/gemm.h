@@ -15,7 +15,6 @@ void multiply(const ConstMatrixRef& a, const ConstMatrixRef& b, Eigen::MatrixXf&
 // out = a^T * b
 void multiply_transposed(const ConstMatrixRef& a, const ConstMatrixRef& b, Eigen::MatrixXf& out);
 // out += a * b^T, out already a.rows() x b.rows()
-void add_product_with_transposed(const ConstMatrixRef& a, const ConstMatrixRef& b,
-                                 Eigen::Ref<Eigen::MatrixXf> out);
+void add_product_with_transposed(const ConstMatrixRef& a, const ConstMatrixRef& b, Eigen::Ref<Eigen::MatrixXf> out);
 
 }  // namespace tdaher::learner::detail

@@ -12,8 +12,7 @@ namespace tdaher::learner {
 namespace {
 
 // Calls f(in, out, offset, normed) for each layer of the flat layout; returns the total size.
-template <class F>
-std::size_t for_each_layer(int in, const std::vector<int>& hidden, int out, HiddenNorm norm, F&& f) {
+template <class F> std::size_t for_each_layer(int in, const std::vector<int>& hidden, int out, HiddenNorm norm, F&& f) {
   std::vector<int> widths{in};
   widths.insert(widths.end(), hidden.begin(), hidden.end());
   widths.push_back(out);
@@ -35,8 +34,7 @@ std::size_t Mlp::parameter_count(int in, const std::vector<int>& hidden, int out
   return for_each_layer(in, hidden, out, norm, [](int, int, std::size_t, bool) {});
 }
 
-Mlp::Mlp(int in, std::vector<int> hidden, int out, OutputActivation activation, std::uint64_t seed,
-         HiddenNorm norm)
+Mlp::Mlp(int in, std::vector<int> hidden, int out, OutputActivation activation, std::uint64_t seed, HiddenNorm norm)
     : activation_(activation) {
   const std::size_t size = for_each_layer(in, hidden, out, norm, [&](int i, int o, std::size_t offset, bool normed) {
     layers_.push_back({i, o, offset, normed});
@@ -80,7 +78,10 @@ std::vector<Mlp::LayerParameters> Mlp::layer_parameters() const {
     const float* at = parameters_.data() + l.offset;
     const auto out_n = static_cast<std::size_t>(l.out), weights_n = static_cast<std::size_t>(l.in) * out_n;
     const std::span<const float> none;
-    out.push_back({l.in, l.out, {at, weights_n}, {at + weights_n, out_n},
+    out.push_back({l.in,
+                   l.out,
+                   {at, weights_n},
+                   {at + weights_n, out_n},
                    l.normed ? std::span<const float>(at + weights_n + out_n, out_n) : none,
                    l.normed ? std::span<const float>(at + weights_n + 2 * out_n, out_n) : none});
   }
@@ -89,8 +90,8 @@ std::vector<Mlp::LayerParameters> Mlp::layer_parameters() const {
 
 const Eigen::MatrixXf& Mlp::forward(const Eigen::Ref<const Eigen::MatrixXf>& x) {
   if (x.rows() != input_dim()) {
-    throw std::invalid_argument("Mlp::forward: input has " + std::to_string(x.rows()) +
-                                " rows, the net takes " + std::to_string(input_dim()));
+    throw std::invalid_argument("Mlp::forward: input has " + std::to_string(x.rows()) + " rows, the net takes " +
+                                std::to_string(input_dim()));
   }
   activations_[0] = x;  // kept for the first layer's weight gradient
   const std::size_t last = layers_.size() - 1;
@@ -121,8 +122,7 @@ void Mlp::backward(const Eigen::Ref<const Eigen::MatrixXf>& grad_out, Eigen::Mat
   backpropagate(grad_out, grad_in, /*accumulate_parameter_gradients=*/true);
 }
 
-void Mlp::backward_input(const Eigen::Ref<const Eigen::MatrixXf>& grad_out,
-                         Eigen::MatrixXf& grad_in) {
+void Mlp::backward_input(const Eigen::Ref<const Eigen::MatrixXf>& grad_out, Eigen::MatrixXf& grad_in) {
   backpropagate(grad_out, &grad_in, /*accumulate_parameter_gradients=*/false);
 }
 
@@ -131,8 +131,7 @@ void Mlp::backpropagate(const Eigen::Ref<const Eigen::MatrixXf>& grad_out, Eigen
   const Eigen::MatrixXf& output = activations_.back();
   if (grad_out.rows() != output.rows() || grad_out.cols() != output.cols()) {
     throw std::invalid_argument("Mlp::backward: grad_out must match the last forward's output (" +
-                                std::to_string(output.rows()) + " x " +
-                                std::to_string(output.cols()) + ")");
+                                std::to_string(output.rows()) + " x " + std::to_string(output.cols()) + ")");
   }
   const std::size_t last = layers_.size() - 1;
   if (activation_ == OutputActivation::kTanh) {
@@ -170,15 +169,16 @@ void Mlp::layer_norm_backward(std::size_t l, Eigen::MatrixXf& delta, bool accumu
   delta = norm_gain(parameters_, layer).asDiagonal() * delta;  // dzhat; a diagonal product aliases safely
   row_.noalias() = delta.colwise().mean();
   delta.rowwise() -= row_;
-  row_.array() = (delta.array() * zhat.array()).colwise().mean();  // mean(dzhat * zhat): centring dzhat does not change it
+  row_.array() =
+      (delta.array() * zhat.array()).colwise().mean();  // mean(dzhat * zhat): centring dzhat does not change it
   delta.array() -= zhat.array().rowwise() * row_.array();
   delta.array().rowwise() *= inv_std_[l].array();
 }
 
 void Mlp::set_parameters(std::span<const float> values) {
   if (values.size() != size()) {
-    throw std::invalid_argument("Mlp::set_parameters: got " + std::to_string(values.size()) +
-                                " values, the net has " + std::to_string(parameters_.size()));
+    throw std::invalid_argument("Mlp::set_parameters: got " + std::to_string(values.size()) + " values, the net has " +
+                                std::to_string(parameters_.size()));
   }
   parameters_ = Eigen::Map<const Eigen::VectorXf>(values.data(), parameters_.size());
 }

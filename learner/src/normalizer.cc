@@ -35,8 +35,8 @@ void NormalizerStats::merge(const NormalizerStats& other) {
   count += other.count;
 }
 
-void normalize_columns(Eigen::Ref<Eigen::MatrixXf> columns, std::span<const float> mean,
-                       std::span<const float> stddev, float clip) {
+void normalize_columns(Eigen::Ref<Eigen::MatrixXf> columns, std::span<const float> mean, std::span<const float> stddev,
+                       float clip) {
   const auto d = static_cast<Eigen::Index>(mean.size());
   const Eigen::Map<const Eigen::ArrayXf> m(mean.data(), d), s(stddev.data(), d);
   columns.array() = ((columns.array().colwise() - m).colwise() / s).max(-clip).min(clip);
@@ -70,17 +70,15 @@ void Normalizer::normalize(std::span<const float> x, std::span<float> out) const
 
 void Normalizer::normalize(Eigen::Ref<Eigen::MatrixXf> columns) const {
   if (columns.rows() != dim()) {
-    throw std::invalid_argument("Normalizer::normalize: columns have " +
-                                std::to_string(columns.rows()) + " rows, dim() is " +
-                                std::to_string(dim()));
+    throw std::invalid_argument("Normalizer::normalize: columns have " + std::to_string(columns.rows()) +
+                                " rows, dim() is " + std::to_string(dim()));
   }
   normalize_columns(columns, mean_, stddev_, clip_);
 }
 
-void Normalizer::restore(NormalizerStats stats, std::vector<float> mean,
-                         std::vector<float> stddev) {
-  if (stats.dim() != dim() || stats.sumsq.size() != stats.sum.size() ||
-      mean.size() != mean_.size() || stddev.size() != stddev_.size()) {
+void Normalizer::restore(NormalizerStats stats, std::vector<float> mean, std::vector<float> stddev) {
+  if (stats.dim() != dim() || stats.sumsq.size() != stats.sum.size() || mean.size() != mean_.size() ||
+      stddev.size() != stddev_.size()) {
     throw std::invalid_argument("Normalizer::restore: state does not match dim()");
   }
   stats_ = std::move(stats);

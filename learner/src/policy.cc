@@ -59,14 +59,12 @@ void Policy::set_parameters(std::span<const float> parameters) {
     throw std::invalid_argument("Policy: " + problem);
   }
   actor_.set_parameters(parameters.first(actor_size));
-  normalization_.assign(parameters.begin() + static_cast<std::ptrdiff_t>(actor_size),
-                        parameters.end());
+  normalization_.assign(parameters.begin() + static_cast<std::ptrdiff_t>(actor_size), parameters.end());
 }
 
 void Policy::act(const float* o, const float* g, int n, float* u) {
   inputs_.resize(config_.obs_dim + config_.goal_dim, n);
-  detail::write_actor_input(config_, detail::unpack_normalization(config_, normalization_), o, g, n,
-                            inputs_);
+  detail::write_actor_input(config_, detail::unpack_normalization(config_, normalization_), o, g, n, inputs_);
   detail::write_actions(actor_.forward(inputs_), config_.max_u, u);
 }
 

@@ -43,7 +43,8 @@ class ActorProcess : NodeBase {
         heartbeat_(participant_, o_.run, run_id_, "actor"),
         weights_(participant_.reader<dds::PolicyWeights>()),
         flow_(participant_.reader<dds::FlowControl>()),
-        learner_("learner", [this](dds::WriterId w) { return weights_.writer_alive(w); }, dds::kWeightsLivelinessLease),
+        learner_(
+            "learner", [this](dds::WriterId w) { return weights_.writer_alive(w); }, dds::kWeightsLivelinessLease),
         replay_("replay", [this](dds::WriterId w) { return flow_.writer_alive(w); }),
         sim_warnings_(static_cast<std::size_t>(count)) {}
 
@@ -136,25 +137,31 @@ void ActorProcess::publish_episode(int id, std::uint64_t seq, std::uint32_t vers
 }
 
 void ActorProcess::publish_eval(const experiment::EvalReport& report) {
-  dds::EvalResult r{{}, 0, static_cast<std::uint32_t>(report.actor_id), report.policy_version,
-                    static_cast<std::uint32_t>(report.episodes), static_cast<float>(report.success_rate()),
+  dds::EvalResult r{{},
+                    0,
+                    static_cast<std::uint32_t>(report.actor_id),
+                    report.policy_version,
+                    static_cast<std::uint32_t>(report.episodes),
+                    static_cast<float>(report.success_rate()),
                     static_cast<float>(report.mean_return())};
   stamp(r);
   // Lockstep: the replay waits for every result (with the learner: 2 readers); async: best effort.
   (void)evals_.wait_for_matched(sched_.lockstep ? 2 : 1, sched_.lockstep ? 10s : 2s);
-  if (evals_.write(r)) counters_.evals++;
-  else counters_.drops.unsent++;
+  if (evals_.write(r))
+    counters_.evals++;
+  else
+    counters_.drops.unsent++;
 }
 
 void ActorProcess::worker(int id) {
   experiment::ActorLoop loop(c_, sched_, id, seed_of(id), o_.verbose);
   const auto stop = [&] { return stopping(o_); };
   const auto eval_sink = [&](const experiment::EvalReport& r) { publish_eval(r); };
-  experiment::ActorSinks sinks{
-      [&](int actor, std::uint64_t seq, std::uint32_t version, actor::EpisodeResult e) {
-        publish_episode(actor, seq, version, std::move(e));
-      },
-      eval_sink, {}};
+  experiment::ActorSinks sinks{[&](int actor, std::uint64_t seq, std::uint32_t version, actor::EpisodeResult e) {
+                                 publish_episode(actor, seq, version, std::move(e));
+                               },
+                               eval_sink,
+                               {}};
   // Async with dds.eval background: the test episodes on a thread of their own (its own env,
   // seeded from this worker's seed); exploring pauses while a round waits behind a running one,
   // so the tests can lag by one round but not more.
@@ -167,8 +174,10 @@ void ActorProcess::worker(int id) {
     const std::uint64_t seen = wake_generation();
     const bool paused = throttled_.load() || (evaluator && evaluator->pending() > 1);
     if (!loop.step(newest_.get(), paused, sinks, stop)) {
-      if (sched_.lockstep) std::this_thread::sleep_for(1ms);
-      else wait_for_wake(seen, 50ms);
+      if (sched_.lockstep)
+        std::this_thread::sleep_for(1ms);
+      else
+        wait_for_wake(seen, 50ms);
     }
     lag_ = loop.lag();
     sim_warnings_[static_cast<std::size_t>(id - first_id_)] = loop.worker().env().sim_warnings();
@@ -217,7 +226,8 @@ void ActorProcess::take_weights() {
     return;
   }
   if (verdict == SenderBinding::Verdict::kSuccessor && o_.verbose) {
-    std::fprintf(stderr, "actor: the learner's weights writer is gone; following its successor from version %u\n", w.version);
+    std::fprintf(stderr, "actor: the learner's weights writer is gone; following its successor from version %u\n",
+                 w.version);
   }
   newest_.offer({w.version, std::move(w.params)});
   wake();
@@ -234,12 +244,16 @@ void ActorProcess::adopt_waiting_weights() {
   if (!weights_.writer_alive(writer) || (newest && w.version <= newest->version)) return;
   if (!learner_.may_succeed(writer)) {
     if (++refused_successors_ <= 10 && o_.verbose) {
-      std::fprintf(stderr, "actor: the learner's weights writer is not alive; not following weights version %u of a "
-                   "writer that wrote while the learner lived\n", w.version);
+      std::fprintf(stderr,
+                   "actor: the learner's weights writer is not alive; not following weights version %u of a "
+                   "writer that wrote while the learner lived\n",
+                   w.version);
     }
     return;
   }
-  if (o_.verbose) std::fprintf(stderr, "actor: the learner's weights writer is gone; following its successor from version %u\n", w.version);
+  if (o_.verbose)
+    std::fprintf(stderr, "actor: the learner's weights writer is gone; following its successor from version %u\n",
+                 w.version);
   learner_.bind(writer);
   newest_.offer({w.version, std::move(w.params)});
   wake();
@@ -254,7 +268,8 @@ void ActorProcess::adopt_waiting_weights() {
 // wait for but the successor, so no restart.
 void ActorProcess::exit_if_weights_reader_is_stuck() {
   if (sched_.lockstep || c_.dds.weights_timeout <= 0 || !learner_.bound()) return;
-  const std::chrono::duration<double> quiet = Clock::now() - std::max(learner_.bound_seen_alive(), last_weights_sample_);
+  const std::chrono::duration<double> quiet =
+      Clock::now() - std::max(learner_.bound_seen_alive(), last_weights_sample_);
   if (quiet.count() < c_.dds.weights_timeout) return;
   const std::size_t matched = weights_.matched();
   if (matched == 0) return;
@@ -357,8 +372,9 @@ void ActorProcess::run() {
   for (auto& t : threads) t.join();
   heartbeat_.stop([&](dds::NodeStatus& s, double dt) { fill_status(s, dt); });
   if (o_.verbose) {
-    std::fprintf(stderr, "actor: stopping; %lld episodes, %lld evals, %s\n", static_cast<long long>(counters_.episodes.load()),
-                 static_cast<long long>(counters_.evals.load()), counters_.drops.text().c_str());
+    std::fprintf(stderr, "actor: stopping; %lld episodes, %lld evals, %s\n",
+                 static_cast<long long>(counters_.episodes.load()), static_cast<long long>(counters_.evals.load()),
+                 counters_.drops.text().c_str());
   }
 }
 
@@ -372,7 +388,8 @@ void ActorNode::run() {
   if (sched.lockstep && (first_id_ < 0 || first_id_ + count_ > sched.actors)) {
     throw std::invalid_argument("dds.schedule lockstep: actor ids " + std::to_string(first_id_) + ".." +
                                 std::to_string(first_id_ + count_ - 1) + " are outside 0.." +
-                                std::to_string(sched.actors - 1) + " (train.n_actors = " + std::to_string(sched.actors) + ")");
+                                std::to_string(sched.actors - 1) +
+                                " (train.n_actors = " + std::to_string(sched.actors) + ")");
   }
   ActorProcess(options_, first_id_, count_, counters_).run();
 }

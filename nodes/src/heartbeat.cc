@@ -17,7 +17,8 @@ std::string host_name() {
 
 std::uint64_t now_ns() {
   return static_cast<std::uint64_t>(
-      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count());
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
+          .count());
 }
 
 dds::NodeStatus status_of_this_node(const std::string& run, std::uint64_t run_id, const std::string& role) {
@@ -62,10 +63,12 @@ void Heartbeat::beat(const Fill& fill, bool now) {
 }
 
 void Heartbeat::stop(const Fill& fill) {
-  beat([&](dds::NodeStatus& s, double dt) {
-    fill(s, dt);
-    s.state = dds::NodeState::kStopping;
-  }, true);
+  beat(
+      [&](dds::NodeStatus& s, double dt) {
+        fill(s, dt);
+        s.state = dds::NodeState::kStopping;
+      },
+      true);
 }
 
 }  // namespace tdaher::nodes

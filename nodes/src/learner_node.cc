@@ -28,7 +28,7 @@ class LearnerLoop : NodeBase {
  public:
   LearnerLoop(const NodeOptions& options, const std::string& run_dir, std::vector<experiment::EpochRow>& rows)
       : NodeBase(options, "learner"),
-        service_(c_, sched_),
+        service_(experiment::learner_parts(c_), sched_),
         batch_shape_{task_.obs_dim(), service_.ddpg().config().goal_dim, envs::kActionDim, c_.train.batch_size,
                      sched_.steps_per_episode},
         rounds_(eval_rounds()),
@@ -95,9 +95,8 @@ void LearnerLoop::start(bool resume) {
     rounds_.skip_before(service_.first_new_round());
     if (o_.verbose) {
       std::fprintf(stderr, "learner: resumed from %s: %d rows, %lld env steps, %lld updates; weights version %u\n",
-                   service_.resumed_from().c_str(), rows_written_,
-                   static_cast<long long>(service_.env_steps()), static_cast<long long>(service_.ddpg().num_updates()),
-                   service_.version());
+                   service_.resumed_from().c_str(), rows_written_, static_cast<long long>(service_.env_steps()),
+                   static_cast<long long>(service_.ddpg().num_updates()), service_.version());
     }
   } else if (!run_dir_.empty()) {
     experiment::start_run_dir(run_dir_, c_);
@@ -148,7 +147,8 @@ void LearnerLoop::take_batch() {
   const bool replay_known = replay_batches_.bound().has_value();
   if (replay_known && !replay_batches_.admit(from, drops_.unexpected, "learner", "a batch", o_.verbose)) return;
   if (!batch_fits(batch_, batch_shape_)) {
-    if (++drops_.invalid <= 10 && o_.verbose) std::fprintf(stderr, "learner: dropped a malformed or non-finite batch\n");
+    if (++drops_.invalid <= 10 && o_.verbose)
+      std::fprintf(stderr, "learner: dropped a malformed or non-finite batch\n");
     service_.reject_batch();
     return;
   }
@@ -196,7 +196,8 @@ void LearnerLoop::publish() {
   service_.published();
   dds::PolicyWeights w{{}, 0, service_.version(), service_.ddpg().policy_parameters()};
   stamp(w);
-  if (const std::string problem = learner::policy_parameters_problem(service_.ddpg().config(), w.params); !problem.empty()) {
+  if (const std::string problem = learner::policy_parameters_problem(service_.ddpg().config(), w.params);
+      !problem.empty()) {
     std::fprintf(stderr, "learner: weights version %u not published (%lld so far): %s\n", w.version,
                  static_cast<long long>(++unpublishable_), problem.c_str());
   } else if (!weights_.write(w) && o_.verbose) {
@@ -250,9 +251,10 @@ void LearnerLoop::report() {
     fill_status(s, dt);
     const auto per = static_cast<std::uint32_t>(sched_.versions_per_eval);
     const std::int64_t steps = service_.env_steps();
-    bar_.update({"epoch " + std::to_string(service_.version() / per), "cycle", service_.version() % per, per,
-                 s.env_steps_per_s, s.updates_per_s,
-                 s.env_steps_per_s > 0 ? static_cast<double>(sched_.budget_env_steps - steps) / s.env_steps_per_s : -1.0});
+    bar_.update(
+        {"epoch " + std::to_string(service_.version() / per), "cycle", service_.version() % per, per, s.env_steps_per_s,
+         s.updates_per_s,
+         s.env_steps_per_s > 0 ? static_cast<double>(sched_.budget_env_steps - steps) / s.env_steps_per_s : -1.0});
   });
 }
 

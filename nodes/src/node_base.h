@@ -50,9 +50,7 @@ struct NodeBase {
 
   // The eval rounds the replay and the learner collect: each closes when its actors reported
   // (eval_actors: train.n_actors workers, or in async runs with fewer actors all of them).
-  EvalRounds eval_rounds() const {
-    return EvalRounds(sched_, eval_actors(sched_, o_.expected_actors));
-  }
+  EvalRounds eval_rounds() const { return EvalRounds(sched_, eval_actors(sched_, o_.expected_actors)); }
 
   const char* const role_;  // "actor", "replay" or "learner"
   const NodeOptions& o_;

@@ -37,7 +37,8 @@ dds::ParticipantOptions participant_options(const config::RunConfig& c, const st
     if (text.find("<topic>" + dds::topic_name<dds::NodeStatus>(run) + "</topic>") == std::string::npos) {
       throw std::invalid_argument("dds.security: the files in " + dir.string() + " are not for run '" + run +
                                   "' (its permissions.xml grants no topic of it): make them with `tdaher security init "
-                                  "--run " + run + " --out DIR`, or give --run the name they were made for");
+                                  "--run " +
+                                  run + " --out DIR`, or give --run the name they were made for");
     }
   }
   o.vendor = dds::parse_vendor(c.dds.vendor);
@@ -60,7 +61,8 @@ std::string network_exposure_problem(const config::RunConfig& c) {
     if (a.rfind("127.", 0) != 0) off_host += (off_host.empty() ? "dds.interfaces " : ", ") + a;
   }
   if (off_host.empty() || c.dds.insecure || c.dds.security.enabled) return "";
-  return off_host + " take this run off the host without DDS Security: anyone who reaches these addresses can "
+  return off_host +
+         " take this run off the host without DDS Security: anyone who reaches these addresses can "
          "read the run and write to it. Turn on dds.security (tdaher security init), or, on a network you control, "
          "set dds.insecure: true (docs/security.md)";
 }

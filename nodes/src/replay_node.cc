@@ -24,7 +24,7 @@ class ReplayLoop : NodeBase {
  public:
   ReplayLoop(const NodeOptions& options, const std::string& run_dir, ReplayCounters& counters)
       : NodeBase(options, "replay"),
-        service_(c_, sched_),
+        service_(experiment::replay_parts(c_), sched_),
         check_{task_, static_cast<float>(experiment::ddpg_config(c_).max_u),
                experiment::reward_fn(task_, experiment::reward_type(c_))},
         rounds_(eval_rounds()),
@@ -92,11 +92,13 @@ class ReplayLoop : NodeBase {
 void ReplayLoop::resume() {
   const std::string path = experiment::ReplayService::checkpoint_path(run_dir_);
   if (run_dir_.empty() || !std::filesystem::exists(path)) return;
-  if (const std::string warning = service_.load_file(path); !warning.empty()) std::fprintf(stderr, "replay: %s\n", warning.c_str());
+  if (const std::string warning = service_.load_file(path); !warning.empty())
+    std::fprintf(stderr, "replay: %s\n", warning.c_str());
   inserted_before_ = service_.store().inserted_episodes();
   if (o_.verbose) {
     std::fprintf(stderr, "replay: resumed from %s: %lld transitions, %d eval rounds, eps %.3g\n", path.c_str(),
-                 static_cast<long long>(service_.store().size_transitions()), service_.rounds_observed(), service_.epsilon());
+                 static_cast<long long>(service_.store().size_transitions()), service_.rounds_observed(),
+                 service_.epsilon());
   }
 }
 
@@ -200,7 +202,8 @@ bool ReplayLoop::take_requests_and_evals() {
     if (!ours(e, counters_.drops, "an eval result")) continue;
     if (!rounds_.plausible(round_result(e))) {
       counters_.drops.unexpected++;
-    } else if (eval_senders_[e.actor_id].admit(from, counters_.drops.unexpected, "replay", "an eval result", o_.verbose)) {
+    } else if (eval_senders_[e.actor_id].admit(from, counters_.drops.unexpected, "replay", "an eval result",
+                                               o_.verbose)) {
       rounds_.add(round_result(e));
     }
   }
@@ -281,7 +284,10 @@ void ReplayLoop::fill_status(dds::NodeStatus& s, double dt) {
 // reliable, transient-local topic: a late joiner gets the current one); NodeStatus once a second.
 void ReplayLoop::report(bool changed) {
   if (changed || Clock::now() - last_flow_ > 1s) {
-    dds::FlowControl f{{}, 0, !throttled_, static_cast<std::uint64_t>(service_.limiter().inserts()),
+    dds::FlowControl f{{},
+                       0,
+                       !throttled_,
+                       static_cast<std::uint64_t>(service_.limiter().inserts()),
                        static_cast<std::uint64_t>(service_.limiter().samples())};
     stamp(f);
     if (flow_.write(f)) last_flow_ = Clock::now();
@@ -313,13 +319,14 @@ void ReplayLoop::run() {
   checkpoint();
   heartbeat_.stop([&](dds::NodeStatus& s, double dt) { fill_status(s, dt); });
   if (o_.verbose) {
-    std::fprintf(stderr, "replay: stopping; %lld episodes inserted from %zu actors, %lld lost (episode_seq gaps), "
+    std::fprintf(stderr,
+                 "replay: stopping; %lld episodes inserted from %zu actors, %lld lost (episode_seq gaps), "
                  "%lld repeats dropped, %s, "
                  "%lld batches served, ratio %.3g\n",
                  static_cast<long long>(counters_.inserted.load()), next_seq_.size(),
                  static_cast<long long>(counters_.lost.load()), static_cast<long long>(counters_.repeats.load()),
-                 counters_.drops.text().c_str(),
-                 static_cast<long long>(counters_.batches.load()), service_.limiter().ratio());
+                 counters_.drops.text().c_str(), static_cast<long long>(counters_.batches.load()),
+                 service_.limiter().ratio());
   }
 }
 

@@ -30,7 +30,8 @@ bool SenderBinding::admit(dds::WriterId from, std::atomic<std::int64_t>& refused
   switch (judge(from)) {
     case Verdict::kBound: return true;
     case Verdict::kSuccessor:
-      if (log) std::fprintf(stderr, "%s: the %s's writer of %s is gone; following its successor\n", node, role_.c_str(), what);
+      if (log)
+        std::fprintf(stderr, "%s: the %s's writer of %s is gone; following its successor\n", node, role_.c_str(), what);
       return true;
     case Verdict::kOther: break;
   }

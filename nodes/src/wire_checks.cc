@@ -75,7 +75,8 @@ bool batch_fits(const dds::Batch& b, const BatchShape& shape) {
   // A kind outside the IDL's fails here: it is neither branch's.
   const bool counts_ok =
       b.kind == dds::BatchKind::kNormalizer
-          ? n == std::size_t{b.episodes} * static_cast<std::size_t>(shape.steps_per_episode) && b.successes <= b.episodes
+          ? n == std::size_t{b.episodes} * static_cast<std::size_t>(shape.steps_per_episode) &&
+                b.successes <= b.episodes
           : b.kind == dds::BatchKind::kTraining && b.episodes == 0 && b.successes == 0 && b.augmented <= b.size;
   const bool size_ok = b.kind == dds::BatchKind::kNormalizer || b.size == static_cast<std::uint32_t>(shape.batch_size);
   return counts_ok && size_ok && n > 0 && b.obs_dim == obs && b.goal_dim == goal && b.action_dim == action &&

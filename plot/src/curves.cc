@@ -70,9 +70,7 @@ std::string stem_label(const Run& run) {
   return stem.empty() ? p.string() : stem;
 }
 
-bool ignored_in_labels(const std::string& key) {
-  return key == "seed" || key == "dds.run" || key == "dds.domain_id";
-}
+bool ignored_in_labels(const std::string& key) { return key == "seed" || key == "dds.run" || key == "dds.domain_id"; }
 
 // "k=v k2=v2" for the keys whose values differ between the config groups; empty for groups
 // without a config or when only one config group exists.
@@ -116,9 +114,7 @@ void require_column(const std::vector<const Table*>& seeds, const std::string& n
 
 }  // namespace
 
-bool Table::has(const std::string& name) const {
-  return std::find(names.begin(), names.end(), name) != names.end();
-}
+bool Table::has(const std::string& name) const { return std::find(names.begin(), names.end(), name) != names.end(); }
 
 const std::vector<double>& Table::column(const std::string& name) const {
   for (std::size_t i = 0; i < names.size(); ++i) {
@@ -147,8 +143,8 @@ Table parse_csv(const std::string& text, const std::string& source) {
     for (std::size_t i = 0; i < fields.size(); ++i) {
       const std::optional<double> v = parse_number(fields[i]);
       if (!v) {
-        throw PlotError(source + ": line " + std::to_string(line_no) + ", column '" + t.names[i] + "': '" +
-                        fields[i] + "' is not a number");
+        throw PlotError(source + ": line " + std::to_string(line_no) + ", column '" + t.names[i] + "': '" + fields[i] +
+                        "' is not a number");
       }
       t.columns[i].push_back(*v);
     }
@@ -215,9 +211,12 @@ std::vector<Group> group_runs(const std::vector<Run>& runs, const std::vector<st
   }
   const std::vector<std::string> differences = config_difference_labels(runs, groups);
   for (std::size_t g = 0; g < groups.size(); ++g) {
-    if (!labels.empty()) groups[g].label = labels[g];
-    else if (!differences[g].empty()) groups[g].label = differences[g];
-    else groups[g].label = stem_label(runs[groups[g].members.front()]);
+    if (!labels.empty())
+      groups[g].label = labels[g];
+    else if (!differences[g].empty())
+      groups[g].label = differences[g];
+    else
+      groups[g].label = stem_label(runs[groups[g].members.front()]);
   }
   return groups;
 }

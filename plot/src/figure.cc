@@ -78,10 +78,14 @@ std::pair<Range, Range> axis_ranges(const std::vector<Curve>& curves, bool unit_
 extern "C" void tick_label(PLINT, PLFLT value, char* label, PLINT length, PLPointer data) {
   const double top = *static_cast<const PLFLT*>(data);
   const auto n = static_cast<std::size_t>(length);
-  if (std::fabs(value) < 1e-12 * std::max(1.0, top)) std::snprintf(label, n, "0");
-  else if (top >= 1e7) std::snprintf(label, n, "%gM", value / 1e6);
-  else if (top >= 1e5) std::snprintf(label, n, "%gk", value / 1e3);
-  else std::snprintf(label, n, "%g", value);
+  if (std::fabs(value) < 1e-12 * std::max(1.0, top))
+    std::snprintf(label, n, "0");
+  else if (top >= 1e7)
+    std::snprintf(label, n, "%gM", value / 1e6);
+  else if (top >= 1e5)
+    std::snprintf(label, n, "%gk", value / 1e3);
+  else
+    std::snprintf(label, n, "%g", value);
 }
 
 // A tick step of 1, 2 or 5 times a power of ten giving about 8 intervals over `span`.
@@ -140,8 +144,8 @@ void draw_axes(const Range& x, const Range& y, const FigureOptions& o) {
 
 // How many of the curves' points (means and band edges, each segment sampled 16 times) fall in the
 // box of relative width `w` and height `h` at a corner (right? top?) of the plot area.
-int points_in_corner(const std::vector<Curve>& curves, const Range& x, const Range& y, bool right, bool top,
-                     PLFLT w, PLFLT h) {
+int points_in_corner(const std::vector<Curve>& curves, const Range& x, const Range& y, bool right, bool top, PLFLT w,
+                     PLFLT h) {
   const auto inside = [&](PLFLT px, PLFLT py) {
     const PLFLT u = (px - x.lo) / (x.hi - x.lo), v = (py - y.lo) / (y.hi - y.lo);
     return (right ? u >= 1 - w : u <= w) && (top ? v >= 1 - h : v <= h);
@@ -188,13 +192,14 @@ PLFLT draw_legend(const std::vector<Curve>& curves, PLINT position, PLFLT text_s
   for (const Curve& c : curves) texts.push_back(escaped(c.legend));
   std::vector<const char*> text_ptrs;
   for (const std::string& t : texts) text_ptrs.push_back(t.c_str());
-  std::vector<PLINT> opts(curves.size(), PL_LEGEND_LINE), text_colours(curves.size(), kText), colours, styles(curves.size(), 1);
+  std::vector<PLINT> opts(curves.size(), PL_LEGEND_LINE), text_colours(curves.size(), kText), colours,
+      styles(curves.size(), 1);
   std::vector<PLFLT> widths(curves.size(), 2.5);
   for (PLINT i = 0; i < n; ++i) colours.push_back(kFirstCurve + i % static_cast<PLINT>(kCurveColours.size()));
   PLFLT w = 0, h = 0;
-  pllegend(&w, &h, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX, position, 0.02, 0.03, 0.08, kLegendBackground,
-           kGrid, 1, 0, 0, n, opts.data(), 1.0, text_scale, 2.0, 0.0, text_colours.data(), text_ptrs.data(), nullptr, nullptr, nullptr,
-           nullptr, colours.data(), styles.data(), widths.data(), nullptr, nullptr, nullptr, nullptr);
+  pllegend(&w, &h, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX, position, 0.02, 0.03, 0.08, kLegendBackground, kGrid,
+           1, 0, 0, n, opts.data(), 1.0, text_scale, 2.0, 0.0, text_colours.data(), text_ptrs.data(), nullptr, nullptr,
+           nullptr, nullptr, colours.data(), styles.data(), widths.data(), nullptr, nullptr, nullptr, nullptr);
   return w;
 }
 

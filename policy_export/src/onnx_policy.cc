@@ -22,7 +22,8 @@ class GraphBuilder {
   explicit GraphBuilder(onnx::GraphProto* graph) : graph_(graph) {}
 
   // A float32 initializer of shape `dims` (row-major values); {} dims is a scalar.
-  const std::string& constant(const std::string& name, std::vector<std::int64_t> dims, const std::vector<float>& values) {
+  const std::string& constant(const std::string& name, std::vector<std::int64_t> dims,
+                              const std::vector<float>& values) {
     onnx::TensorProto* t = graph_->add_initializer();
     t->set_name(name);
     t->set_data_type(onnx::TensorProto::FLOAT);
@@ -72,8 +73,10 @@ std::string normalized(GraphBuilder& g, const std::string& x, const std::string&
                        std::span<const float> stddev) {
   const auto width = static_cast<std::int64_t>(mean.size());
   g.node("Clip", {x, "neg_clip_obs", "clip_obs"}, part + "_clipped");
-  g.node("Sub", {part + "_clipped", g.constant(part + "_mean", {width}, {mean.begin(), mean.end()})}, part + "_centered");
-  g.node("Div", {part + "_centered", g.constant(part + "_stddev", {width}, {stddev.begin(), stddev.end()})}, part + "_scaled");
+  g.node("Sub", {part + "_clipped", g.constant(part + "_mean", {width}, {mean.begin(), mean.end()})},
+         part + "_centered");
+  g.node("Div", {part + "_centered", g.constant(part + "_stddev", {width}, {stddev.begin(), stddev.end()})},
+         part + "_scaled");
   return g.node("Clip", {part + "_scaled", "neg_norm_clip", "norm_clip"}, part + "_normalized")->output(0);
 }
 
@@ -85,7 +88,8 @@ std::string onnx_model(const experiment::TrainedPolicy& policy, OnnxSummary* sum
   const int od = net.obs_dim, gd = envs::kGoalDim, ad = net.action_dim;
   const std::span<const float> norm = pi.normalization();  // obs mean, obs stddev, goal mean, goal stddev
   const auto obs_mean = norm.subspan(0, od), obs_std = norm.subspan(od, od);
-  const auto goal_mean = norm.subspan(2 * od, net.goal_dim), goal_std = norm.subspan(2 * od + net.goal_dim, net.goal_dim);
+  const auto goal_mean = norm.subspan(2 * od, net.goal_dim),
+             goal_std = norm.subspan(2 * od + net.goal_dim, net.goal_dim);
   // The relay's task half is the goal input's second half; its reach half is empty (zeros).
   const int task_at = policy.relay() ? learner::relay::kGoalDim : 0;
 
@@ -94,8 +98,9 @@ std::string onnx_model(const experiment::TrainedPolicy& policy, OnnxSummary* sum
   model.set_producer_name("tdaher");
   model.set_producer_version(TDAHER_VERSION);
   model.set_doc_string("TDAHER " + policy.config().task + " policy from " + policy.checkpoint() +
-                       ": observation [batch, " + std::to_string(od) + "] and desired_goal [batch, 3] -> action [batch, " +
-                       std::to_string(ad) + "] in [-max_u, max_u]");
+                       ": observation [batch, " + std::to_string(od) +
+                       "] and desired_goal [batch, 3] -> action [batch, " + std::to_string(ad) +
+                       "] in [-max_u, max_u]");
   onnx::OperatorSetIdProto* opset = model.add_opset_import();
   opset->set_domain("");
   opset->set_version(kOnnxOpset);
@@ -121,7 +126,8 @@ std::string onnx_model(const experiment::TrainedPolicy& policy, OnnxSummary* sum
   g.constant("neg_norm_clip", {}, {-net.norm_clip});
 
   const std::string o = normalized(g, "observation", "obs", obs_mean, obs_std);
-  const std::string goal = normalized(g, "desired_goal", "goal", goal_mean.subspan(task_at, gd), goal_std.subspan(task_at, gd));
+  const std::string goal =
+      normalized(g, "desired_goal", "goal", goal_mean.subspan(task_at, gd), goal_std.subspan(task_at, gd));
   GraphBuilder::attribute(g.node("Concat", {o, goal}, "input"), "axis", std::int64_t{1});
 
   const std::vector<learner::Mlp::LayerParameters> layers = pi.actor().layer_parameters();
@@ -141,21 +147,27 @@ std::string onnx_model(const experiment::TrainedPolicy& policy, OnnxSummary* sum
         continue;
       }
       const int k = j - od;  // the reach half's input is 0, normalised and clipped
-      const float c = std::clamp((std::clamp(0.0f, -net.clip_obs, net.clip_obs) - goal_mean[k]) / goal_std[k], -net.norm_clip, net.norm_clip);
+      const float c = std::clamp((std::clamp(0.0f, -net.clip_obs, net.clip_obs) - goal_mean[k]) / goal_std[k],
+                                 -net.norm_clip, net.norm_clip);
       for (int i = 0; i < layer.out; ++i) b[i] += layer.weights[static_cast<std::size_t>(j) * layer.out + i] * c;
     }
     w.reserve(columns.size() * layer.out);
     for (int i = 0; i < layer.out; ++i) {
       for (int j : columns) w.push_back(layer.weights[static_cast<std::size_t>(j) * layer.out + i]);
     }
-    onnx::NodeProto* gemm = g.node("Gemm", {x, g.constant(name + "_weight", {layer.out, static_cast<std::int64_t>(columns.size())}, w),
-                                            g.constant(name + "_bias", {layer.out}, b)}, name + "_linear");
+    onnx::NodeProto* gemm =
+        g.node("Gemm",
+               {x, g.constant(name + "_weight", {layer.out, static_cast<std::int64_t>(columns.size())}, w),
+                g.constant(name + "_bias", {layer.out}, b)},
+               name + "_linear");
     GraphBuilder::attribute(gemm, "transB", std::int64_t{1});
     x = gemm->output(0);
     if (!layer.norm_gain.empty()) {
-      onnx::NodeProto* ln = g.node("LayerNormalization", {x, g.constant(name + "_norm_gain", {layer.out}, {layer.norm_gain.begin(), layer.norm_gain.end()}),
-                                                          g.constant(name + "_norm_offset", {layer.out}, {layer.norm_offset.begin(), layer.norm_offset.end()})},
-                                   name + "_normed");
+      onnx::NodeProto* ln =
+          g.node("LayerNormalization",
+                 {x, g.constant(name + "_norm_gain", {layer.out}, {layer.norm_gain.begin(), layer.norm_gain.end()}),
+                  g.constant(name + "_norm_offset", {layer.out}, {layer.norm_offset.begin(), layer.norm_offset.end()})},
+                 name + "_normed");
       GraphBuilder::attribute(ln, "axis", std::int64_t{-1});
       GraphBuilder::attribute(ln, "epsilon", learner::kLayerNormEps);
       x = ln->output(0);
@@ -184,7 +196,8 @@ std::string onnx_model(const experiment::TrainedPolicy& policy, OnnxSummary* sum
 OnnxSummary write_onnx(const experiment::TrainedPolicy& policy, const std::string& path) {
   OnnxSummary summary;
   const std::string bytes = onnx_model(policy, &summary);
-  experiment::write_file_atomically(path, [&](std::ostream& out) { out.write(bytes.data(), static_cast<std::streamsize>(bytes.size())); });
+  experiment::write_file_atomically(
+      path, [&](std::ostream& out) { out.write(bytes.data(), static_cast<std::streamsize>(bytes.size())); });
   return summary;
 }
 

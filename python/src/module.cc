@@ -37,7 +37,9 @@ const envs::TaskSpec& require_task(const std::string& name) {
   return *task;
 }
 
-py::array_t<double> to_array(const std::vector<double>& v) { return py::array_t<double>(static_cast<py::ssize_t>(v.size()), v.data()); }
+py::array_t<double> to_array(const std::vector<double>& v) {
+  return py::array_t<double>(static_cast<py::ssize_t>(v.size()), v.data());
+}
 
 py::dict to_dict(const envs::Observation& obs) {
   py::dict d;
@@ -71,7 +73,8 @@ py::ssize_t rows_of(const std::vector<py::ssize_t>& leading) {
 class Env {
  public:
   Env(const std::string& task, bool dense)
-      : env_(require_task(task), dense ? envs::RewardType::kDense : envs::RewardType::kSparse), obs_(env_.make_observation()) {}
+      : env_(require_task(task), dense ? envs::RewardType::kDense : envs::RewardType::kSparse),
+        obs_(env_.make_observation()) {}
 
   py::dict reset(std::optional<std::uint64_t> seed) {
     if (seed) {
@@ -86,7 +89,8 @@ class Env {
   py::tuple step(const DoubleArray& action) {
     if (action.ndim() != 1 || action.shape(0) != envs::kActionDim) {
       throw std::invalid_argument("action must have shape (" + std::to_string(envs::kActionDim) + ",), got " +
-                                  std::to_string(action.size()) + " values in " + std::to_string(action.ndim()) + " dimensions");
+                                  std::to_string(action.size()) + " values in " + std::to_string(action.ndim()) +
+                                  " dimensions");
     }
     const envs::StepResult r = env_.step({action.data(), static_cast<std::size_t>(envs::kActionDim)}, &obs_);
     return py::make_tuple(to_dict(obs_), r.reward, r.is_success);

@@ -8,7 +8,7 @@
 
 #include "tdaher/config/config.h"
 #include "tdaher/envs/fetch_env.h"
-#include "tdaher/envs/random.h"
+#include "tdaher/util/random.h"
 #include "tdaher/envs/scripted.h"
 #include "tdaher/experiment/run_folder.h"
 #include "tdaher/render/video.h"
@@ -118,7 +118,8 @@ class ScriptedEpisodes {
 
 std::string default_output(const EpisodeVideoOptions& o) {
   // numbered when taken (render-checkpoint-2.mp4), so that a second render keeps the first video
-  if (!o.run_dir.empty()) return experiment::fresh_file_path((fs::path(o.run_dir) / ("render-" + o.policy + ".mp4")).string());
+  if (!o.run_dir.empty())
+    return experiment::fresh_file_path((fs::path(o.run_dir) / ("render-" + o.policy + ".mp4")).string());
   return experiment::fresh_file_path("render-" + o.task + "-" + o.policy + ".mp4");
 }
 
@@ -157,7 +158,8 @@ void validate(const EpisodeVideoOptions& o) {
   }
 }
 
-EpisodeVideoSummary render_episodes(const EpisodeVideoOptions& options, const std::function<void(int, bool)>& on_episode) {
+EpisodeVideoSummary render_episodes(const EpisodeVideoOptions& options,
+                                    const std::function<void(int, bool)>& on_episode) {
   validate(options);
   EpisodeVideoSummary summary;
   summary.output = options.out.empty() ? default_output(options) : options.out;
@@ -187,10 +189,8 @@ EpisodeVideoSummary render_episodes(const EpisodeVideoOptions& options, const st
     bool success = false;
     if (run) {
       success = run->worker
-                    ->run_episode(/*explore=*/false,
-                                  [&](int t, const envs::FetchEnv& e, const envs::Observation& obs, bool is_success) {
-                                    recorder.frame(t, e, obs, is_success);
-                                  })
+                    ->run_episode(/*explore=*/false, [&](int t, const envs::FetchEnv& e, const envs::Observation& obs,
+                                                         bool is_success) { recorder.frame(t, e, obs, is_success); })
                     .success;
     } else {
       success = scripted->run(k - 1, recorder);

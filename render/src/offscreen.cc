@@ -36,8 +36,9 @@ bool has_extension(const char* list, const char* name) {
 EGLDisplay open_display(std::string* platform) {
   const char* client = eglQueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
   if (!client || !*client) {
-    throw RenderError("no EGL implementation found (libEGL has no vendor library); install Mesa's EGL "
-                      "(Debian: libegl-mesa0 libgl1-mesa-dri)");
+    throw RenderError(
+        "no EGL implementation found (libEGL has no vendor library); install Mesa's EGL "
+        "(Debian: libegl-mesa0 libgl1-mesa-dri)");
   }
   if (!has_extension(client, "EGL_EXT_platform_base")) {
     throw RenderError("EGL has no EGL_EXT_platform_base (client extensions: " + std::string(client) +
@@ -74,9 +75,21 @@ class EglContext {
   EglContext() {
     display_ = open_display(&platform_);
     if (!eglBindAPI(EGL_OPENGL_API)) fail("eglBindAPI(EGL_OPENGL_API) failed: no desktop OpenGL through EGL");
-    const EGLint attribs[] = {EGL_SURFACE_TYPE, EGL_PBUFFER_BIT, EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT,
-                              EGL_RED_SIZE, 8, EGL_GREEN_SIZE, 8, EGL_BLUE_SIZE, 8, EGL_ALPHA_SIZE, 8,
-                              EGL_DEPTH_SIZE, 24, EGL_NONE};
+    const EGLint attribs[] = {EGL_SURFACE_TYPE,
+                              EGL_PBUFFER_BIT,
+                              EGL_RENDERABLE_TYPE,
+                              EGL_OPENGL_BIT,
+                              EGL_RED_SIZE,
+                              8,
+                              EGL_GREEN_SIZE,
+                              8,
+                              EGL_BLUE_SIZE,
+                              8,
+                              EGL_ALPHA_SIZE,
+                              8,
+                              EGL_DEPTH_SIZE,
+                              24,
+                              EGL_NONE};
     EGLConfig config{};
     EGLint n = 0;
     const bool have_config = eglChooseConfig(display_, attribs, &config, 1, &n) && n > 0;
@@ -244,14 +257,17 @@ std::span<const std::uint8_t> OffscreenRenderer::render(const mjData_* data, con
       mjr_rectangle(edge, cr, cg, cb, 1.0f);
     }
   }
-  if (!overlay.left.empty()) mjr_overlay(mjFONT_NORMAL, mjGRID_TOPLEFT, viewport, overlay.left.c_str(), nullptr, &r.context);
-  if (!overlay.right.empty()) mjr_overlay(mjFONT_NORMAL, mjGRID_TOPRIGHT, viewport, overlay.right.c_str(), nullptr, &r.context);
+  if (!overlay.left.empty())
+    mjr_overlay(mjFONT_NORMAL, mjGRID_TOPLEFT, viewport, overlay.left.c_str(), nullptr, &r.context);
+  if (!overlay.right.empty())
+    mjr_overlay(mjFONT_NORMAL, mjGRID_TOPRIGHT, viewport, overlay.right.c_str(), nullptr, &r.context);
   mjr_readPixels(r.raw.data(), nullptr, viewport, &r.context);
 
   // glReadPixels gives the bottom row first
   const std::size_t row = static_cast<std::size_t>(width_) * 3;
   for (int y = 0; y < height_; ++y) {
-    std::memcpy(&r.frame[static_cast<std::size_t>(y) * row], &r.raw[static_cast<std::size_t>(height_ - 1 - y) * row], row);
+    std::memcpy(&r.frame[static_cast<std::size_t>(y) * row], &r.raw[static_cast<std::size_t>(height_ - 1 - y) * row],
+                row);
   }
   return r.frame;
 }

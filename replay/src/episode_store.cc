@@ -26,12 +26,10 @@ void check_array(const char* name, const std::vector<float>& v, std::size_t expe
 constexpr std::array<char, 8> kMagic{'T', 'D', 'A', 'H', 'E', 'P', 'S', 'T'};
 constexpr std::int64_t kVersion = 1;
 
-template <class T>
-void put(std::ostream& out, const T* data, std::size_t n) {
+template <class T> void put(std::ostream& out, const T* data, std::size_t n) {
   out.write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(n * sizeof(T)));
 }
-template <class T>
-void get(std::istream& in, T* data, std::size_t n, const char* what) {
+template <class T> void get(std::istream& in, T* data, std::size_t n, const char* what) {
   in.read(reinterpret_cast<char*>(data), static_cast<std::streamsize>(n * sizeof(T)));
   if (!in) throw std::runtime_error(std::string("episode store checkpoint: cut short in ") + what);
 }
@@ -60,10 +58,14 @@ EpisodeStore::EpisodeStore(EpisodeShape shape, std::int64_t capacity_transitions
 
 void EpisodeStore::insert(const Episode& ep) {
   validate_episode(shape_, ep);
-  std::copy(ep.o.begin(), ep.o.end(), o_.begin() + static_cast<std::ptrdiff_t>(row(next_, 0, shape_.steps + 1) * shape_.obs_dim));
-  std::copy(ep.ag.begin(), ep.ag.end(), ag_.begin() + static_cast<std::ptrdiff_t>(row(next_, 0, shape_.steps + 1) * shape_.goal_dim));
-  std::copy(ep.g.begin(), ep.g.end(), g_.begin() + static_cast<std::ptrdiff_t>(row(next_, 0, shape_.steps) * shape_.goal_dim));
-  std::copy(ep.u.begin(), ep.u.end(), u_.begin() + static_cast<std::ptrdiff_t>(row(next_, 0, shape_.steps) * shape_.action_dim));
+  std::copy(ep.o.begin(), ep.o.end(),
+            o_.begin() + static_cast<std::ptrdiff_t>(row(next_, 0, shape_.steps + 1) * shape_.obs_dim));
+  std::copy(ep.ag.begin(), ep.ag.end(),
+            ag_.begin() + static_cast<std::ptrdiff_t>(row(next_, 0, shape_.steps + 1) * shape_.goal_dim));
+  std::copy(ep.g.begin(), ep.g.end(),
+            g_.begin() + static_cast<std::ptrdiff_t>(row(next_, 0, shape_.steps) * shape_.goal_dim));
+  std::copy(ep.u.begin(), ep.u.end(),
+            u_.begin() + static_cast<std::ptrdiff_t>(row(next_, 0, shape_.steps) * shape_.action_dim));
   next_ = (next_ + 1) % capacity_;
   size_ = std::min(size_ + 1, capacity_);
   ++inserted_;
@@ -77,8 +79,8 @@ std::int64_t EpisodeStore::bytes() const {
 // each), then the o, ag, g, u rows of the first `size` slots.
 void EpisodeStore::save(std::ostream& out) const {
   put(out, kMagic.data(), kMagic.size());
-  const std::array<std::int64_t, 9> header{kVersion, shape_.obs_dim, shape_.goal_dim, shape_.action_dim,
-                                           shape_.steps, capacity_, size_, next_, inserted_};
+  const std::array<std::int64_t, 9> header{kVersion,  shape_.obs_dim, shape_.goal_dim, shape_.action_dim, shape_.steps,
+                                           capacity_, size_,          next_,           inserted_};
   put(out, header.data(), header.size());
   const auto n = static_cast<std::size_t>(size_);
   put(out, o_.data(), n * (shape_.steps + 1) * shape_.obs_dim);
@@ -94,7 +96,8 @@ void EpisodeStore::load(std::istream& in) {
   if (magic != kMagic) throw std::runtime_error("not a TDAHER episode store checkpoint (bad magic)");
   std::array<std::int64_t, 9> h{};
   get(in, h.data(), h.size(), "the header");
-  if (h[0] != kVersion) throw std::runtime_error("episode store checkpoint version " + std::to_string(h[0]) + ", expected 1");
+  if (h[0] != kVersion)
+    throw std::runtime_error("episode store checkpoint version " + std::to_string(h[0]) + ", expected 1");
   const std::array<std::int64_t, 5> want{shape_.obs_dim, shape_.goal_dim, shape_.action_dim, shape_.steps, capacity_};
   if (!std::equal(want.begin(), want.end(), h.begin() + 1)) {
     throw std::runtime_error("episode store checkpoint of another shape or capacity (obs " + std::to_string(h[1]) +

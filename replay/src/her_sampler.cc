@@ -4,7 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "tdaher/envs/random.h"
+#include "tdaher/util/random.h"
 
 namespace tdaher::replay {
 

@@ -87,7 +87,8 @@ TEST(RolloutWorkerTest, RelayPolicyActsOnTheTaskGoalInTestsAndReachesForTheObjec
   learner::Ddpg ddpg(dc);
   const std::vector<float> params = ddpg.policy_parameters();
   learner::Policy reference(dc, params);
-  const int od = push.obs_dim(), grip = push.layout.find("grip_pos")->offset, obj = push.layout.find("object_pos")->offset;
+  const int od = push.obs_dim(), grip = push.layout.find("grip_pos")->offset,
+            obj = push.layout.find("object_pos")->offset;
   const auto expected = [&](const float* o, const float* g3, learner::relay::Task t) {
     float g6[learner::relay::kInputGoalDim];
     learner::relay::widen_goals(t, g3, 1, g6);
@@ -101,10 +102,11 @@ TEST(RolloutWorkerTest, RelayPolicyActsOnTheTaskGoalInTestsAndReachesForTheObjec
   for (int t = 0; t < envs::kMaxEpisodeSteps; ++t) {
     const float* o = &e.o[static_cast<std::size_t>(t * od)];
     const auto u = expected(o, &e.g[static_cast<std::size_t>(t * 3)], learner::relay::Task::kGoal);
-    for (int i = 0; i < envs::kActionDim; ++i) EXPECT_EQ(e.u[static_cast<std::size_t>(t * 4 + i)], u[static_cast<std::size_t>(i)]);
+    for (int i = 0; i < envs::kActionDim; ++i)
+      EXPECT_EQ(e.u[static_cast<std::size_t>(t * 4 + i)], u[static_cast<std::size_t>(i)]);
   }
-  RolloutWorker explore(push, envs::RewardType::kSparse, dc, {/*random_eps=*/1.0, /*noise_eps=*/0.0, 0.0, /*relay_p=*/1.0}, /*relay=*/true,
-                        3);
+  RolloutWorker explore(push, envs::RewardType::kSparse, dc,
+                        {/*random_eps=*/1.0, /*noise_eps=*/0.0, 0.0, /*relay_p=*/1.0}, /*relay=*/true, 3);
   explore.set_policy(params);
   int far_steps = 0;
   for (int episode = 0; episode < 3; ++episode) {
@@ -116,7 +118,8 @@ TEST(RolloutWorkerTest, RelayPolicyActsOnTheTaskGoalInTestsAndReachesForTheObjec
       if (d2 <= kApproachRadius * kApproachRadius) continue;
       ++far_steps;
       const auto u = expected(o, o + obj, learner::relay::Task::kReach);
-      for (int i = 0; i < envs::kActionDim; ++i) EXPECT_EQ(x.u[static_cast<std::size_t>(t * 4 + i)], u[static_cast<std::size_t>(i)]);
+      for (int i = 0; i < envs::kActionDim; ++i)
+        EXPECT_EQ(x.u[static_cast<std::size_t>(t * 4 + i)], u[static_cast<std::size_t>(i)]);
     }
   }
   EXPECT_GT(far_steps, 100);

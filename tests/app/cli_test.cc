@@ -94,7 +94,8 @@ TEST(CliTest, ConfigReferenceIsDocumented) {
 }
 
 TEST(CliTest, TrainRejectsBadConfigKeysBeforeStarting) {
-  const Result r = run_tdaher("train --config " TDAHER_SOURCE_DIR "/config/fetch_reach.yaml --inproc --set ddpg.hiden=3");
+  const Result r =
+      run_tdaher("train --config " TDAHER_SOURCE_DIR "/config/fetch_reach.yaml --inproc --set ddpg.hiden=3");
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.output.find("unknown key 'ddpg.hiden'"), std::string::npos) << r.output;
   const Result eval = run_tdaher("eval --run-dir /nonexistent/run");
@@ -107,7 +108,7 @@ TEST(CliTest, TrainRejectsBadConfigKeysBeforeStarting) {
 TEST(CliTest, AMultiHostRunWithoutSecurityNeedsDdsInsecure) {
   const std::string cfg = " --config " TDAHER_SOURCE_DIR "/config/fetch_reach.yaml";
   for (const std::string& cmd : {"train" + cfg, "actor" + cfg + " --run x", "replay" + cfg + " --run x",
-                                "learner" + cfg + " --run x --run-dir /nonexistent/x"}) {
+                                 "learner" + cfg + " --run x --run-dir /nonexistent/x"}) {
     for (const char* set : {" --set dds.peers=10.0.0.2", " --set dds.interfaces=10.0.0.1"}) {
       const Result r = run_tdaher(cmd + set);
       EXPECT_NE(r.exit_code, 0) << cmd << set;
@@ -137,11 +138,13 @@ TEST(CliTest, ASecuredTrainNamesAMissingIdentityBeforeStarting) {
   ASSERT_EQ(init.exit_code, 0) << init.output;
   const Result short_of_one = run_tdaher(train + " --set dds.security.dir=" + dir + "/keys");
   EXPECT_NE(short_of_one.exit_code, 0);
-  EXPECT_NE(short_of_one.output.find("dds.security: no " + dir + "/keys/actor-2.pem"), std::string::npos) << short_of_one.output;
+  EXPECT_NE(short_of_one.output.find("dds.security: no " + dir + "/keys/actor-2.pem"), std::string::npos)
+      << short_of_one.output;
   EXPECT_FALSE(std::filesystem::exists(dir + "/run/logs")) << "a node was started";
   // files made for another run name (here: the run dir's name, "run2", when --run is not given)
-  const Result other = run_tdaher("train --config " TDAHER_SOURCE_DIR "/config/fetch_reach.yaml --run-dir " + dir +
-                                  "/run2 --set dds.security.enabled=true --actors 2 --set dds.security.dir=" + dir + "/keys");
+  const Result other =
+      run_tdaher("train --config " TDAHER_SOURCE_DIR "/config/fetch_reach.yaml --run-dir " + dir +
+                 "/run2 --set dds.security.enabled=true --actors 2 --set dds.security.dir=" + dir + "/keys");
   EXPECT_NE(other.exit_code, 0);
   EXPECT_NE(other.output.find("are not for run 'run2'"), std::string::npos) << other.output;
   std::filesystem::remove_all(dir);
@@ -205,8 +208,9 @@ TEST(CliTest, ResumeWithoutARunIsAnError) {
 // budget; and --resume where no in-process run has checkpointed.
 TEST(CliTest, AnInProcessRunResumesWithALargerBudget) {
   const std::string dir = ::testing::TempDir() + "tdaher_cli_inproc_resume_" + std::to_string(::getpid());
-  const std::string train = "train --config " TDAHER_SOURCE_DIR "/config/fetch_reach.yaml --inproc --run-dir " + dir +
-                            " --set train.cycles_per_epoch=2 --set train.batches_per_cycle=5 --set train.n_test_rollouts=2";
+  const std::string train =
+      "train --config " TDAHER_SOURCE_DIR "/config/fetch_reach.yaml --inproc --run-dir " + dir +
+      " --set train.cycles_per_epoch=2 --set train.batches_per_cycle=5 --set train.n_test_rollouts=2";
   const Result none = run_tdaher(train + " --resume");
   EXPECT_EQ(none.exit_code, 105) << none.output;
   EXPECT_NE(none.output.find("no in-process run to resume in '" + dir + "'"), std::string::npos) << none.output;
@@ -225,7 +229,8 @@ TEST(CliTest, AnInProcessRunResumesWithALargerBudget) {
   EXPECT_EQ(lines, 3);  // the header, epoch 0 of the first run, epoch 1 of the resumed one
   const Result changed = run_tdaher(train + " --set train.epochs=3 --set ddpg.hidden=64 --resume");
   EXPECT_NE(changed.exit_code, 0);
-  EXPECT_NE(changed.output.find("cannot resume " + dir + " with ddpg.hidden = 64"), std::string::npos) << changed.output;
+  EXPECT_NE(changed.output.find("cannot resume " + dir + " with ddpg.hidden = 64"), std::string::npos)
+      << changed.output;
   std::filesystem::remove_all(dir);
 }
 
@@ -247,7 +252,8 @@ TEST(CliTest, ASecondTrainIntoAFinishedRunLeavesItAndNumbersTheNewOne) {
   std::filesystem::remove_all(dir);
   std::filesystem::remove_all(dir + "-2");
   const std::string train = "train --config " TDAHER_SOURCE_DIR "/config/fetch_reach.yaml --inproc --run-dir " + dir +
-                            " --set train.epochs=1 --set train.cycles_per_epoch=2 --set train.batches_per_cycle=5 --set train.n_test_rollouts=2";
+                            " --set train.epochs=1 --set train.cycles_per_epoch=2 --set train.batches_per_cycle=5 "
+                            "--set train.n_test_rollouts=2";
   const Result first = run_tdaher(train);
   ASSERT_EQ(first.exit_code, 0) << first.output;
   EXPECT_EQ(first.output.find("holds a run"), std::string::npos) << first.output;
@@ -255,7 +261,10 @@ TEST(CliTest, ASecondTrainIntoAFinishedRunLeavesItAndNumbersTheNewOne) {
   ASSERT_TRUE(before.count("progress.csv") && before.count("config.yaml") && before.count("checkpoints/learner.bin"));
   const Result second = run_tdaher(train + " --set seed=1");
   ASSERT_EQ(second.exit_code, 0) << second.output;
-  EXPECT_EQ(second.output.rfind(dir + " holds a run: this one goes to " + dir + "-2 (to continue that one instead: --resume --run-dir " + dir + ")\n", 0), 0u)
+  EXPECT_EQ(second.output.rfind(dir + " holds a run: this one goes to " + dir +
+                                    "-2 (to continue that one instead: --resume --run-dir " + dir + ")\n",
+                                0),
+            0u)
       << second.output;
   EXPECT_EQ(files_of(dir), before) << "the finished run was changed";
   EXPECT_NE(files_of(dir + "-2")["config.yaml"].find("\nseed: 1\n"), std::string::npos);
@@ -266,7 +275,8 @@ TEST(CliTest, ASecondTrainIntoAFinishedRunLeavesItAndNumbersTheNewOne) {
 TEST(CliTest, RenderHelpAndErrorsAreClear) {
   const Result help = run_tdaher("render --help");
   EXPECT_EQ(help.exit_code, 0) << help.output;
-  for (const char* option : {"--run-dir", "--policy", "--task", "--episodes", "--seed", "--out", "--width", "--height", "--fps"}) {
+  for (const char* option :
+       {"--run-dir", "--policy", "--task", "--episodes", "--seed", "--out", "--width", "--height", "--fps"}) {
     EXPECT_NE(help.output.find(option), std::string::npos) << option << " missing from render --help";
   }
   const Result odd = run_tdaher("render --task FetchReach --policy scripted --width 641 --height 480");

@@ -11,7 +11,8 @@ namespace {
 const envs::TaskSpec& push() { return *envs::find_task("FetchPush"); }
 
 replay::RewardFn sparse() {
-  return [](std::span<const float> ag, std::span<const float> g, std::span<float> r) { envs::compute_reward(ag, g, r); };
+  return
+      [](std::span<const float> ag, std::span<const float> g, std::span<float> r) { envs::compute_reward(ag, g, r); };
 }
 
 // A HER batch of real FetchPush transitions (random-policy episodes).
@@ -76,7 +77,8 @@ TEST(AugmenterTest, RewardsSurviveTheTransformAndActionsStayInBounds) {
     // isometry: the goal distance and so the reward are unchanged (float rounding aside)
     const double d0 = std::hypot(before.ag2[i * 3] - before.g[i * 3], before.ag2[i * 3 + 1] - before.g[i * 3 + 1],
                                  before.ag2[i * 3 + 2] - before.g[i * 3 + 2]);
-    const double d1 = std::hypot(b.ag2[i * 3] - b.g[i * 3], b.ag2[i * 3 + 1] - b.g[i * 3 + 1], b.ag2[i * 3 + 2] - b.g[i * 3 + 2]);
+    const double d1 =
+        std::hypot(b.ag2[i * 3] - b.g[i * 3], b.ag2[i * 3 + 1] - b.g[i * 3 + 1], b.ag2[i * 3 + 2] - b.g[i * 3 + 2]);
     EXPECT_NEAR(d0, d1, 2e-6);
     if (std::abs(d0 - 0.05) > 1e-5) {
       EXPECT_EQ(b.r[i], before.r[i]) << "transition " << i;

@@ -41,7 +41,8 @@ std::string error_of(const std::string& yaml, const std::vector<std::string>& ov
 TEST(ConfigTest, AnEmptyFileAndAKeyGivenTwiceAreErrors) {
   EXPECT_NE(error_of("").find(": the config file is empty (no keys"), std::string::npos) << error_of("");
   EXPECT_NE(error_of("# only a comment\n").find("is empty"), std::string::npos);
-  EXPECT_NE(error_of("train:\n  epochs: 3\n  epochs: 5\n").find(": key 'train.epochs' is given twice"), std::string::npos)
+  EXPECT_NE(error_of("train:\n  epochs: 3\n  epochs: 5\n").find(": key 'train.epochs' is given twice"),
+            std::string::npos)
       << error_of("train:\n  epochs: 3\n  epochs: 5\n");
   EXPECT_NE(error_of("task: FetchPush\ntask: FetchReach\n").find("key 'task' is given twice"), std::string::npos);
   EXPECT_NE(error_of("ddpg:\n  hidden: 64\nddpg:\n  layers: 2\n").find("key 'ddpg' is given twice"), std::string::npos);
@@ -59,15 +60,18 @@ TEST(ConfigTest, ExponentsBeyondAnIntegersRangeAreErrors) {
 
 // The fuzzer's find: YAML's complex keys ("? [a, b]") made yaml-cpp's conversion error escape.
 TEST(ConfigTest, AKeyThatIsAMappingOrAListIsAnError) {
-  EXPECT_NE(error_of("task: FetchReach\n? [a, b]\n: 1\n").find(": a key at the top level is a mapping or a list (line 2), not a name"),
+  EXPECT_NE(error_of("task: FetchReach\n? [a, b]\n: 1\n")
+                .find(": a key at the top level is a mapping or a list (line 2), not a name"),
             std::string::npos)
       << error_of("task: FetchReach\n? [a, b]\n: 1\n");
-  EXPECT_NE(error_of("train:\n  ? {x: 1}\n  : 3\n").find("a key under 'train' is a mapping or a list"), std::string::npos)
+  EXPECT_NE(error_of("train:\n  ? {x: 1}\n  : 3\n").find("a key under 'train' is a mapping or a list"),
+            std::string::npos)
       << error_of("train:\n  ? {x: 1}\n  : 3\n");
 }
 
 TEST(ConfigTest, ShippedConfigsLoad) {
-  for (const char* name : {"fetch_reach", "fetch_push", "fetch_push_fast", "fetch_slide", "fetch_slide_fast", "fetch_pick_and_place", "fetch_pick_and_place_fast"}) {
+  for (const char* name : {"fetch_reach", "fetch_push", "fetch_push_fast", "fetch_slide", "fetch_slide_fast",
+                           "fetch_pick_and_place", "fetch_pick_and_place_fast"}) {
     const RunConfig c = load(std::string(TDAHER_CONFIG_DIR) + "/" + name + ".yaml");
     EXPECT_EQ(c.her.strategy, "future") << name;
     EXPECT_EQ(c.her.replay_k, 4) << name;
@@ -166,8 +170,8 @@ TEST(ConfigTest, ResolvedYamlRoundTrips) {
 
 TEST(ConfigTest, ReferenceListsEveryKey) {
   const std::string ref = reference();
-  for (const char* key : {"task", "seed", "train.batch_size", "ddpg.polyak", "explore.noise_eps", "her.replay_k",
-                          "replay.capacity"}) {
+  for (const char* key :
+       {"task", "seed", "train.batch_size", "ddpg.polyak", "explore.noise_eps", "her.replay_k", "replay.capacity"}) {
     EXPECT_NE(ref.find(std::string(key) + " ("), std::string::npos) << key;
   }
 }
@@ -199,7 +203,8 @@ TEST(ConfigTest, DdsAddressListsFromYamlAndSet) {
 
   const std::string bad = error_of("dds:\n  peers: [10.0.0.1, 10.0.0.300]\n");
   EXPECT_NE(bad.find(": key 'dds.peers' expects a list of IPv4 addresses, got '10.0.0.300' (item 2)"),
-            std::string::npos) << bad;
+            std::string::npos)
+      << bad;
   EXPECT_NE(error_of("task: FetchReach\n", {"dds.interfaces=eth0"})
                 .find("--set dds.interfaces expects a list of IPv4 addresses, got 'eth0' (item 1)"),
             std::string::npos);
@@ -218,8 +223,9 @@ TEST(ConfigTest, DdsMaxMessageSize) {
   EXPECT_NE(error_of("task: FetchReach\n", {"dds.max_message_size=512"})
                 .find("key 'dds.max_message_size' expects 0 (the profile's) or an integer in [1024, 65500], got 512"),
             std::string::npos);
-  EXPECT_NE(error_of("dds:\n  max_message_size: 70000\n").find("'dds.max_message_size' expects an integer in [0, 65500]"),
-            std::string::npos);
+  EXPECT_NE(
+      error_of("dds:\n  max_message_size: 70000\n").find("'dds.max_message_size' expects an integer in [0, 65500]"),
+      std::string::npos);
   const std::vector<std::string> secured = {"dds.max_message_size=1472", "dds.security.enabled=true"};
   EXPECT_NE(error_of("task: FetchReach\n", secured).find("dds.max_message_size 1472 with dds.security on Fast DDS"),
             std::string::npos);

@@ -14,7 +14,8 @@ TEST(ProgressLine, FormatsCountsRatesAndEta) {
 }
 
 TEST(ProgressLine, LeavesOutWhatIsUnknownAndFitsTheWidth) {
-  EXPECT_EQ(format_progress({"eval", "episode", 0, 10, -1, -1, -1}, 60), "eval  episode 0/10 [..............................]");
+  EXPECT_EQ(format_progress({"eval", "episode", 0, 10, -1, -1, -1}, 60),
+            "eval  episode 0/10 [..............................]");
   EXPECT_EQ(format_progress({"eval", "episode", 10, 10, -1, -1, -1}, 32), "eval  episode 10/10 [##########]");
   // no room for a bar: the text alone, cut at the width
   const std::string narrow = format_progress({"epoch 12", "cycle", 3, 50, 999, 12.5, 4000}, 30);

@@ -28,12 +28,11 @@ class DdsVendor : public ::testing::TestWithParam<Vendor> {
   int domain_ = -1;
 };
 
-template <class T>
-void expect_matched(const Writer<T>& w, const Reader<T>& r, int domain) {
-  ASSERT_TRUE(w.wait_for_matched(1, kMatchTimeout)) << "writer on '" << w.topic() << "' (domain " << domain
-                                                    << ") matched no reader within 8 s";
-  ASSERT_TRUE(r.wait_for_matched(1, kMatchTimeout)) << "reader on '" << r.topic() << "' (domain " << domain
-                                                    << ") matched no writer within 8 s";
+template <class T> void expect_matched(const Writer<T>& w, const Reader<T>& r, int domain) {
+  ASSERT_TRUE(w.wait_for_matched(1, kMatchTimeout))
+      << "writer on '" << w.topic() << "' (domain " << domain << ") matched no reader within 8 s";
+  ASSERT_TRUE(r.wait_for_matched(1, kMatchTimeout))
+      << "reader on '" << r.topic() << "' (domain " << domain << ") matched no writer within 8 s";
 }
 
 TEST_P(DdsVendor, EpisodeRoundTrip) {
@@ -91,8 +90,7 @@ TEST_P(DdsVendor, LateJoinerGetsLatestWeights) {
   EXPECT_FALSE(r.take(got, 300ms)) << "keep-last 1 must hand over only the newest, got v" << got.version;
 }
 
-template <class T>
-void round_trip(Participant& pub, Participant& sub, const T& sent, bool best_effort = false) {
+template <class T> void round_trip(Participant& pub, Participant& sub, const T& sent, bool best_effort = false) {
   auto w = pub.writer<T>();
   auto r = sub.reader<T>();
   expect_matched(w, r, pub.domain_id());
@@ -115,14 +113,47 @@ TEST_P(DdsVendor, EveryMessageTypeRoundTrips) {
   Episode empty;  // empty strings and sequences must survive too
   round_trip(pub, sub, empty);
   round_trip(pub, sub, BatchRequest{o.run, 0xfedcba9876543210ull, 8});
-  Batch b{o.run, 2, BatchKind::kTraining, 4, 25, 3, 4, ramp(100, 1), ramp(12, 2), ramp(16, 3), ramp(100, 4),
-          {-1, 0, -1, 0}, 0.75f, 0, 0, 2, 1, 0};
+  Batch b{o.run,
+          2,
+          BatchKind::kTraining,
+          4,
+          25,
+          3,
+          4,
+          ramp(100, 1),
+          ramp(12, 2),
+          ramp(16, 3),
+          ramp(100, 4),
+          {-1, 0, -1, 0},
+          0.75f,
+          0,
+          0,
+          2,
+          1,
+          0};
   round_trip(pub, sub, b);
-  Batch n{o.run, 3, BatchKind::kNormalizer, 4, 25, 3, 4, ramp(100, 5), ramp(12, 6), ramp(16, 7), ramp(100, 8),
-          {0, 0, -1, 0}, 1.0f, 2, 1, 0, 0, 0};
+  Batch n{o.run,
+          3,
+          BatchKind::kNormalizer,
+          4,
+          25,
+          3,
+          4,
+          ramp(100, 5),
+          ramp(12, 6),
+          ramp(16, 7),
+          ramp(100, 8),
+          {0, 0, -1, 0},
+          1.0f,
+          2,
+          1,
+          0,
+          0,
+          0};
   round_trip(pub, sub, n);
-  NodeStatus s{o.run, 4, "replay", "host-a", 4242, NodeState::kThrottling, 12.5, 625.0, 40.25, 1000000, 0.5f, 31, 2,
-               7, 1, 2, 4, 1700000000123456789ull, 4, 2, 3, 123456789012ull, 17};
+  NodeStatus s{
+      o.run, 4, "replay", "host-a", 4242, NodeState::kThrottling, 12.5, 625.0, 40.25, 1000000,         0.5f, 31,
+      2,     7, 1,        2,        4,    1700000000123456789ull, 4,    2,     3,     123456789012ull, 17};
   round_trip(pub, sub, s, /*best_effort=*/true);
   round_trip(pub, sub, EvalResult{o.run, 5, 5, 31, 10, 0.7f, -15.5f});
   round_trip(pub, sub, FlowControl{o.run, 6, false, 1234567, 7654321});

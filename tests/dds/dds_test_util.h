@@ -26,10 +26,9 @@ inline double test_time_scale() {
   const double x = v != nullptr ? std::strtod(v, nullptr) : 1.0;
   return x >= 1.0 ? x : 1.0;
 }
-template <class Rep, class Period>
-std::chrono::milliseconds scaled(std::chrono::duration<Rep, Period> d) {
-  return std::chrono::milliseconds(static_cast<std::int64_t>(
-      std::chrono::duration<double, std::milli>(d).count() * test_time_scale()));
+template <class Rep, class Period> std::chrono::milliseconds scaled(std::chrono::duration<Rep, Period> d) {
+  return std::chrono::milliseconds(
+      static_cast<std::int64_t>(std::chrono::duration<double, std::milli>(d).count() * test_time_scale()));
 }
 
 inline constexpr auto kMatchTimeout = 8s;

@@ -57,8 +57,8 @@ TEST(DdsOptions, RunNamesMapToTopicPrefixesBothVendorsAccept) {
   EXPECT_EQ(topic_prefix("tmp.Ab3x"), "tmp/pAb3x");
   EXPECT_EQ(topic_prefix("2024.run"), "/2024/prun");
   EXPECT_EQ(topic_name<Batch>("FetchReach-seed0"), "FetchReach/hseed0/batches");
-  const std::vector<std::string> names = {"a-b", "a.b", "a_b", "ab", "a-.b", "a.-b", "-", ".", "_", "0", "_0", "a0",
-                                          "0a", "a-hb", "a/hb" /* refused */};
+  const std::vector<std::string> names = {"a-b", "a.b", "a_b", "ab", "a-.b", "a.-b", "-",   ".",
+                                          "_",   "0",   "_0",  "a0", "0a",   "a-hb", "a/hb" /* refused */};
   std::set<std::string> prefixes;
   std::size_t valid = 0;
   for (const std::string& n : names) {
@@ -94,7 +94,8 @@ TEST(DdsOptions, AwkwardRunNamesCreateTopicsOnBothVendors) {
       EXPECT_NO_THROW({
         auto w = p.writer<Episode>();
         auto r = p.reader<EvalResult>();
-      }) << vendor_name(v) << " run " << run;
+      }) << vendor_name(v)
+         << " run " << run;
     }
   }
   remove_leftover_shm(63);
@@ -308,7 +309,8 @@ TEST(DdsMultiHostOptions, SmallDatagramsCarryAMegabyteSample) {
       std::filesystem::create_directories(dir);
       std::ifstream in(profile_path(o));
       std::string xml((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-      xml.insert(xml.find("</Domain>"), "<Tracing><Category>config</Category><OutputFile>" + trace + "</OutputFile></Tracing>");
+      xml.insert(xml.find("</Domain>"),
+                 "<Tracing><Category>config</Category><OutputFile>" + trace + "</OutputFile></Tracing>");
       o.profile = dir + "/traced.xml";
       std::ofstream(o.profile) << xml;
     }

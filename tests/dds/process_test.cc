@@ -63,12 +63,14 @@ std::string write_peerless_profile(Vendor vendor, const std::string& run) {
   const bool fast = vendor == Vendor::kFastDds;
   const std::string open = fast ? "<initialPeersList>" : "<Peers>", close = fast ? "</initialPeersList>" : "</Peers>";
   // Port 7399 is below every domain's port range, so nobody answers there.
-  const std::string unreachable = fast ? "<locator><udpv4><address>127.0.0.1</address><port>7399</port></udpv4></locator>"
-                                       : "<Peer address=\"127.0.0.1:7399\"/>";
+  const std::string unreachable =
+      fast ? "<locator><udpv4><address>127.0.0.1</address><port>7399</port></udpv4></locator>"
+           : "<Peer address=\"127.0.0.1:7399\"/>";
   const auto a = xml.find(open), b = xml.find(close);
   if (a == std::string::npos || b == std::string::npos) return "";
   xml = xml.substr(0, a + open.size()) + unreachable + xml.substr(b);
-  const std::string path = (std::filesystem::temp_directory_path() / (run + "_" + vendor_name(vendor) + ".xml")).string();
+  const std::string path =
+      (std::filesystem::temp_directory_path() / (run + "_" + vendor_name(vendor) + ".xml")).string();
   std::ofstream(path) << xml;
   return path;
 }
@@ -198,8 +200,9 @@ TEST_P(DdsProcess, OneMegabyteWeightsToAnotherProcess) {
     EXPECT_EQ(reap(child, 10s), 0) << "child reader failed or hung (see its output above)";
   }
   std::sort(ms.begin(), ms.end());
-  std::cout << vendor_name(pair.writer) << " -> " << vendor_name(pair.reader) << " child: 1 MiB + pong round trip, median "
-            << ms[ms.size() / 2] << " ms (min " << ms.front() << ", max " << ms.back() << ")\n";
+  std::cout << vendor_name(pair.writer) << " -> " << vendor_name(pair.reader)
+            << " child: 1 MiB + pong round trip, median " << ms[ms.size() / 2] << " ms (min " << ms.front() << ", max "
+            << ms.back() << ")\n";
 }
 
 INSTANTIATE_TEST_SUITE_P(Pairs, DdsProcess,
@@ -227,7 +230,7 @@ TEST(DdsChild, DISABLED_WeightsWriterThatStays) {
   if (!o) GTEST_SKIP() << "only runs as the child of WriterLiveliness";
   Participant p(*o);
   auto weights = p.writer<PolicyWeights>();
-  for (std::uint32_t v = 1; v <= 600; ++v) {  // 120 s: the parent kills it long before
+  for (std::uint32_t v = 1; v <= 600; ++v) {                            // 120 s: the parent kills it long before
     ASSERT_TRUE(weights.write(make_weights(run, v, kMegabyteFloats)));  // transient-local: v 1 reaches a late reader
     std::this_thread::sleep_for(200ms);
   }

@@ -228,8 +228,7 @@ TEST(FetchEnvTest, RejectsActionsOfTheWrongSizeOrNotFinite) {
 }
 
 TEST(FetchEnvTest, MissingOrBrokenMjcfIsAClearError) {
-  const auto dir = std::filesystem::temp_directory_path() /
-                   ("tdaher_envs_test_" + std::to_string(::getpid()));
+  const auto dir = std::filesystem::temp_directory_path() / ("tdaher_envs_test_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   try {
     FetchEnv env(task("FetchReach"), RewardType::kSparse, dir.string());

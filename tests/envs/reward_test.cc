@@ -18,9 +18,8 @@ TEST(RewardTest, SparseRewardAndSuccessAroundFiveCentimetres) {
     bool success;
   };
   // reward uses d > 0.05, success uses d < 0.05: at exactly 0.05 reward is 0 but no success
-  const Case cases[] = {{0.0, 0, true},       {0.049, 0, true}, {0.0499999, 0, true},
-                        {0.05, 0, false},     {0.0500001, -1, false}, {0.051, -1, false},
-                        {0.3, -1, false}};
+  const Case cases[] = {{0.0, 0, true},         {0.049, 0, true},   {0.0499999, 0, true}, {0.05, 0, false},
+                        {0.0500001, -1, false}, {0.051, -1, false}, {0.3, -1, false}};
   for (const Case& c : cases) {
     const std::vector<double> g = at_distance(c.d);
     const double d = goal_distance(g.data(), g.data() + 3);
@@ -52,8 +51,7 @@ TEST(RewardTest, BatchedEqualsPerSample) {
     int positives = 0;
     for (int i = 0; i < n; ++i) {
       double one;
-      compute_reward(std::span(ag).subspan(3 * i, 3), std::span(g).subspan(3 * i, 3),
-                     std::span(&one, 1), type);
+      compute_reward(std::span(ag).subspan(3 * i, 3), std::span(g).subspan(3 * i, 3), std::span(&one, 1), type);
       EXPECT_EQ(batched[i], one) << "sample " << i;
       positives += batched[i] == 0.0;
     }

@@ -49,7 +49,8 @@ config::RunConfig reach(const std::string& schedule) {
 }
 
 std::shared_ptr<const PolicyWeights> weights(const config::RunConfig& c, std::uint32_t version) {
-  return std::make_shared<const PolicyWeights>(PolicyWeights{version, learner::Ddpg(ddpg_config(c)).policy_parameters()});
+  return std::make_shared<const PolicyWeights>(
+      PolicyWeights{version, learner::Ddpg(ddpg_config(c)).policy_parameters()});
 }
 
 // Lockstep: nothing before the first weights; each version once: an eval first when it starts a
@@ -71,8 +72,10 @@ TEST(ActorLoopTest, CollectIsTheEpisodesStepPublishes) {
   const config::RunConfig c = reach("lockstep");
   ActorLoop stepped(c, node_schedule(c), 0, 42), called(c, node_schedule(c), 0, 42);
   std::vector<actor::EpisodeResult> sent;
-  const ActorSinks sinks{[&](int, std::uint64_t, std::uint32_t, actor::EpisodeResult e) { sent.push_back(std::move(e)); },
-                         [](const EvalReport&) {}, {}};
+  const ActorSinks sinks{
+      [&](int, std::uint64_t, std::uint32_t, actor::EpisodeResult e) { sent.push_back(std::move(e)); },
+      [](const EvalReport&) {},
+      {}};
   stepped.step(weights(c, 0), false, sinks);
   called.set_policy(*weights(c, 0));
   const std::vector<actor::EpisodeResult> collected = called.collect(2);
@@ -193,8 +196,8 @@ TEST(BackgroundEvaluatorTest, StopEndsItWithoutRunningTheQueue) {
   std::atomic<bool> stop{false};
   const auto start = std::chrono::steady_clock::now();
   {
-    BackgroundEvaluator evaluator(c, node_schedule(c), 0, 1, [&](const EvalReport& r) { out.add(r); },
-                                  [&] { return stop.load(); });
+    BackgroundEvaluator evaluator(
+        c, node_schedule(c), 0, 1, [&](const EvalReport& r) { out.add(r); }, [&] { return stop.load(); });
     for (std::uint32_t v = 3; v <= 30; v += 3) evaluator.submit(weights(c, v));
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
     EXPECT_EQ(evaluator.pending(), 10);

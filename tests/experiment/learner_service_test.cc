@@ -21,9 +21,15 @@ using Learned = LearnerService::Learned;
 
 // FetchReach, small nets, 3 updates per version, 2 versions per round, 2 x 2 episodes per cycle.
 config::RunConfig reach(std::vector<std::string> more = {}) {
-  std::vector<std::string> o = {"task=FetchReach", "ddpg.hidden=16", "ddpg.threads=1", "train.n_actors=2",
-                                "train.rollouts_per_actor=2", "train.cycles_per_epoch=2", "train.batches_per_cycle=3",
-                                "train.batch_size=8", "train.epochs=100"};
+  std::vector<std::string> o = {"task=FetchReach",
+                                "ddpg.hidden=16",
+                                "ddpg.threads=1",
+                                "train.n_actors=2",
+                                "train.rollouts_per_actor=2",
+                                "train.cycles_per_epoch=2",
+                                "train.batches_per_cycle=3",
+                                "train.batch_size=8",
+                                "train.epochs=100"};
   o.insert(o.end(), more.begin(), more.end());
   return config::from_overrides(o);
 }
@@ -46,7 +52,7 @@ learner::TransitionBatch batch(int n, std::uint64_t seed, float poison = 0.0f) {
 // A weights version after every updates_per_version updates; the row statistics are summed per key.
 TEST(LearnerServiceTest, CompletesAVersionEveryCycleOfUpdatesAndSumsRowsPerKey) {
   const config::RunConfig c = reach({"dds.schedule=lockstep", "tda.enabled=true"});
-  LearnerService learner(c, node_schedule(c));
+  LearnerService learner(learner_parts(c), node_schedule(c));
   learner.normalize(batch(4 * 50, 1), /*episodes=*/4, /*successes=*/1, /*key=*/0);
   EXPECT_EQ(learner.env_steps(), 200);
   EXPECT_EQ(learner.learn(batch(8, 2), {0.5, 8, 4, 1, 0}, 0), Learned::kUpdated);
@@ -60,7 +66,7 @@ TEST(LearnerServiceTest, CompletesAVersionEveryCycleOfUpdatesAndSumsRowsPerKey) 
   counts.epoch = 0;
   const EpochRow row = learner.make_row(0, counts);
   EXPECT_DOUBLE_EQ(row.train_success_rate, 0.25);
-  EXPECT_DOUBLE_EQ(row.epsilon, 0.5);               // the mean over the row's batches
+  EXPECT_DOUBLE_EQ(row.epsilon, 0.5);  // the mean over the row's batches
   EXPECT_DOUBLE_EQ(row.aug_fraction, 6.0 / 24.0);
   EXPECT_EQ(row.aug_resampled, 1);
   EXPECT_EQ(row.aug_rejected, 1);
@@ -75,7 +81,7 @@ TEST(LearnerServiceTest, CompletesAVersionEveryCycleOfUpdatesAndSumsRowsPerKey) 
 // the final eval; its row reports the counts when it was published.
 TEST(LearnerServiceTest, LockstepEndsAtTheCycleThatReachesTheBudget) {
   const config::RunConfig c = reach({"dds.schedule=lockstep", "train.max_env_steps=200"});
-  LearnerService learner(c, node_schedule(c));
+  LearnerService learner(learner_parts(c), node_schedule(c));
   learner.published();  // version 0
   learner.normalize(batch(200, 1), 4, 0, 0);
   for (int u = 0; u < 3; ++u) learner.learn(batch(8, 10 + u), {}, learner.round_key());
@@ -94,7 +100,7 @@ TEST(LearnerServiceTest, LockstepEndsAtTheCycleThatReachesTheBudget) {
 // Async: the budget is checked apart from the updates; the final version is the next round's.
 TEST(LearnerServiceTest, AsyncFinishesOnceTheBudgetIsSpent) {
   const config::RunConfig c = reach({"train.max_env_steps=300"});
-  LearnerService learner(c, node_schedule(c));
+  LearnerService learner(learner_parts(c), node_schedule(c));
   learner.normalize(batch(200, 1), 4, 0, 0);
   EXPECT_FALSE(learner.finish_if_budget_spent());
   learner.learn(batch(8, 2), {}, 0);
@@ -107,7 +113,7 @@ TEST(LearnerServiceTest, AsyncFinishesOnceTheBudgetIsSpent) {
 // Malformed batches and skipped updates in a row end the run; a good update resets the count.
 TEST(LearnerServiceTest, BadBatchesInARowMeanDiverged) {
   const config::RunConfig c = reach();
-  LearnerService learner(c, node_schedule(c));
+  LearnerService learner(learner_parts(c), node_schedule(c));
   learner.normalize(batch(200, 1), 4, 0, 0);
   for (int i = 0; i < kMaxBadUpdatesInARow - 1; ++i) learner.reject_batch();
   EXPECT_FALSE(learner.diverged());
@@ -127,7 +133,7 @@ TEST(LearnerServiceTest, ResumesAboveEveryPublishedVersion) {
   const auto dir = std::filesystem::temp_directory_path() / ("tdaher_learner_service_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   start_run_dir(dir.string(), c);
-  LearnerService a(c, s);
+  LearnerService a(learner_parts(c), s);
   a.normalize(batch(200, 1), 4, 0, 0);
   for (int u = 0; u < 3; ++u) a.learn(batch(8, u), {}, 0);
   a.save(dir.string(), /*rows=*/0);
@@ -135,7 +141,7 @@ TEST(LearnerServiceTest, ResumesAboveEveryPublishedVersion) {
   a.save_last_version(dir.string());
   EXPECT_EQ(a.version(), 3u);
   ASSERT_TRUE(LearnerService::can_resume(dir.string()));
-  LearnerService b(c, s);
+  LearnerService b(learner_parts(c), s);
   EXPECT_EQ(b.resume(dir.string()), 0);
   EXPECT_EQ(b.version(), 4u) << "the version after 3, the newest published";
   EXPECT_EQ(b.resumed_from(), learner_checkpoint_path(dir.string()));
@@ -156,7 +162,7 @@ TEST(LearnerServiceTest, ResumesAboveEveryPublishedVersion) {
     f.put('\x5a');
   };
   damage(bin);
-  LearnerService e(c, s);
+  LearnerService e(learner_parts(c), s);
   EXPECT_EQ(e.resume(dir.string()), 0) << "the first checkpoint's rows";
   EXPECT_EQ(e.env_steps(), 200);
   EXPECT_EQ(e.ddpg().num_updates(), 3);
@@ -166,7 +172,7 @@ TEST(LearnerServiceTest, ResumesAboveEveryPublishedVersion) {
   EXPECT_NE(e.resume_warning().find("refusing the learner checkpoint " + bin), std::string::npos) << e.resume_warning();
   EXPECT_NE(e.resume_warning().find("resumed from the previous checkpoint " + previous_path(bin)), std::string::npos);
   damage(previous_path(bin));
-  LearnerService f(c, s);
+  LearnerService f(learner_parts(c), s);
   try {
     f.resume(dir.string());
     ADD_FAILURE() << "two damaged checkpoints loaded";
@@ -187,16 +193,16 @@ TEST(LearnerServiceTest, ResumesAboveEveryPublishedVersion) {
       std::ifstream in(state);
       text.assign(std::istreambuf_iterator<char>(in), {});
     }
-    text[text.find("rows 1")+5] = '7';
+    text[text.find("rows 1") + 5] = '7';
     std::ofstream(state, std::ios::trunc) << text;
-    LearnerService g(c, s);
+    LearnerService g(learner_parts(c), s);
     EXPECT_EQ(g.resume(dir2), 0) << "the previous pair's rows";
     EXPECT_NE(g.resume_warning().find(state + " is damaged or incomplete"), std::string::npos) << g.resume_warning();
     std::filesystem::remove_all(dir2);
   }
 
   // the in-process trainer's part: a round trip, and a damaged one refused
-  LearnerService d(c, s);
+  LearnerService d(learner_parts(c), s);
   d.load_state(a.save_state(), "ctx");
   EXPECT_EQ(d.version(), a.version());
   EXPECT_EQ(d.ddpg().policy_parameters(), a.ddpg().policy_parameters());

@@ -32,7 +32,7 @@ replay::Episode episode(float tag, std::uint64_t seed = 1) {
 }
 
 config::RunConfig push_config(std::vector<std::string> more = {}) {
-  std::vector<std::string> o = {"task=FetchPush", "train.n_actors=2", "train.rollouts_per_actor=2",
+  std::vector<std::string> o = {"task=FetchPush",           "train.n_actors=2",          "train.rollouts_per_actor=2",
                                 "train.cycles_per_epoch=2", "train.batches_per_cycle=3", "train.batch_size=16",
                                 "tda.enabled=false"};
   o.insert(o.end(), more.begin(), more.end());
@@ -43,7 +43,7 @@ config::RunConfig push_config(std::vector<std::string> more = {}) {
 // whatever order they came in; a repeat of an inserted cycle is stale; an unknown actor is refused.
 TEST(ReplayServiceTest, LockstepInsertsACycleInActorOrderOnceEveryEpisodeIsIn) {
   const config::RunConfig c = push_config({"dds.schedule=lockstep"});
-  ReplayService replay(c, node_schedule(c));
+  ReplayService replay(replay_parts(c), node_schedule(c));
   EXPECT_EQ(replay.add(episode(1.0f), {1, 0, false}), Added::kHeld);  // actor 1 first
   EXPECT_EQ(replay.add(episode(1.1f), {1, 0, true}), Added::kHeld);
   EXPECT_EQ(replay.add(episode(0.0f), {0, 0, false}), Added::kHeld);
@@ -54,7 +54,8 @@ TEST(ReplayServiceTest, LockstepInsertsACycleInActorOrderOnceEveryEpisodeIsIn) {
   EXPECT_THROW(replay.add(episode(0.0f), {2, 0, false}), std::invalid_argument);
   ASSERT_TRUE(replay.start_cycle());
   ASSERT_EQ(replay.store().size_episodes(), 4);
-  const float* first_rows[] = {replay.store().o(0, 0), replay.store().o(1, 0), replay.store().o(2, 0), replay.store().o(3, 0)};
+  const float* first_rows[] = {replay.store().o(0, 0), replay.store().o(1, 0), replay.store().o(2, 0),
+                               replay.store().o(3, 0)};
   EXPECT_NEAR(first_rows[0][0], 0.0f, 0.02f);  // actor 0's episodes, as published
   EXPECT_NEAR(first_rows[1][0], 0.1f, 0.02f);
   EXPECT_NEAR(first_rows[2][0], 1.0f, 0.02f);  // then actor 1's
@@ -90,8 +91,9 @@ TEST(ReplayServiceTest, LockstepInsertsACycleInActorOrderOnceEveryEpisodeIsIn) {
 TEST(ReplayServiceTest, AsyncServesAgainstCreditsAndTheRateLimiter) {
   ReplayBatch scratch;  // batches the test does not look at
   // 2 samples per inserted transition, sampling from 100 transitions (2 episodes), error buffer 64
-  const config::RunConfig c = push_config({"dds.samples_per_insert=2", "dds.min_replay_size=100", "dds.error_buffer=64"});
-  ReplayService replay(c, node_schedule(c));
+  const config::RunConfig c =
+      push_config({"dds.samples_per_insert=2", "dds.min_replay_size=100", "dds.error_buffer=64"});
+  ReplayService replay(replay_parts(c), node_schedule(c));
   EXPECT_EQ(replay.add(episode(0.0f), {5, 0, false}), Added::kStored);
   replay.normalizer_batch(scratch);
   replay.normalizer_batch_sent();
@@ -135,7 +137,7 @@ TEST(ReplayServiceTest, AsyncServesAgainstCreditsAndTheRateLimiter) {
 TEST(ReplayServiceTest, EvalRoundsMoveEpsAndGateTheNextEpoch) {
   ReplayBatch scratch;  // batches the test does not look at
   const config::RunConfig c = push_config({"dds.schedule=lockstep", "tda.enabled=true", "train.cycles_per_epoch=1"});
-  ReplayService replay(c, node_schedule(c));
+  ReplayService replay(replay_parts(c), node_schedule(c));
   EXPECT_DOUBLE_EQ(replay.epsilon(), 1.0);
   const auto cycle = [&](std::uint32_t v) {
     for (std::uint32_t a = 0; a < 2; ++a) {
@@ -166,8 +168,9 @@ TEST(ReplayServiceTest, SaveThenLoadGivesTheSameNextBatch) {
   ReplayBatch scratch;  // batches the test does not look at
   const config::RunConfig c = push_config({"tda.enabled=true"});
   const NodeSchedule s = node_schedule(c);
-  ReplayService a(c, s);
-  for (int e = 0; e < 6; ++e) a.add(episode(0.2f * static_cast<float>(e), static_cast<std::uint64_t>(e)), {0, 0, e % 2 == 0});
+  ReplayService a(replay_parts(c), s);
+  for (int e = 0; e < 6; ++e)
+    a.add(episode(0.2f * static_cast<float>(e), static_cast<std::uint64_t>(e)), {0, 0, e % 2 == 0});
   a.normalizer_batch(scratch);
   a.normalizer_batch_sent();
   a.observe(0.9, -5.0);
@@ -177,7 +180,7 @@ TEST(ReplayServiceTest, SaveThenLoadGivesTheSameNextBatch) {
   const auto dir = std::filesystem::temp_directory_path() / ("tdaher_replay_service_" + std::to_string(::getpid()));
   const std::string path = ReplayService::checkpoint_path(dir.string());
   a.save_file(path);
-  ReplayService b(c, s);
+  ReplayService b(replay_parts(c), s);
   b.load_file(path);
   EXPECT_EQ(b.store().size_episodes(), 6);
   EXPECT_EQ(b.rounds_observed(), 1);
@@ -201,7 +204,7 @@ TEST(ReplayServiceTest, SaveThenLoadGivesTheSameNextBatch) {
   }
   const auto refusal = [&](const std::string& damaged) {
     std::ofstream(path, std::ios::binary | std::ios::trunc) << damaged;
-    ReplayService c2(c, s);
+    ReplayService c2(replay_parts(c), s);
     try {
       c2.load_file(path);
     } catch (const std::runtime_error& e) {
@@ -225,10 +228,12 @@ TEST(ReplayServiceTest, ADamagedCheckpointFallsBackToThePreviousOne) {
   const NodeSchedule s = node_schedule(c);
   const auto dir = std::filesystem::temp_directory_path() / ("tdaher_replay_prev_" + std::to_string(::getpid()));
   const std::string path = ReplayService::checkpoint_path(dir.string());
-  ReplayService a(c, s);
-  for (int e = 0; e < 3; ++e) a.add(episode(0.1f * static_cast<float>(e), static_cast<std::uint64_t>(e)), {0, 0, false});
+  ReplayService a(replay_parts(c), s);
+  for (int e = 0; e < 3; ++e)
+    a.add(episode(0.1f * static_cast<float>(e), static_cast<std::uint64_t>(e)), {0, 0, false});
   a.save_file(path);  // 3 episodes
-  for (int e = 3; e < 5; ++e) a.add(episode(0.1f * static_cast<float>(e), static_cast<std::uint64_t>(e)), {0, 0, false});
+  for (int e = 3; e < 5; ++e)
+    a.add(episode(0.1f * static_cast<float>(e), static_cast<std::uint64_t>(e)), {0, 0, false});
   a.save_file(path);  // 5 episodes; the 3-episode one is PATH.prev
   ASSERT_TRUE(std::filesystem::exists(previous_path(path)));
   const auto damage = [](const std::string& file) {
@@ -237,13 +242,13 @@ TEST(ReplayServiceTest, ADamagedCheckpointFallsBackToThePreviousOne) {
     f.put('\x5a');
   };
   damage(path);
-  ReplayService b(c, s);
+  ReplayService b(replay_parts(c), s);
   const std::string warning = b.load_file(path);
   EXPECT_EQ(b.store().size_episodes(), 3);
   EXPECT_NE(warning.find(path + ": the replay checkpoint's checksum does not match"), std::string::npos) << warning;
   EXPECT_NE(warning.find("resumed from the previous checkpoint " + previous_path(path)), std::string::npos) << warning;
   damage(previous_path(path));
-  ReplayService d(c, s);
+  ReplayService d(replay_parts(c), s);
   try {
     d.load_file(path);
     ADD_FAILURE() << "two damaged checkpoints loaded";

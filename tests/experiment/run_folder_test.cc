@@ -15,7 +15,8 @@ namespace tdaher::experiment {
 namespace {
 
 std::filesystem::path temp_run(const std::string& name) {
-  auto dir = std::filesystem::temp_directory_path() / ("tdaher_experiment_test_" + std::to_string(::getpid()) + "_" + name);
+  auto dir =
+      std::filesystem::temp_directory_path() / ("tdaher_experiment_test_" + std::to_string(::getpid()) + "_" + name);
   std::filesystem::remove_all(dir);
   return dir;
 }
@@ -97,7 +98,8 @@ TEST(RunFolderTest, AFailedCheckpointWriteKeepsTheLastGoodFile) {
     write_file_atomically(path, [](std::ostream& out) { out << std::string(1 << 20, 'x'); });
     ADD_FAILURE() << "a write to a full disk succeeded";
   } catch (const std::runtime_error& e) {
-    EXPECT_EQ(std::string(e.what()), "cannot write " + path + ": writing " + path + ".tmp failed: No space left on device");
+    EXPECT_EQ(std::string(e.what()),
+              "cannot write " + path + ": writing " + path + ".tmp failed: No space left on device");
   }
   std::ifstream in(path);
   EXPECT_EQ(std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()), "good");
@@ -107,7 +109,8 @@ TEST(RunFolderTest, AFailedCheckpointWriteKeepsTheLastGoodFile) {
     write_file_atomically(missing, [](std::ostream& out) { out << "x"; });
     ADD_FAILURE() << "wrote into a missing folder";
   } catch (const std::runtime_error& e) {
-    EXPECT_EQ(std::string(e.what()), "cannot write " + missing + ": cannot create " + missing + ".tmp: No such file or directory");
+    EXPECT_EQ(std::string(e.what()),
+              "cannot write " + missing + ": cannot create " + missing + ".tmp: No such file or directory");
   }
   std::filesystem::remove_all(dir);
 }
@@ -165,7 +168,6 @@ TEST(RunFolderTest, ProgressHasTheDocumentedColumns) {
             "epoch,env_steps,episodes,updates,wall_s,test_success_rate,test_mean_return,train_success_rate,"
             "critic_loss,actor_loss,q_mean,epsilon,aug_fraction,aug_resampled,aug_rejected");
 }
-
 
 }  // namespace
 }  // namespace tdaher::experiment

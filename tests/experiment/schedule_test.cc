@@ -25,9 +25,9 @@ TEST(NodeScheduleTest, DerivesTheCadenceFromTheConfig) {
 
 // her.relay: a reach batch after each task batch.
 TEST(NodeScheduleTest, RelayDoublesTheBatchesAndUpdatesOfACycle) {
-  const NodeSchedule s = node_schedule(config::from_overrides(
-      {"task=FetchPush", "her.relay=true", "train.n_actors=2", "train.rollouts_per_actor=1", "train.batches_per_cycle=80",
-       "train.batch_size=256"}));
+  const NodeSchedule s = node_schedule(
+      config::from_overrides({"task=FetchPush", "her.relay=true", "train.n_actors=2", "train.rollouts_per_actor=1",
+                              "train.batches_per_cycle=80", "train.batch_size=256"}));
   EXPECT_EQ(s.updates_per_version, 160);
   EXPECT_DOUBLE_EQ(s.samples_per_insert, 160.0 * 256 / 100);
 }
@@ -58,9 +58,17 @@ bool row_after(const NodeSchedule& s, std::int64_t cycle) {
 // The run clock's closed forms agree with counting cycle by cycle, for eval marks that fall on
 // cycle ends, between them, every cycle or never, and epochs that do and do not end on a mark.
 TEST(RunClockTest, RoundsAreEpochEndsAndTheCyclesThatReachEachEvalMark) {
-  for (const auto& [steps, per, every] : std::vector<std::tuple<std::int64_t, int, std::int64_t>>{
-           {100, 10, 0}, {100, 10, 500}, {100, 10, 1000}, {100, 10, 333}, {100, 7, 450}, {100, 1, 250},
-           {100, 10, 50}, {200, 50, 5000}, {100, 50, 700}, {800, 50, 10000}, {50, 3, 1234567}}) {
+  for (const auto& [steps, per, every] : std::vector<std::tuple<std::int64_t, int, std::int64_t>>{{100, 10, 0},
+                                                                                                  {100, 10, 500},
+                                                                                                  {100, 10, 1000},
+                                                                                                  {100, 10, 333},
+                                                                                                  {100, 7, 450},
+                                                                                                  {100, 1, 250},
+                                                                                                  {100, 10, 50},
+                                                                                                  {200, 50, 5000},
+                                                                                                  {100, 50, 700},
+                                                                                                  {800, 50, 10000},
+                                                                                                  {50, 3, 1234567}}) {
     const NodeSchedule s = clock(steps, per, every);
     int rounds = 0;
     for (std::uint32_t v = 0; v <= 2000; ++v) {

@@ -49,9 +49,9 @@ TEST(SupervisorTest, RestartsAFailedEssentialChildWithItsRestartArgvAndEndsOnIts
                  {.poll = 10ms, .restart_delay = 10ms, .stop_grace = 2000ms, .max_restarts = 5});
   sup.start();
   const int code = sup.run();
-  EXPECT_EQ(code, 0);                       // the restarted run's success, not the first failure
-  EXPECT_EQ(sup.state(0).restarts, 1);      // once: restart_argv found the mark and exited 0
-  EXPECT_EQ(sup.state(1).pid, -1);          // and everything else was stopped
+  EXPECT_EQ(code, 0);                   // the restarted run's success, not the first failure
+  EXPECT_EQ(sup.state(0).restarts, 1);  // once: restart_argv found the mark and exited 0
+  EXPECT_EQ(sup.state(1).pid, -1);      // and everything else was stopped
   std::remove(mark.c_str());
 }
 
@@ -73,9 +73,12 @@ TEST(SupervisorTest, StopsEveryChildOnRequestEscalatingToSigkill) {
 
 // Mid-run deaths (each after the start-up window) are restarted up to the budget per window.
 TEST(SupervisorTest, GivesUpOnAChildThatKeepsDyingPastItsRestartBudget) {
-  Supervisor sup({{"crasher", {"sh", "-c", "sleep 0.05; exit 1"}, "", true, false}},
-                 {.poll = 5ms, .restart_delay = 5ms, .stop_grace = 500ms, .startup_window = 10ms,
-                  .max_restarts = 3, .restart_window = 60000ms});
+  Supervisor sup({{"crasher", {"sh", "-c", "sleep 0.05; exit 1"}, "", true, false}}, {.poll = 5ms,
+                                                                                      .restart_delay = 5ms,
+                                                                                      .stop_grace = 500ms,
+                                                                                      .startup_window = 10ms,
+                                                                                      .max_restarts = 3,
+                                                                                      .restart_window = 60000ms});
   sup.start();
   EXPECT_EQ(sup.run(), 1);
   EXPECT_EQ(sup.state(0).restarts, 3);
@@ -89,8 +92,12 @@ TEST(SupervisorTest, GivesUpOnAChildThatKeepsDyingPastItsRestartBudget) {
 TEST(SupervisorTest, RestartBudgetIsPerTimeWindow) {
   Supervisor sup({{"crasher", {"sh", "-c", "sleep 0.05; exit 1"}, "", true, false},
                   {"main", {"sh", "-c", "sleep 1.5"}, "", false, true}},
-                 {.poll = 5ms, .restart_delay = 100ms, .stop_grace = 500ms, .startup_window = 10ms,
-                  .max_restarts = 2, .restart_window = 150ms});
+                 {.poll = 5ms,
+                  .restart_delay = 100ms,
+                  .stop_grace = 500ms,
+                  .startup_window = 10ms,
+                  .max_restarts = 2,
+                  .restart_window = 150ms});
   sup.start();
   EXPECT_EQ(sup.run(), 0);  // main's exit, not a give-up
   EXPECT_GT(sup.state(0).restarts, 4);
@@ -103,10 +110,10 @@ TEST(SupervisorTest, RestartBudgetIsPerTimeWindow) {
 TEST(SupervisorTest, AChildFailingAtStartUpEndsTheRunWithItsError) {
   const std::string log = ::testing::TempDir() + "supervisor_startup_" + std::to_string(::getpid()) + ".log";
   std::remove(log.c_str());
-  Supervisor sup({{"replay", {"sh", "-c", "echo 'replay: error: cannot create topic x'; exit 1"}, log, true, true},
-                  {"actor", {"sleep", "30"}, "", true, false}},
-                 {.poll = 5ms, .restart_delay = 5ms, .stop_grace = 500ms, .max_startup_failures = 3,
-                  .max_restarts = 100});
+  Supervisor sup(
+      {{"replay", {"sh", "-c", "echo 'replay: error: cannot create topic x'; exit 1"}, log, true, true},
+       {"actor", {"sleep", "30"}, "", true, false}},
+      {.poll = 5ms, .restart_delay = 5ms, .stop_grace = 500ms, .max_startup_failures = 3, .max_restarts = 100});
   sup.start();
   const auto t0 = std::chrono::steady_clock::now();
   EXPECT_EQ(sup.run(), 1);
@@ -127,9 +134,9 @@ TEST(SupervisorTest, AChildThatStartedWellIsNotAStartUpFailure) {
   // succeeds: never 3 start-up failures in a row
   const std::string script = "n=$(cat " + mark + " 2>/dev/null || echo 0); echo $((n+1)) > " + mark +
                              "; case $n in 2) sleep 0.3; exit 1;; 5) exit 0;; *) exit 1;; esac";
-  Supervisor sup({{"learner", {"sh", "-c", script}, "", true, true}},
-                 {.poll = 5ms, .restart_delay = 5ms, .stop_grace = 500ms, .startup_window = 200ms,
-                  .max_startup_failures = 3});
+  Supervisor sup(
+      {{"learner", {"sh", "-c", script}, "", true, true}},
+      {.poll = 5ms, .restart_delay = 5ms, .stop_grace = 500ms, .startup_window = 200ms, .max_startup_failures = 3});
   sup.start();
   EXPECT_EQ(sup.run(), 0);
   EXPECT_EQ(sup.state(0).restarts, 5);
@@ -142,11 +149,20 @@ TEST(SupervisorTest, AChildThatStartedWellIsNotAStartUpFailure) {
 TEST(SupervisorTest, AChildExitingWithStopRunIsNotRestarted) {
   const std::string log = ::testing::TempDir() + "supervisor_stop_" + std::to_string(::getpid()) + ".log";
   std::remove(log.c_str());
-  Supervisor sup({{"learner", {"sh", "-c", "sleep 0.3; echo 'learner: stopping the run: 100 batches in a row'; exit " +
-                                               std::to_string(kExitStopRun)}, log, true, true},
-                  {"actor", {"sleep", "30"}, "", true, false}},
-                 {.poll = 5ms, .restart_delay = 5ms, .stop_grace = 500ms, .startup_window = 100ms,
-                  .max_startup_failures = 3, .max_restarts = 100});
+  Supervisor sup(
+      {{"learner",
+        {"sh", "-c",
+         "sleep 0.3; echo 'learner: stopping the run: 100 batches in a row'; exit " + std::to_string(kExitStopRun)},
+        log,
+        true,
+        true},
+       {"actor", {"sleep", "30"}, "", true, false}},
+      {.poll = 5ms,
+       .restart_delay = 5ms,
+       .stop_grace = 500ms,
+       .startup_window = 100ms,
+       .max_startup_failures = 3,
+       .max_restarts = 100});
   sup.start();
   EXPECT_EQ(sup.run(), 1);
   EXPECT_EQ(sup.state(0).restarts, 0);
@@ -177,7 +193,8 @@ std::string first_line_of_run(ChildSpec child) {
 }
 
 TEST(SupervisorTest, WritesChildOutputToItsLog) {
-  EXPECT_EQ(first_line_of_run({"echo", {"sh", "-c", "echo hello from the child"}, "", false, true}), "hello from the child");
+  EXPECT_EQ(first_line_of_run({"echo", {"sh", "-c", "echo hello from the child"}, "", false, true}),
+            "hello from the child");
 }
 
 // env_defaults fill a variable the supervisor's environment lacks and leave one it has.

@@ -13,7 +13,7 @@ get_target_property(learner_sources tdaher_learner SOURCES)
 list(TRANSFORM learner_sources PREPEND ${learner_dir}/)
 tdaher_add_test(learner_no_alloc_test
   SOURCES no_alloc_test.cc ${learner_sources}
-  LIBS Eigen3::Eigen ZLIB::ZLIB OpenMP::OpenMP_CXX tdaher_eigen_gcc12_workaround)
+  LIBS Eigen3::Eigen tdaher::util OpenMP::OpenMP_CXX tdaher_eigen_gcc12_workaround)
 target_include_directories(learner_no_alloc_test PRIVATE ${learner_dir}/include)
 target_compile_definitions(learner_no_alloc_test PRIVATE EIGEN_RUNTIME_NO_MALLOC
                            EIGEN_DONT_PARALLELIZE)

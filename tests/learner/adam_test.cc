@@ -38,15 +38,13 @@ TEST(AdamTest, MatchesMpiAdamsFormulaOverSeveralSteps) {
   const double lr = 0.05, b1 = 0.8, b2 = 0.9, eps = 0.1;  // eps large enough to matter
   std::vector<float> p = {1.0f};
   double ref = 1.0, m = 0.0, v = 0.0;
-  Adam adam(1, static_cast<float>(lr), static_cast<float>(b1), static_cast<float>(b2),
-            static_cast<float>(eps));
+  Adam adam(1, static_cast<float>(lr), static_cast<float>(b1), static_cast<float>(b2), static_cast<float>(eps));
   const std::vector<float> grads = {0.3f, -0.7f, 0.2f, 0.05f};
   for (std::size_t t = 1; t <= grads.size(); ++t) {
     const double g = grads[t - 1];
     m = b1 * m + (1 - b1) * g;
     v = b2 * v + (1 - b2) * g * g;
-    const double step_size =
-        lr * std::sqrt(1 - std::pow(b2, double(t))) / (1 - std::pow(b1, double(t)));
+    const double step_size = lr * std::sqrt(1 - std::pow(b2, double(t))) / (1 - std::pow(b1, double(t)));
     ref -= step_size * m / (std::sqrt(v) + eps);
     adam.step(p, std::vector<float>{grads[t - 1]});
     EXPECT_NEAR(p[0], ref, 1e-6) << "step " << t;
@@ -70,8 +68,7 @@ TEST(AdamTest, RejectsMismatchedSizes) {
   Adam adam(2, 0.01f);
   std::vector<float> p(3), g(2);
   EXPECT_THROW(adam.step(p, g), std::invalid_argument);
-  EXPECT_THROW(adam.set_state({std::vector<float>(3), std::vector<float>(2), 0}),
-               std::invalid_argument);
+  EXPECT_THROW(adam.set_state({std::vector<float>(3), std::vector<float>(2), 0}), std::invalid_argument);
 }
 
 }  // namespace

@@ -25,9 +25,7 @@ DdpgConfig small_config() {
   return c;
 }
 
-std::vector<float> params(const Mlp& net) {
-  return {net.parameters().begin(), net.parameters().end()};
-}
+std::vector<float> params(const Mlp& net) { return {net.parameters().begin(), net.parameters().end()}; }
 
 Eigen::Map<const Eigen::MatrixXf> columns(const std::vector<float>& rows, int dim) {
   return {rows.data(), dim, static_cast<Eigen::Index>(rows.size()) / dim};
@@ -43,14 +41,12 @@ void feed_normalizers(Ddpg& ddpg) {
 }
 
 // [o_norm; g_norm; room for the action] as the learner must build it: clip, then normalise.
-Eigen::MatrixXf critic_input(const Ddpg& ddpg, const std::vector<float>& o,
-                             const std::vector<float>& g) {
+Eigen::MatrixXf critic_input(const Ddpg& ddpg, const std::vector<float>& o, const std::vector<float>& g) {
   const DdpgConfig& c = ddpg.config();
   const Eigen::Index n = static_cast<Eigen::Index>(g.size()) / c.goal_dim;
   Eigen::MatrixXf x(c.obs_dim + c.goal_dim + c.action_dim, n);
   x.topRows(c.obs_dim) = columns(o, c.obs_dim).cwiseMax(-c.clip_obs).cwiseMin(c.clip_obs);
-  x.middleRows(c.obs_dim, c.goal_dim) =
-      columns(g, c.goal_dim).cwiseMax(-c.clip_obs).cwiseMin(c.clip_obs);
+  x.middleRows(c.obs_dim, c.goal_dim) = columns(g, c.goal_dim).cwiseMax(-c.clip_obs).cwiseMin(c.clip_obs);
   ddpg.obs_normalizer().normalize(x.topRows(c.obs_dim));
   ddpg.goal_normalizer().normalize(x.middleRows(c.obs_dim, c.goal_dim));
   return x;
@@ -70,15 +66,13 @@ struct Reference {
   double actor_loss(Mlp& actor, Mlp& critic) {
     const Eigen::MatrixXf pi = actor.forward(x.topRows(c.obs_dim + c.goal_dim));
     x.bottomRows(c.action_dim) = pi;
-    return -critic.forward(x).cast<double>().mean() +
-           c.action_l2 * pi.cast<double>().squaredNorm() / double(pi.size());
+    return -critic.forward(x).cast<double>().mean() + c.action_l2 * pi.cast<double>().squaredNorm() / double(pi.size());
   }
 };
 
 // Central-difference check of a net's applied gradients; float rounding in the forward passes
 // puts an absolute error floor on the differences that grows with the gradient's overall size.
-template <class Loss>
-void expect_gradient_matches(const Mlp& trained, Mlp& net, Loss loss, const char* what) {
+template <class Loss> void expect_gradient_matches(const Mlp& trained, Mlp& net, Loss loss, const char* what) {
   const std::span<const float> analytic = trained.gradients();
   float scale = 0;
   for (float g : analytic) scale = std::max(scale, std::abs(g));
@@ -122,8 +116,7 @@ TEST(DdpgTest, UpdateFollowsBaselinesLossesAndGradientsWithClippedTargets) {
 
   Eigen::MatrixXf next = critic_input(ddpg, batch.o2, batch.g);
   next.bottomRows(c.action_dim) = target_actor.forward(next.topRows(c.obs_dim + c.goal_dim));
-  const Eigen::RowVectorXf unclipped =
-      columns(batch.r, 1).row(0) + c.gamma * target_critic.forward(next).row(0);
+  const Eigen::RowVectorXf unclipped = columns(batch.r, 1).row(0) + c.gamma * target_critic.forward(next).row(0);
   Reference ref{c, critic_input(ddpg, batch.o, batch.g), columns(batch.u, c.action_dim) / c.max_u,
                 unclipped.cwiseMax(-c.clip_return).cwiseMin(0.0f)};
   ASSERT_TRUE((ref.y.head(20).array() == 0.0f).all());
@@ -171,9 +164,12 @@ TEST(DdpgTest, TwinCriticsLearnFromTheSmallerTargetValue) {
   const UpdateStats stats = ddpg.update(batch);
   EXPECT_NEAR(stats.critic_loss, critic_loss, 1e-5 * critic_loss);
   EXPECT_NEAR(stats.actor_loss, actor_loss, 1e-5 * (1 + std::abs(actor_loss)));
-  expect_gradient_matches(ddpg.critic(), critic, [&] { return ref.critic_loss(critic); }, "critic parameter");
-  expect_gradient_matches(*ddpg.critic2(), critic2, [&] { return ref.critic_loss(critic2); }, "second critic parameter");
-  expect_gradient_matches(ddpg.actor(), actor, [&] { return ref.actor_loss(actor, critic); }, "actor parameter");
+  expect_gradient_matches(
+      ddpg.critic(), critic, [&] { return ref.critic_loss(critic); }, "critic parameter");
+  expect_gradient_matches(
+      *ddpg.critic2(), critic2, [&] { return ref.critic_loss(critic2); }, "second critic parameter");
+  expect_gradient_matches(
+      ddpg.actor(), actor, [&] { return ref.actor_loss(actor, critic); }, "actor parameter");
 
   // The second critic and its Adam survive a checkpoint: the next update is the same.
   Ddpg restored(c);
@@ -183,7 +179,8 @@ TEST(DdpgTest, TwinCriticsLearnFromTheSmallerTargetValue) {
   const TransitionBatch next_batch = random_batch(c, 60, 5);
   EXPECT_EQ(restored.update(next_batch).critic_loss, ddpg.update(next_batch).critic_loss);
   EXPECT_EQ(params(*restored.critic2()), params(*ddpg.critic2()));
-  EXPECT_NE(load_error(restored, checkpoint(Ddpg(small_config()))).find("this Ddpg is obs 5, goal 2, action 2, 2 x 32 hidden, twin critics"),
+  EXPECT_NE(load_error(restored, checkpoint(Ddpg(small_config())))
+                .find("this Ddpg is obs 5, goal 2, action 2, 2 x 32 hidden, twin critics"),
             std::string::npos);
 }
 
@@ -251,7 +248,7 @@ TEST(DdpgTest, ThreadsSplitTheBatchIntoSlicesAndTakeTheWholeBatchsStep) {
         EXPECT_LT(close(*split.critic2(), *reference.critic2()), 1e-4f);
       }
       EXPECT_GT(close(split.actor(), serial.actor()), 1e-3f);  // and it did learn
-      Ddpg loaded(one);  // a checkpoint written with T threads loads with one
+      Ddpg loaded(one);                                        // a checkpoint written with T threads loads with one
       std::istringstream in(checkpoint(split));
       loaded.load(in);
       EXPECT_EQ(checkpoint(loaded), checkpoint(split));
@@ -284,12 +281,10 @@ TEST(DdpgTest, TargetsStartAsCopiesAndMoveOnlyByPolyakAveraging) {
   const std::vector<float> actor = params(ddpg.actor()), critic = params(ddpg.critic());
   ddpg.update_target();
   for (std::size_t i = 0; i < actor.size(); ++i) {
-    EXPECT_NEAR(ddpg.target_actor().parameters()[i],
-                c.polyak * actor_target[i] + (1 - c.polyak) * actor[i], 1e-6);
+    EXPECT_NEAR(ddpg.target_actor().parameters()[i], c.polyak * actor_target[i] + (1 - c.polyak) * actor[i], 1e-6);
   }
   for (std::size_t i = 0; i < critic.size(); ++i) {
-    EXPECT_NEAR(ddpg.target_critic().parameters()[i],
-                c.polyak * critic_target[i] + (1 - c.polyak) * critic[i], 1e-6);
+    EXPECT_NEAR(ddpg.target_critic().parameters()[i], c.polyak * critic_target[i] + (1 - c.polyak) * critic[i], 1e-6);
   }
 }
 
@@ -378,7 +373,8 @@ TEST(DdpgTest, UnusablePolicyParametersAreRefusedAndLeaveThePolicyAsItWas) {
   std::vector<float> before(9 * 2), after(9 * 2);
   policy.act(o.data(), g.data(), 9, before.data());
 
-  const auto obs_stddev = flat.size() - 2 * static_cast<std::size_t>(c.obs_dim + c.goal_dim) + static_cast<std::size_t>(c.obs_dim);
+  const auto obs_stddev =
+      flat.size() - 2 * static_cast<std::size_t>(c.obs_dim + c.goal_dim) + static_cast<std::size_t>(c.obs_dim);
   const auto goal_stddev = flat.size() - static_cast<std::size_t>(c.goal_dim);
   struct Bad {
     std::vector<float> params;
@@ -390,15 +386,18 @@ TEST(DdpgTest, UnusablePolicyParametersAreRefusedAndLeaveThePolicyAsItWas) {
   bad.push_back({flat, "parameter " + std::to_string(flat.size() - 1) + " is not finite"});
   bad.back().params.back() = INFINITY;
   // Finite but huge (the fuzzer's find: 1e38 overflowed the forward pass into NaN actions).
-  bad.push_back({flat, "actor parameter 5 is " + std::to_string(1e18f) + ", beyond +-10000 (a diverged or forged policy)"});
+  bad.push_back(
+      {flat, "actor parameter 5 is " + std::to_string(1e18f) + ", beyond +-10000 (a diverged or forged policy)"});
   bad.back().params[5] = 1e18f;
   bad.push_back({flat, "normaliser stddev (parameter " + std::to_string(obs_stddev) + ") is not positive"});
   bad.back().params[obs_stddev] = 0.0f;
   bad.push_back({flat, "normaliser stddev (parameter " + std::to_string(goal_stddev) + ") is not positive"});
   bad.back().params[goal_stddev] = -1.0f;
-  bad.push_back({std::vector<float>(flat.size(), 0.0f), "normaliser stddev (parameter " + std::to_string(obs_stddev) + ") is not positive"});
-  bad.push_back({std::vector<float>(flat.size() + 1, 0.5f), "got " + std::to_string(flat.size() + 1) +
-                                                                " parameters, this config needs " + std::to_string(flat.size())});
+  bad.push_back({std::vector<float>(flat.size(), 0.0f),
+                 "normaliser stddev (parameter " + std::to_string(obs_stddev) + ") is not positive"});
+  bad.push_back(
+      {std::vector<float>(flat.size() + 1, 0.5f),
+       "got " + std::to_string(flat.size() + 1) + " parameters, this config needs " + std::to_string(flat.size())});
   for (const Bad& b : bad) {
     EXPECT_EQ(policy_parameters_problem(c, b.params), b.problem);
     try {
@@ -514,9 +513,7 @@ TEST(DdpgTest, LoadRejectsForeignAndMismatchedCheckpoints) {
   narrower.hidden = 16;
   Ddpg other(narrower);
   const std::string error = load_error(other, bytes);
-  EXPECT_NE(error.find("checkpoint is for obs 5, goal 2, action 2, 2 x 32 hidden"),
-            std::string::npos)
-      << error;
+  EXPECT_NE(error.find("checkpoint is for obs 5, goal 2, action 2, 2 x 32 hidden"), std::string::npos) << error;
 }
 
 TEST(DdpgTest, RejectsBadConfigsAndMalformedBatches) {

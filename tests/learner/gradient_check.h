@@ -14,8 +14,8 @@ namespace tdaher::learner::testing {
 // the forward and backward slopes disagree by more than that tolerance and no derivative
 // exists to compare, so the parameter is skipped; at most a tenth may be.
 template <class Loss>
-void expect_gradient_matches(std::span<const float> analytic, std::span<float> values, Loss loss,
-                             double atol, double rtol, const char* what) {
+void expect_gradient_matches(std::span<const float> analytic, std::span<float> values, Loss loss, double atol,
+                             double rtol, const char* what) {
   ASSERT_EQ(analytic.size(), values.size());
   constexpr float kStep = 2e-3f;
   const double at_values = loss();

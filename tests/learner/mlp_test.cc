@@ -45,8 +45,7 @@ TEST_P(MlpGradientTest, ParameterGradientsMatchCentralDifferences) {
   net.backward(weights, nullptr);
   const std::vector<float> analytic(net.gradients().begin(), net.gradients().end());
   testing::expect_gradient_matches(
-      analytic, net.parameters(), [&] { return weighted_output(net, x, weights); }, 1e-3, 1e-2,
-      "parameter");
+      analytic, net.parameters(), [&] { return weighted_output(net, x, weights); }, 1e-3, 1e-2, "parameter");
 }
 
 TEST_P(MlpGradientTest, InputGradientsMatchCentralDifferences) {
@@ -60,15 +59,16 @@ TEST_P(MlpGradientTest, InputGradientsMatchCentralDifferences) {
   ASSERT_EQ(grad_in.cols(), 5);
   testing::expect_gradient_matches(
       std::span<const float>(grad_in.data(), static_cast<std::size_t>(grad_in.size())),
-      std::span<float>(x.data(), static_cast<std::size_t>(x.size())),
-      [&] { return weighted_output(net, x, weights); }, 1e-3, 1e-2, "input");
+      std::span<float>(x.data(), static_cast<std::size_t>(x.size())), [&] { return weighted_output(net, x, weights); },
+      1e-3, 1e-2, "input");
 }
 
 INSTANTIATE_TEST_SUITE_P(OutputsAndNorms, MlpGradientTest,
                          ::testing::Combine(::testing::Values(OutputActivation::kIdentity, OutputActivation::kTanh),
                                             ::testing::Values(HiddenNorm::kNone, HiddenNorm::kLayerNorm)),
                          [](const auto& param_info) {
-                           return std::string(std::get<0>(param_info.param) == OutputActivation::kTanh ? "Tanh" : "Identity") +
+                           return std::string(std::get<0>(param_info.param) == OutputActivation::kTanh ? "Tanh"
+                                                                                                       : "Identity") +
                                   (std::get<1>(param_info.param) == HiddenNorm::kLayerNorm ? "LayerNorm" : "");
                          });
 
@@ -155,10 +155,10 @@ TEST(MlpTest, ParameterCountIsTheBuiltNetsWithoutBuildingIt) {
 TEST(MlpTest, FlatLayoutIsEachLayersColumnMajorWeightsThenBias) {
   Mlp net(2, {3}, 1, OutputActivation::kIdentity, 0);
   ASSERT_EQ(net.num_parameters(), 2 * 3 + 3 + 3 * 1 + 1);
-  const std::vector<float> flat = {1, 2, 3, 4, 5, 6,  // W0 (3 x 2), column-major
-                                   -100, 0, 1,        // b0: the first unit stays off
-                                   1, 10, 100,        // W1 (1 x 3)
-                                   0.5f};             // b1
+  const std::vector<float> flat = {1,    2,  3,   4, 5, 6,  // W0 (3 x 2), column-major
+                                   -100, 0,  1,             // b0: the first unit stays off
+                                   1,    10, 100,           // W1 (1 x 3)
+                                   0.5f};                   // b1
   net.set_parameters(flat);
   const Eigen::Vector2f x(1, -1);
   // Hidden pre-activations W0 x + b0 = (1 - 4 - 100, 2 - 5, 3 - 6 + 1) -> ReLU -> (0, 0, 0).

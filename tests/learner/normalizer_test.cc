@@ -99,8 +99,8 @@ TEST(NormalizerTest, NormalizeCentresScalesAndClips) {
   normalizer.update(rows.data(), 2);
   normalizer.recompute_stats();
   std::vector<float> out(1);
-  const std::vector<std::pair<float, float>> cases = {
-      {2.0f, 0.0f}, {3.5f, 1.5f}, {-1.0f, -3.0f}, {7.0f, 5.0f}, {100.0f, 5.0f}, {-9.0f, -5.0f}};
+  const std::vector<std::pair<float, float>> cases = {{2.0f, 0.0f}, {3.5f, 1.5f},   {-1.0f, -3.0f},
+                                                      {7.0f, 5.0f}, {100.0f, 5.0f}, {-9.0f, -5.0f}};
   for (const auto& [x, expected] : cases) {
     normalizer.normalize(std::vector<float>{x}, out);
     EXPECT_FLOAT_EQ(out[0], expected) << "x = " << x;
@@ -116,8 +116,7 @@ TEST(NormalizerTest, BatchNormalizeMatchesOneSampleAtATime) {
   normalizer.normalize(columns);
   std::vector<float> out(3);
   for (int i = 0; i < 50; ++i) {
-    normalizer.normalize(std::span<const float>(rows).subspan(static_cast<std::size_t>(3 * i), 3),
-                         out);
+    normalizer.normalize(std::span<const float>(rows).subspan(static_cast<std::size_t>(3 * i), 3), out);
     for (int d = 0; d < 3; ++d) EXPECT_EQ(columns(d, i), out[static_cast<std::size_t>(d)]);
   }
   EXPECT_EQ(columns.cwiseAbs().maxCoeff(), 1.5f);

@@ -20,8 +20,7 @@ inline std::vector<float> uniform(std::size_t n, float low, float high, std::uin
 }
 
 inline Eigen::MatrixXf uniform_matrix(int rows, int cols, float scale, std::uint64_t seed) {
-  const std::vector<float> values =
-      uniform(static_cast<std::size_t>(rows * cols), -scale, scale, seed);
+  const std::vector<float> values = uniform(static_cast<std::size_t>(rows * cols), -scale, scale, seed);
   return Eigen::Map<const Eigen::MatrixXf>(values.data(), rows, cols);
 }
 

@@ -113,12 +113,14 @@ void expect_an_actor_without_weights_to_exit(const std::string& vendor, int doma
                        "--set", sets[0], "--set", sets[1], "--set", sets[2]},
                       log);
   ASSERT_TRUE(actor.started());
-  ASSERT_TRUE(weights->wait_for_matched(1, dds::test::scaled(dds::test::kMatchTimeout))) << test::read_file(log.string());
+  ASSERT_TRUE(weights->wait_for_matched(1, dds::test::scaled(dds::test::kMatchTimeout)))
+      << test::read_file(log.string());
   learner::Ddpg ddpg(experiment::ddpg_config(c));
   ASSERT_TRUE(weights->write({run, default_run_id(run), 1, ddpg.policy_parameters()}));
   dds::Episode e;
   ASSERT_TRUE(eventually([&] { return episodes.take(e, 10ms) && e.policy_version == 1; }, dds::test::scaled(60s)))
-      << "the actor never acted on version 1\n" << test::read_file(log.string());
+      << "the actor never acted on version 1\n"
+      << test::read_file(log.string());
 
   // A live learner that writes nothing for twice the timeout (a long epoch, a stall): no exit.
   std::this_thread::sleep_for(2 * kTimeout);

@@ -39,14 +39,14 @@
 namespace {
 
 using tdaher::nodes::test::children_running;
-using tdaher::nodes::test::read_file;
-using tdaher::nodes::test::Process;
-using tdaher::nodes::test::Scratch;
-using tdaher::nodes::test::rows_without_wall_time;
 using tdaher::nodes::test::csv_fields;
 using tdaher::nodes::test::last_row;
 using tdaher::nodes::test::node_logs;
+using tdaher::nodes::test::Process;
+using tdaher::nodes::test::read_file;
 using tdaher::nodes::test::recent_test_success;
+using tdaher::nodes::test::rows_without_wall_time;
+using tdaher::nodes::test::Scratch;
 
 using namespace std::chrono_literals;
 namespace fs = std::filesystem;
@@ -57,9 +57,9 @@ std::string join(const std::vector<std::string>& rows) {
   return s;
 }
 
-const std::vector<std::string> kLockstepSets = {
-    "--set", "train.n_actors=2",     "--set", "train.epochs=5",  "--set", "train.max_env_steps=5000",
-    "--set", "tda.enabled=true",     "--set", "tda.r_target=1.0", "--set", "tda.n_steps=3"};
+const std::vector<std::string> kLockstepSets = {"--set", "train.n_actors=2",         "--set", "train.epochs=5",
+                                                "--set", "train.max_env_steps=5000", "--set", "tda.enabled=true",
+                                                "--set", "tda.r_target=1.0",         "--set", "tda.n_steps=3"};
 
 // extra_sets go to both runs (e.g. a learner setting whose distributed code path differs).
 void expect_lockstep_reproduces_inproc(const std::string& vendor, int domain,
@@ -67,12 +67,21 @@ void expect_lockstep_reproduces_inproc(const std::string& vendor, int domain,
                                        const std::string& config_file = "fetch_reach.yaml", std::size_t rows = 3) {
   Scratch scratch("lockstep_" + vendor + "_" + std::to_string(domain), domain);
   const std::string config = TDAHER_CONFIG_DIR "/" + config_file;
-  std::vector<std::string> inproc = {"train", "--config", config, "--inproc", "--run-dir", (scratch.dir / "inproc").string()};
+  std::vector<std::string> inproc = {"train",    "--config",  config,
+                                     "--inproc", "--run-dir", (scratch.dir / "inproc").string()};
   inproc.insert(inproc.end(), kLockstepSets.begin(), kLockstepSets.end());
   inproc.insert(inproc.end(), extra_sets.begin(), extra_sets.end());
-  std::vector<std::string> dist = {"train", "--config", config, "--run-dir", (scratch.dir / "dist").string(),
-                                   "--set", "dds.schedule=lockstep", "--set", "dds.vendor=" + vendor,
-                                   "--set", "dds.domain_id=" + std::to_string(domain)};
+  std::vector<std::string> dist = {"train",
+                                   "--config",
+                                   config,
+                                   "--run-dir",
+                                   (scratch.dir / "dist").string(),
+                                   "--set",
+                                   "dds.schedule=lockstep",
+                                   "--set",
+                                   "dds.vendor=" + vendor,
+                                   "--set",
+                                   "dds.domain_id=" + std::to_string(domain)};
   dist.insert(dist.end(), kLockstepSets.begin(), kLockstepSets.end());
   dist.insert(dist.end(), extra_sets.begin(), extra_sets.end());
 
@@ -110,11 +119,11 @@ TEST(LockstepOverDds, ReproducesTheInProcessTrainersEvalEveryRowsWithFastDds) {
 // RHER's relay: the replay node serves task and reach batches in turn, the learner takes twice the
 // updates per version, the actors explore with the reach goal; FetchPush in 3 epochs of 400 steps.
 TEST(LockstepOverDds, ReproducesTheInProcessRelayTrainerWithFastDds) {
-  expect_lockstep_reproduces_inproc("fastdds", 117,
-                                    {"--set", "her.relay=true", "--set", "train.epochs=3", "--set", "train.cycles_per_epoch=4",
-                                     "--set", "train.batches_per_cycle=4", "--set", "train.batch_size=64", "--set",
-                                     "ddpg.hidden=32"},
-                                    "fetch_push_fast.yaml");
+  expect_lockstep_reproduces_inproc(
+      "fastdds", 117,
+      {"--set", "her.relay=true", "--set", "train.epochs=3", "--set", "train.cycles_per_epoch=4", "--set",
+       "train.batches_per_cycle=4", "--set", "train.batch_size=64", "--set", "ddpg.hidden=32"},
+      "fetch_push_fast.yaml");
 }
 
 // Replay and learner on Fast DDS, two actor workers on Cyclone DDS: every Episode, EvalResult and
@@ -130,9 +139,9 @@ TEST(VendorInterop, CycloneActorsTrainWithAFastDdsReplayAndLearner) {
     return head;
   };
   Process replay(args({"replay"}, {"--actors", "2", "--set", "dds.vendor=fastdds"}), scratch.dir / "replay.log");
-  Process learner(args({"learner"}, {"--actors", "2", "--run-dir", (scratch.dir / "run").string(), "--set",
-                                     "dds.vendor=fastdds"}),
-                  scratch.dir / "learner.log");
+  Process learner(
+      args({"learner"}, {"--actors", "2", "--run-dir", (scratch.dir / "run").string(), "--set", "dds.vendor=fastdds"}),
+      scratch.dir / "learner.log");
   Process actors(args({"actor"}, {"--count", "2", "--set", "dds.vendor=cyclonedds"}), scratch.dir / "actor.log");
   ASSERT_TRUE(replay.started() && learner.started() && actors.started());
   const auto start = std::chrono::steady_clock::now();
@@ -192,7 +201,8 @@ TEST(Restarts, AKilledLearnerAndAKilledReplayResumeFromTheirCheckpoints) {
   }
   const double to_next_row = std::chrono::duration<double>(std::chrono::steady_clock::now() - killed).count();
   std::printf("learner killed: the next row %.1f s later\n", to_next_row);
-  EXPECT_LT(to_next_row, 15.0) << "the actors did not follow the restarted learner soon after its writer's 2 s lease (before it, they waited 20 s)";
+  EXPECT_LT(to_next_row, 15.0) << "the actors did not follow the restarted learner soon after its writer's 2 s lease "
+                                  "(before it, they waited 20 s)";
   ASSERT_TRUE(kill_when(" replay ", rows_at_kill + 2)) << read_file(scratch.dir / "train.out");
   const int code = train.wait(300s);
   const std::string out = read_file(scratch.dir / "train.out");
@@ -241,8 +251,14 @@ std::map<std::string, std::string> files_of(const fs::path& dir) {
 void expect_a_resumed_run_to_train_to_its_budget(const std::string& vendor, int domain) {
   Scratch scratch("resume_" + vendor, domain);
   const fs::path run_dir = scratch.dir / "run";
-  const std::vector<std::string> args = {"train", "--config", TDAHER_CONFIG_DIR "/fetch_reach.yaml", "--run-dir",
-                                         run_dir.string(), "--set", "dds.vendor=" + vendor, "--set",
+  const std::vector<std::string> args = {"train",
+                                         "--config",
+                                         TDAHER_CONFIG_DIR "/fetch_reach.yaml",
+                                         "--run-dir",
+                                         run_dir.string(),
+                                         "--set",
+                                         "dds.vendor=" + vendor,
+                                         "--set",
                                          "dds.domain_id=" + std::to_string(domain)};
   const auto rows = [&] { return rows_without_wall_time(run_dir / "progress.csv"); };
   {
@@ -261,7 +277,9 @@ void expect_a_resumed_run_to_train_to_its_budget(const std::string& vendor, int 
   const int code = resumed.wait(300s);
   const std::string out = read_file(scratch.dir / "resumed.out");
   ASSERT_EQ(code, 0) << out << node_logs(run_dir);
-  EXPECT_NE(out.find("learner: resumed from " + (run_dir / "checkpoints" / "learner.bin").string() + ": "), std::string::npos) << out;
+  EXPECT_NE(out.find("learner: resumed from " + (run_dir / "checkpoints" / "learner.bin").string() + ": "),
+            std::string::npos)
+      << out;
   const std::vector<std::string> all = rows();
   ASSERT_GT(all.size(), stopped.size() + 3) << out;
   for (std::size_t i = 0; i < stopped.size(); ++i) EXPECT_EQ(all[i], stopped[i]) << "row " << i << " changed";
@@ -292,8 +310,12 @@ void expect_a_resumed_run_to_train_to_its_budget(const std::string& vendor, int 
               stopped.size() - 1, all.size() - 1, last_steps, last_updates);
 }
 
-TEST(Resume, ARunStoppedWithCtrlCResumesToItsBudgetWithFastDds) { expect_a_resumed_run_to_train_to_its_budget("fastdds", 171); }
-TEST(Resume, ARunStoppedWithCtrlCResumesToItsBudgetWithCycloneDds) { expect_a_resumed_run_to_train_to_its_budget("cyclonedds", 172); }
+TEST(Resume, ARunStoppedWithCtrlCResumesToItsBudgetWithFastDds) {
+  expect_a_resumed_run_to_train_to_its_budget("fastdds", 171);
+}
+TEST(Resume, ARunStoppedWithCtrlCResumesToItsBudgetWithCycloneDds) {
+  expect_a_resumed_run_to_train_to_its_budget("cyclonedds", 172);
+}
 
 // The README's two training commands one after the other, as a user types them: no --run, no
 // --run-dir. The first (Fast DDS) trains runs/FetchReach-seed0; the second, the other vendor's,
@@ -302,25 +324,31 @@ TEST(Resume, ARunStoppedWithCtrlCResumesToItsBudgetWithCycloneDds) { expect_a_re
 // on Fast DDS goes to FetchReach-seed0-3.
 TEST(RunNames, TheReadmesTwoTrainCommandsLeaveTwoRunsOnTheDefaultName) {
   Scratch scratch("default_name", 107);
-  const fs::path first_dir = scratch.dir / "runs" / "FetchReach-seed0", second_dir = scratch.dir / "runs" / "FetchReach-seed0-2";
+  const fs::path first_dir = scratch.dir / "runs" / "FetchReach-seed0",
+                 second_dir = scratch.dir / "runs" / "FetchReach-seed0-2";
   Process first({"train", "--config", TDAHER_CONFIG_DIR "/fetch_reach.yaml", "--set", "dds.domain_id=107"},
                 scratch.dir / "first.out", scratch.dir);
   ASSERT_TRUE(first.started());
   ASSERT_EQ(first.wait(300s), 0) << read_file(scratch.dir / "first.out");
   EXPECT_NE(read_file(scratch.dir / "first.out").find("run FetchReach-seed0 (id "), std::string::npos);
   const auto before = files_of(first_dir);
-  ASSERT_TRUE(before.count("progress.csv") && before.count("checkpoints/learner.bin") && before.count("logs/replay.log"));
+  ASSERT_TRUE(before.count("progress.csv") && before.count("checkpoints/learner.bin") &&
+              before.count("logs/replay.log"));
 
-  Process train({"train", "--config", TDAHER_CONFIG_DIR "/fetch_reach.yaml", "--set", "dds.vendor=cyclonedds",
-                 "--set", "dds.domain_id=107"},
+  Process train({"train", "--config", TDAHER_CONFIG_DIR "/fetch_reach.yaml", "--set", "dds.vendor=cyclonedds", "--set",
+                 "dds.domain_id=107"},
                 scratch.dir / "train.out", scratch.dir);
   ASSERT_TRUE(train.started());
   const int code = train.wait(300s);
   const std::string out = read_file(scratch.dir / "train.out");
   ASSERT_EQ(code, 0) << out;
   EXPECT_EQ(out.find("restarted"), std::string::npos) << out;
-  EXPECT_EQ(out.rfind("runs/FetchReach-seed0 holds a run: this one goes to runs/FetchReach-seed0-2 (to continue that one "
-                      "instead: --resume --run-dir runs/FetchReach-seed0)\n", 0), 0u) << out;
+  EXPECT_EQ(
+      out.rfind("runs/FetchReach-seed0 holds a run: this one goes to runs/FetchReach-seed0-2 (to continue that one "
+                "instead: --resume --run-dir runs/FetchReach-seed0)\n",
+                0),
+      0u)
+      << out;
   EXPECT_NE(out.find("run FetchReach-seed0-2 (id "), std::string::npos) << out;
   EXPECT_NE(out.find(") on cyclonedds domain 107"), std::string::npos) << out;
   EXPECT_NE(read_file(second_dir / "config.yaml").find("  run: FetchReach-seed0-2\n"), std::string::npos);
@@ -338,7 +366,8 @@ TEST(RunNames, TheReadmesTwoTrainCommandsLeaveTwoRunsOnTheDefaultName) {
   ASSERT_TRUE(third.started());
   ASSERT_EQ(third.wait(300s), 0) << read_file(scratch.dir / "third.out");
   const std::string third_out = read_file(scratch.dir / "third.out");
-  EXPECT_EQ(third_out.rfind("runs/FetchReach-seed0 holds a run: this one goes to runs/FetchReach-seed0-3 ", 0), 0u) << third_out;
+  EXPECT_EQ(third_out.rfind("runs/FetchReach-seed0 holds a run: this one goes to runs/FetchReach-seed0-3 ", 0), 0u)
+      << third_out;
   EXPECT_NE(third_out.find("run FetchReach-seed0-3 (id "), std::string::npos) << third_out;
   EXPECT_NE(third_out.find(") on fastdds domain 107"), std::string::npos) << third_out;
   EXPECT_GE(last_row(scratch.dir / "runs" / "FetchReach-seed0-3" / "progress.csv").first, 1000) << third_out;
@@ -405,10 +434,23 @@ TEST(RunNames, ADottedRunDirRunsWithCycloneDds) { expect_dotted_run_dir_runs("cy
 void expect_a_second_run_of_one_name_is_refused(const std::string& vendor, int domain) {
   Scratch scratch("same_name_" + vendor, domain);
   const auto args = [&](const std::string& dir) {
-    return std::vector<std::string>{"train", "--config", TDAHER_CONFIG_DIR "/fetch_reach.yaml", "--actors", "2",
-                                    "--run", "twice", "--run-dir", (scratch.dir / dir).string(),
-                                    "--set", "dds.vendor=" + vendor, "--set", "dds.domain_id=" + std::to_string(domain),
-                                    "--set", "train.epochs=100", "--set", "train.max_env_steps=100000"};
+    return std::vector<std::string>{"train",
+                                    "--config",
+                                    TDAHER_CONFIG_DIR "/fetch_reach.yaml",
+                                    "--actors",
+                                    "2",
+                                    "--run",
+                                    "twice",
+                                    "--run-dir",
+                                    (scratch.dir / dir).string(),
+                                    "--set",
+                                    "dds.vendor=" + vendor,
+                                    "--set",
+                                    "dds.domain_id=" + std::to_string(domain),
+                                    "--set",
+                                    "train.epochs=100",
+                                    "--set",
+                                    "train.max_env_steps=100000"};
   };
   const fs::path first_csv = scratch.dir / "first" / "progress.csv";
   const auto rows = [&] {
@@ -418,7 +460,9 @@ void expect_a_second_run_of_one_name_is_refused(const std::string& vendor, int d
   Process first(args("first"), scratch.dir / "first.out");
   ASSERT_TRUE(first.started());
   // Its nodes are up and reporting once the learner has written a row.
-  for (int i = 0; i < 1200 * static_cast<int>(tdaher::dds::test::test_time_scale()) && rows() < 2 && first.wait(0s) == -1; ++i) std::this_thread::sleep_for(100ms);
+  for (int i = 0;
+       i < 1200 * static_cast<int>(tdaher::dds::test::test_time_scale()) && rows() < 2 && first.wait(0s) == -1; ++i)
+    std::this_thread::sleep_for(100ms);
   ASSERT_GE(rows(), 2) << read_file(scratch.dir / "first.out");
   Process second(args("second"), scratch.dir / "second.out");
   ASSERT_TRUE(second.started());
@@ -426,12 +470,18 @@ void expect_a_second_run_of_one_name_is_refused(const std::string& vendor, int d
   const std::string out = read_file(scratch.dir / "second.out");
   EXPECT_NE(refused, 0) << out;
   EXPECT_NE(refused, -1) << out;
-  EXPECT_NE(out.find("run twice is already running on " + vendor + " domain " + std::to_string(domain)), std::string::npos) << out;
+  EXPECT_NE(out.find("run twice is already running on " + vendor + " domain " + std::to_string(domain)),
+            std::string::npos)
+      << out;
   EXPECT_FALSE(fs::exists(scratch.dir / "second" / "logs")) << "the refused run started something";
   // undisturbed: still running, and it writes another row after the refusal
-  ASSERT_EQ(first.wait(0s), -1) << "the first run ended before the second was refused\n" << read_file(scratch.dir / "first.out");
+  ASSERT_EQ(first.wait(0s), -1) << "the first run ended before the second was refused\n"
+                                << read_file(scratch.dir / "first.out");
   const auto rows_at_refusal = rows();
-  for (int i = 0; i < 1200 * static_cast<int>(tdaher::dds::test::test_time_scale()) && rows() <= rows_at_refusal && first.wait(0s) == -1; ++i) std::this_thread::sleep_for(100ms);
+  for (int i = 0; i < 1200 * static_cast<int>(tdaher::dds::test::test_time_scale()) && rows() <= rows_at_refusal &&
+                  first.wait(0s) == -1;
+       ++i)
+    std::this_thread::sleep_for(100ms);
   EXPECT_GT(rows(), rows_at_refusal) << read_file(scratch.dir / "first.out");
   ::kill(first.pid(), SIGTERM);  // a signalled run stops its nodes and exits 0
   EXPECT_EQ(first.wait(60s), 0) << read_file(scratch.dir / "first.out");
@@ -439,7 +489,9 @@ void expect_a_second_run_of_one_name_is_refused(const std::string& vendor, int d
 }
 
 TEST(RunNames, ASecondRunOfOneNameIsRefusedWithFastDds) { expect_a_second_run_of_one_name_is_refused("fastdds", 118); }
-TEST(RunNames, ASecondRunOfOneNameIsRefusedWithCycloneDds) { expect_a_second_run_of_one_name_is_refused("cyclonedds", 119); }
+TEST(RunNames, ASecondRunOfOneNameIsRefusedWithCycloneDds) {
+  expect_a_second_run_of_one_name_is_refused("cyclonedds", 119);
+}
 
 // A name no DDS topic can carry is refused before any process starts.
 TEST(RunNames, AnUnmappableNameIsRefusedBeforeAnythingStarts) {
@@ -462,8 +514,8 @@ TEST(StartupFailure, ANodeThatFailsAtEveryStartEndsTheRunWithItsError) {
   fs::create_directories(run);
   std::ofstream(run / "checkpoints") << "not a folder\n";
   const auto start = std::chrono::steady_clock::now();
-  Process train({"train", "--config", TDAHER_CONFIG_DIR "/fetch_reach.yaml", "--actors", "2", "--run-dir",
-                 run.string(), "--set", "dds.domain_id=113"},
+  Process train({"train", "--config", TDAHER_CONFIG_DIR "/fetch_reach.yaml", "--actors", "2", "--run-dir", run.string(),
+                 "--set", "dds.domain_id=113"},
                 scratch.dir / "train.out");
   ASSERT_TRUE(train.started());
   const int code = train.wait(120s);
@@ -482,10 +534,10 @@ TEST(StartupFailure, ABrokenDdsProfileIsRefusedBeforeAnyNodeStarts) {
   Scratch scratch("broken_profile", 113);
   const fs::path profile = scratch.dir / "broken.xml";
   std::ofstream(profile) << "this is not XML\n";
-  Process train({"train", "--config", TDAHER_CONFIG_DIR "/fetch_reach.yaml", "--actors", "2", "--run-dir",
-                 (scratch.dir / "run").string(), "--set", "dds.domain_id=113", "--set",
-                 "dds.profile=" + profile.string()},
-                scratch.dir / "train.out");
+  Process train(
+      {"train", "--config", TDAHER_CONFIG_DIR "/fetch_reach.yaml", "--actors", "2", "--run-dir",
+       (scratch.dir / "run").string(), "--set", "dds.domain_id=113", "--set", "dds.profile=" + profile.string()},
+      scratch.dir / "train.out");
   ASSERT_TRUE(train.started());
   const int code = train.wait(60s);
   const std::string out = read_file(scratch.dir / "train.out");

@@ -63,7 +63,8 @@ std::runtime_error os_error(const std::string& what) { return std::runtime_error
 // Opens a TAP device named dev inside the network namespace ns; the fd keeps working after this
 // thread returns to its own namespace.
 int open_tap_in(const std::string& ns, const std::string& dev) {
-  if (dev.empty() || dev.size() >= IFNAMSIZ) throw std::runtime_error("device name '" + dev + "' must be 1-15 characters");
+  if (dev.empty() || dev.size() >= IFNAMSIZ)
+    throw std::runtime_error("device name '" + dev + "' must be 1-15 characters");
   const int own = open("/proc/self/ns/net", O_RDONLY | O_CLOEXEC);
   if (own < 0) throw os_error("cannot open /proc/self/ns/net");
   const std::string path = "/run/netns/" + ns;
@@ -108,8 +109,10 @@ int main(int argc, char** argv) {
   std::vector<std::string> specs;
   app.add_option("--delay-ms", delay_ms, "one-way delay added to every frame")->check(CLI::Range(0.0, 10000.0));
   app.add_option("--loss", loss, "probability that a frame is dropped")->check(CLI::Range(0.0, 1.0));
-  app.add_option("--rate-mbit", rate_mbit, "each host's link rate in Mbit/s (0: unlimited)")->check(CLI::Range(0.0, 100000.0));
-  app.add_option("--queue-ms", queue_ms, "backlog beyond which a port drops frames (at the rate)")->check(CLI::Range(0.0, 10000.0));
+  app.add_option("--rate-mbit", rate_mbit, "each host's link rate in Mbit/s (0: unlimited)")
+      ->check(CLI::Range(0.0, 100000.0));
+  app.add_option("--queue-ms", queue_ms, "backlog beyond which a port drops frames (at the rate)")
+      ->check(CLI::Range(0.0, 10000.0));
   app.add_option("--seed", seed, "seed of the loss draws");
   app.add_option("--port", specs, "NS:DEV, a TAP device DEV created in network namespace NS")->required();
   CLI11_PARSE(app, argc, argv);
@@ -132,7 +135,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "link_emulator: %s\n", e.what());
     return 1;
   }
-  struct sigaction sa{};
+  struct sigaction sa {};
   sa.sa_handler = request_stop;
   sigaction(SIGTERM, &sa, nullptr);
   sigaction(SIGINT, &sa, nullptr);
@@ -140,7 +143,8 @@ int main(int argc, char** argv) {
   std::fflush(stdout);
 
   const auto delay = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double, std::milli>(delay_ms));
-  const auto max_backlog = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double, std::milli>(queue_ms));
+  const auto max_backlog =
+      std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double, std::milli>(queue_ms));
   const double ns_per_byte = rate_mbit > 0 ? 8e3 / rate_mbit : 0;  // 8 bits / (rate_mbit * 1e6 bit/s), in ns
   std::mt19937_64 rng(seed);
   std::bernoulli_distribution drop(loss);
@@ -181,7 +185,7 @@ int main(int argc, char** argv) {
       if (!(fds[i].revents & POLLIN)) continue;
       for (;;) {
         const ssize_t n = read(ports[i].fd, buf.data(), buf.size());
-        if (n < 0) break;  // EAGAIN: drained
+        if (n < 0) break;      // EAGAIN: drained
         if (n < 14) continue;  // not an Ethernet frame
         ++ports[i].frames_in;
         ports[i].bytes_in += static_cast<std::uint64_t>(n);
@@ -212,8 +216,9 @@ int main(int argc, char** argv) {
   }
   for (const Port& p : ports)
     std::printf("port %s frames_in %llu bytes_in %llu frames_out %llu bytes_out %llu lost %llu queue_drops %llu\n",
-                p.name.c_str(), static_cast<unsigned long long>(p.frames_in), static_cast<unsigned long long>(p.bytes_in),
-                static_cast<unsigned long long>(p.frames_out), static_cast<unsigned long long>(p.bytes_out),
-                static_cast<unsigned long long>(p.lost), static_cast<unsigned long long>(p.queue_drops));
+                p.name.c_str(), static_cast<unsigned long long>(p.frames_in),
+                static_cast<unsigned long long>(p.bytes_in), static_cast<unsigned long long>(p.frames_out),
+                static_cast<unsigned long long>(p.bytes_out), static_cast<unsigned long long>(p.lost),
+                static_cast<unsigned long long>(p.queue_drops));
   return 0;
 }

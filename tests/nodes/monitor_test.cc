@@ -65,7 +65,8 @@ dds::EvalResult eval(const std::string& run, std::uint32_t actor, std::uint32_t 
 TEST(MonitorTest, KeepsOneEntryPerNodeFlagsStaleOnesAndTracksTheLatestTestSuccess) {
   constexpr int kDomain = 110;
   const std::string run = dds::test::unique_run("monitor");
-  const auto cfg = config::from_overrides({"task=FetchReach", "dds.domain_id=110", "train.cycles_per_epoch=10", "train.n_actors=2"});
+  const auto cfg =
+      config::from_overrides({"task=FetchReach", "dds.domain_id=110", "train.cycles_per_epoch=10", "train.n_actors=2"});
   Monitor latest({cfg, run, 0});    // the latest round seen
   Monitor complete({cfg, run, 2});  // complete rounds of 2 actors only
   {
@@ -95,9 +96,14 @@ TEST(MonitorTest, KeepsOneEntryPerNodeFlagsStaleOnesAndTracksTheLatestTestSucces
     a301.weight_version = 40;
     a301.dropped = 7;
     for (const auto& s : {a303, learner, a301, replay, a302}) ASSERT_TRUE(statuses.write(s));
-    ASSERT_TRUE(statuses.write(status(run + "_other", "actor", 999)));  // foreign run name on our topic
+    ASSERT_TRUE(statuses.write(status(run + "_other", "actor", 999)));        // foreign run name on our topic
     ASSERT_TRUE(other_statuses.write(status(run + "_other", "actor", 998)));  // another run's topic
-    ASSERT_TRUE(eventually([&] { poll_both(); return latest.snapshot().ignored >= 1 && latest.snapshot().nodes.size() >= 5; }, 5s));
+    ASSERT_TRUE(eventually(
+        [&] {
+          poll_both();
+          return latest.snapshot().ignored >= 1 && latest.snapshot().nodes.size() >= 5;
+        },
+        5s));
 
     auto snap = latest.snapshot();
     EXPECT_EQ(snap.run, run);
@@ -124,7 +130,12 @@ TEST(MonitorTest, KeepsOneEntryPerNodeFlagsStaleOnesAndTracksTheLatestTestSucces
     a301.state = dds::NodeState::kPaused;
     a301.policy_lag = 0;
     ASSERT_TRUE(statuses.write(a301));
-    ASSERT_TRUE(eventually([&] { poll_both(); return latest.snapshot().nodes[2].reports == 2; }, 5s));
+    ASSERT_TRUE(eventually(
+        [&] {
+          poll_both();
+          return latest.snapshot().nodes[2].reports == 2;
+        },
+        5s));
     snap = latest.snapshot();
     EXPECT_EQ(snap.nodes.size(), 5u);
     EXPECT_EQ(node_state_text(snap.nodes[2].status), "paused");
@@ -144,10 +155,20 @@ TEST(MonitorTest, KeepsOneEntryPerNodeFlagsStaleOnesAndTracksTheLatestTestSucces
     // eval round 1 (versions 10..19 with 10 cycles per epoch), then round 2
     ASSERT_TRUE(evals.write(eval(run, 0, 10, 0.5f)));
     ASSERT_TRUE(evals.write(eval(run + "_other", 1, 10, 0.0f)));  // another run: not counted
-    ASSERT_TRUE(eventually([&] { poll_both(); return latest.snapshot().test.has_value(); }, 5s));
+    ASSERT_TRUE(eventually(
+        [&] {
+          poll_both();
+          return latest.snapshot().test.has_value();
+        },
+        5s));
     EXPECT_FALSE(complete.snapshot().test.has_value());  // 1 of 2 actors
     ASSERT_TRUE(evals.write(eval(run, 1, 11, 1.0f)));
-    ASSERT_TRUE(eventually([&] { poll_both(); return complete.snapshot().test.has_value(); }, 5s));
+    ASSERT_TRUE(eventually(
+        [&] {
+          poll_both();
+          return complete.snapshot().test.has_value();
+        },
+        5s));
     for (const Monitor* m : {&latest, &complete}) {
       const auto t = *m->snapshot().test;
       EXPECT_EQ(t.round, 1);
@@ -161,7 +182,12 @@ TEST(MonitorTest, KeepsOneEntryPerNodeFlagsStaleOnesAndTracksTheLatestTestSucces
     ASSERT_TRUE(evals.write(eval(run, 0, 20, 0.9f)));
     ASSERT_TRUE(evals.write(eval(run, 0, 20, 0.1f)));  // a restarted actor's repeat: not counted
     ASSERT_TRUE(evals.write(eval(run, 2, 12, 0.0f)));  // late for round 1: the view stays on round 2
-    ASSERT_TRUE(eventually([&] { poll_both(); return latest.snapshot().test->round == 2; }, 5s));
+    ASSERT_TRUE(eventually(
+        [&] {
+          poll_both();
+          return latest.snapshot().test->round == 2;
+        },
+        5s));
     std::this_thread::sleep_for(300ms);
     poll_both();
     auto t = *latest.snapshot().test;
@@ -170,7 +196,12 @@ TEST(MonitorTest, KeepsOneEntryPerNodeFlagsStaleOnesAndTracksTheLatestTestSucces
     EXPECT_NEAR(t.success_rate, 0.9, 1e-6);
     EXPECT_EQ(complete.snapshot().test->round, 1);  // round 2 has 1 of 2 actors
     ASSERT_TRUE(evals.write(eval(run, 1, 21, 0.7f)));
-    ASSERT_TRUE(eventually([&] { poll_both(); return complete.snapshot().test->round == 2; }, 5s));
+    ASSERT_TRUE(eventually(
+        [&] {
+          poll_both();
+          return complete.snapshot().test->round == 2;
+        },
+        5s));
     t = *complete.snapshot().test;
     EXPECT_TRUE(t.complete);
     EXPECT_EQ(t.actors, 2);
@@ -262,8 +293,8 @@ void check_monitor_on_a_running_train(const std::string& vendor, int domain, int
   } cleanup{train, dir, domain};
   // the budget only bounds a run the test fails to stop; SIGTERM ends it well before
   train = spawn({"train", "--config", TDAHER_CONFIG_DIR "/fetch_reach.yaml", "--actors", std::to_string(actors),
-                 "--run", run, "--run-dir", dir, "--set", set_domain, "--set", set_vendor, "--set",
-                 "train.epochs=1000", "--set", "train.max_env_steps=1000000"},
+                 "--run", run, "--run-dir", dir, "--set", set_domain, "--set", set_vendor, "--set", "train.epochs=1000",
+                 "--set", "train.max_env_steps=1000000"},
                 dir + ".out", dir + ".err");
   ASSERT_GT(train, 0);
   const auto start = Clock::now();
@@ -364,7 +395,8 @@ TEST(MonitorTest, BadRunDirOrNoNodeGivesAClearError) {
   const std::string scratch = (std::filesystem::temp_directory_path() / dds::test::unique_run("monitor_cli")).string();
   const Output missing = tdaher({"monitor", "--run-dir", scratch + "_nowhere", "--once"}, scratch);
   EXPECT_EQ(WEXITSTATUS(missing.status), 1);
-  EXPECT_NE(missing.err.find("--run-dir '" + scratch + "_nowhere' is not a directory"), std::string::npos) << missing.err;
+  EXPECT_NE(missing.err.find("--run-dir '" + scratch + "_nowhere' is not a directory"), std::string::npos)
+      << missing.err;
 
   std::filesystem::create_directories(scratch);
   const Output empty = tdaher({"monitor", "--run-dir", scratch, "--once"}, scratch);
@@ -383,7 +415,8 @@ TEST(MonitorTest, BadRunDirOrNoNodeGivesAClearError) {
   EXPECT_TRUE(nobody.finished);
   EXPECT_EQ(WEXITSTATUS(nobody.status), 1);
   EXPECT_TRUE(nobody.out.empty()) << nobody.out;
-  EXPECT_NE(nobody.err.find("no node of run 'nobody_here' reported on fastdds domain 110 within 1 s"), std::string::npos)
+  EXPECT_NE(nobody.err.find("no node of run 'nobody_here' reported on fastdds domain 110 within 1 s"),
+            std::string::npos)
       << nobody.err;
 
   const Output help = tdaher({"monitor", "--help"}, scratch);

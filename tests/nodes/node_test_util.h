@@ -27,7 +27,8 @@ inline std::vector<pid_t> children_running(pid_t pid, const std::string& word) {
   std::istringstream list(read_file("/proc/" + std::to_string(pid) + "/task/" + std::to_string(pid) + "/children"));
   for (pid_t child; list >> child;) {
     std::string cmd = read_file("/proc/" + std::to_string(child) + "/cmdline");
-    for (char& ch : cmd) if (ch == '\0') ch = ' ';
+    for (char& ch : cmd)
+      if (ch == '\0') ch = ' ';
     if (cmd.find(word) != std::string::npos) out.push_back(child);
   }
   return out;
@@ -35,8 +36,7 @@ inline std::vector<pid_t> children_running(pid_t pid, const std::string& word) {
 
 // Polls `pred` every 10 ms until it holds or `timeout` (scaled: dds_test_util.h) has passed; its
 // last value.
-template <class Pred>
-bool eventually(Pred pred, std::chrono::milliseconds timeout) {
+template <class Pred> bool eventually(Pred pred, std::chrono::milliseconds timeout) {
   const auto end = std::chrono::steady_clock::now() + tdaher::dds::test::scaled(timeout);
   while (std::chrono::steady_clock::now() < end) {
     if (pred()) return true;

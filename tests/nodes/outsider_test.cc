@@ -53,9 +53,9 @@ namespace {
 using tdaher::nodes::test::children_running;
 using tdaher::nodes::test::last_row;
 using tdaher::nodes::test::node_logs;
-using tdaher::nodes::test::recent_test_success;
 using tdaher::nodes::test::Process;
 using tdaher::nodes::test::read_file;
+using tdaher::nodes::test::recent_test_success;
 using tdaher::nodes::test::rows_without_wall_time;
 using tdaher::nodes::test::Scratch;
 using namespace std::chrono_literals;
@@ -75,7 +75,8 @@ class FastStalledReader : public StalledReader {
  public:
   FastStalledReader(int domain, const std::string& topic_name) {
     auto* factory = fdds::DomainParticipantFactory::get_instance();
-    EXPECT_EQ(factory->load_XML_profiles_file(kProfiles + "/fastdds_local.xml"), eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK);
+    EXPECT_EQ(factory->load_XML_profiles_file(kProfiles + "/fastdds_local.xml"),
+              eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK);
     participant_ = factory->create_participant_with_profile(domain, "tdaher");
     if (participant_ == nullptr) throw std::runtime_error("Fast DDS: no participant");
     fdds::TypeSupport type(new tdaher::BatchPubSubType());
@@ -109,7 +110,8 @@ class FastStalledReader : public StalledReader {
 class CycloneStalledReader : public StalledReader {
  public:
   CycloneStalledReader(int domain, const std::string& topic_name) {
-    domain_ = dds_create_domain(static_cast<dds_domainid_t>(domain), ("file://" + kProfiles + "/cyclonedds_local.xml").c_str());
+    domain_ = dds_create_domain(static_cast<dds_domainid_t>(domain),
+                                ("file://" + kProfiles + "/cyclonedds_local.xml").c_str());
     participant_ = dds_create_participant(static_cast<dds_domainid_t>(domain), nullptr, nullptr);
     if (participant_ < 0) throw std::runtime_error("Cyclone DDS: no participant");
     const dds_entity_t topic = dds_create_topic(participant_, &tdaher_Batch_desc, topic_name.c_str(), nullptr, nullptr);
@@ -139,11 +141,13 @@ void expect_a_stalled_batch_reader_does_not_stall_the_run(const std::string& ven
   Scratch scratch("stalled_" + vendor, domain);
   // The wire contract's topic name for run "stalled": "<run>/batches".
   std::unique_ptr<StalledReader> outsider;
-  if (vendor == "fastdds") outsider = std::make_unique<FastStalledReader>(domain, "stalled/batches");
-  else outsider = std::make_unique<CycloneStalledReader>(domain, "stalled/batches");
+  if (vendor == "fastdds")
+    outsider = std::make_unique<FastStalledReader>(domain, "stalled/batches");
+  else
+    outsider = std::make_unique<CycloneStalledReader>(domain, "stalled/batches");
   Process train({"train", "--config", TDAHER_CONFIG_DIR "/fetch_reach.yaml", "--actors", "2", "--run", "stalled",
-                 "--run-dir", (scratch.dir / "run").string(), "--set", "dds.vendor=" + vendor,
-                 "--set", "dds.domain_id=" + std::to_string(domain), "--set", "train.max_env_steps=3000"},
+                 "--run-dir", (scratch.dir / "run").string(), "--set", "dds.vendor=" + vendor, "--set",
+                 "dds.domain_id=" + std::to_string(domain), "--set", "train.max_env_steps=3000"},
                 scratch.dir / "train.out");
   ASSERT_TRUE(train.started());
   const int code = train.wait(300s);
@@ -188,7 +192,8 @@ class FastAttacker : public Attacker {
   // `weights_only`: no writers but the weights one (so that it matches no reader of the others).
   FastAttacker(int domain, const std::string& run, bool weights_only = false) {
     auto* factory = fdds::DomainParticipantFactory::get_instance();
-    EXPECT_EQ(factory->load_XML_profiles_file(kProfiles + "/fastdds_local.xml"), eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK);
+    EXPECT_EQ(factory->load_XML_profiles_file(kProfiles + "/fastdds_local.xml"),
+              eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK);
     participant_ = factory->create_participant_with_profile(domain, "tdaher");
     if (participant_ == nullptr) throw std::runtime_error("Fast DDS: no participant");
     publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
@@ -302,8 +307,8 @@ class FastAttacker : public Attacker {
 
   fdds::DomainParticipant* participant_ = nullptr;
   fdds::Publisher* publisher_ = nullptr;
-  fdds::DataWriter *weights_ = nullptr, *batches_ = nullptr, *evals_ = nullptr, *episodes_ = nullptr, *requests_ = nullptr,
-                   *flow_ = nullptr;
+  fdds::DataWriter *weights_ = nullptr, *batches_ = nullptr, *evals_ = nullptr, *episodes_ = nullptr,
+                   *requests_ = nullptr, *flow_ = nullptr;
 };
 
 // A view of a vector as an idlc sequence (dds_write serialises before it returns).
@@ -318,7 +323,8 @@ dds_sequence_float view(std::vector<float>& v) {
 class CycloneAttacker : public Attacker {
  public:
   CycloneAttacker(int domain, const std::string& run, bool weights_only = false) {
-    domain_ = dds_create_domain(static_cast<dds_domainid_t>(domain), ("file://" + kProfiles + "/cyclonedds_local.xml").c_str());
+    domain_ = dds_create_domain(static_cast<dds_domainid_t>(domain),
+                                ("file://" + kProfiles + "/cyclonedds_local.xml").c_str());
     participant_ = dds_create_participant(static_cast<dds_domainid_t>(domain), nullptr, nullptr);
     if (participant_ < 0) throw std::runtime_error("Cyclone DDS: no participant");
     weights_ = writer(&tdaher_PolicyWeights_desc, run + "/weights");
@@ -344,8 +350,8 @@ class CycloneAttacker : public Attacker {
   }
   bool normalizer_batch(const Forgery& f, std::uint32_t episodes) override {
     const std::size_t n = std::size_t{episodes} * kT;
-    std::vector<float> o = filled(n * kObs, 0.5f), g = filled(n * kGoal, 1.0f), u = filled(n * kAction, 0.0f),
-                       o2 = o, r = filled(n, 0.0f);
+    std::vector<float> o = filled(n * kObs, 0.5f), g = filled(n * kGoal, 1.0f), u = filled(n * kAction, 0.0f), o2 = o,
+                       r = filled(n, 0.0f);
     tdaher_Batch b{};
     b.run = const_cast<char*>(f.run.c_str());
     b.run_id = f.run_id;
@@ -461,8 +467,19 @@ std::vector<float> untrained_reach_policy() {
 // `tdaher train` of FetchReach with 2 actor processes, the attacked run.
 std::vector<std::string> reach_train_args(const std::string& run, const fs::path& run_dir, const std::string& vendor,
                                           int domain) {
-  return {"train", "--config", TDAHER_CONFIG_DIR "/fetch_reach.yaml", "--actors", "2", "--run", run,
-          "--run-dir", run_dir.string(), "--set", "dds.vendor=" + vendor, "--set", "dds.domain_id=" + std::to_string(domain)};
+  return {"train",
+          "--config",
+          TDAHER_CONFIG_DIR "/fetch_reach.yaml",
+          "--actors",
+          "2",
+          "--run",
+          run,
+          "--run-dir",
+          run_dir.string(),
+          "--set",
+          "dds.vendor=" + vendor,
+          "--set",
+          "dds.domain_id=" + std::to_string(domain)};
 }
 
 void expect_a_forging_outsider_changes_nothing(const std::string& vendor, int domain) {
@@ -500,18 +517,22 @@ void expect_a_forging_outsider_changes_nothing(const std::string& vendor, int do
   const auto [steps, success] = last_row(run_dir / "progress.csv");
   EXPECT_GE(steps, 10000) << out;
   EXPECT_LE(steps, 12000) << "the budget was counted from forged data\n" << out;
-  EXPECT_GE(recent_test_success(run_dir / "progress.csv"), 0.8) << "the forged weights or eval results reached the run\n" << out;
+  EXPECT_GE(recent_test_success(run_dir / "progress.csv"), 0.8)
+      << "the forged weights or eval results reached the run\n"
+      << out;
   // Every node that took a forged message counted it.
   std::string actors;
-  for (int i = 0; i < 2; ++i) actors += read_file((run_dir / "logs" / ("actor-" + std::to_string(i) + ".log")).string());
+  for (int i = 0; i < 2; ++i)
+    actors += read_file((run_dir / "logs" / ("actor-" + std::to_string(i) + ".log")).string());
   const std::string replay = read_file((run_dir / "logs" / "replay.log").string());
   EXPECT_GT(foreign_drops(out, "learner"), 0) << out;
   EXPECT_GT(foreign_drops(replay, "replay"), 0) << replay;
   EXPECT_GT(foreign_drops(actors, "actor"), 0) << actors;
-  std::printf("%s: %d rounds of forged messages; the run ended at %lld env steps, test success %.2f; dropped as "
-              "another run instance: learner %lld, replay %lld, actors %lld\n",
-              vendor.c_str(), rounds, steps, success, foreign_drops(out, "learner"), foreign_drops(replay, "replay"),
-              foreign_drops(actors, "actor"));
+  std::printf(
+      "%s: %d rounds of forged messages; the run ended at %lld env steps, test success %.2f; dropped as "
+      "another run instance: learner %lld, replay %lld, actors %lld\n",
+      vendor.c_str(), rounds, steps, success, foreign_drops(out, "learner"), foreign_drops(replay, "replay"),
+      foreign_drops(actors, "actor"));
 }
 
 // The run id from train's first line ("run NAME (id HEX)"), once the run has written its first
@@ -570,16 +591,19 @@ void expect_weights_of_another_writer_to_be_refused(const std::string& vendor, i
   EXPECT_GE(steps, 10000) << out;
   EXPECT_GE(recent_test_success(run_dir / "progress.csv"), 0.8) << "the outsider's weights reached the actors\n" << out;
   std::string actors;
-  for (int i = 0; i < 2; ++i) actors += read_file((run_dir / "logs" / ("actor-" + std::to_string(i) + ".log")).string());
+  for (int i = 0; i < 2; ++i)
+    actors += read_file((run_dir / "logs" / ("actor-" + std::to_string(i) + ".log")).string());
   EXPECT_NE(actors.find("from a writer other than the learner's"), std::string::npos) << actors;
   EXPECT_NE(stopped, 0) << "the learner was not paused: its lease never lapsed\n" << out;
   EXPECT_NE(actors.find("not following weights version"), std::string::npos)
-      << "the learner's lease did not lapse while it was stopped\n" << actors;
+      << "the learner's lease did not lapse while it was stopped\n"
+      << actors;
   EXPECT_EQ(actors.find("following its successor"), std::string::npos) << actors;
   EXPECT_GT(drops(actors, "actor", "unexpected"), 0) << actors;
-  std::printf("%s: %d weights written with the run id by an outsider; the run ended at %lld env steps, test success "
-              "%.2f; the actors dropped %lld weights as unexpected\n",
-              vendor.c_str(), written, steps, success, drops(actors, "actor", "unexpected"));
+  std::printf(
+      "%s: %d weights written with the run id by an outsider; the run ended at %lld env steps, test success "
+      "%.2f; the actors dropped %lld weights as unexpected\n",
+      vendor.c_str(), written, steps, success, drops(actors, "actor", "unexpected"));
 }
 
 // The last row's wall_s (progress.csv's fifth column).
@@ -653,7 +677,8 @@ void expect_forged_control_messages_with_the_run_id_to_change_nothing(const std:
     const auto fields = tdaher::nodes::test::csv_fields(rows[i]);
     EXPECT_EQ(fields.at(0), std::to_string(i - 1)) << "a row out of order: " << rows[i];
     const long long row_steps = std::stoll(fields.at(1));
-    EXPECT_LE(row_steps - steps_before, 2500) << "the actors ran ahead of the replay's pauses: " << rows[i] << "\n" << out;
+    EXPECT_LE(row_steps - steps_before, 2500) << "the actors ran ahead of the replay's pauses: " << rows[i] << "\n"
+                                              << out;
     steps_before = row_steps;
     const double success = std::stod(fields.at(4));
     if (passed_09) {
@@ -667,24 +692,28 @@ void expect_forged_control_messages_with_the_run_id_to_change_nothing(const std:
   EXPECT_GE(std::stoll(tdaher::nodes::test::csv_fields(rows.back()).at(3)), 3000) << "too few updates\n" << out;
   EXPECT_GE(recent_test_success(run_dir / "progress.csv"), 0.8) << out;
   std::string actors;
-  for (int i = 0; i < 2; ++i) actors += read_file((run_dir / "logs" / ("actor-" + std::to_string(i) + ".log")).string());
+  for (int i = 0; i < 2; ++i)
+    actors += read_file((run_dir / "logs" / ("actor-" + std::to_string(i) + ".log")).string());
   const std::string replay = read_file((run_dir / "logs" / "replay.log").string());
   EXPECT_NE(actors.find("dropped flow control from a writer other than the replay's"), std::string::npos) << actors;
   EXPECT_NE(out.find("learner: dropped a batch from a writer other than the replay's"), std::string::npos) << out;
   EXPECT_NE(out.find("learner: dropped an eval result from a writer other than the actor "), std::string::npos) << out;
-  EXPECT_NE(replay.find("replay: dropped a batch request from a writer other than the learner's"), std::string::npos) << replay;
+  EXPECT_NE(replay.find("replay: dropped a batch request from a writer other than the learner's"), std::string::npos)
+      << replay;
   EXPECT_GT(drops(actors, "actor", "unexpected"), 0) << actors;
   EXPECT_GT(drops(out, "learner", "unexpected"), 0) << out;
   EXPECT_GT(drops(replay, "replay", "unexpected"), 0) << replay;
   EXPECT_GT(stops, 100) << "the outsider wrote few flow control stops: the test proves little";
   const double wall_s = last_wall_s(run_dir / "progress.csv");
-  std::printf("%s: with the run id, %d flow control stops, %d eval results and normaliser batches of 2,000 and 200 "
-              "episodes forged; the run ended at %lld env steps, test success %.2f, %.1f s; dropped as unexpected: "
-              "learner %lld, replay %lld, actors %lld\n",
-              vendor.c_str(), stops, evals, steps, success, wall_s, drops(out, "learner", "unexpected"),
-              drops(replay, "replay", "unexpected"), drops(actors, "actor", "unexpected"));
+  std::printf(
+      "%s: with the run id, %d flow control stops, %d eval results and normaliser batches of 2,000 and 200 "
+      "episodes forged; the run ended at %lld env steps, test success %.2f, %.1f s; dropped as unexpected: "
+      "learner %lld, replay %lld, actors %lld\n",
+      vendor.c_str(), stops, evals, steps, success, wall_s, drops(out, "learner", "unexpected"),
+      drops(replay, "replay", "unexpected"), drops(actors, "actor", "unexpected"));
   if (baseline_wall_s > 0) {
-    std::printf("%s: unattacked %.1f s, attacked %.1f s: %.2fx\n", vendor.c_str(), baseline_wall_s, wall_s, wall_s / baseline_wall_s);
+    std::printf("%s: unattacked %.1f s, attacked %.1f s: %.2fx\n", vendor.c_str(), baseline_wall_s, wall_s,
+                wall_s / baseline_wall_s);
     EXPECT_LE(wall_s, 1.2 * baseline_wall_s);
   }
 }
@@ -749,10 +778,21 @@ void expect_a_secured_run_keeps_everyone_else_out(const std::string& vendor, int
     reader = std::make_unique<CycloneStalledReader>(domain, run + "/batches");
     writer = std::make_unique<CycloneAttacker>(domain, run, /*weights_only=*/true);
   }
-  const std::vector<std::string> on_domain = {"--set", "dds.vendor=" + vendor, "--set", "dds.domain_id=" + std::to_string(domain)};
-  std::vector<std::string> args = {"train", "--config", TDAHER_CONFIG_DIR "/fetch_reach.yaml", "--actors", "2", "--run", run,
-                                   "--run-dir", run_dir.string(), "--set", "dds.security.enabled=true",
-                                   "--set", "dds.security.dir=" + keys.string()};
+  const std::vector<std::string> on_domain = {"--set", "dds.vendor=" + vendor, "--set",
+                                              "dds.domain_id=" + std::to_string(domain)};
+  std::vector<std::string> args = {"train",
+                                   "--config",
+                                   TDAHER_CONFIG_DIR "/fetch_reach.yaml",
+                                   "--actors",
+                                   "2",
+                                   "--run",
+                                   run,
+                                   "--run-dir",
+                                   run_dir.string(),
+                                   "--set",
+                                   "dds.security.enabled=true",
+                                   "--set",
+                                   "dds.security.dir=" + keys.string()};
   args.insert(args.end(), on_domain.begin(), on_domain.end());
   Process train(args, scratch.dir / "train.out");
   ASSERT_TRUE(train.started());
@@ -765,14 +805,17 @@ void expect_a_secured_run_keeps_everyone_else_out(const std::string& vendor, int
     std::this_thread::sleep_for(100ms);
     // Mid-run, a monitor with a certificate of another CA (its own permissions, signed by that
     // CA) must see no node.
-    if (!asked_the_other_ca && fs::exists(run_dir / "progress.csv") && rows_without_wall_time(run_dir / "progress.csv").size() >= 2) {
-      std::vector<std::string> m = {"monitor", "--config", TDAHER_CONFIG_DIR "/fetch_reach.yaml", "--run", run, "--once",
-                                    "--set", "dds.security.enabled=true", "--set", "dds.security.dir=" + other.string()};
+    if (!asked_the_other_ca && fs::exists(run_dir / "progress.csv") &&
+        rows_without_wall_time(run_dir / "progress.csv").size() >= 2) {
+      std::vector<std::string> m = {
+          "monitor", "--config", TDAHER_CONFIG_DIR "/fetch_reach.yaml", "--run", run,
+          "--once",  "--set",    "dds.security.enabled=true",           "--set", "dds.security.dir=" + other.string()};
       m.insert(m.end(), on_domain.begin(), on_domain.end());
       Process monitor(m, scratch.dir / "monitor.out");
       EXPECT_NE(monitor.wait(60s), 0) << read_file(scratch.dir / "monitor.out");
       EXPECT_NE(read_file(scratch.dir / "monitor.out").find("(0 status writers matched)"), std::string::npos)
-          << "a certificate of another CA saw the run:\n" << read_file(scratch.dir / "monitor.out");
+          << "a certificate of another CA saw the run:\n"
+          << read_file(scratch.dir / "monitor.out");
       asked_the_other_ca = true;
     }
   }
@@ -785,9 +828,10 @@ void expect_a_secured_run_keeps_everyone_else_out(const std::string& vendor, int
   EXPECT_GE(recent_test_success(run_dir / "progress.csv"), 0.8) << out;
   EXPECT_EQ(reader->matched_writers(), 0) << "an unsecured reader matched the run's batch writer";
   EXPECT_EQ(writer->weights_readers(), 0) << "the run's actors matched an unsecured weights writer";
-  std::printf("%s, secured: the run ended at %lld env steps, test success %.2f; no outsider matched (%d forged "
-              "weights unread, another CA's monitor saw no node, an actor certificate may not write weights)\n",
-              vendor.c_str(), steps, success, forged);
+  std::printf(
+      "%s, secured: the run ended at %lld env steps, test success %.2f; no outsider matched (%d forged "
+      "weights unread, another CA's monitor saw no node, an actor certificate may not write weights)\n",
+      vendor.c_str(), steps, success, forged);
 }
 
 TEST(Outsider, AStalledBatchReaderDoesNotStallTheRunWithFastDds) {

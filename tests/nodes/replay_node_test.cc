@@ -104,19 +104,21 @@ TEST(ReplayNodeTest, DropsAndCountsMalformedEpisodesAndKeepsServing) {
     bad.back().episode_return = 0.0f;  // its goals say otherwise
     bad.push_back(good_episode(run, 108));
     bad.back().run_id ^= 1;  // another run instance of the same name
-    const int foreign = 2;  // "someone_else" and 108
+    const int foreign = 2;   // "someone_else" and 108
     int good = 0;
     for (std::uint64_t i = 0; i < 3; ++i, ++good) ASSERT_TRUE(episodes.write(good_episode(run, i)));
     for (const auto& e : bad) ASSERT_TRUE(episodes.write(e));
     for (std::uint64_t i = 3; i < 5; ++i, ++good) ASSERT_TRUE(episodes.write(good_episode(run, i)));
     ASSERT_TRUE(episodes.wait_for_acks(5s));
 
-    ASSERT_TRUE(eventually([&] { return node.counters().received.load() == good + static_cast<int>(bad.size()); }, 10s));
+    ASSERT_TRUE(
+        eventually([&] { return node.counters().received.load() == good + static_cast<int>(bad.size()); }, 10s));
     EXPECT_EQ(node.counters().drops.total(), static_cast<std::int64_t>(bad.size()));
     EXPECT_EQ(node.counters().drops.foreign.load(), foreign);
     EXPECT_EQ(node.counters().drops.invalid.load(), static_cast<std::int64_t>(bad.size()) - foreign);
     // (inserted is counted at the end of the replay's loop turn, received as each one comes)
-    EXPECT_TRUE(eventually([&] { return node.counters().inserted.load() == good; }, 10s)) << node.counters().inserted.load();
+    EXPECT_TRUE(eventually([&] { return node.counters().inserted.load() == good; }, 10s))
+        << node.counters().inserted.load();
 
     // Batches only against credits: none has been served yet.
     EXPECT_EQ(node.counters().batches.load(), 0);
@@ -195,18 +197,30 @@ TEST(BatchFitsTest, TakesTheRunsShapesOnlyAndFiniteValues) {
     change(b);
     EXPECT_FALSE(batch_fits(b, shape)) << why;
   };
-  refused("a training batch of another size", [](dds::Batch&) {}, batch(dds::BatchKind::kTraining, 3));
-  refused("a normaliser batch of part of an episode", [](dds::Batch& b) { b.episodes = 1; }, normalizer);
-  refused("more successes than episodes", [](dds::Batch& b) { b.successes = 3; }, normalizer);
-  refused("episodes in a training batch (they would count as env steps)", [](dds::Batch& b) { b.episodes = 1; }, training);
-  refused("a kind outside the IDL's", [](dds::Batch& b) { b.kind = static_cast<dds::BatchKind>(7); }, training);
-  refused("another goal dim", [](dds::Batch& b) { b.goal_dim = 2; }, training);
-  refused("more augmented rows than rows", [](dds::Batch& b) { b.augmented = 3; }, training);
-  refused("a short o2", [](dds::Batch& b) { b.o2.pop_back(); }, training);
-  refused("a NaN reward", [](dds::Batch& b) { b.r[1] = std::nanf(""); }, training);
-  refused("an infinite observation", [](dds::Batch& b) { b.o[0] = INFINITY; }, training);
-  refused("a NaN epsilon", [](dds::Batch& b) { b.epsilon = std::nanf(""); }, training);
-  refused("an empty batch", [](dds::Batch& b) { b = dds::Batch{}; }, training);
+  refused(
+      "a training batch of another size", [](dds::Batch&) {}, batch(dds::BatchKind::kTraining, 3));
+  refused(
+      "a normaliser batch of part of an episode", [](dds::Batch& b) { b.episodes = 1; }, normalizer);
+  refused(
+      "more successes than episodes", [](dds::Batch& b) { b.successes = 3; }, normalizer);
+  refused(
+      "episodes in a training batch (they would count as env steps)", [](dds::Batch& b) { b.episodes = 1; }, training);
+  refused(
+      "a kind outside the IDL's", [](dds::Batch& b) { b.kind = static_cast<dds::BatchKind>(7); }, training);
+  refused(
+      "another goal dim", [](dds::Batch& b) { b.goal_dim = 2; }, training);
+  refused(
+      "more augmented rows than rows", [](dds::Batch& b) { b.augmented = 3; }, training);
+  refused(
+      "a short o2", [](dds::Batch& b) { b.o2.pop_back(); }, training);
+  refused(
+      "a NaN reward", [](dds::Batch& b) { b.r[1] = std::nanf(""); }, training);
+  refused(
+      "an infinite observation", [](dds::Batch& b) { b.o[0] = INFINITY; }, training);
+  refused(
+      "a NaN epsilon", [](dds::Batch& b) { b.epsilon = std::nanf(""); }, training);
+  refused(
+      "an empty batch", [](dds::Batch& b) { b = dds::Batch{}; }, training);
 }
 
 }  // namespace

@@ -18,8 +18,7 @@ using test::TempRuns;
 using Runs = std::vector<plot::Run>;
 
 // The PlotError message of `f()`, or "(no error)".
-template <typename F>
-std::string error_of(F f) {
+template <typename F> std::string error_of(F f) {
   try {
     f();
   } catch (const PlotError& e) {
@@ -48,9 +47,10 @@ TEST(CurvesTest, GroupsRunDirsByConfigButForTheSeed) {
   std::vector<std::string> inputs;
   for (int s = 0; s < 3; ++s) {
     const std::string seed = std::to_string(s);
-    inputs.push_back(tmp.run_dir("tda_s" + seed, {"seed=" + seed, "tda.enabled=true", "dds.run=tda" + seed,
-                                                  "dds.domain_id=" + std::to_string(10 + s)},
-                                 progress_csv({0.1, 0.2})));
+    inputs.push_back(tmp.run_dir(
+        "tda_s" + seed,
+        {"seed=" + seed, "tda.enabled=true", "dds.run=tda" + seed, "dds.domain_id=" + std::to_string(10 + s)},
+        progress_csv({0.1, 0.2})));
     if (s < 2) {
       inputs.push_back(tmp.run_dir("her_s" + seed, {"seed=" + seed, "tda.enabled=false", "dds.run=her" + seed},
                                    progress_csv({0.1, 0.2})));
@@ -82,17 +82,19 @@ TEST(CurvesTest, LabelsNameEveryKeyThatDiffersBetweenGroups) {
 TEST(CurvesTest, OneConfigGroupIsNamedByItsDir) {
   TempRuns tmp;
   const Runs runs = load_all({tmp.run_dir("reach_her/seed0", {"seed=0"}, progress_csv({0.1})),
-                                          tmp.run_dir("reach_her/seed1/", {"seed=1"}, progress_csv({0.2}))});
+                              tmp.run_dir("reach_her/seed1/", {"seed=1"}, progress_csv({0.2}))});
   const std::vector<Group> groups = group_runs(runs);
   ASSERT_EQ(groups.size(), 1u);
   EXPECT_EQ(groups[0].label, "reach_her");
 }
 
 TEST(CurvesTest, SeedlessStems) {
-  const std::vector<std::pair<std::string, std::string>> cases = {
-      {"data/push_her_seed0.csv", "push_her"}, {"push_her_target10_seed12.csv", "push_her_target10"},
-      {"pnp_seed1_stopped.csv", "pnp_stopped"}, {"seed3_her.csv", "her"},
-      {"runs/exp/seed0/", ""}, {"reach-seed2", "reach"}};
+  const std::vector<std::pair<std::string, std::string>> cases = {{"data/push_her_seed0.csv", "push_her"},
+                                                                  {"push_her_target10_seed12.csv", "push_her_target10"},
+                                                                  {"pnp_seed1_stopped.csv", "pnp_stopped"},
+                                                                  {"seed3_her.csv", "her"},
+                                                                  {"runs/exp/seed0/", ""},
+                                                                  {"reach-seed2", "reach"}};
   for (const auto& [path, stem] : cases) EXPECT_EQ(seedless_stem(path), stem) << path;
 }
 
@@ -118,8 +120,8 @@ TEST(CurvesTest, GroupsCsvFilesByStemWithinTheirFolder) {
 
 TEST(CurvesTest, LabelsReplaceNamesInOrderAndMustMatchTheGroups) {
   TempRuns tmp;
-  const Runs runs = load_all({tmp.file("her_seed0.csv", progress_csv({0.1})),
-                                          tmp.file("tda_seed0.csv", progress_csv({0.1}))});
+  const Runs runs =
+      load_all({tmp.file("her_seed0.csv", progress_csv({0.1})), tmp.file("tda_seed0.csv", progress_csv({0.1}))});
   const std::vector<Group> groups = group_runs(runs, {"HER", "TDAHER"});
   EXPECT_EQ(groups[0].label, "HER");
   EXPECT_EQ(groups[1].label, "TDAHER");
@@ -222,7 +224,9 @@ TEST(CurvesTest, ASeedLackingAPlottedColumnIsAMismatch) {
   const Runs runs = load_all({a, b});
   const std::vector<Group> groups = group_runs(runs);
   ASSERT_EQ(groups.size(), 1u);
-  EXPECT_EQ(error_of([&] { mean_band({&runs[0].table, &runs[1].table}, "env_steps", "test_success_rate"); }),
+  EXPECT_EQ(error_of([&] {
+              mean_band({&runs[0].table, &runs[1].table}, "env_steps", "test_success_rate");
+            }),
             b + ": no column 'test_success_rate', which " + a +
                 " of the same group (same config or file name but for the seed) has; available: epoch, env_steps, "
                 "test_success");

@@ -53,7 +53,8 @@ TEST(PlotCommandTest, WritesAPngOfTheRequestedSize) {
     }
   }
   const std::string out = tmp.path("fig.png");
-  const tdaher_test::Result r = run_tdaher("plot" + inputs + " --out " + out + " --title 'A #1 test' --width 640 --height 400");
+  const tdaher_test::Result r =
+      run_tdaher("plot" + inputs + " --out " + out + " --title 'A #1 test' --width 640 --height 400");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_EQ(r.output, "wrote " + out + " (2 groups, 6 runs)\n");
   const PngSize size = png_size(out);
@@ -68,11 +69,13 @@ TEST(PlotCommandTest, ErrorsAreOneLineNamingTheFile) {
   const std::string out = tmp.path("fig.png");
   tdaher_test::Result r = run_tdaher("plot " + csv + " --out " + out + " --metric success");
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_EQ(r.output, "tdaher: error: " + csv + ": no column 'success'; available: epoch, env_steps, wall_s, "
-                      "test_success_rate\n");
+  EXPECT_EQ(r.output, "tdaher: error: " + csv +
+                          ": no column 'success'; available: epoch, env_steps, wall_s, "
+                          "test_success_rate\n");
   r = run_tdaher("plot " + csv + " --out " + out + " --x epochs --label A --label B");
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_EQ(r.output, "tdaher: error: --label: 2 labels for 1 groups (one per group, in the order of their first run)\n");
+  EXPECT_EQ(r.output,
+            "tdaher: error: --label: 2 labels for 1 groups (one per group, in the order of their first run)\n");
   const std::string unwritable = tmp.path("no_such_dir/fig.png");
   r = run_tdaher("plot " + csv + " --out " + unwritable);
   EXPECT_EQ(r.exit_code, 1);

@@ -46,7 +46,8 @@ class TempRuns {
 
   // A run dir as `tdaher train` writes it: config.yaml (the defaults with `overrides`) and
   // progress.csv (`csv`). Returns the dir.
-  std::string run_dir(const std::string& name, const std::vector<std::string>& overrides, const std::string& csv) const {
+  std::string run_dir(const std::string& name, const std::vector<std::string>& overrides,
+                      const std::string& csv) const {
     file(name + "/config.yaml", config::to_yaml(config::from_overrides(overrides)));
     file(name + "/progress.csv", csv);
     return path(name);

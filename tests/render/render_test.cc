@@ -62,7 +62,8 @@ DecodedVideo decode(const std::string& path) {
     ADD_FAILURE() << "cannot open " << path;
     return out;
   }
-  std::unique_ptr<AVFormatContext, void (*)(AVFormatContext*)> input(fmt, [](AVFormatContext* f) { avformat_close_input(&f); });
+  std::unique_ptr<AVFormatContext, void (*)(AVFormatContext*)> input(
+      fmt, [](AVFormatContext* f) { avformat_close_input(&f); });
   EXPECT_GE(avformat_find_stream_info(fmt, nullptr), 0);
   const int s = av_find_best_stream(fmt, AVMEDIA_TYPE_VIDEO, -1, -1, nullptr, 0);
   if (s < 0) {
@@ -140,7 +141,10 @@ TEST(OffscreenRendererTest, PlacedGoalSiteAndBorderAreDrawn) {
   envs::Observation obs = env.make_observation();
   env.reset(1, &obs);
   OffscreenRenderer renderer(env.model(), 160, 120);
-  const Rgb plain = [&] { auto f = renderer.render(env.data()); return Rgb(f.begin(), f.end()); }();
+  const Rgb plain = [&] {
+    auto f = renderer.render(env.data());
+    return Rgb(f.begin(), f.end());
+  }();
   renderer.place_site("target0", {1.3, 0.75, 0.6});  // over the table's centre, in view
   Overlay overlay;
   overlay.border = true;
@@ -217,10 +221,10 @@ TEST(EpisodeVideoTest, ScriptedReachVideoDecodesWithTheExpectedFramesAndSize) {
 // --policy checkpoint runs tdaher eval's episodes: the same outcomes, drawn.
 TEST(EpisodeVideoTest, CheckpointVideoShowsTheEpisodesEvalMeasures) {
   const fs::path dir = temp_dir("checkpoint");
-  train::LockstepTrainer trainer(config::from_overrides({"train.epochs=1", "train.cycles_per_epoch=2",
-                                                         "train.batches_per_cycle=2", "ddpg.hidden=16",
-                                                         "train.max_env_steps=100"}),
-                                 (dir / "run").string());
+  train::LockstepTrainer trainer(
+      config::from_overrides({"train.epochs=1", "train.cycles_per_epoch=2", "train.batches_per_cycle=2",
+                              "ddpg.hidden=16", "train.max_env_steps=100"}),
+      (dir / "run").string());
   trainer.run();
   EpisodeVideoOptions o;
   o.run_dir = (dir / "run").string();

@@ -11,9 +11,8 @@ namespace tdaher::replay {
 namespace {
 
 RewardFn sparse_reward() {
-  return [](std::span<const float> ag, std::span<const float> g, std::span<float> r) {
-    envs::compute_reward(ag, g, r);
-  };
+  return
+      [](std::span<const float> ag, std::span<const float> g, std::span<float> r) { envs::compute_reward(ag, g, r); };
 }
 
 struct Sampled {
@@ -171,7 +170,8 @@ TEST(HerSamplerTest, GoalJitterMovesGoalsUniformlyWithinTheBall) {
       for (int k = 0; k < 3; ++k) sum_sq[k] += d[k] * d[k];
     }
     float expected;
-    envs::compute_reward(std::span<const float>(&s.ag2[i * 3], 3), std::span<const float>(g, 3), std::span(&expected, 1));
+    envs::compute_reward(std::span<const float>(&s.ag2[i * 3], 3), std::span<const float>(g, 3),
+                         std::span(&expected, 1));
     EXPECT_EQ(s.r[i], expected);
   }
   const auto m = static_cast<double>(moved);

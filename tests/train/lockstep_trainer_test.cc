@@ -35,7 +35,9 @@ std::string without_wall_time(const std::filesystem::path& csv) {
   return out;
 }
 
-std::string progress_without_wall_time(const std::filesystem::path& run) { return without_wall_time(run / "progress.csv"); }
+std::string progress_without_wall_time(const std::filesystem::path& run) {
+  return without_wall_time(run / "progress.csv");
+}
 
 // The rows recorded for the instruction set this build targets (-march=native): the GEMM
 // kernels' AVX-512 and AVX2 paths add in different orders, so their float results differ in the
@@ -100,9 +102,14 @@ TEST(LockstepTrainerTest, TheFirstFetchPushEpochGivesTheRecordedRow) {
 }
 
 TEST(LockstepTrainerTest, TheSameSeedReproducesProgressCsv) {
-  const auto overrides = std::vector<std::string>{"task=FetchPush", "train.epochs=2", "train.cycles_per_epoch=2",
-                                                  "train.n_actors=2", "train.batches_per_cycle=5",
-                                                  "train.n_test_rollouts=2", "ddpg.hidden=32", "seed=7"};
+  const auto overrides = std::vector<std::string>{"task=FetchPush",
+                                                  "train.epochs=2",
+                                                  "train.cycles_per_epoch=2",
+                                                  "train.n_actors=2",
+                                                  "train.batches_per_cycle=5",
+                                                  "train.n_test_rollouts=2",
+                                                  "ddpg.hidden=32",
+                                                  "seed=7"};
   const auto a = temp_run("repro_a"), b = temp_run("repro_b"), c = temp_run("repro_c");
   LockstepTrainer(config::from_overrides(overrides), a.string()).run();
   LockstepTrainer(config::from_overrides(overrides), b.string()).run();
@@ -119,9 +126,14 @@ TEST(LockstepTrainerTest, TheSameSeedReproducesProgressCsv) {
 // The workers' episodes (training and test) run on rollout_threads threads; merged in worker
 // order, they give the same progress.csv for 1, 2 and 5 threads (5 > the 4 workers), TDA on.
 TEST(LockstepTrainerTest, ProgressIsTheSameForAnyNumberOfRolloutThreads) {
-  const auto overrides = std::vector<std::string>{"task=FetchPush", "train.epochs=2", "train.cycles_per_epoch=2",
-                                                  "train.n_actors=4", "train.batches_per_cycle=3",
-                                                  "train.n_test_rollouts=2", "ddpg.hidden=32", "tda.enabled=true",
+  const auto overrides = std::vector<std::string>{"task=FetchPush",
+                                                  "train.epochs=2",
+                                                  "train.cycles_per_epoch=2",
+                                                  "train.n_actors=4",
+                                                  "train.batches_per_cycle=3",
+                                                  "train.n_test_rollouts=2",
+                                                  "ddpg.hidden=32",
+                                                  "tda.enabled=true",
                                                   "seed=3"};
   std::string reference;
   for (const int threads : {1, 2, 5}) {
@@ -144,9 +156,14 @@ TEST(LockstepTrainerTest, ProgressIsTheSameForAnyNumberOfRolloutThreads) {
 // progress.csv every time and for any number of rollout threads; another count another run (the
 // same up to float rounding, which the rows' digits show).
 TEST(LockstepTrainerTest, AFixedLearnerThreadCountReproducesTheRun) {
-  const auto overrides = std::vector<std::string>{"task=FetchPush", "train.epochs=2", "train.cycles_per_epoch=2",
-                                                  "train.n_actors=2", "train.batches_per_cycle=5",
-                                                  "train.n_test_rollouts=2", "ddpg.hidden=32", "seed=4"};
+  const auto overrides = std::vector<std::string>{"task=FetchPush",
+                                                  "train.epochs=2",
+                                                  "train.cycles_per_epoch=2",
+                                                  "train.n_actors=2",
+                                                  "train.batches_per_cycle=5",
+                                                  "train.n_test_rollouts=2",
+                                                  "ddpg.hidden=32",
+                                                  "seed=4"};
   const auto progress = [&](const std::string& learner_threads, const std::string& rollout_threads) {
     auto o = overrides;
     o.push_back("ddpg.threads=" + learner_threads);
@@ -175,10 +192,17 @@ std::string file_bytes(const std::filesystem::path& path) {
 // were (TDA on, the relay on, two test rounds per epoch). progress.csv keeps its rows up to the
 // checkpoint and config.yaml takes the new budget.
 TEST(LockstepTrainerTest, AResumedRunGivesTheRowsOfTheRunNotStopped) {
-  const std::vector<std::string> overrides{"task=FetchPush", "train.cycles_per_epoch=2", "train.n_actors=2",
-                                           "train.batches_per_cycle=3", "train.n_test_rollouts=2", "ddpg.hidden=32",
-                                           "tda.enabled=true", "tda.r_target=0.05", "her.relay=true",
-                                           "train.eval_every=200", "seed=5"};
+  const std::vector<std::string> overrides{"task=FetchPush",
+                                           "train.cycles_per_epoch=2",
+                                           "train.n_actors=2",
+                                           "train.batches_per_cycle=3",
+                                           "train.n_test_rollouts=2",
+                                           "ddpg.hidden=32",
+                                           "tda.enabled=true",
+                                           "tda.r_target=0.05",
+                                           "her.relay=true",
+                                           "train.eval_every=200",
+                                           "seed=5"};
   const auto with = [&](std::vector<std::string> extra) {
     auto o = overrides;
     o.insert(o.end(), extra.begin(), extra.end());
@@ -189,7 +213,8 @@ TEST(LockstepTrainerTest, AResumedRunGivesTheRowsOfTheRunNotStopped) {
   LockstepTrainer(with({"train.epochs=2"}), stopped.string()).run();
   // A row after the checkpoint (as with train.checkpoint_every > 1) is dropped and redone.
   const std::string two_epochs = file_bytes(stopped / "progress.csv");
-  std::ofstream(stopped / "progress.csv", std::ios::app) << two_epochs.substr(two_epochs.rfind('\n', two_epochs.size() - 2) + 1);
+  std::ofstream(stopped / "progress.csv", std::ios::app)
+      << two_epochs.substr(two_epochs.rfind('\n', two_epochs.size() - 2) + 1);
 
   LockstepTrainer resumed(with({"train.epochs=3"}), stopped.string(), /*resume=*/true);
   EXPECT_EQ(resumed.first_epoch(), 2);
@@ -207,8 +232,12 @@ TEST(LockstepTrainerTest, AResumedRunGivesTheRowsOfTheRunNotStopped) {
 
 // What cannot be resumed says why, names the file or the key, and leaves the run dir as it was.
 TEST(LockstepTrainerTest, AResumeThatCannotGoOnIsRefusedWithItsReason) {
-  const std::vector<std::string> overrides{"task=FetchReach", "train.epochs=1", "train.cycles_per_epoch=1",
-                                           "train.n_actors=2", "train.batches_per_cycle=2", "train.n_test_rollouts=1",
+  const std::vector<std::string> overrides{"task=FetchReach",
+                                           "train.epochs=1",
+                                           "train.cycles_per_epoch=1",
+                                           "train.n_actors=2",
+                                           "train.batches_per_cycle=2",
+                                           "train.n_test_rollouts=1",
                                            "ddpg.hidden=16"};
   const auto dir = temp_run("resume_refused");
   LockstepTrainer(config::from_overrides(overrides), dir.string()).run();
@@ -231,7 +260,8 @@ TEST(LockstepTrainerTest, AResumeThatCannotGoOnIsRefusedWithItsReason) {
   std::string flipped = good;
   flipped[flipped.size() / 2] = static_cast<char>(flipped[flipped.size() / 2] ^ 0x5a);
   rewrite(flipped);
-  EXPECT_NE(refusal({}).find(checkpoint.string() + ": the trainer checkpoint's checksum does not match"), std::string::npos);
+  EXPECT_NE(refusal({}).find(checkpoint.string() + ": the trainer checkpoint's checksum does not match"),
+            std::string::npos);
   rewrite(good.substr(0, good.size() - 100));
   EXPECT_NE(refusal({}).find("cut short"), std::string::npos);
   rewrite("");
@@ -248,9 +278,9 @@ TEST(LockstepTrainerTest, AResumeThatCannotGoOnIsRefusedWithItsReason) {
 // one before, redoing the epoch after it, and still gives the rows of the run not stopped; with
 // both broken it is refused naming both.
 TEST(LockstepTrainerTest, AResumeFallsBackToThePreviousCheckpoint) {
-  const std::vector<std::string> overrides{"task=FetchPush", "train.cycles_per_epoch=1", "train.n_actors=2",
-                                           "train.batches_per_cycle=2", "train.n_test_rollouts=1", "ddpg.hidden=16",
-                                           "tda.enabled=true", "seed=6"};
+  const std::vector<std::string> overrides{
+      "task=FetchPush",          "train.cycles_per_epoch=1", "train.n_actors=2", "train.batches_per_cycle=2",
+      "train.n_test_rollouts=1", "ddpg.hidden=16",           "tda.enabled=true", "seed=6"};
   const auto with = [&](const std::string& epochs) {
     auto o = overrides;
     o.push_back("train.epochs=" + epochs);
@@ -280,8 +310,10 @@ TEST(LockstepTrainerTest, AResumeFallsBackToThePreviousCheckpoint) {
     ADD_FAILURE() << "resumed from a missing and a cut-short checkpoint";
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find(newest.string() + ": no trainer checkpoint"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("and the previous one, " + previous.string() + ": the trainer checkpoint is cut short"),
-              std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("and the previous one, " + previous.string() +
+                                         ": the trainer checkpoint is cut short"),
+              std::string::npos)
+        << e.what();
   }
   for (const auto& d : {whole, stopped}) std::filesystem::remove_all(d);
 }
@@ -290,9 +322,14 @@ TEST(LockstepTrainerTest, AResumeFallsBackToThePreviousCheckpoint) {
 // each multiple and one at each epoch's end; eval_every of a whole epoch changes nothing.
 TEST(LockstepTrainerTest, EvalEveryAddsTestRoundsInsideEpochs) {
   // A cycle is 2 workers x 2 episodes = 200 env steps; an epoch of 3 cycles is 600.
-  const auto overrides = std::vector<std::string>{"task=FetchPush", "train.epochs=2", "train.cycles_per_epoch=3",
-                                                  "train.n_actors=2", "train.batches_per_cycle=2",
-                                                  "train.n_test_rollouts=1", "ddpg.hidden=16", "tda.enabled=true"};
+  const auto overrides = std::vector<std::string>{"task=FetchPush",
+                                                  "train.epochs=2",
+                                                  "train.cycles_per_epoch=3",
+                                                  "train.n_actors=2",
+                                                  "train.batches_per_cycle=2",
+                                                  "train.n_test_rollouts=1",
+                                                  "ddpg.hidden=16",
+                                                  "tda.enabled=true"};
   const auto rows_with = [&](const std::string& eval_every) {
     auto o = overrides;
     o.push_back("train.eval_every=" + eval_every);
@@ -334,9 +371,10 @@ TEST(LockstepTrainerTest, EvalEveryAddsTestRoundsInsideEpochs) {
 
 TEST(LockstepTrainerTest, WritesTheRunAndEvalLoadsItsCheckpoint) {
   const auto dir = temp_run("eval");
-  LockstepTrainer trainer(config::from_overrides({"train.epochs=1", "train.cycles_per_epoch=2",
-                                                  "train.batches_per_cycle=2", "ddpg.hidden=16", "train.max_env_steps=100"}),
-                          dir.string());
+  LockstepTrainer trainer(
+      config::from_overrides({"train.epochs=1", "train.cycles_per_epoch=2", "train.batches_per_cycle=2",
+                              "ddpg.hidden=16", "train.max_env_steps=100"}),
+      dir.string());
   trainer.run();
   EXPECT_TRUE(std::filesystem::exists(dir / "config.yaml"));
   EXPECT_TRUE(std::filesystem::exists(dir / "checkpoints" / "learner.bin"));
@@ -357,9 +395,15 @@ TEST(LockstepTrainerTest, WritesTheRunAndEvalLoadsItsCheckpoint) {
 // its checkpoint is what eval loads.
 TEST(LockstepTrainerTest, RelayTakesAReachUpdateAfterEachTaskUpdate) {
   const auto dir = temp_run("relay");
-  const std::vector<std::string> relay = {"task=FetchPush", "train.epochs=1", "train.cycles_per_epoch=2",
-                                          "train.n_actors=1", "train.rollouts_per_actor=1", "train.batches_per_cycle=3",
-                                          "train.n_test_rollouts=2", "ddpg.hidden=32", "tda.enabled=true",
+  const std::vector<std::string> relay = {"task=FetchPush",
+                                          "train.epochs=1",
+                                          "train.cycles_per_epoch=2",
+                                          "train.n_actors=1",
+                                          "train.rollouts_per_actor=1",
+                                          "train.batches_per_cycle=3",
+                                          "train.n_test_rollouts=2",
+                                          "ddpg.hidden=32",
+                                          "tda.enabled=true",
                                           "her.relay=true"};
   LockstepTrainer a(config::from_overrides(relay), dir.string()), b(config::from_overrides(relay), "");
   a.run();
@@ -381,9 +425,13 @@ TEST(LockstepTrainerTest, RelayTakesAReachUpdateAfterEachTaskUpdate) {
 
 // TDA at participation 0 draws from its own random stream only: the run is the HER run.
 TEST(LockstepTrainerTest, TdaAtZeroParticipationIsExactlyHer) {
-  const std::vector<std::string> base = {"task=FetchPush", "train.epochs=2", "train.cycles_per_epoch=2",
-                                         "train.n_actors=2", "train.batches_per_cycle=4",
-                                         "train.n_test_rollouts=2", "ddpg.hidden=32"};
+  const std::vector<std::string> base = {"task=FetchPush",
+                                         "train.epochs=2",
+                                         "train.cycles_per_epoch=2",
+                                         "train.n_actors=2",
+                                         "train.batches_per_cycle=4",
+                                         "train.n_test_rollouts=2",
+                                         "ddpg.hidden=32"};
   auto tda_off = base, tda_zero = base, tda_on = base;
   tda_zero.insert(tda_zero.end(), {"tda.enabled=true", "tda.schedule=constant", "tda.epsilon=0"});
   tda_on.insert(tda_on.end(), {"tda.enabled=true", "tda.schedule=constant", "tda.epsilon=1", "tda.copies=3"});
@@ -407,9 +455,13 @@ TEST(LockstepTrainerTest, TdaAtZeroParticipationIsExactlyHer) {
 // A target update after every batches_per_cycle-th step is the baselines' once-per-cycle update;
 // a shorter interval moves the targets between the cycle's steps and so changes the run.
 TEST(LockstepTrainerTest, TargetUpdateIntervalOfACycleIsTheDefault) {
-  const std::vector<std::string> base = {"task=FetchPush", "train.epochs=2", "train.cycles_per_epoch=2",
-                                         "train.n_actors=2", "train.batches_per_cycle=4",
-                                         "train.n_test_rollouts=2", "ddpg.hidden=32"};
+  const std::vector<std::string> base = {"task=FetchPush",
+                                         "train.epochs=2",
+                                         "train.cycles_per_epoch=2",
+                                         "train.n_actors=2",
+                                         "train.batches_per_cycle=4",
+                                         "train.n_test_rollouts=2",
+                                         "ddpg.hidden=32"};
   auto per_cycle = base, every_four = base, every_two = base;
   every_four.push_back("ddpg.target_update_every=4");
   every_two.push_back("ddpg.target_update_every=2");

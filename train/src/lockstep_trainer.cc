@@ -50,8 +50,8 @@ LockstepTrainer::LockstepTrainer(const config::RunConfig& config, std::string ru
     : config_(config),
       run_dir_(std::move(run_dir)),
       schedule_(experiment::in_process_schedule(config)),
-      replay_(config, schedule_),
-      learner_(config, schedule_),
+      replay_(experiment::replay_parts(config), schedule_),
+      learner_(experiment::learner_parts(config), schedule_),
       actors_(make_actors(config, schedule_)),
       rollout_threads_(experiment::resolve_threads(config.train.rollout_threads)) {
   if (resume) {
@@ -75,8 +75,9 @@ void LockstepTrainer::resume_run_dir() {
     const bool may_change = std::find_if(std::begin(kResumableKeys), std::end(kResumableKeys),
                                          [&](const char* k) { return key == k; }) != std::end(kResumableKeys);
     if (!may_change && asked[i].second != recorded[i].second) {
-      throw std::runtime_error("cannot resume " + run_dir_ + " with " + key + " = " + asked[i].second + ": the run has " +
-                               recorded[i].second + " (" + recorded_path + "); a resumed run may change only its budget "
+      throw std::runtime_error("cannot resume " + run_dir_ + " with " + key + " = " + asked[i].second +
+                               ": the run has " + recorded[i].second + " (" + recorded_path +
+                               "); a resumed run may change only its budget "
                                "(train.epochs, train.max_env_steps) and its threads");
     }
   }
@@ -87,7 +88,7 @@ void LockstepTrainer::resume_run_dir() {
 
 // Worker i is actor i of the lockstep schedule: its seed stream, its loop.
 std::vector<std::unique_ptr<experiment::ActorLoop>> LockstepTrainer::make_actors(const config::RunConfig& c,
-                                                                              const experiment::NodeSchedule& s) {
+                                                                                 const experiment::NodeSchedule& s) {
   std::vector<std::unique_ptr<experiment::ActorLoop>> actors;
   for (int i = 0; i < c.train.n_actors; ++i) {
     const auto stream = experiment::kWorkerStreams + static_cast<std::uint64_t>(i);
@@ -111,7 +112,8 @@ void LockstepTrainer::for_each_actor(const std::function<void(std::size_t, exper
 void LockstepTrainer::run_cycle() {
   const int row = rows_written_;  // the row the cycle's statistics go to
   std::vector<std::vector<actor::EpisodeResult>> results(actors_.size());
-  for_each_actor([&](std::size_t i, experiment::ActorLoop& a) { results[i] = a.collect(config_.train.rollouts_per_actor); });
+  for_each_actor(
+      [&](std::size_t i, experiment::ActorLoop& a) { results[i] = a.collect(config_.train.rollouts_per_actor); });
   for (std::size_t i = 0; i < results.size(); ++i) {
     for (const actor::EpisodeResult& result : results[i]) {
       replay_.add(result.episode, {static_cast<std::uint32_t>(i), replay_.cycle_version(), result.success});
@@ -155,13 +157,15 @@ void LockstepTrainer::run(const std::function<void(const experiment::EpochRow&)>
       const std::int64_t env_steps = learner_.env_steps();
       budget_spent = t.max_env_steps > 0 && env_steps >= t.max_env_steps;
       const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      if (on_cycle) on_cycle({epoch, c + 1, t.cycles_per_epoch, env_steps, learner_.ddpg().num_updates(), budget, wall_s});
+      if (on_cycle)
+        on_cycle({epoch, c + 1, t.cycles_per_epoch, env_steps, learner_.ddpg().num_updates(), budget, wall_s});
       const bool epoch_end = c + 1 == t.cycles_per_epoch || budget_spent;
       // The run clock the nodes keep too: a round at each epoch's end and at each eval_every mark.
       const bool round_due = schedule_.round_due(static_cast<std::uint32_t>(env_steps / schedule_.cycle_env_steps));
       if (!epoch_end && !round_due) continue;
       const experiment::EpochRow row = finish_row(epoch, epsilon, start);
-      if (!run_dir_.empty() && epoch_end && ((epoch + 1) % t.checkpoint_every == 0 || epoch + 1 == t.epochs || budget_spent)) {
+      if (!run_dir_.empty() && epoch_end &&
+          ((epoch + 1) % t.checkpoint_every == 0 || epoch + 1 == t.epochs || budget_spent)) {
         experiment::write_learner_checkpoint(run_dir_, learner_.ddpg());
         save_state(epoch + 1, row.wall_s);
       }
@@ -186,13 +190,15 @@ void LockstepTrainer::report_sim_warnings(const experiment::EpochRow& row) {
     std::fprintf(stderr,
                  "warning: epoch %d, %lld env steps: MuJoCo reported %lld simulation warnings since the last row "
                  "(%lld in all; last: %s)\n",
-                 row.epoch, static_cast<long long>(row.env_steps), static_cast<long long>(total - sim_warnings_reported_),
-                 static_cast<long long>(total), last ? last->c_str() : "");
+                 row.epoch, static_cast<long long>(row.env_steps),
+                 static_cast<long long>(total - sim_warnings_reported_), static_cast<long long>(total),
+                 last ? last->c_str() : "");
   }
   sim_warnings_reported_ = total;
 }
 
-experiment::EpochRow LockstepTrainer::finish_row(int epoch, double epsilon, std::chrono::steady_clock::time_point start) {
+experiment::EpochRow LockstepTrainer::finish_row(int epoch, double epsilon,
+                                                 std::chrono::steady_clock::time_point start) {
   experiment::EpochRow counts;
   counts.epoch = epoch;
   counts.env_steps = learner_.env_steps();

@@ -41,8 +41,8 @@ std::string LockstepTrainer::previous_checkpoint_path(const std::string& run_dir
 
 void LockstepTrainer::save_state(int epochs_done, double wall_s) const {
   experiment::PayloadWriter p;
-  for (const std::int64_t v : {static_cast<std::int64_t>(epochs_done), static_cast<std::int64_t>(rows_written_),
-                               sim_warnings_reported_}) {
+  for (const std::int64_t v :
+       {static_cast<std::int64_t>(epochs_done), static_cast<std::int64_t>(rows_written_), sim_warnings_reported_}) {
     p.put(v);
   }
   p.put(wall_s);
@@ -60,7 +60,8 @@ void LockstepTrainer::save_state(int epochs_done, double wall_s) const {
 void LockstepTrainer::load_state() {
   experiment::LoadedCheckpoint loaded;
   try {
-    loaded = trainer_slot(run_dir_).load([&](std::string_view bytes, const std::string& path) { load_payload(bytes, path); });
+    loaded = trainer_slot(run_dir_).load(
+        [&](std::string_view bytes, const std::string& path) { load_payload(bytes, path); });
   } catch (const std::runtime_error& e) {
     throw std::runtime_error(std::string(e.what()) + "; start the run anew without --resume");
   }
@@ -75,7 +76,8 @@ void LockstepTrainer::load_payload(std::string_view bytes, const std::string& pa
     r.fail("the trainer checkpoint's counters are out of range");
   }
   if (r.get<std::uint64_t>() != actors_.size()) {
-    r.fail("the trainer checkpoint has another number of workers than train.n_actors = " + std::to_string(actors_.size()));
+    r.fail("the trainer checkpoint has another number of workers than train.n_actors = " +
+           std::to_string(actors_.size()));
   }
   try {
     for (const auto& a : actors_) a->worker().load_streams(r.get_string());

@@ -17,11 +17,13 @@ namespace tdaher::dds::cyclone {
 
 // Calls f(c.field, m.field) for each field of messages.def. M is our struct, const when writing.
 // (Taken samples are loaned as non-const void*.)
+// clang-format off
 #define TDAHER_MESSAGE(Type, suffix, writers, readers, qos) \
   template <class M, class F> void fields(tdaher_##Type& c, M& m, F&& f) {
 #define TDAHER_FIELD(type, name, init) f(c.name, m.name);
 #define TDAHER_END(Type) }
 #include "tdaher/dds/messages.def"
+// clang-format on
 
 struct ViewField {
   void operator()(char*& c, const std::string& m) const { c = const_cast<char*>(m.c_str()); }
@@ -32,7 +34,7 @@ struct ViewField {
     c._release = false;
   }
   template <class C, class M>
-    requires std::is_enum_v<C> && std::is_enum_v<M>
+  requires std::is_enum_v<C> && std::is_enum_v<M>
   void operator()(C& c, const M& m) const { c = static_cast<C>(m); }  // the IDL's enums, by value
   template <class S> void operator()(S& c, const S& m) const { c = m; }
 };
@@ -43,7 +45,7 @@ struct CopyField {
     m.assign(c._buffer, c._buffer + c._length);  // reuses m's capacity
   }
   template <class C, class M>
-    requires std::is_enum_v<C> && std::is_enum_v<M>
+  requires std::is_enum_v<C> && std::is_enum_v<M>
   void operator()(const C& c, M& m) const { m = static_cast<M>(c); }
   template <class S> void operator()(const S& c, S& m) const { m = c; }
 };
@@ -57,11 +59,13 @@ template <class C, class M> void copy_from(C& c, M& m) { fields(c, m, CopyField{
 
 // The C struct and topic descriptor of each message struct.
 template <class M> struct WireOf;
+// clang-format off
 #define TDAHER_MESSAGE(Type, suffix, writers, readers, qos)                              \
   template <> struct WireOf<Type> {                                                     \
     using type = tdaher_##Type;                                                         \
     static const dds_topic_descriptor_t* desc() { return &tdaher_##Type##_desc; }       \
   };
 #include "tdaher/dds/messages.def"
+// clang-format on
 
 }  // namespace tdaher::dds::cyclone

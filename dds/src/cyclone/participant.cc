@@ -123,14 +123,14 @@ std::string security_config(const ParticipantOptions::Security& sec) {
     return std::string("<Library path=\"") + dir + "/" + name + "\" initFunction=\"" + init + "\" finalizeFunction=\"" +
            fini + "\"/>";
   };
-  return "<Security><Authentication>" + library("libdds_security_auth.so", "init_authentication", "finalize_authentication") +
+  return "<Security><Authentication>" +
+         library("libdds_security_auth.so", "init_authentication", "finalize_authentication") +
          "<IdentityCA>file:" + sec.ca + "</IdentityCA><IdentityCertificate>file:" + sec.certificate +
          "</IdentityCertificate><PrivateKey>file:" + sec.private_key + "</PrivateKey></Authentication>" +
          "<AccessControl>" + library("libdds_security_ac.so", "init_access_control", "finalize_access_control") +
          "<PermissionsCA>file:" + sec.ca + "</PermissionsCA><Governance>file:" + sec.governance +
-         "</Governance><Permissions>file:" + sec.permissions + "</Permissions></AccessControl>" +
-         "<Cryptographic>" + library("libdds_security_crypto.so", "init_crypto", "finalize_crypto") +
-         "</Cryptographic></Security>";
+         "</Governance><Permissions>file:" + sec.permissions + "</Permissions></AccessControl>" + "<Cryptographic>" +
+         library("libdds_security_crypto.so", "init_crypto", "finalize_crypto") + "</Cryptographic></Security>";
 }
 
 std::string domain_config(const ParticipantOptions& options, const std::string& profile) {
@@ -174,8 +174,7 @@ std::string domain_config(const ParticipantOptions& options, const std::string& 
 
 class CycloneParticipant;
 
-template <class M>
-class CycloneWriter final : public detail::Endpoint {
+template <class M> class CycloneWriter final : public detail::Endpoint {
  public:
   CycloneWriter(std::shared_ptr<CycloneParticipant> owner, dds_entity_t w, std::string topic,
                 std::chrono::milliseconds liveliness_lease)
@@ -213,8 +212,7 @@ class CycloneWriter final : public detail::Endpoint {
   std::optional<detail::LivelinessAsserter> asserter_;  // with a liveliness lease (qos_for)
 };
 
-template <class M>
-class CycloneReader final : public detail::Endpoint {
+template <class M> class CycloneReader final : public detail::Endpoint {
  public:
   // Creates the reader itself, with its liveliness listener from the start.
   CycloneReader(std::shared_ptr<CycloneParticipant> owner, dds_entity_t participant, dds_entity_t topic_entity,
@@ -343,8 +341,8 @@ class CycloneParticipant final : public detail::ParticipantImpl {
     participant_ = dds_create_participant(domain_, nullptr, nullptr);
     if (participant_ < 0) {
       DomainRegistry::instance().release(domain_);
-      throw Error("Cyclone DDS: cannot create a participant on domain " + std::to_string(domain_) +
-                  " (profile '" + profile + "'): " + rc_text(participant_));
+      throw Error("Cyclone DDS: cannot create a participant on domain " + std::to_string(domain_) + " (profile '" +
+                  profile + "'): " + rc_text(participant_));
     }
   }
   ~CycloneParticipant() override {
@@ -390,7 +388,8 @@ class CycloneParticipant final : public detail::ParticipantImpl {
 
 namespace tdaher::dds::detail {
 
-std::shared_ptr<ParticipantImpl> make_cyclone_participant(const ParticipantOptions& options, const std::string& profile) {
+std::shared_ptr<ParticipantImpl> make_cyclone_participant(const ParticipantOptions& options,
+                                                          const std::string& profile) {
   return std::make_shared<cyclone::CycloneParticipant>(options, profile);
 }
 

@@ -12,16 +12,20 @@ namespace tdaher::dds::fastdds {
 
 // Calls f(w.field(), m.field) for each field of messages.def. M is the message struct, const when
 // writing.
+// clang-format off
 #define TDAHER_MESSAGE(Type, suffix, writers, readers, qos) \
   template <class M, class F> void fields(::tdaher::Type& w, M& m, F&& f) {
 #define TDAHER_FIELD(type, name, init) f(w.name(), m.name);
 #define TDAHER_END(Type) }
 #include "tdaher/dds/messages.def"
+// clang-format on
 
 // The IDL's enums are generated types of their own: converted by value.
 template <class W, class M> void assign(W& w, const M& m) {
-  if constexpr (std::is_enum_v<W>) w = static_cast<W>(m);
-  else w = m;
+  if constexpr (std::is_enum_v<W>)
+    w = static_cast<W>(m);
+  else
+    w = m;
 }
 
 // Copy-assignment reuses the wire object's buffers from the previous write.
@@ -44,11 +48,13 @@ template <class W, class M> void from_wire(W& w, M& m) {
 
 // The generated class and PubSubType of each message struct.
 template <class M> struct WireOf;
+// clang-format off
 #define TDAHER_MESSAGE(Type, suffix, writers, readers, qos) \
   template <> struct WireOf<Type> {                         \
     using type = ::tdaher::Type;                            \
     using pubsub = ::tdaher::Type##PubSubType;              \
   };
 #include "tdaher/dds/messages.def"
+// clang-format on
 
 }  // namespace tdaher::dds::fastdds

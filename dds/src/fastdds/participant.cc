@@ -41,8 +41,7 @@ Duration_t to_duration(std::chrono::nanoseconds d) {
 }
 
 // Reliability, durability, history and resource limits shared by DataWriterQos/DataReaderQos.
-template <class Qos>
-void apply(const detail::QosSpec& spec, Qos& q) {
+template <class Qos> void apply(const detail::QosSpec& spec, Qos& q) {
   q.reliability().kind = spec.reliable ? fdds::RELIABLE_RELIABILITY_QOS : fdds::BEST_EFFORT_RELIABILITY_QOS;
   q.reliability().max_blocking_time = to_duration(spec.max_blocking);
   q.durability().kind = spec.transient_local ? fdds::TRANSIENT_LOCAL_DURABILITY_QOS : fdds::VOLATILE_DURABILITY_QOS;
@@ -87,7 +86,8 @@ constexpr std::uint32_t kShmSegment = 8u << 20;
 constexpr std::uint32_t kShmPortQueue = 1024;
 constexpr std::uint32_t kPeersRange = 32;  // participant ids probed per initial peer
 
-std::shared_ptr<eprosima::fastdds::rtps::UDPv4TransportDescriptor> make_udp(const std::vector<std::string>& interfaces) {
+std::shared_ptr<eprosima::fastdds::rtps::UDPv4TransportDescriptor> make_udp(
+    const std::vector<std::string>& interfaces) {
   auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
   udp->sendBufferSize = kSocketBuffer;
   udp->receiveBufferSize = kSocketBuffer;
@@ -143,7 +143,9 @@ void apply_network_options(const ParticipantOptions& options, fdds::DomainPartic
     // The profile's transports without shared memory, so its UDP interface allow-list stays.
     auto& t = transport.user_transports;
     t.erase(std::remove_if(t.begin(), t.end(),
-                           [](const auto& d) { return std::dynamic_pointer_cast<rtps::SharedMemTransportDescriptor>(d) != nullptr; }),
+                           [](const auto& d) {
+                             return std::dynamic_pointer_cast<rtps::SharedMemTransportDescriptor>(d) != nullptr;
+                           }),
             t.end());
     if (transport.use_builtin_transports) {  // builtin = SHM + UDPv4 on every interface
       transport.use_builtin_transports = false;
@@ -156,7 +158,8 @@ void apply_network_options(const ParticipantOptions& options, fdds::DomainPartic
     if (options.security.enabled()) {  // measured: no sample flows, at 1472 or 8972
       throw Error("Fast DDS: max message size " + std::to_string(options.max_message_size) +
                   " with DDS Security: the security handshake's messages (certificates, permissions) are not "
-                  "fragmented and do not fit, so no node would authenticate; leave it 0 or use Cyclone DDS" + context);
+                  "fragmented and do not fit, so no node would authenticate; leave it 0 or use Cyclone DDS" +
+                  context);
     }
     if (transport.use_builtin_transports) {
       throw Error("Fast DDS: max message size " + std::to_string(options.max_message_size) +
@@ -197,16 +200,14 @@ class BoundedPolicyWeightsType final : public ::tdaher::PolicyWeightsPubSubType 
 
 // Whether M's topic goes by data-sharing: the weights, when the participant knows their size
 // (ParticipantOptions::policy_weights_floats) and neither udp_only nor security rules it out.
-template <class M>
-bool shared_topic(const ParticipantOptions& o) {
+template <class M> bool shared_topic(const ParticipantOptions& o) {
   return std::is_same_v<M, PolicyWeights> && o.policy_weights_floats > 0 &&
          o.policy_weights_floats <= kMaxSharedWeights && !o.udp_only && !o.security.enabled();
 }
 
 // DataWriterQos/DataReaderQos: data-sharing with the endpoints on this host (others go by the
 // transports), or none.
-template <class Qos>
-void apply_data_sharing(bool shared, Qos& q) {
+template <class Qos> void apply_data_sharing(bool shared, Qos& q) {
   if (shared) {
     q.data_sharing().automatic();
   } else {
@@ -214,8 +215,7 @@ void apply_data_sharing(bool shared, Qos& q) {
   }
 }
 
-template <class M>
-class FastWriter final : public detail::Endpoint {
+template <class M> class FastWriter final : public detail::Endpoint {
  public:
   FastWriter(std::shared_ptr<FastParticipant> owner, fdds::Publisher* pub, fdds::DataWriter* w, std::string topic,
              std::uint32_t max_params, std::chrono::milliseconds liveliness_lease)
@@ -261,7 +261,7 @@ class FastWriter final : public detail::Endpoint {
   std::string topic_;
   const std::uint32_t max_params_;  // PolicyWeights by data-sharing: its bound; else 0
   std::mutex mu_;
-  typename WireOf<M>::type wire_;  // reused so steady-state writes do not allocate
+  typename WireOf<M>::type wire_;                       // reused so steady-state writes do not allocate
   std::optional<detail::LivelinessAsserter> asserter_;  // with a liveliness lease (qos_for)
 };
 
@@ -314,8 +314,7 @@ class Listener final : public fdds::DataReaderListener {
   std::set<WriterId> not_alive_;  // matched writers whose liveliness lease lapsed
 };
 
-template <class M>
-class FastReader final : public detail::Endpoint {
+template <class M> class FastReader final : public detail::Endpoint {
  public:
   FastReader(std::shared_ptr<FastParticipant> owner, fdds::Subscriber* sub, fdds::DataReader* r,
              std::unique_ptr<Listener> listener, std::string topic)
@@ -398,14 +397,15 @@ class FastParticipant final : public detail::ParticipantImpl {
   // Topics (and their types) are created once per participant: Fast DDS refuses a second
   // create_topic with the same name. Defined before create(): clang 14 does not instantiate a
   // member template that a generic lambda calls before its definition (an undefined symbol).
-  template <class M>
-  fdds::Topic* topic_for(detail::Kind kind) {
+  template <class M> fdds::Topic* topic_for(detail::Kind kind) {
     std::lock_guard lock(mu_);
     const std::string name = detail::make_topic_name(options().run, kind);
     if (auto it = topics_.find(name); it != topics_.end()) return it->second;
-    fdds::TypeSupport type(shared_topic<M>(options()) ? new BoundedPolicyWeightsType(options().policy_weights_floats)
-                                  : static_cast<fdds::TopicDataType*>(new typename WireOf<M>::pubsub()));
-    if (!ok(type.register_type(participant_))) throw Error("Fast DDS: cannot register type " + type.get_type_name() + where());
+    fdds::TypeSupport type(shared_topic<M>(options())
+                               ? new BoundedPolicyWeightsType(options().policy_weights_floats)
+                               : static_cast<fdds::TopicDataType*>(new typename WireOf<M>::pubsub()));
+    if (!ok(type.register_type(participant_)))
+      throw Error("Fast DDS: cannot register type " + type.get_type_name() + where());
     fdds::Topic* topic = participant_->create_topic(name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
     if (topic == nullptr) throw Error("Fast DDS: cannot create topic '" + name + "'" + where());
     topics_.emplace(name, topic);
@@ -440,9 +440,10 @@ class FastParticipant final : public detail::ParticipantImpl {
       apply(spec, q);
       apply_data_sharing(shared, q);
       auto listener = std::make_unique<Listener>();
-      fdds::DataReader* r = subscriber_->create_datareader(
-          topic, q, listener.get(), fdds::StatusMask::data_available() << fdds::StatusMask::subscription_matched()
-                                  << fdds::StatusMask::liveliness_changed());
+      fdds::DataReader* r =
+          subscriber_->create_datareader(topic, q, listener.get(),
+                                         fdds::StatusMask::data_available() << fdds::StatusMask::subscription_matched()
+                                                                            << fdds::StatusMask::liveliness_changed());
       if (r == nullptr) throw Error("Fast DDS: cannot create a reader on '" + topic->get_name() + "'" + where());
       return std::make_unique<FastReader<M>>(self, subscriber_, r, std::move(listener), topic->get_name());
     });
@@ -470,7 +471,8 @@ class FastParticipant final : public detail::ParticipantImpl {
 
 namespace tdaher::dds::detail {
 
-std::shared_ptr<ParticipantImpl> make_fastdds_participant(const ParticipantOptions& options, const std::string& profile) {
+std::shared_ptr<ParticipantImpl> make_fastdds_participant(const ParticipantOptions& options,
+                                                          const std::string& profile) {
   return std::make_shared<fastdds::FastParticipant>(options, profile);
 }
 

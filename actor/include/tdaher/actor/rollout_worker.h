@@ -26,7 +26,8 @@ struct EpisodeResult {
 
 // Sees an episode as it runs: called after the reset (t = 0, is_success false) and after each step
 // t = 1..T, with the env and the observation the policy acts on next (the render command draws it).
-using StepObserver = std::function<void(int t, const envs::FetchEnv& env, const envs::Observation& obs, bool is_success)>;
+using StepObserver =
+    std::function<void(int t, const envs::FetchEnv& env, const envs::Observation& obs, bool is_success)>;
 
 class RolloutWorker {
  public:

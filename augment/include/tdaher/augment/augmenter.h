@@ -15,15 +15,14 @@
 
 namespace tdaher::augment {
 
-
 // Draws mirror (with mirror_prob), then rotation, then translation: T = Tr o Rot o Mir.
 Transform sample_transform(const TransformRanges& ranges, std::mt19937_64& rng);
 
 struct AugmentCounts {
-  std::int64_t sampled = 0;     // transitions offered
-  std::int64_t augmented = 0;   // transitions transformed
-  std::int64_t resampled = 0;   // transforms re-drawn because the action left the bounds
-  std::int64_t rejected = 0;    // transitions left unaugmented after max_resample re-draws
+  std::int64_t sampled = 0;    // transitions offered
+  std::int64_t augmented = 0;  // transitions transformed
+  std::int64_t resampled = 0;  // transforms re-drawn because the action left the bounds
+  std::int64_t rejected = 0;   // transitions left unaugmented after max_resample re-draws
 };
 
 class Augmenter {

@@ -22,12 +22,12 @@ class ConfigError : public std::runtime_error {
 
 struct TrainConfig {
   int epochs = 50;
-  int cycles_per_epoch = 50;    // cycles of rollouts -> updates -> target update
-  int n_actors = 1;             // rollout workers; an epoch has cycles x n_actors x rollouts episodes
-  int rollouts_per_actor = 2;   // episodes each worker collects per cycle
-  int batches_per_cycle = 40;   // gradient steps per cycle
+  int cycles_per_epoch = 50;   // cycles of rollouts -> updates -> target update
+  int n_actors = 1;            // rollout workers; an epoch has cycles x n_actors x rollouts episodes
+  int rollouts_per_actor = 2;  // episodes each worker collects per cycle
+  int batches_per_cycle = 40;  // gradient steps per cycle
   int batch_size = 256;
-  int n_test_rollouts = 10;     // deterministic test episodes per actor at each test round
+  int n_test_rollouts = 10;  // deterministic test episodes per actor at each test round
   // Training env steps between test rounds (one progress row each); 0: one round per epoch. A
   // round is taken after the first cycle that reaches the next multiple, and at each epoch's end.
   std::int64_t eval_every = 0;
@@ -65,16 +65,16 @@ struct ReplayParams {
 
 // Transformed data augmentation and its participation factor (augment/).
 struct TdaParams {
-  bool enabled = false;         // off: exactly the HER trainer
-  int copies = 1;               // m: a transition is augmented with probability eps m / (1 + eps m)
-  augment::TransformRanges ranges;  // tda.translate ... tda.max_resample: the augmenter's own struct
-  std::string schedule = "reward";     // reward (paper's Algorithm 1) | constant | exponential
+  bool enabled = false;                 // off: exactly the HER trainer
+  int copies = 1;                       // m: a transition is augmented with probability eps m / (1 + eps m)
+  augment::TransformRanges ranges;      // tda.translate ... tda.max_resample: the augmenter's own struct
+  std::string schedule = "reward";      // reward (paper's Algorithm 1) | constant | exponential
   std::string metric = "test_success";  // test_success | test_return (what Algorithm 1 watches)
-  double r_target = 1.0;        // Algorithm 1: eps reaches 0 when the metric reaches r_target
-  double r_threshold = 0.0;     // Algorithm 1: the first threshold
-  int n_steps = 10;             // Algorithm 1: steps from eps = 1 to eps = 0
-  double epsilon = 1.0;         // constant schedule's eps, exponential schedule's eps0
-  double decay = 0.9;           // exponential schedule: eps *= decay each epoch
+  double r_target = 1.0;                // Algorithm 1: eps reaches 0 when the metric reaches r_target
+  double r_threshold = 0.0;             // Algorithm 1: the first threshold
+  int n_steps = 10;                     // Algorithm 1: steps from eps = 1 to eps = 0
+  double epsilon = 1.0;                 // constant schedule's eps, exponential schedule's eps0
+  double decay = 0.9;                   // exponential schedule: eps *= decay each epoch
 };
 
 // The distributed run (tdaher train without --inproc; tdaher actor/replay/learner): DDS and the
@@ -85,13 +85,13 @@ struct DdsParams {
   // Empty: `tdaher train` derives it (--run, else the run dir's name, else TASK-seedN) and writes
   // it to DIR/config.yaml, where `tdaher monitor --run-dir` finds it.
   std::string run;
-  std::string vendor = "fastdds";   // fastdds | cyclonedds
-  std::string schedule = "async";   // async (rate limiter) | lockstep (the in-process trainer's order)
-  int domain_id = 0;                // DDS domain; concurrent runs use distinct ids
-  double samples_per_insert = 0;    // sampled per inserted transition (0: batches x batch / cycle's steps)
-  std::int64_t min_replay_size = 0; // transitions before the first batch (0: one cycle's worth)
-  double error_buffer = 0;          // rate limiter tolerance, samples (0: two cycles' samples)
-  int credits = 4;                  // batches the learner keeps requested ahead
+  std::string vendor = "fastdds";    // fastdds | cyclonedds
+  std::string schedule = "async";    // async (rate limiter) | lockstep (the in-process trainer's order)
+  int domain_id = 0;                 // DDS domain; concurrent runs use distinct ids
+  double samples_per_insert = 0;     // sampled per inserted transition (0: batches x batch / cycle's steps)
+  std::int64_t min_replay_size = 0;  // transitions before the first batch (0: one cycle's worth)
+  double error_buffer = 0;           // rate limiter tolerance, samples (0: two cycles' samples)
+  int credits = 4;                   // batches the learner keeps requested ahead
   // Async actors: seconds without any weights sample, once the learner's weights writer is gone
   // while a weights writer is matched, before the actor exits to be restarted (0: never).
   double weights_timeout = 30;

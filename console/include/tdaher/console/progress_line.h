@@ -10,12 +10,12 @@
 namespace tdaher::console {
 
 struct Progress {
-  std::string label;               // e.g. "epoch 3" or "eval"
-  std::string unit;                // what done/total count: "cycle", "episode", "frame"
+  std::string label;  // e.g. "epoch 3" or "eval"
+  std::string unit;   // what done/total count: "cycle", "episode", "frame"
   std::int64_t done = 0, total = 0;
-  double env_steps_per_s = -1;     // < 0: not shown
-  double updates_per_s = -1;       // < 0: not shown
-  double eta_s = -1;               // seconds left to the end of the whole job; < 0: unknown
+  double env_steps_per_s = -1;  // < 0: not shown
+  double updates_per_s = -1;    // < 0: not shown
+  double eta_s = -1;            // seconds left to the end of the whole job; < 0: unknown
 };
 
 // "epoch 3  cycle 17/50 [######........]  1520 env steps/s  60.8 updates/s  ETA 4m12s", at most

@@ -36,19 +36,25 @@ const char* node_state_name(NodeState state);
 // Whether a received state is one of the IDL's. Fast DDS's generated code hands any 32-bit value
 // through (the taker checks it: a BatchKind by nodes::batch_fits); Cyclone DDS's decoder drops
 // such a sample uncounted.
-constexpr bool known(NodeState s) { return static_cast<std::uint32_t>(s) <= static_cast<std::uint32_t>(NodeState::kStopping); }
+constexpr bool known(NodeState s) {
+  return static_cast<std::uint32_t>(s) <= static_cast<std::uint32_t>(NodeState::kStopping);
+}
 
 // The roles of a run's participants, as messages.def says who writes and reads each topic.
 enum class Role : unsigned { kActor = 1, kReplay = 2, kLearner = 4, kMonitor = 8 };
-constexpr Role operator|(Role a, Role b) { return static_cast<Role>(static_cast<unsigned>(a) | static_cast<unsigned>(b)); }
+constexpr Role operator|(Role a, Role b) {
+  return static_cast<Role>(static_cast<unsigned>(a) | static_cast<unsigned>(b));
+}
 constexpr bool has(Role set, Role role) { return (static_cast<unsigned>(set) & static_cast<unsigned>(role)) != 0; }
 
+// clang-format off
 #define TDAHER_MESSAGE(Type, suffix, writers, readers, qos) struct Type {
 #define TDAHER_FIELD(type, name, init) type name{init};
 #define TDAHER_END(Type) \
   bool operator==(const Type&) const = default; \
   };
 #include "tdaher/dds/messages.def"
+// clang-format on
 
 // One message of the table, for code that goes over all of them (the security permissions).
 struct MessageInfo {
@@ -57,8 +63,10 @@ struct MessageInfo {
   Role writers, readers;     // who may write and read it
 };
 inline constexpr MessageInfo kMessages[] = {
+// clang-format off
 #define TDAHER_MESSAGE(Type, suffix, writers, readers, qos) {#Type, suffix, writers, readers},
 #include "tdaher/dds/messages.def"
+    // clang-format on
 };
 
 // ---- Errors, vendors, options
@@ -147,13 +155,17 @@ namespace detail {
 
 // One value per message of messages.def, in its order.
 enum class Kind {
+// clang-format off
 #define TDAHER_MESSAGE(Type, suffix, writers, readers, qos) k##Type,
 #include "tdaher/dds/messages.def"
+  // clang-format on
 };
 template <class T> struct KindOf;
+// clang-format off
 #define TDAHER_MESSAGE(Type, suffix, writers, readers, qos) \
   template <> struct KindOf<Type> { static constexpr Kind value = Kind::k##Type; };
 #include "tdaher/dds/messages.def"
+// clang-format on
 
 // One vendor DataWriter or DataReader. Samples cross as pointers to the message struct of the
 // endpoint's Kind; Writer<T>/Reader<T> guarantee the match.
@@ -162,12 +174,12 @@ class Endpoint {
   virtual ~Endpoint() = default;
   virtual const std::string& topic() const = 0;
   virtual std::size_t matched() const = 0;
-  virtual bool write(const void* sample) = 0;                        // writers only
+  virtual bool write(const void* sample) = 0;                         // writers only
   virtual bool wait_for_acks(std::chrono::milliseconds timeout) = 0;  // writers only
   // Readers only. `from` (may be null) gets the sample's writer.
   virtual bool take(void* sample, std::chrono::milliseconds timeout, WriterId* from) = 0;
-  virtual bool writer_alive(WriterId writer) const = 0;  // readers only
-  virtual void on_data_available(std::function<void()> callback) = 0;     // readers only
+  virtual bool writer_alive(WriterId writer) const = 0;                // readers only
+  virtual void on_data_available(std::function<void()> callback) = 0;  // readers only
   bool wait_for_matched(std::size_t n, std::chrono::milliseconds timeout) const;
 };
 
@@ -176,8 +188,7 @@ class ParticipantImpl;
 }  // namespace detail
 
 // Publishes T on the participant's "<run>/<topic>" with the topic kind's QoS.
-template <class T>
-class Writer {
+template <class T> class Writer {
  public:
   // False when the sample was not queued: the history stayed full (readers not keeping up) for
   // the topic's max blocking time, or the vendor refused it.
@@ -198,8 +209,7 @@ class Writer {
 };
 
 // Receives T from "<run>/<topic>", by polling take() or from a listener.
-template <class T>
-class Reader {
+template <class T> class Reader {
  public:
   // Waits up to `timeout` (0: no wait) for a sample and moves it into `out`, reusing out's
   // buffers where the vendor allows. False on timeout.

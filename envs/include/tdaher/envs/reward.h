@@ -17,15 +17,12 @@ double goal_distance(const double* achieved, const double* desired);
 
 // rewards[i] = reward of (achieved[i], desired[i]); inputs are n x 3, row-major.
 // sparse: -1 if d > threshold else 0 (strict '>'); dense: -d.
-void compute_reward(std::span<const double> achieved, std::span<const double> desired,
-                    std::span<double> rewards, RewardType type = RewardType::kSparse,
-                    double threshold = kDistanceThreshold);
-void compute_reward(std::span<const float> achieved, std::span<const float> desired,
-                    std::span<float> rewards, RewardType type = RewardType::kSparse,
-                    float threshold = static_cast<float>(kDistanceThreshold));
+void compute_reward(std::span<const double> achieved, std::span<const double> desired, std::span<double> rewards,
+                    RewardType type = RewardType::kSparse, double threshold = kDistanceThreshold);
+void compute_reward(std::span<const float> achieved, std::span<const float> desired, std::span<float> rewards,
+                    RewardType type = RewardType::kSparse, float threshold = static_cast<float>(kDistanceThreshold));
 
 // Success is d < threshold (strict '<': at exactly d == threshold reward is 0 but success is false).
-bool is_success(const double* achieved, const double* desired,
-                double threshold = kDistanceThreshold);
+bool is_success(const double* achieved, const double* desired, double threshold = kDistanceThreshold);
 
 }  // namespace tdaher::envs

@@ -13,10 +13,10 @@
 namespace tdaher::envs {
 
 inline constexpr int kActionDim = 4;
-inline constexpr int kSubsteps = 20;           // mj_step calls per env step (0.002 s each)
-inline constexpr int kMaxEpisodeSteps = 50;    // TimeLimit of every Fetch task
-inline constexpr double kActionScale = 0.05;   // metres of mocap displacement per unit action
-inline constexpr int kSettleEnvSteps = 10;     // 10 x 20 substeps at setup
+inline constexpr int kSubsteps = 20;          // mj_step calls per env step (0.002 s each)
+inline constexpr int kMaxEpisodeSteps = 50;   // TimeLimit of every Fetch task
+inline constexpr double kActionScale = 0.05;  // metres of mocap displacement per unit action
+inline constexpr int kSettleEnvSteps = 10;    // 10 x 20 substeps at setup
 
 struct TaskSpec {
   std::string_view name;      // "FetchReach", ...
@@ -29,8 +29,8 @@ struct TaskSpec {
   double obj_range;
   double target_range;
   double distance_threshold;
-  std::array<double, 3> initial_base_slides;   // robot0:slide0..2
-  std::array<double, 7> initial_object_qpos;   // x, y, z, qw, qx, qy, qz (object tasks)
+  std::array<double, 3> initial_base_slides;  // robot0:slide0..2
+  std::array<double, 7> initial_object_qpos;  // x, y, z, qw, qx, qy, qz (object tasks)
   ObsLayout layout;
 
   int obs_dim() const { return layout.dim; }

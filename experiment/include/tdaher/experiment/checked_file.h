@@ -29,7 +29,8 @@ void write_checked_file(const std::string& path, const Magic& magic, std::int64_
                         bool keep_previous = false);
 // The payload of `path`, its framing checked. `what` names the kind of file in errors ("trainer
 // checkpoint"). Throws std::runtime_error "PATH: why".
-std::string read_checked_file(const std::string& path, const Magic& magic, std::int64_t version, const std::string& what);
+std::string read_checked_file(const std::string& path, const Magic& magic, std::int64_t version,
+                              const std::string& what);
 
 // One framed checkpoint file of a run folder and the one before it: save() writes it atomically
 // and keeps the file it replaces as PATH.prev; load() hands `use` the newest payload whose framing
@@ -52,8 +53,7 @@ class CheckpointSlot {
 // Fields of a payload: trivially copyable values and length-prefixed byte strings.
 class PayloadWriter {
  public:
-  template <class T>
-  void put(const T& value) {
+  template <class T> void put(const T& value) {
     static_assert(std::is_trivially_copyable_v<T>);
     out_.write(reinterpret_cast<const char*>(&value), sizeof value);
   }
@@ -61,8 +61,7 @@ class PayloadWriter {
     put<std::uint64_t>(s.size());
     out_.write(s.data(), static_cast<std::streamsize>(s.size()));
   }
-  template <class R>
-  void put_rng(const R& rng) {
+  template <class R> void put_rng(const R& rng) {
     std::ostringstream text;
     text << rng;
     put_string(text.str());
@@ -77,8 +76,7 @@ class PayloadReader {
  public:
   // `context` starts every error ("PATH").
   PayloadReader(std::string_view bytes, std::string context) : bytes_(bytes), context_(std::move(context)) {}
-  template <class T>
-  T get() {
+  template <class T> T get() {
     static_assert(std::is_trivially_copyable_v<T>);
     T value;
     need(sizeof value);
@@ -93,8 +91,7 @@ class PayloadReader {
     at_ += n;
     return s;
   }
-  template <class R>
-  void get_rng(R& rng, const std::string& what) {
+  template <class R> void get_rng(R& rng, const std::string& what) {
     std::istringstream in(get_string());
     R loaded;
     in >> loaded;

@@ -26,9 +26,16 @@
 
 namespace tdaher::experiment {
 
+// What a learner service is made of: learner_parts(config) builds it from a run config.
+struct LearnerParts {
+  learner::DdpgConfig ddpg;  // ddpg_config(config)
+  bool tda = false;          // tda.enabled: rows report the augmentation counts
+};
+LearnerParts learner_parts(const config::RunConfig& config);
+
 class LearnerService {
  public:
-  LearnerService(const config::RunConfig& config, const NodeSchedule& schedule);
+  LearnerService(const LearnerParts& parts, const NodeSchedule& schedule);
 
   // The normaliser batch of fresh episodes: its transitions into the normalisers, its episodes
   // into the env-step count (each T steps) and into row `key`'s training success.
@@ -108,7 +115,7 @@ class LearnerService {
     std::int64_t train_episodes = 0, train_successes = 0;
   };
 
-  config::RunConfig config_;
+  bool tda_;
   NodeSchedule schedule_;
   learner::Ddpg ddpg_;
   std::uint32_t version_ = 0;

@@ -18,6 +18,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <random>
@@ -53,10 +54,25 @@ struct EpisodeOrigin {
   bool success = false;
 };
 
+// What a replay service is made of, as Reverb's Table is handed its sampler, remover and rate
+// limiter: replay_parts(config) builds them from a run config, the one way both drivers use.
+struct ReplayParts {
+  replay::EpisodeShape shape;  // the task's
+  std::int64_t capacity = 0;   // replay.capacity, transitions
+  int batch_size = 0;          // train.batch_size
+  std::uint64_t seed = 0;      // the run's: the sampler's and the augmenter's random streams
+  BatchSource source;          // HER (+ TDA) batches
+  // A fresh participation schedule (load() replays the observed rounds into a new one); empty
+  // without TDA.
+  std::function<std::unique_ptr<augment::ParticipationSchedule>()> participation;
+  bool metric_is_return = false;  // tda.metric test_return: rounds move eps by return, not success
+};
+ReplayParts replay_parts(const config::RunConfig& config);
+
 class ReplayService {
  public:
   // `schedule`: node_schedule(config), or in_process_schedule(config) for the in-process trainer.
-  ReplayService(const config::RunConfig& config, const NodeSchedule& schedule);
+  ReplayService(ReplayParts parts, const NodeSchedule& schedule);
 
   enum class Added { kStored, kHeld, kStale };
   // A valid episode (replay::validate_episode). kHeld: lockstep, waiting for its cycle; kStale:
@@ -123,16 +139,19 @@ class ReplayService {
   void observe_metric(double metric);
   void size_batch(ReplayBatch& b, int n) const;  // n transitions
 
-  config::RunConfig config_;
   NodeSchedule schedule_;
   replay::EpisodeShape shape_;
+  std::int64_t capacity_;
+  int batch_size_;
+  std::function<std::unique_ptr<augment::ParticipationSchedule>()> make_participation_;
+  bool metric_is_return_;
   replay::EpisodeStore store_;
   BatchSource source_;
   replay::RateLimiter limiter_;
-  std::mt19937_64 sample_rng_, augment_rng_;  // the in-process trainer's streams
+  std::mt19937_64 sample_rng_, augment_rng_;                       // the in-process trainer's streams
   std::unique_ptr<augment::ParticipationSchedule> participation_;  // null without TDA
-  std::vector<double> metrics_;                                      // observed, in order
-  std::vector<replay::Episode> fresh_;                               // stored, not yet normalised
+  std::vector<double> metrics_;                                    // observed, in order
+  std::vector<replay::Episode> fresh_;                             // stored, not yet normalised
   std::int64_t fresh_successes_ = 0;
   std::int64_t credits_ = 0;
   // lockstep: per version, per actor id, the held episodes (with success)

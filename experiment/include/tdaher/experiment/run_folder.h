@@ -28,12 +28,12 @@ struct EpochRow {
   double wall_s = 0;
   double test_success_rate = 0;
   double test_mean_return = 0;
-  double train_success_rate = 0;  // of this row's exploring episodes
+  double train_success_rate = 0;                       // of this row's exploring episodes
   double critic_loss = 0, actor_loss = 0, q_mean = 0;  // means over this row's updates
-  double epsilon = 0;              // participation factor used in this row (0 without TDA)
-  double aug_fraction = 0;         // augmented / sampled transitions in this row
-  std::int64_t aug_resampled = 0;  // transforms re-drawn (action out of bounds) in this row
-  std::int64_t aug_rejected = 0;   // transitions left unaugmented after every re-draw failed, this row
+  double epsilon = 0;                                  // participation factor used in this row (0 without TDA)
+  double aug_fraction = 0;                             // augmented / sampled transitions in this row
+  std::int64_t aug_resampled = 0;                      // transforms re-drawn (action out of bounds) in this row
+  std::int64_t aug_rejected = 0;  // transitions left unaugmented after every re-draw failed, this row
 };
 
 // The columns of progress.csv, in order, and one row formatted for it.

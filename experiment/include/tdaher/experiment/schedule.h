@@ -22,11 +22,11 @@ std::int64_t budget_env_steps(const config::RunConfig& config);
 
 // The numbers the distributed schedule runs on.
 struct NodeSchedule {
-  bool lockstep = false;              // dds.schedule
+  bool lockstep = false;  // dds.schedule
   // train.n_actors. Lockstep: the workers, ids 0 .. actors - 1. Async: the actors (ids below it)
   // that run the test rounds, so that a round has the config's episodes however many actors run.
   int actors = 1;
-  int rollouts_per_actor = 1;         // lockstep: episodes per worker per version
+  int rollouts_per_actor = 1;  // lockstep: episodes per worker per version
   int steps_per_episode = 50;
   std::int64_t cycle_env_steps = 0;   // train.n_actors x rollouts_per_actor x T
   std::int64_t epoch_env_steps = 0;   // cycles_per_epoch x cycle_env_steps
@@ -34,10 +34,10 @@ struct NodeSchedule {
   double samples_per_insert = 0;      // async: the rate limiter
   std::int64_t min_replay_size = 0;
   double error_buffer = 0;
-  int updates_per_version = 1;        // batches_per_cycle (>= 1), twice that with her.relay
-  int versions_per_eval = 1;          // cycles_per_epoch: versions per epoch
-  std::int64_t eval_every = 0;        // train.eval_every: env steps between test rounds (0: epochs)
-  int checkpoint_every = 1;           // train.checkpoint_every, in epochs
+  int updates_per_version = 1;  // batches_per_cycle (>= 1), twice that with her.relay
+  int versions_per_eval = 1;    // cycles_per_epoch: versions per epoch
+  std::int64_t eval_every = 0;  // train.eval_every: env steps between test rounds (0: epochs)
+  int checkpoint_every = 1;     // train.checkpoint_every, in epochs
 
   // The run clock both drivers keep (the in-process trainer, and the nodes by weights versions):
   // version v is the policy after v cycles of cycle_env_steps, and a test round (a progress row)

@@ -16,22 +16,22 @@
 namespace tdaher::launch {
 
 struct ChildSpec {
-  std::string name;               // for logs and counts, e.g. "actor-3"
-  std::vector<std::string> argv;  // argv[0] is the program (searched in PATH if it has no '/')
-  std::string log_path;           // stdout and stderr go here (appended); empty: inherit ours
-  bool restart = false;           // start it again whenever it exits (essential too: when it fails)
-  bool essential = false;         // its end ends the whole run (with restart: its exit 0)
+  std::string name;                            // for logs and counts, e.g. "actor-3"
+  std::vector<std::string> argv;               // argv[0] is the program (searched in PATH if it has no '/')
+  std::string log_path;                        // stdout and stderr go here (appended); empty: inherit ours
+  bool restart = false;                        // start it again whenever it exits (essential too: when it fails)
+  bool essential = false;                      // its end ends the whole run (with restart: its exit 0)
   std::vector<std::string> restart_argv = {};  // argv of restarts (e.g. with --resume); empty: argv
   std::vector<std::string> env_defaults = {};  // NAME=VALUE put in its environment unless ours has NAME
 };
 
 struct ChildState {
-  pid_t pid = -1;                 // -1 while not running
+  pid_t pid = -1;  // -1 while not running
   int restarts = 0;
-  int last_status = 0;            // waitpid status of its last exit
-  int startup_failures = 0;       // failures in a row, each within startup_window of its start
+  int last_status = 0;       // waitpid status of its last exit
+  int startup_failures = 0;  // failures in a row, each within startup_window of its start
   std::chrono::steady_clock::time_point started{};
-  std::uintmax_t log_start = 0;   // the log's size at its last start: what that start wrote follows
+  std::uintmax_t log_start = 0;  // the log's size at its last start: what that start wrote follows
   std::vector<std::chrono::steady_clock::time_point> recent_restarts;  // within restart_window
 };
 

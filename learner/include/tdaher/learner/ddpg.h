@@ -27,9 +27,9 @@ struct TransitionBatch {
 };
 
 struct UpdateStats {
-  float critic_loss;  // mean((y - Q(o, g, u))^2)
-  float actor_loss;   // -mean(Q(o, g, pi)) + action_l2 * mean((pi / max_u)^2)
-  float q_mean;       // mean Q(o, g, u) over the batch, before the step
+  float critic_loss;     // mean((y - Q(o, g, u))^2)
+  float actor_loss;      // -mean(Q(o, g, pi)) + action_l2 * mean((pi / max_u)^2)
+  float q_mean;          // mean Q(o, g, u) over the batch, before the step
   bool skipped = false;  // a loss or a gradient was not finite: nothing was changed
 };
 
@@ -129,8 +129,8 @@ class Ddpg {
   SliceNets own_nets();
   // Sets the nets' gradients (zeroed first) to those of rows [begin, end) of batch, each row's
   // loss weighted 1 / batch.size; returns the slice's loss sums.
-  SliceSums slice_gradients(SliceNets nets, SliceBuffers& buffers, const TransitionBatch& batch,
-                            int begin, int end) const;
+  SliceSums slice_gradients(SliceNets nets, SliceBuffers& buffers, const TransitionBatch& batch, int begin,
+                            int end) const;
 
   // A replica's nets, as a slice runs through them.
   static SliceNets replica_nets(Replica& replica);

@@ -6,8 +6,8 @@
 namespace tdaher::learner {
 
 struct DdpgHyperparams {
-  int hidden = 256;  // units per hidden layer
-  int layers = 3;    // hidden layers, in the actor and in the critic
+  int hidden = 256;         // units per hidden layer
+  int layers = 3;           // hidden layers, in the actor and in the critic
   bool layer_norm = false;  // LayerNorm before each hidden ReLU, in the actor and the critic
   // Clipped double Q (TD3's, Fujimoto et al. 2018): two critics regress to one target made with
   // the smaller of their two target nets' values; the actor follows the first.

@@ -38,7 +38,8 @@ class Mlp {
   int num_parameters() const { return static_cast<int>(parameters_.size()); }
   // What num_parameters() of such a net is, without building one (whose random initialisation
   // costs about a millisecond at 3 x 256). Throws as the constructor for a width <= 0.
-  static std::size_t parameter_count(int in, const std::vector<int>& hidden, int out, HiddenNorm norm = HiddenNorm::kNone);
+  static std::size_t parameter_count(int in, const std::vector<int>& hidden, int out,
+                                     HiddenNorm norm = HiddenNorm::kNone);
 
   // x: input_dim x batch. Returns output_dim x batch, valid until the next forward().
   const Eigen::MatrixXf& forward(const Eigen::Ref<const Eigen::MatrixXf>& x);

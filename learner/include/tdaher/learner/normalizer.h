@@ -24,8 +24,8 @@ struct NormalizerStats {
 };
 
 // In place on each column: x = clip((x - mean) / stddev, -clip, clip).
-void normalize_columns(Eigen::Ref<Eigen::MatrixXf> columns, std::span<const float> mean,
-                       std::span<const float> stddev, float clip);
+void normalize_columns(Eigen::Ref<Eigen::MatrixXf> columns, std::span<const float> mean, std::span<const float> stddev,
+                       float clip);
 
 // mean = sum / count, stddev = sqrt(max(eps^2, sumsq / count - mean^2)), computed only by
 // recompute_stats(), so normalisation is stable between explicit syncs as in baselines.

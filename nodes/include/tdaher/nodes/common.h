@@ -29,12 +29,12 @@ namespace tdaher::nodes {
 
 struct NodeOptions {
   config::RunConfig config;
-  std::string run;                  // DDS topic prefix and the run name every message carries
-  std::uint64_t run_id = 0;         // the run instance every message carries; 0: default_run_id(run)
-  std::string identity;             // with dds.security: the certificate it proves (replay, learner, actor-ID)
-  int expected_actors = 1;          // actor workers of the run (eval rounds close when all reported)
+  std::string run;                          // DDS topic prefix and the run name every message carries
+  std::uint64_t run_id = 0;                 // the run instance every message carries; 0: default_run_id(run)
+  std::string identity;                     // with dds.security: the certificate it proves (replay, learner, actor-ID)
+  int expected_actors = 1;                  // actor workers of the run (eval rounds close when all reported)
   const std::atomic<bool>* stop = nullptr;  // set (e.g. by SIGTERM) to end the node cleanly
-  bool verbose = true;              // log to stderr
+  bool verbose = true;                      // log to stderr
 };
 
 inline bool stopping(const NodeOptions& options) { return options.stop && options.stop->load(); }

@@ -25,9 +25,9 @@
 namespace tdaher::nodes {
 
 struct MonitorOptions {
-  config::RunConfig config;  // dds.vendor, dds.domain_id and train.cycles_per_epoch are used
-  std::string run;           // the run to watch (topic prefix; reports of other runs are ignored)
-  int expected_actors = 0;   // actor workers per eval round; 0: report the latest round seen
+  config::RunConfig config;                     // dds.vendor, dds.domain_id and train.cycles_per_epoch are used
+  std::string run;                              // the run to watch (topic prefix; reports of other runs are ignored)
+  int expected_actors = 0;                      // actor workers per eval round; 0: report the latest round seen
   std::chrono::milliseconds stale_after{5000};  // no report for longer: the node is stale
 };
 
@@ -36,11 +36,11 @@ class Monitor {
   using Clock = std::chrono::steady_clock;
 
   struct Node {
-    dds::NodeStatus status;       // its last report
-    Clock::time_point received;   // when that report arrived here (our clock, not the sender's)
-    std::uint64_t reports = 0;    // reports received from it
-    double heartbeat_age_s = 0;   // seconds since `received`, at the snapshot's time
-    bool stale = false;           // heartbeat_age_s > stale_after
+    dds::NodeStatus status;      // its last report
+    Clock::time_point received;  // when that report arrived here (our clock, not the sender's)
+    std::uint64_t reports = 0;   // reports received from it
+    double heartbeat_age_s = 0;  // seconds since `received`, at the snapshot's time
+    bool stale = false;          // heartbeat_age_s > stale_after
   };
 
   // The test success of the latest eval round (its progress.csv epoch: the run clock's round_epoch).
@@ -53,7 +53,7 @@ class Monitor {
     // Every expected actor reported, or a later round began; always false without
     // expected_actors (who is still missing is not known then).
     bool complete = false;
-    double age_s = 0;       // seconds since its last result arrived
+    double age_s = 0;  // seconds since its last result arrived
   };
 
   struct Snapshot {

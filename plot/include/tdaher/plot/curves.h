@@ -38,7 +38,7 @@ Table read_csv(const std::string& path);
 
 // One input of `tdaher plot`: a run dir (DIR/progress.csv with DIR/config.yaml) or a CSV file.
 struct Run {
-  std::string input;                     // as given on the command line
+  std::string input;                        // as given on the command line
   std::optional<config::RunConfig> config;  // run dirs only
   Table table;
 };

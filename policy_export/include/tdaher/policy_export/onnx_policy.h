@@ -21,8 +21,8 @@ inline constexpr int kOnnxOpset = 17;
 
 struct OnnxSummary {
   int obs_dim = 0, goal_dim = 0, action_dim = 0;
-  int layers = 0;        // Gemm layers
-  int nodes = 0;         // graph nodes
+  int layers = 0;         // Gemm layers
+  int nodes = 0;          // graph nodes
   std::size_t bytes = 0;  // of the file
 };
 

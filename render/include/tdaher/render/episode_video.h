@@ -18,13 +18,13 @@ struct EpisodeVideoOptions {
   // The run folder (DIR/config.yaml, DIR/checkpoints/learner.bin). Needed for `checkpoint`; for
   // scripted or random it gives the task unless `task` is set.
   std::string run_dir;
-  std::string task;                   // scripted / random: the task when there is no run dir
+  std::string task;  // scripted / random: the task when there is no run dir
   int episodes = 3;
   // checkpoint: unset gives `tdaher eval`'s test episodes of the run's seed, set gives those of
   // this seed. scripted / random: episode i is reset with seed + i, as `tdaher rollout` does
   // (unset: 0).
   std::optional<std::uint64_t> seed;
-  std::string out;                    // the MP4; empty: default_output(options)
+  std::string out;  // the MP4; empty: default_output(options)
   int width = 640, height = 480, fps = 25;
   // Extra copies of each episode's last frame, which shows its outcome (12 at 25 fps: ~0.5 s).
   int hold_frames = 12;

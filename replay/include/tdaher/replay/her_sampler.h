@@ -26,10 +26,10 @@ struct BatchOut {
 using RewardFn = std::function<void(std::span<const float> ag, std::span<const float> g, std::span<float> rewards)>;
 
 struct HerOptions {
-  int replay_k = 4;             // 0 disables relabelling ("none"); otherwise p = 1 - 1 / (1 + k)
-  bool actual_goals = false;    // futureactual: half of the relabelled goals from other episodes
-  double goal_jitter = 0;       // radius of the goal jitter ball (0: none)
-  double goal_jitter_p = 0.8;   // probability that a sampled goal is jittered (config her.goal_jitter_p)
+  int replay_k = 4;            // 0 disables relabelling ("none"); otherwise p = 1 - 1 / (1 + k)
+  bool actual_goals = false;   // futureactual: half of the relabelled goals from other episodes
+  double goal_jitter = 0;      // radius of the goal jitter ball (0: none)
+  double goal_jitter_p = 0.8;  // probability that a sampled goal is jittered (config her.goal_jitter_p)
 };
 
 class HerSampler {

@@ -25,7 +25,7 @@ namespace tdaher::train {
 // Where a running epoch is, after each of its cycles (for a progress line).
 struct CycleDone {
   int epoch = 0;
-  int cycle = 0, cycles = 0;     // cycles of this epoch done, of train.cycles_per_epoch
+  int cycle = 0, cycles = 0;  // cycles of this epoch done, of train.cycles_per_epoch
   std::int64_t env_steps = 0, updates = 0;
   std::int64_t budget_env_steps = 0;  // where the run ends: epochs' env steps, capped by max_env_steps
   double wall_s = 0;
@@ -82,7 +82,7 @@ class LockstepTrainer {
   void run_cycle();
   void report_sim_warnings(const experiment::EpochRow& row);
   static std::vector<std::unique_ptr<experiment::ActorLoop>> make_actors(const config::RunConfig& config,
-                                                                        const experiment::NodeSchedule& schedule);
+                                                                         const experiment::NodeSchedule& schedule);
   // fn(i, actor i) for every actor loop, with the learner's current policy, on rollout_threads_
   // threads at once (each loop has its own env and random streams).
   void for_each_actor(const std::function<void(std::size_t, experiment::ActorLoop&)>& fn);
