@@ -3,7 +3,7 @@
 # cycle (100 env steps) and 80 task + 80 reach updates of batch 256 per cycle (1.6 updates per env
 # step); an epoch is 50 cycles = 5,000 env steps with a test round of 50 episodes. The learner is
 # config/fetch_pick_and_place.yaml's. On 20-episode rounds: 0.8 first at 45k, 55k and 60k env steps
-# on seeds 0, 1 and 2 (mean 53k; sustained 67k), against 360k-480k (2 of 3 seeds by 480k) for
+# on seeds 0, 1 and 2 (mean 53k; sustained 67k), against 440k and 480k (2 of 3 seeds by 480k) for
 # config/fetch_pick_and_place.yaml.
 task: FetchPickAndPlace
 seed: 0
