@@ -93,7 +93,25 @@ void run_train(const TrainOptions& opt) {
     bar.update({"epoch " + std::to_string(c.epoch), "cycle", c.cycle, c.cycles, per_s(c.env_steps - last.env_steps),
                 per_s(c.updates - last.updates), eta});
   };
+  const auto started = std::chrono::steady_clock::now();
   trainer.run(on_epoch, on_cycle);
+  if (cfg.train.profile) {
+    const auto& p = trainer.phase_seconds();
+    const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    const double other = total - p.rollouts - p.replay - p.normalize - p.sampling - p.updates - p.test - p.checkpoints;
+    std::printf("profile: %.1f s in all:", total);
+    for (const auto& [name, s] : {std::pair{"rollouts", p.rollouts},
+                                  {"replay", p.replay},
+                                  {"normalize", p.normalize},
+                                  {"sampling", p.sampling},
+                                  {"updates", p.updates},
+                                  {"test", p.test},
+                                  {"checkpoints", p.checkpoints},
+                                  {"other", other}}) {
+      std::printf(" %s %.1f s (%.0f%%)", name, s, total > 0 ? 100.0 * s / total : 0.0);
+    }
+    std::printf("\n");
+  }
   std::printf("done: %s/progress.csv, checkpoint %s/checkpoints/learner.bin\n", run_dir.c_str(), run_dir.c_str());
 }
 

@@ -82,6 +82,13 @@ std::vector<Field> fields(RunConfig& c) {
        1024,
        {},
        "--inproc: threads stepping the workers' episodes (0: one per core; any count gives the same run)"},
+      {"train.profile",
+       &c.train.profile,
+       0,
+       0,
+       {},
+       "--inproc: print where the wall time went at the end (rollouts, replay, sampling, updates, test rounds, "
+       "checkpoints)"},
       {"ddpg.threads",
        &c.ddpg.threads,
        0,

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -121,6 +122,24 @@ TEST(LockstepTrainerTest, TheSameSeedReproducesProgressCsv) {
   EXPECT_EQ(pa, progress_without_wall_time(b));
   EXPECT_NE(pa, progress_without_wall_time(c));
   for (const auto& d : {a, b, c}) std::filesystem::remove_all(d);
+}
+
+// The profile's parts (train.profile) are each measured, and together within the run's wall time.
+TEST(LockstepTrainerTest, ThePhaseTimesCoverTheRunsParts) {
+  const auto dir = temp_run("phases");
+  LockstepTrainer trainer(
+      config::from_overrides({"task=FetchPush", "train.epochs=2", "train.cycles_per_epoch=2", "train.n_actors=2",
+                              "train.batches_per_cycle=5", "train.n_test_rollouts=2", "ddpg.hidden=32"}),
+      dir.string());
+  const auto start = std::chrono::steady_clock::now();
+  trainer.run();
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const auto& p = trainer.phase_seconds();
+  for (const double part : {p.rollouts, p.replay, p.normalize, p.sampling, p.updates, p.test, p.checkpoints}) {
+    EXPECT_GT(part, 0.0);
+  }
+  EXPECT_LE(p.rollouts + p.replay + p.normalize + p.sampling + p.updates + p.test + p.checkpoints, wall);
+  std::filesystem::remove_all(dir);
 }
 
 // The workers' episodes (training and test) run on rollout_threads threads; merged in worker

@@ -109,27 +109,47 @@ void LockstepTrainer::for_each_actor(const std::function<void(std::size_t, exper
 // One cycle, as the replay and learner nodes run it in lockstep: every worker's episodes into the
 // replay (in worker order), the normaliser batch of them (baselines store_episode: T HER-relabelled
 // transitions per episode), then the cycle's training batches, each one update.
+namespace {
+
+// Adds the wall seconds of fn() to `total`.
+template <class F> decltype(auto) timed(double& total, F&& fn) {
+  struct Stopwatch {
+    double& total;
+    std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
+    ~Stopwatch() { total += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); }
+  } watch{total};
+  return fn();
+}
+
+}  // namespace
+
 void LockstepTrainer::run_cycle() {
   const int row = rows_written_;  // the row the cycle's statistics go to
   std::vector<std::vector<actor::EpisodeResult>> results(actors_.size());
-  for_each_actor(
-      [&](std::size_t i, experiment::ActorLoop& a) { results[i] = a.collect(config_.train.rollouts_per_actor); });
-  for (std::size_t i = 0; i < results.size(); ++i) {
-    for (const actor::EpisodeResult& result : results[i]) {
-      replay_.add(result.episode, {static_cast<std::uint32_t>(i), replay_.cycle_version(), result.success});
-    }
-  }
-  if (!replay_.start_cycle()) throw std::logic_error("LockstepTrainer: the replay did not start the cycle");
+  timed(phases_.rollouts, [&] {
+    for_each_actor(
+        [&](std::size_t i, experiment::ActorLoop& a) { results[i] = a.collect(config_.train.rollouts_per_actor); });
+  });
   experiment::ReplayBatch& fresh = batch_;
-  replay_.normalizer_batch(fresh);
-  learner_.normalize(fresh.transitions, fresh.episodes, fresh.successes, row);
+  timed(phases_.replay, [&] {
+    for (std::size_t i = 0; i < results.size(); ++i) {
+      for (const actor::EpisodeResult& result : results[i]) {
+        replay_.add(result.episode, {static_cast<std::uint32_t>(i), replay_.cycle_version(), result.success});
+      }
+    }
+    if (!replay_.start_cycle()) throw std::logic_error("LockstepTrainer: the replay did not start the cycle");
+    replay_.normalizer_batch(fresh);
+  });
+  timed(phases_.normalize, [&] { learner_.normalize(fresh.transitions, fresh.episodes, fresh.successes, row); });
   replay_.normalizer_batch_sent();
 
   replay_.grant(config_.train.batches_per_cycle * experiment::updates_per_batch(config_));
   while (replay_.may_sample()) {
     experiment::ReplayBatch& b = batch_;
-    replay_.next_batch(b);
-    learner_.learn(b.transitions, {b.epsilon, b.offered, b.augmented, b.resampled, b.rejected}, row);
+    timed(phases_.sampling, [&] { replay_.next_batch(b); });
+    timed(phases_.updates, [&] {
+      learner_.learn(b.transitions, {b.epsilon, b.offered, b.augmented, b.resampled, b.rejected}, row);
+    });
     if (learner_.diverged()) {
       throw std::runtime_error(std::to_string(learner_.bad_in_a_row()) +
                                " updates in a row had non-finite losses or gradients: the learner diverged; "
@@ -166,8 +186,10 @@ void LockstepTrainer::run(const std::function<void(const experiment::EpochRow&)>
       const experiment::EpochRow row = finish_row(epoch, epsilon, start);
       if (!run_dir_.empty() && epoch_end &&
           ((epoch + 1) % t.checkpoint_every == 0 || epoch + 1 == t.epochs || budget_spent)) {
-        experiment::write_learner_checkpoint(run_dir_, learner_.ddpg());
-        save_state(epoch + 1, row.wall_s);
+        timed(phases_.checkpoints, [&] {
+          experiment::write_learner_checkpoint(run_dir_, learner_.ddpg());
+          save_state(epoch + 1, row.wall_s);
+        });
       }
       if (on_epoch) on_epoch(row);
       epsilon = row_epsilon();
@@ -204,7 +226,7 @@ experiment::EpochRow LockstepTrainer::finish_row(int epoch, double epsilon,
   counts.env_steps = learner_.env_steps();
   counts.episodes = learner_.episodes();
   counts.updates = learner_.ddpg().num_updates();
-  const TestResult test = evaluate(config_.train.n_test_rollouts);
+  const TestResult test = timed(phases_.test, [&] { return evaluate(config_.train.n_test_rollouts); });
   counts.test_success_rate = test.success_rate;
   counts.test_mean_return = test.mean_return;
   replay_.observe(test.success_rate, test.mean_return);  // moves eps for the next row

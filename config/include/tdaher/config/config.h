@@ -37,6 +37,9 @@ struct TrainConfig {
   // each worker with its own env and random stream; 0: one per core. The results are merged in
   // worker order, so progress.csv is the same for any count.
   int rollout_threads = 0;
+  // In-process trainer: print at the end where the run's wall time went (rollouts, replay,
+  // sampling, updates, test rounds, checkpoints).
+  bool profile = false;
 };
 
 // ddpg: learner::DdpgHyperparams (learner/ddpg_hyperparams.h), the learner's own struct and

@@ -48,9 +48,22 @@ class LockstepTrainer {
   // std::runtime_error naming the file or the key when it cannot resume.
   LockstepTrainer(const config::RunConfig& config, std::string run_dir, bool resume = false);
 
-  // Config keys a resumed run may change: its budget and its threads.
+  // Config keys a resumed run may change: its budget, its threads and its profile.
   static constexpr const char* kResumableKeys[] = {"train.epochs", "train.max_env_steps", "train.rollout_threads",
-                                                   "ddpg.threads"};
+                                                   "ddpg.threads", "train.profile"};
+
+  // Wall seconds this object's run() spent in each part (measured always, two clock reads a part:
+  // `tdaher train --inproc --set train.profile=true` prints them; docs/results/scaling.md).
+  struct PhaseSeconds {
+    double rollouts = 0;     // the workers' exploring episodes (train.rollout_threads at once)
+    double replay = 0;       // episodes into the store, the cycle start, the normaliser batch made
+    double normalize = 0;    // the normaliser batch into the learner's normalisers
+    double sampling = 0;     // HER (+ TDA) training batches (ReplayService::next_batch)
+    double updates = 0;      // gradient steps (LearnerService::learn)
+    double test = 0;         // test rounds
+    double checkpoints = 0;  // learner.bin and trainer.bin
+  };
+  const PhaseSeconds& phase_seconds() const { return phases_; }
   static std::string checkpoint_path(const std::string& run_dir);  // run_dir/checkpoints/trainer.bin
   // The checkpoint before it (trainer.bin.prev): a resume falls back to it, with a warning on
   // stderr, when trainer.bin is missing, cut short or changed.
@@ -102,6 +115,7 @@ class LockstepTrainer {
   int rows_written_ = 0;                    // progress rows of the whole run, resumed ones included
   int first_epoch_ = 0;                     // where run() starts: the epochs a resumed checkpoint had done
   double resumed_wall_s_ = 0;               // the run's wall seconds at that checkpoint
+  PhaseSeconds phases_;
 };
 
 }  // namespace tdaher::train
