@@ -98,7 +98,7 @@ void run_train(const TrainOptions& opt) {
   if (cfg.train.profile) {
     const auto& p = trainer.phase_seconds();
     const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-    const double other = total - p.rollouts - p.replay - p.normalize - p.sampling - p.updates - p.test - p.checkpoints;
+    const double other = total - p.sum();
     std::printf("profile: %.1f s in all:", total);
     for (const auto& [name, s] : {std::pair{"rollouts", p.rollouts},
                                   {"replay", p.replay},
@@ -135,7 +135,8 @@ void add_train_commands(CLI::App& app) {
   train->add_flag(
       "--resume", opt->resume,
       "Continue the run in --run-dir from its last checkpoint (--inproc: exactly, from checkpoints/trainer.bin, "
-      "the config may change only train.epochs, train.max_env_steps and the threads; distributed: from the "
+      "the config may change only train.epochs, train.max_env_steps, the threads and train.profile; distributed: from "
+      "the "
       "learner's and the replay's checkpoints)");
   train->callback([opt] { run_train(*opt); });
 

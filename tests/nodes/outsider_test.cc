@@ -780,20 +780,8 @@ void expect_a_secured_run_keeps_everyone_else_out(const std::string& vendor, int
   }
   const std::vector<std::string> on_domain = {"--set", "dds.vendor=" + vendor, "--set",
                                               "dds.domain_id=" + std::to_string(domain)};
-  std::vector<std::string> args = {"train",
-                                   "--config",
-                                   TDAHER_CONFIG_DIR "/fetch_reach.yaml",
-                                   "--actors",
-                                   "2",
-                                   "--run",
-                                   run,
-                                   "--run-dir",
-                                   run_dir.string(),
-                                   "--set",
-                                   "dds.security.enabled=true",
-                                   "--set",
-                                   "dds.security.dir=" + keys.string()};
-  args.insert(args.end(), on_domain.begin(), on_domain.end());
+  std::vector<std::string> args = reach_train_args(run, run_dir, vendor, domain);
+  args.insert(args.end(), {"--set", "dds.security.enabled=true", "--set", "dds.security.dir=" + keys.string()});
   Process train(args, scratch.dir / "train.out");
   ASSERT_TRUE(train.started());
   std::mt19937_64 rng(11);

@@ -102,15 +102,20 @@ TEST(LockstepTrainerTest, TheFirstFetchPushEpochGivesTheRecordedRow) {
   std::filesystem::remove_all(dir);
 }
 
+// FetchPush in 2 epochs of 2 cycles, 2 workers, 5 small updates a cycle: the seed last.
+std::vector<std::string> small_push_run(const std::string& seed) {
+  return {"task=FetchPush",
+          "train.epochs=2",
+          "train.cycles_per_epoch=2",
+          "train.n_actors=2",
+          "train.batches_per_cycle=5",
+          "train.n_test_rollouts=2",
+          "ddpg.hidden=32",
+          "seed=" + seed};
+}
+
 TEST(LockstepTrainerTest, TheSameSeedReproducesProgressCsv) {
-  const auto overrides = std::vector<std::string>{"task=FetchPush",
-                                                  "train.epochs=2",
-                                                  "train.cycles_per_epoch=2",
-                                                  "train.n_actors=2",
-                                                  "train.batches_per_cycle=5",
-                                                  "train.n_test_rollouts=2",
-                                                  "ddpg.hidden=32",
-                                                  "seed=7"};
+  const auto overrides = small_push_run("7");
   const auto a = temp_run("repro_a"), b = temp_run("repro_b"), c = temp_run("repro_c");
   LockstepTrainer(config::from_overrides(overrides), a.string()).run();
   LockstepTrainer(config::from_overrides(overrides), b.string()).run();
@@ -127,10 +132,7 @@ TEST(LockstepTrainerTest, TheSameSeedReproducesProgressCsv) {
 // The profile's parts (train.profile) are each measured, and together within the run's wall time.
 TEST(LockstepTrainerTest, ThePhaseTimesCoverTheRunsParts) {
   const auto dir = temp_run("phases");
-  LockstepTrainer trainer(
-      config::from_overrides({"task=FetchPush", "train.epochs=2", "train.cycles_per_epoch=2", "train.n_actors=2",
-                              "train.batches_per_cycle=5", "train.n_test_rollouts=2", "ddpg.hidden=32"}),
-      dir.string());
+  LockstepTrainer trainer(config::from_overrides(small_push_run("0")), dir.string());
   const auto start = std::chrono::steady_clock::now();
   trainer.run();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -138,7 +140,7 @@ TEST(LockstepTrainerTest, ThePhaseTimesCoverTheRunsParts) {
   for (const double part : {p.rollouts, p.replay, p.normalize, p.sampling, p.updates, p.test, p.checkpoints}) {
     EXPECT_GT(part, 0.0);
   }
-  EXPECT_LE(p.rollouts + p.replay + p.normalize + p.sampling + p.updates + p.test + p.checkpoints, wall);
+  EXPECT_LE(p.sum(), wall);
   std::filesystem::remove_all(dir);
 }
 
@@ -175,14 +177,7 @@ TEST(LockstepTrainerTest, ProgressIsTheSameForAnyNumberOfRolloutThreads) {
 // progress.csv every time and for any number of rollout threads; another count another run (the
 // same up to float rounding, which the rows' digits show).
 TEST(LockstepTrainerTest, AFixedLearnerThreadCountReproducesTheRun) {
-  const auto overrides = std::vector<std::string>{"task=FetchPush",
-                                                  "train.epochs=2",
-                                                  "train.cycles_per_epoch=2",
-                                                  "train.n_actors=2",
-                                                  "train.batches_per_cycle=5",
-                                                  "train.n_test_rollouts=2",
-                                                  "ddpg.hidden=32",
-                                                  "seed=4"};
+  const auto overrides = small_push_run("4");
   const auto progress = [&](const std::string& learner_threads, const std::string& rollout_threads) {
     auto o = overrides;
     o.push_back("ddpg.threads=" + learner_threads);

@@ -25,9 +25,8 @@ struct RoundResult {
 int eval_actors(const NodeSchedule& schedule, int actors);
 
 // Collects EvalResults into rounds (the round a policy_version is in: the run clock's
-// NodeSchedule::rounds_by), one result per
-// actor per round. A round is complete when `expected` actors reported, or when a later round
-// has started (actors that died in between do not hold it up).
+// NodeSchedule::rounds_by), one result per actor per round. A round is complete when `expected`
+// actors reported, or when a later round has started (actors that died in between do not hold it up).
 class EvalRounds {
  public:
   struct Round {

@@ -62,6 +62,7 @@ class LockstepTrainer {
     double updates = 0;      // gradient steps (LearnerService::learn)
     double test = 0;         // test rounds
     double checkpoints = 0;  // learner.bin and trainer.bin
+    double sum() const { return rollouts + replay + normalize + sampling + updates + test + checkpoints; }
   };
   const PhaseSeconds& phase_seconds() const { return phases_; }
   static std::string checkpoint_path(const std::string& run_dir);  // run_dir/checkpoints/trainer.bin
