@@ -13,10 +13,12 @@
 #include "commands.h"
 #include "tdaher/config/config.h"
 #include "tdaher/dds/dds.h"
+#include "tdaher/experiment/builders.h"
 #include "tdaher/experiment/run_folder.h"
 #include "tdaher/experiment/schedule.h"
 #include "tdaher/launch/stop_signals.h"
 #include "tdaher/launch/supervisor.h"
+#include "tdaher/learner/ddpg_config.h"
 #include "tdaher/nodes/actor_node.h"
 #include "tdaher/nodes/learner_node.h"
 #include "tdaher/nodes/monitor.h"
@@ -208,6 +210,11 @@ int run_distributed_train(const DistributedTrain& opt) {
   const config::RunConfig cfg = config::load(opt.config_path, opt.overrides);  // fail before starting anything
   if (const std::string problem = nodes::network_exposure_problem(cfg); !problem.empty()) {
     throw CLI::ValidationError("dds.insecure", problem);
+  }
+  try {  // the learner's settings and what this CPU allows them (ddpg.precision), before a node starts
+    learner::validate(experiment::ddpg_config(cfg));
+  } catch (const std::invalid_argument& e) {
+    throw CLI::ValidationError(e.what());
   }
   const experiment::NodeSchedule s = experiment::node_schedule(cfg);
   // async: eight actor processes by default, the paper's scale (the epoch size still comes from

@@ -109,6 +109,34 @@ BENCHMARK(BM_DdpgUpdate)
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 
+// The same update with ddpg.precision bf16: the products' operands rounded to bfloat16, their sums,
+// and everything else, fp32. Its GFLOP/s counts the same flops as BM_DdpgUpdate's, so the two
+// rates compare directly against BM_FmaPeak's fp32 figure.
+void BM_DdpgUpdateBf16(benchmark::State& state) {
+  if (!tdaher::learner::bf16_supported()) {
+    state.SkipWithError("no bf16 products on this build or CPU (bf16_supported() is false)");
+    return;
+  }
+  const int batch_size = static_cast<int>(state.range(0));
+  DdpgConfig c = kFetchPush;
+  c.threads = static_cast<int>(state.range(1));
+  c.precision = tdaher::learner::Precision::kBf16;
+  Ddpg ddpg(c);
+  const TransitionBatch batch = random_batch(c, batch_size);
+  ddpg.update_normalizers(batch.o.data(), batch.g.data(), batch_size);
+  ddpg.update(batch);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(ddpg.update(batch));
+  }
+  state.counters["updates"] = benchmark::Counter(1, benchmark::Counter::kIsIterationInvariantRate);
+  set_gflops(state, update_flops(c, batch_size));
+}
+BENCHMARK(BM_DdpgUpdateBf16)
+    ->ArgNames({"batch", "threads"})
+    ->ArgsProduct({{256, 2048}, {1, 2}})
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+
 // An actor's policy forward pass (learner::Policy::act) for n rows at once: n = 1 is what an
 // actor does per env step today; n = 10 is one step of a test round's 10 episodes side by side.
 // The "actions" counter is rows per second.

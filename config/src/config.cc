@@ -95,6 +95,13 @@ std::vector<Field> fields(RunConfig& c) {
        256,
        {},
        "learner threads: each update's batch is split across them (0: one per core; a fixed count reproduces a run)"},
+      {"ddpg.precision",
+       &c.ddpg.precision,
+       0,
+       0,
+       {"fp32", "bf16"},
+       "the nets' matrix products: fp32, or bf16 operands with fp32 sums (parameters, Adam and targets stay fp32; "
+       "needs AVX-512)"},
       {"ddpg.hidden", &c.ddpg.hidden, 1, 8192, {}, "units per hidden layer"},
       {"ddpg.layers", &c.ddpg.layers, 1, 16, {}, "hidden layers in actor and critic"},
       {"ddpg.layer_norm", &c.ddpg.layer_norm, 0, 0, {}, "LayerNorm before each hidden ReLU, in actor and critic"},

@@ -86,6 +86,7 @@ learner::DdpgConfig ddpg_config(const config::RunConfig& c) {
       c.ddpg.target_update_every > 0 ? c.ddpg.target_update_every : std::max(1, c.train.batches_per_cycle);
   d.seed = c.seed;
   d.threads = resolve_threads(c.ddpg.threads);
+  d.precision = learner::precision_from_name(c.ddpg.precision);
   return d;
 }
 

@@ -73,6 +73,9 @@ void validate(const DdpgConfig& c) {
   require(c.max_u > 0 && c.clip_return > 0 && c.clip_obs > 0, "max_u, clip_return and clip_obs must be positive");
   require(c.norm_eps > 0 && c.norm_clip > 0, "norm_eps and norm_clip must be positive");
   require(c.threads >= 1 && c.threads <= kMaxThreads, "threads must lie in [1, 256]");
+  require(c.precision == Precision::kFp32 || bf16_supported(),
+          "precision bf16 needs the libxsmm build (TDAHER_GEMM=libxsmm) on an AVX-512 CPU, and this one has none: "
+          "use fp32");
 }
 
 Ddpg::Ddpg(const DdpgConfig& config)
@@ -91,7 +94,12 @@ Ddpg::Ddpg(const DdpgConfig& config)
     Adam adam(critic2.num_parameters(), config.critic_lr);
     twin_.emplace(TwinCritic{std::move(critic2), std::move(target2), std::move(adam)});
   }
-  if (config.threads > 1) Eigen::initParallel();
+  for (Mlp* net : {&actor_, &critic_, &target_actor_, &target_critic_}) net->set_precision(config.precision);
+  if (twin_) {
+    twin_->critic.set_precision(config.precision);
+    twin_->target.set_precision(config.precision);
+  }
+  if (config.threads > 1) Eigen::initParallel();  // the replicas below copy the nets' precision
   for (int s = 1; s < config.threads; ++s) {
     Replica r{actor_, critic_, target_actor_, target_critic_, std::nullopt, std::nullopt, {}};
     if (twin_) {

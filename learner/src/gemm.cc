@@ -1,6 +1,9 @@
 #include "gemm.h"
 
+#include <cstdint>
+#include <cstring>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #if TDAHER_GEMM_LIBXSMM
@@ -104,14 +107,133 @@ float* transposed(const ConstMatrixRef& a) {
   transpose(a, buffer.data());
   return buffer.data();
 }
+
+// Precision::kBf16: libxsmm's bf16 kernels take a in its VNNI layout (k's pairs side by side:
+// a(i, 2p) and a(i, 2p + 1) at 2 * (p * m + i) and the next value) and b as plain column-major
+// bf16, k even, and sum in fp32 into c. Both operands are rounded into this thread's buffers on
+// each call (about 5 % of the product's time at 256 x 256 x 128).
+using Bf16 = libxsmm_bfloat16;
+
+// Round to nearest even, as vcvtneps2bf16 does, which also treats denormal inputs as zero and
+// keeps NaNs quiet: so the vector loops below and their scalar tails give the same bits.
+Bf16 to_bf16(float f) {
+  std::uint32_t u;
+  std::memcpy(&u, &f, sizeof u);
+  if ((u & 0x7f800000u) == 0) return static_cast<Bf16>((u >> 16) & 0x8000u);
+  if ((u & 0x7fffffffu) > 0x7f800000u) return static_cast<Bf16>((u >> 16) | 0x40u);
+  u += 0x7fffu + ((u >> 16) & 1u);
+  return static_cast<Bf16>(u >> 16);
+}
+
+// out[i] = bf16(in[i]), i < n
+void to_bf16(const float* in, Eigen::Index n, Bf16* out) {
+  Eigen::Index i = 0;
+#if defined(__AVX512BF16__)
+  for (; i + 16 <= n; i += 16) {
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + i), (__m256i)_mm512_cvtneps_pbh(_mm512_loadu_ps(in + i)));
+  }
 #endif
+  for (; i < n; ++i) out[i] = to_bf16(in[i]);
+}
+
+// out[2i] = bf16(c0[i]), out[2i + 1] = bf16(c1[i]) (0 without c1), i < rows: two columns side by side.
+void to_bf16_pairs(const float* c0, const float* c1, Eigen::Index rows, Bf16* out) {
+  Eigen::Index i = 0;
+#if defined(__AVX512BF16__)
+  if (c1 != nullptr) {
+    // cvtne2ps puts c0's 16 values in the low half, c1's in the high half; this interleaves them.
+    alignas(64) static constexpr std::uint16_t kInterleave[32] = {0,  16, 1,  17, 2,  18, 3,  19, 4,  20, 5,
+                                                                  21, 6,  22, 7,  23, 8,  24, 9,  25, 10, 26,
+                                                                  11, 27, 12, 28, 13, 29, 14, 30, 15, 31};
+    const __m512i order = _mm512_load_si512(kInterleave);
+    for (; i + 16 <= rows; i += 16) {
+      const auto both = (__m512i)_mm512_cvtne2ps_pbh(_mm512_loadu_ps(c1 + i), _mm512_loadu_ps(c0 + i));
+      _mm512_storeu_si512(out + 2 * i, _mm512_permutexvar_epi16(order, both));
+    }
+  }
+#endif
+  for (; i < rows; ++i) {
+    out[2 * i] = to_bf16(c0[i]);
+    out[2 * i + 1] = c1 != nullptr ? to_bf16(c1[i]) : Bf16{0};
+  }
+}
+
+Bf16* grown(std::vector<Bf16>& buffer, std::size_t size) {
+  if (buffer.size() < size) buffer.resize(size);
+  return buffer.data();
+}
+
+libxsmm_bsmmfunction bf16_kernel(int m, int n, int k, int ldc, float beta) {
+  const float alpha = 1.0f;
+  const int flags = LIBXSMM_GEMM_FLAG_VNNI_A, lda = m, ldb = k;
+  return libxsmm_bsmmdispatch(m, n, k, &lda, &ldb, &ldc, &alpha, &beta, &flags, nullptr);
+}
+
+// c (m x n) = a (m x k) * b (k x n) + beta * c, the operands rounded to bf16, all column-major.
+void xsmm_bf16(const float* a, Eigen::Index lda, const float* b, Eigen::Index ldb, float* c, int ldc, int m, int n,
+               int k, float beta) {
+  thread_local std::vector<Bf16> a_buffer, b_buffer;
+  const int k2 = k + (k & 1);  // an odd k gets a zero pair partner
+  Bf16* a16 = grown(a_buffer, static_cast<std::size_t>(m) * k2);
+  Bf16* b16 = grown(b_buffer, static_cast<std::size_t>(k2) * n);
+  for (int p = 0; 2 * p < k; ++p) {
+    to_bf16_pairs(a + 2 * p * lda, 2 * p + 1 < k ? a + (2 * p + 1) * lda : nullptr, m, a16 + 2 * p * m);
+  }
+  for (int j = 0; j < n; ++j) {
+    to_bf16(b + j * ldb, k, b16 + static_cast<std::ptrdiff_t>(j) * k2);
+    if (k2 != k) b16[static_cast<std::ptrdiff_t>(j) * k2 + k] = 0;
+  }
+  const libxsmm_bsmmfunction kernel = bf16_kernel(m, n, k2, ldc, beta);
+  if (kernel == nullptr) {
+    throw std::logic_error("libxsmm: no bf16 kernel for this product on this CPU (ddpg.precision bf16 needs AVX-512)");
+  }
+  kernel(a16, b16, c);
+}
+#endif
+
+void require_precision(Precision precision) {
+  if (precision == Precision::kBf16 && !bf16_supported()) {
+    throw std::logic_error("Precision::kBf16 on a build or CPU without bf16 products (bf16_supported() is false)");
+  }
+}
 }  // namespace
 
-void multiply(const ConstMatrixRef& a, const ConstMatrixRef& b, Eigen::MatrixXf& out) {
+}  // namespace tdaher::learner::detail
+
+namespace tdaher::learner {
+
+bool bf16_supported() {
+#if TDAHER_GEMM_LIBXSMM
+  static const bool supported = detail::bf16_kernel(32, 32, 32, 32, 0.0f) != nullptr;
+  return supported;
+#else
+  return false;
+#endif
+}
+
+std::string_view precision_name(Precision precision) { return precision == Precision::kBf16 ? "bf16" : "fp32"; }
+
+Precision precision_from_name(std::string_view name) {
+  if (name == "fp32") return Precision::kFp32;
+  if (name == "bf16") return Precision::kBf16;
+  throw std::invalid_argument("precision must be fp32 or bf16, got '" + std::string(name) + "'");
+}
+
+}  // namespace tdaher::learner
+
+namespace tdaher::learner::detail {
+
+void multiply(const ConstMatrixRef& a, const ConstMatrixRef& b, Eigen::MatrixXf& out, Precision precision) {
   require(a.cols() == b.rows(), "multiply: a.cols() != b.rows()");
+  require_precision(precision);
 #if TDAHER_GEMM_LIBXSMM
   if (!use_eigen(a.rows(), b.cols(), a.cols())) {
     out.resize(a.rows(), b.cols());
+    if (precision == Precision::kBf16) {
+      xsmm_bf16(a.data(), stride(a), b.data(), stride(b), out.data(), static_cast<int>(out.rows()),
+                static_cast<int>(a.rows()), static_cast<int>(b.cols()), static_cast<int>(a.cols()), 0.0f);
+      return;
+    }
     xsmm(a.data(), stride(a), b.data(), stride(b), out.data(), static_cast<int>(out.rows()), static_cast<int>(a.rows()),
          static_cast<int>(b.cols()), static_cast<int>(a.cols()), 0.0f, false);
     return;
@@ -120,12 +242,18 @@ void multiply(const ConstMatrixRef& a, const ConstMatrixRef& b, Eigen::MatrixXf&
   out.noalias() = a * b;
 }
 
-void multiply_transposed(const ConstMatrixRef& a, const ConstMatrixRef& b, Eigen::MatrixXf& out) {
+void multiply_transposed(const ConstMatrixRef& a, const ConstMatrixRef& b, Eigen::MatrixXf& out, Precision precision) {
   require(a.rows() == b.rows(), "multiply_transposed: a.rows() != b.rows()");
+  require_precision(precision);
 #if TDAHER_GEMM_LIBXSMM
   if (!use_eigen(a.cols(), b.cols(), a.rows())) {
     out.resize(a.cols(), b.cols());
     const auto m = static_cast<int>(a.cols());
+    if (precision == Precision::kBf16) {
+      xsmm_bf16(transposed(a), m, b.data(), stride(b), out.data(), m, m, static_cast<int>(b.cols()),
+                static_cast<int>(a.rows()), 0.0f);
+      return;
+    }
     xsmm(transposed(a), m, b.data(), stride(b), out.data(), m, m, static_cast<int>(b.cols()),
          static_cast<int>(a.rows()), 0.0f, false);
     return;
@@ -135,11 +263,18 @@ void multiply_transposed(const ConstMatrixRef& a, const ConstMatrixRef& b, Eigen
 }
 
 void product_with_transposed(const ConstMatrixRef& a, const ConstMatrixRef& b, Eigen::Ref<Eigen::MatrixXf> out,
-                             bool add) {
+                             bool add, Precision precision) {
   require(a.cols() == b.cols() && out.rows() == a.rows() && out.cols() == b.rows(),
           "product_with_transposed: shapes do not match");
+  require_precision(precision);
 #if TDAHER_GEMM_LIBXSMM
   if (!use_eigen(a.rows(), b.rows(), a.cols())) {
+    if (precision == Precision::kBf16) {  // libxsmm's bf16 kernels take no transposed b
+      const auto k = static_cast<int>(a.cols());
+      xsmm_bf16(a.data(), stride(a), transposed(b), k, out.data(), static_cast<int>(out.outerStride()),
+                static_cast<int>(a.rows()), static_cast<int>(b.rows()), k, add ? 1.0f : 0.0f);
+      return;
+    }
     xsmm(a.data(), stride(a), b.data(), stride(b), out.data(), static_cast<int>(out.outerStride()),
          static_cast<int>(a.rows()), static_cast<int>(b.rows()), static_cast<int>(a.cols()), add ? 1.0f : 0.0f, true);
     return;

@@ -107,6 +107,15 @@ std::vector<Mlp::LayerParameters> Mlp::layer_parameters() const {
   return out;
 }
 
+void Mlp::set_precision(Precision precision) {
+  if (precision == Precision::kBf16 && !bf16_supported()) {
+    throw std::invalid_argument(
+        "bf16 matrix products need the libxsmm build (TDAHER_GEMM=libxsmm) on an AVX-512 CPU; this one has none: "
+        "use fp32");
+  }
+  precision_ = precision;
+}
+
 const Eigen::MatrixXf& Mlp::forward(const Eigen::Ref<const Eigen::MatrixXf>& x) {
   if (x.rows() != input_dim()) {
     throw std::invalid_argument("Mlp::forward: input has " + std::to_string(x.rows()) + " rows, the net takes " +
@@ -116,7 +125,7 @@ const Eigen::MatrixXf& Mlp::forward(const Eigen::Ref<const Eigen::MatrixXf>& x) 
   const std::size_t last = layers_.size() - 1;
   for (std::size_t l = 0; l <= last; ++l) {
     Eigen::MatrixXf& z = activations_[l + 1];
-    detail::multiply(weights(parameters_, layers_[l]), activations_[l], z);
+    detail::multiply(weights(parameters_, layers_[l]), activations_[l], z, precision_);
     z.colwise() += bias(parameters_, layers_[l]);
     if (layers_[l].normed) {
       Eigen::MatrixXf& zhat = normalized_[l];
@@ -163,15 +172,15 @@ void Mlp::backpropagate(const Eigen::Ref<const Eigen::MatrixXf>& grad_out, Eigen
     const Eigen::MatrixXf& delta = deltas_[l];
     if (parameter_gradients) {
       detail::product_with_transposed(delta, activations_[l], weights(gradients_, layer),
-                                      *parameter_gradients == Gradients::kAdd);
+                                      *parameter_gradients == Gradients::kAdd, precision_);
       store_gradient(bias(gradients_, layer), delta.rowwise().sum(), *parameter_gradients);
     }
     if (l > 0) {
-      detail::multiply_transposed(weights(parameters_, layer), delta, deltas_[l - 1]);
+      detail::multiply_transposed(weights(parameters_, layer), delta, deltas_[l - 1], precision_);
       zero_where_inactive(activations_[l], deltas_[l - 1]);
       if (layers_[l - 1].normed) layer_norm_backward(l - 1, deltas_[l - 1], parameter_gradients);
     } else if (grad_in != nullptr) {
-      detail::multiply_transposed(weights(parameters_, layer), delta, *grad_in);
+      detail::multiply_transposed(weights(parameters_, layer), delta, *grad_in, precision_);
     }
   }
 }

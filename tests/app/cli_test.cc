@@ -2,6 +2,7 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -101,6 +102,25 @@ TEST(CliTest, TrainRejectsBadConfigKeysBeforeStarting) {
   const Result eval = run_tdaher("eval --run-dir /nonexistent/run");
   EXPECT_NE(eval.exit_code, 0);
   EXPECT_NE(eval.output.find("config.yaml is missing"), std::string::npos) << eval.output;
+}
+
+// ddpg.precision bf16 on a CPU without bf16 products (LIBXSMM_TARGET=hsw makes libxsmm treat this
+// one as AVX2-only; an Eigen build has none anyway): both trains refuse it with what it needs,
+// and the distributed one before it starts a node or makes its run folder.
+TEST(CliTest, TrainRefusesBf16WhereThisCpuHasNoBf16Products) {
+  ASSERT_EQ(setenv("LIBXSMM_TARGET", "hsw", 1), 0);
+  const std::string dir = ::testing::TempDir() + "/bf16_refused";
+  const std::string cfg = " --config " TDAHER_SOURCE_DIR "/config/fetch_reach.yaml --set ddpg.precision=bf16";
+  const Result inproc = run_tdaher("train --inproc" + cfg + " --run-dir " + dir + "_inproc");
+  const Result distributed = run_tdaher("train" + cfg + " --set dds.domain_id=178 --run-dir " + dir);
+  unsetenv("LIBXSMM_TARGET");
+  for (const Result& r : {inproc, distributed}) {
+    EXPECT_NE(r.exit_code, 0);
+    EXPECT_NE(r.output.find("precision bf16 needs the libxsmm build (TDAHER_GEMM=libxsmm) on an AVX-512 CPU"),
+              std::string::npos)
+        << r.output;
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir)) << "the distributed train made its run folder";
 }
 
 // A run whose DDS leaves the host (dds.peers, a non-loopback dds.interfaces) is refused up front

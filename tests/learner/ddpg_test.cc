@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -254,6 +255,49 @@ TEST(DdpgTest, ThreadsSplitTheBatchIntoSlicesAndTakeTheWholeBatchsStep) {
       EXPECT_EQ(checkpoint(loaded), checkpoint(split));
     }
   }
+}
+
+// ddpg.precision bf16: the same run from the same checkpoint gives the same bits again (per thread
+// count, as fp32), and its losses and nets stay within bf16 rounding of the fp32 update's.
+TEST(DdpgTest, Bf16UpdatesRepeatBitForBitAndTrackTheFp32Update) {
+  if (!bf16_supported()) GTEST_SKIP() << "no bf16 products here (libxsmm build on an AVX-512 CPU)";
+  DdpgConfig fp32 = small_config();
+  fp32.hidden = 64;
+  fp32.threads = 2;
+  DdpgConfig bf16 = fp32;
+  bf16.precision = Precision::kBf16;
+  Ddpg start(fp32);
+  feed_normalizers(start);
+  const auto from_start = [&](const DdpgConfig& c) {
+    auto d = std::make_unique<Ddpg>(c);
+    std::istringstream in(checkpoint(start));
+    d->load(in);
+    return d;
+  };
+  auto reference = from_start(fp32), a = from_start(bf16), b = from_start(bf16);
+  for (int step = 0; step < 5; ++step) {
+    const TransitionBatch batch = random_batch(fp32, 64, 200 + static_cast<std::uint64_t>(step));
+    const UpdateStats r = reference->update(batch), x = a->update(batch);
+    EXPECT_NEAR(x.critic_loss, r.critic_loss, 2e-2 * (1 + std::abs(r.critic_loss)));
+    EXPECT_NEAR(x.actor_loss, r.actor_loss, 2e-2 * (1 + std::abs(r.actor_loss)));
+    b->update(batch);
+  }
+  EXPECT_EQ(checkpoint(*a), checkpoint(*b));
+  EXPECT_NE(checkpoint(*a), checkpoint(*reference));
+  const std::vector<float> p16 = params(a->actor()), p32 = params(reference->actor()), p0 = params(start.actor());
+  double moved = 0, apart = 0;
+  for (std::size_t i = 0; i < p32.size(); ++i) {
+    moved += std::abs(p32[i] - p0[i]);
+    apart += std::abs(p16[i] - p32[i]);
+  }
+  EXPECT_LT(apart, 0.1 * moved);  // the bf16 steps went where the fp32 steps went
+}
+
+TEST(DdpgTest, Bf16IsRefusedWhereThereAreNoBf16Products) {
+  if (bf16_supported()) GTEST_SKIP() << "this build and CPU have bf16 products";
+  DdpgConfig c = small_config();
+  c.precision = Precision::kBf16;
+  EXPECT_THROW(Ddpg{c}, std::invalid_argument);
 }
 
 TEST(DdpgTest, CriticLossFallsOnAFixedBatch) {

@@ -228,5 +228,97 @@ TEST(MlpTest, RejectsMismatchedShapes) {
   EXPECT_THROW(Mlp(3, {0}, 2, OutputActivation::kIdentity, 0), std::invalid_argument);
 }
 
+// Precision::kBf16: each product's operands rounded to bfloat16 (round to nearest even), summed in
+// fp32. A net without hidden layers is one product each way, so its results can be checked
+// against that definition, computed in double: forward W x (k = 27, odd: a zero pair partner),
+// the weight gradient delta x^T (k = the batch, 33) and the input gradient W^T delta (k = 20).
+Eigen::MatrixXd rounded_to_bf16(const Eigen::MatrixXf& m) {
+  return m.unaryExpr([](float v) { return static_cast<double>(static_cast<float>(Eigen::bfloat16(v))); });
+}
+
+void expect_near_fp32_sum(const Eigen::MatrixXf& actual, const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
+                          const Eigen::VectorXd& add, const char* what) {
+  const Eigen::MatrixXd expected = (a * b).colwise() + add;
+  const Eigen::MatrixXd scale = a.cwiseAbs() * b.cwiseAbs();  // what fp32 rounding can be relative to
+  ASSERT_EQ(actual.rows(), expected.rows());
+  ASSERT_EQ(actual.cols(), expected.cols());
+  for (Eigen::Index j = 0; j < expected.cols(); ++j) {
+    for (Eigen::Index i = 0; i < expected.rows(); ++i) {
+      ASSERT_NEAR(actual(i, j), expected(i, j), 1e-6 * scale(i, j) + 1e-7) << what << " (" << i << ", " << j << ")";
+    }
+  }
+}
+
+TEST(MlpBf16Test, ProductsAreFp32SumsOfOperandsRoundedToBf16) {
+  if (!bf16_supported()) GTEST_SKIP() << "no bf16 products here (libxsmm build on an AVX-512 CPU)";
+  Mlp net(27, {}, 20, OutputActivation::kIdentity, 3);
+  net.set_parameters(uniform(static_cast<std::size_t>(net.num_parameters()), -0.8f, 0.8f, 4));
+  net.set_precision(Precision::kBf16);
+  const Mlp::LayerParameters layer = net.layer_parameters().front();
+  const Eigen::MatrixXf w = Eigen::Map<const Eigen::MatrixXf>(layer.weights.data(), 20, 27);
+  const Eigen::VectorXd b = Eigen::Map<const Eigen::VectorXf>(layer.bias.data(), 20).cast<double>();
+  const Eigen::MatrixXf x = uniform_matrix(27, 33, 1.5f, 5);
+  const Eigen::MatrixXf delta = uniform_matrix(20, 33, 1.0f, 6);
+
+  expect_near_fp32_sum(net.forward(x), rounded_to_bf16(w), rounded_to_bf16(x), b, "forward");
+  Eigen::MatrixXf grad_in;
+  net.backward(delta, &grad_in, Mlp::Gradients::kReplace);
+  expect_near_fp32_sum(grad_in, rounded_to_bf16(w).transpose(), rounded_to_bf16(delta), Eigen::VectorXd::Zero(27),
+                       "input gradient");
+  const Eigen::MatrixXf grad_w = Eigen::Map<const Eigen::MatrixXf>(net.gradients().data(), 20, 27);
+  expect_near_fp32_sum(grad_w, rounded_to_bf16(delta), rounded_to_bf16(x).transpose(), Eigen::VectorXd::Zero(20),
+                       "weight gradient");
+  // kAdd sums into the gradients already there (beta = 1 in the bf16 kernel).
+  net.forward(x);
+  net.backward(delta, nullptr, Mlp::Gradients::kAdd);
+  const Eigen::MatrixXf twice = Eigen::Map<const Eigen::MatrixXf>(net.gradients().data(), 20, 27);
+  EXPECT_TRUE(twice.isApprox(2 * grad_w, 1e-6f));
+}
+
+// Through 3 hidden ReLU layers of 256, bf16 products keep the outputs within about 2^-8 of the fp32
+// net's, and they are not the fp32 results. The gradients move further: a unit whose
+// pre-activation the rounding carries across 0 (about 0.25 % of them) switches its ReLU off or
+// on, which moves the input gradient by about 2.5 % per layer (measured: 0.2 % without hidden
+// layers, 2.7 %, 4.8 %, 7.4 % with 1, 2, 3).
+TEST(MlpBf16Test, ADeepNetStaysCloseToItsFp32Self) {
+  if (!bf16_supported()) GTEST_SKIP() << "no bf16 products here (libxsmm build on an AVX-512 CPU)";
+  Mlp fp32(32, {256, 256, 256}, 4, OutputActivation::kTanh, 8);
+  Mlp bf16 = fp32;
+  bf16.set_precision(Precision::kBf16);
+  const Eigen::MatrixXf x = uniform_matrix(32, 128, 1.0f, 9);
+  const Eigen::MatrixXf grad_out = uniform_matrix(4, 128, 1.0f, 10);
+  const Eigen::MatrixXf y32 = fp32.forward(x), y16 = bf16.forward(x);
+  EXPECT_LT((y16 - y32).norm() / y32.norm(), 2e-2);
+  EXPECT_GT((y16 - y32).norm(), 0.0f);
+  Eigen::MatrixXf in32, in16;
+  fp32.backward(grad_out, &in32, Mlp::Gradients::kReplace);
+  bf16.backward(grad_out, &in16, Mlp::Gradients::kReplace);
+  EXPECT_LT((in16 - in32).norm() / in32.norm(), 0.12);
+  const Eigen::Map<const Eigen::VectorXf> g32(fp32.gradients().data(), fp32.num_parameters());
+  const Eigen::Map<const Eigen::VectorXf> g16(bf16.gradients().data(), bf16.num_parameters());
+  EXPECT_LT((g16 - g32).norm() / g32.norm(), 0.08);
+  EXPECT_EQ(bf16.precision(), Precision::kBf16);
+  EXPECT_EQ(Mlp(bf16).precision(), Precision::kBf16);  // a copy keeps it
+}
+
+TEST(MlpBf16Test, WithoutBf16ProductsSettingItSaysWhatItNeeds) {
+  if (bf16_supported()) GTEST_SKIP() << "this build and CPU have bf16 products";
+  Mlp net(4, {8}, 2, OutputActivation::kIdentity, 1);
+  try {
+    net.set_precision(Precision::kBf16);
+    FAIL() << "set_precision(kBf16) did not throw";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("AVX-512"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(net.precision(), Precision::kFp32);
+}
+
+TEST(PrecisionTest, NamesRoundTripAndAnUnknownNameIsRefused) {
+  EXPECT_EQ(precision_from_name(precision_name(Precision::kFp32)), Precision::kFp32);
+  EXPECT_EQ(precision_from_name(precision_name(Precision::kBf16)), Precision::kBf16);
+  EXPECT_EQ(precision_name(Precision::kBf16), "bf16");
+  EXPECT_THROW(precision_from_name("fp16"), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace tdaher::learner

@@ -50,6 +50,9 @@ struct DdpgParams : learner::DdpgHyperparams {
   // by float rounding; 1 gives the one-thread results.
   int threads = 0;
   int target_update_every = 0;  // updates between target updates; 0: once per cycle (baselines)
+  // The nets' matrix products: fp32, or bf16 (operands rounded to bfloat16, fp32 sums; fp32
+  // parameters, Adam and targets), which needs an AVX-512 CPU and the libxsmm build.
+  std::string precision = "fp32";
 };
 
 // explore: actor::Exploration (actor/exploration.h), the rollout workers' own struct and defaults.

@@ -4,6 +4,7 @@
 #include <cstdint>
 
 #include "tdaher/learner/ddpg_hyperparams.h"
+#include "tdaher/learner/precision.h"
 
 namespace tdaher::learner {
 
@@ -18,6 +19,9 @@ struct DdpgConfig : DdpgHyperparams {
   // A run is reproduced by the same count; 1 is the one-thread computation. The resolved count:
   // the config's ddpg.threads, whose 0 means one per core (experiment::ddpg_config).
   int threads = 1;
+  // The nets' matrix products (Mlp::set_precision): fp32, or bf16 operands with fp32 sums. The
+  // parameters, Adam and the target nets stay fp32 either way.
+  Precision precision = Precision::kFp32;
 };
 
 // Throws std::invalid_argument naming the first field out of range.

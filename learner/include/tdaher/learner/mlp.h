@@ -10,6 +10,8 @@
 
 #include <Eigen/Core>
 
+#include "tdaher/learner/precision.h"
+
 namespace tdaher::learner {
 
 enum class OutputActivation { kIdentity, kTanh };
@@ -74,6 +76,11 @@ class Mlp {
   std::vector<LayerParameters> layer_parameters() const;
   OutputActivation output_activation() const { return activation_; }
 
+  // What forward() and backward() compute their matrix products in (fp32 by default); a copy of
+  // the net keeps it. Throws std::invalid_argument for kBf16 where bf16_supported() is false.
+  void set_precision(Precision precision);
+  Precision precision() const { return precision_; }
+
  private:
   struct Layer {
     int in, out;
@@ -96,6 +103,7 @@ class Mlp {
 
   std::vector<Layer> layers_;
   OutputActivation activation_;
+  Precision precision_ = Precision::kFp32;
   // Eigen::VectorXf rather than std::vector: its aligned storage gives every copy of a net the
   // same data alignment in Eigen's kernels, so equal parameters give bit-identical outputs.
   Eigen::VectorXf parameters_;
