@@ -43,11 +43,11 @@ int stride(const ConstMatrixRef& m) { return static_cast<int>(m.outerStride()); 
 bool use_eigen(Eigen::Index m, Eigen::Index n, Eigen::Index k) { return m == 1 || n == 1 || k == 1; }
 
 #if defined(__AVX512F__)
-// out = in^T for a 16 x 16 block, column-major (column c of `in` is the 16 floats at in + c * ldi):
-// three rounds of interleaving 32-bit, 64-bit, then 128-bit pieces of pairs of registers.
-void transpose16(const float* in, Eigen::Index ldi, float* out, Eigen::Index ldo) {
-  __m512 r[16], t[16];  // NOLINT: a std::array of a vector type drops its alignment attribute
-  for (int i = 0; i < 16; ++i) r[i] = _mm512_loadu_ps(in + i * ldi);
+// r[i] = element i of each of r[0..15] (a 16 x 16 transpose of 32-bit values in registers): three
+// rounds of interleaving 32-bit, 64-bit, then 128-bit pieces of pairs of registers. Moves only:
+// any 32-bit payload (a pair of bf16 values too) keeps its bits.
+void transpose16_registers(__m512* r) {
+  __m512 t[16];  // NOLINT: a std::array of a vector type drops its alignment attribute
   for (int i = 0; i < 16; i += 2) {
     t[i] = _mm512_unpacklo_ps(r[i], r[i + 1]);
     t[i + 1] = _mm512_unpackhi_ps(r[i], r[i + 1]);
@@ -74,6 +74,13 @@ void transpose16(const float* in, Eigen::Index ldi, float* out, Eigen::Index ldo
     r[i] = _mm512_shuffle_f32x4(t[i], t[i + 8], 0x88);
     r[i + 8] = _mm512_shuffle_f32x4(t[i], t[i + 8], 0xdd);
   }
+}
+
+// out = in^T for a 16 x 16 block, column-major (column c of `in` is the 16 floats at in + c * ldi).
+void transpose16(const float* in, Eigen::Index ldi, float* out, Eigen::Index ldo) {
+  __m512 r[16];  // NOLINT: as above
+  for (int i = 0; i < 16; ++i) r[i] = _mm512_loadu_ps(in + i * ldi);
+  transpose16_registers(r);
   for (int i = 0; i < 16; ++i) _mm512_storeu_ps(out + i * ldo, r[i]);
 }
 #endif
@@ -169,15 +176,56 @@ libxsmm_bsmmfunction bf16_kernel(int m, int n, int k, int ldc, float beta) {
   return libxsmm_bsmmdispatch(m, n, k, &lda, &ldb, &ldc, &alpha, &beta, &flags, nullptr);
 }
 
-// c (m x n) = a (m x k) * b (k x n) + beta * c, the operands rounded to bf16, all column-major.
-void xsmm_bf16(const float* a, Eigen::Index lda, const float* b, Eigen::Index ldb, float* c, int ldc, int m, int n,
-               int k, float beta) {
+// The VNNI form of a^T (m x k) for a (k x m, lda), without an fp32 transpose first:
+// out[2 (i + p m) + h] = bf16(a(2p + h, i)), and 0 for 2p + h = k (odd k). Column i of a holds
+// row i of a^T with its pairs side by side already, so 16 columns x 16 pairs are converted into
+// 16 registers of 32-bit pairs and transposed in registers.
+void to_bf16_pairs_transposed(const float* a, Eigen::Index lda, int k, int m, Bf16* out) {
+  const auto scalar = [&](int i, int p) {
+    const float* col = a + i * lda;
+    out[2 * (i + static_cast<Eigen::Index>(p) * m)] = to_bf16(col[2 * p]);
+    out[2 * (i + static_cast<Eigen::Index>(p) * m) + 1] = 2 * p + 1 < k ? to_bf16(col[2 * p + 1]) : Bf16{0};
+  };
+  const int pairs = (k + 1) / 2;
+  int i = 0;
+#if defined(__AVX512BF16__)
+  for (; i + 16 <= m; i += 16) {
+    int p = 0;
+    for (; p + 16 <= k / 2; p += 16) {
+      __m512 r[16];  // NOLINT: as in transpose16
+      for (int c = 0; c < 16; ++c) {
+        const float* col = a + (i + c) * lda + 2 * p;
+        r[c] = _mm512_castsi512_ps((__m512i)_mm512_cvtne2ps_pbh(_mm512_loadu_ps(col + 16), _mm512_loadu_ps(col)));
+      }
+      transpose16_registers(r);
+      for (int q = 0; q < 16; ++q) {
+        _mm512_storeu_ps(out + 2 * (i + static_cast<Eigen::Index>(p + q) * m), r[q]);
+      }
+    }
+    for (; p < pairs; ++p) {
+      for (int c = i; c < i + 16; ++c) scalar(c, p);
+    }
+  }
+#endif
+  for (; i < m; ++i) {
+    for (int p = 0; p < pairs; ++p) scalar(i, p);
+  }
+}
+
+// c (m x n) = op(a) * b + beta * c, the operands rounded to bf16, all column-major: op(a) is a
+// (m x k, lda), or with a_transposed a^T for a (k x m, lda).
+void xsmm_bf16(const float* a, Eigen::Index lda, bool a_transposed, const float* b, Eigen::Index ldb, float* c, int ldc,
+               int m, int n, int k, float beta) {
   thread_local std::vector<Bf16> a_buffer, b_buffer;
   const int k2 = k + (k & 1);  // an odd k gets a zero pair partner
   Bf16* a16 = grown(a_buffer, static_cast<std::size_t>(m) * k2);
   Bf16* b16 = grown(b_buffer, static_cast<std::size_t>(k2) * n);
-  for (int p = 0; 2 * p < k; ++p) {
-    to_bf16_pairs(a + 2 * p * lda, 2 * p + 1 < k ? a + (2 * p + 1) * lda : nullptr, m, a16 + 2 * p * m);
+  if (a_transposed) {
+    to_bf16_pairs_transposed(a, lda, k, m, a16);
+  } else {
+    for (int p = 0; 2 * p < k; ++p) {
+      to_bf16_pairs(a + 2 * p * lda, 2 * p + 1 < k ? a + (2 * p + 1) * lda : nullptr, m, a16 + 2 * p * m);
+    }
   }
   for (int j = 0; j < n; ++j) {
     to_bf16(b + j * ldb, k, b16 + static_cast<std::ptrdiff_t>(j) * k2);
@@ -230,7 +278,7 @@ void multiply(const ConstMatrixRef& a, const ConstMatrixRef& b, Eigen::MatrixXf&
   if (!use_eigen(a.rows(), b.cols(), a.cols())) {
     out.resize(a.rows(), b.cols());
     if (precision == Precision::kBf16) {
-      xsmm_bf16(a.data(), stride(a), b.data(), stride(b), out.data(), static_cast<int>(out.rows()),
+      xsmm_bf16(a.data(), stride(a), false, b.data(), stride(b), out.data(), static_cast<int>(out.rows()),
                 static_cast<int>(a.rows()), static_cast<int>(b.cols()), static_cast<int>(a.cols()), 0.0f);
       return;
     }
@@ -250,7 +298,7 @@ void multiply_transposed(const ConstMatrixRef& a, const ConstMatrixRef& b, Eigen
     out.resize(a.cols(), b.cols());
     const auto m = static_cast<int>(a.cols());
     if (precision == Precision::kBf16) {
-      xsmm_bf16(transposed(a), m, b.data(), stride(b), out.data(), m, m, static_cast<int>(b.cols()),
+      xsmm_bf16(a.data(), stride(a), true, b.data(), stride(b), out.data(), m, m, static_cast<int>(b.cols()),
                 static_cast<int>(a.rows()), 0.0f);
       return;
     }
@@ -271,7 +319,7 @@ void product_with_transposed(const ConstMatrixRef& a, const ConstMatrixRef& b, E
   if (!use_eigen(a.rows(), b.rows(), a.cols())) {
     if (precision == Precision::kBf16) {  // libxsmm's bf16 kernels take no transposed b
       const auto k = static_cast<int>(a.cols());
-      xsmm_bf16(a.data(), stride(a), transposed(b), k, out.data(), static_cast<int>(out.outerStride()),
+      xsmm_bf16(a.data(), stride(a), false, transposed(b), k, out.data(), static_cast<int>(out.outerStride()),
                 static_cast<int>(a.rows()), static_cast<int>(b.rows()), k, add ? 1.0f : 0.0f);
       return;
     }
