@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -204,6 +205,20 @@ void refuse_a_live_run(const config::RunConfig& cfg, const std::string& run) {
                                  "share every topic: stop it, or pick another --run, --run-dir or dds.domain_id");
 }
 
+// train.profile: each node prints where its wall time went when it ends (the learner on our
+// stderr, the others into their logs); the last such line of each log, after the learner's.
+void print_node_profiles(const std::vector<launch::ChildSpec>& children) {
+  for (const launch::ChildSpec& c : children) {
+    if (c.log_path.empty()) continue;
+    std::ifstream log(c.log_path);
+    std::string line, last;
+    while (std::getline(log, line)) {
+      if (line.rfind("profile: ", 0) == 0) last = line;
+    }
+    if (!last.empty()) std::fprintf(stderr, "%s\n", last.c_str());
+  }
+}
+
 }  // namespace
 
 int run_distributed_train(const DistributedTrain& opt) {
@@ -320,6 +335,7 @@ int run_distributed_train(const DistributedTrain& opt) {
   const int code = sup.run();  // it says on stderr why it restarts a child, or gives up on one
   // a killed actor's Fast DDS segments and ports outlive it; every child has stopped by now
   dds::remove_leftover_shm(cfg.dds.domain_id);
+  if (cfg.train.profile) print_node_profiles(children);
   int total = 0;
   for (std::size_t i = 0; i < children.size(); ++i) total += sup.state(i).restarts;
   if (code == 0) {

@@ -87,8 +87,8 @@ std::vector<Field> fields(RunConfig& c) {
        0,
        0,
        {},
-       "--inproc: print where the wall time went at the end (rollouts, replay, sampling, updates, test rounds, "
-       "checkpoints)"},
+       "print where the wall time went at the end: --inproc its parts (rollouts, replay, sampling, updates, test "
+       "rounds, checkpoints); distributed each node's parts and CPU seconds"},
       {"ddpg.threads",
        &c.ddpg.threads,
        0,

@@ -21,6 +21,7 @@
 #include "node_base.h"
 #include "tdaher/learner/policy.h"
 #include "tdaher/nodes/sender_binding.h"
+#include "tdaher/util/phase_clock.h"
 
 namespace tdaher::nodes {
 namespace {
@@ -46,7 +47,8 @@ class ActorProcess : NodeBase {
         learner_(
             "learner", [this](dds::WriterId w) { return weights_.writer_alive(w); }, dds::kWeightsLivelinessLease),
         replay_("replay", [this](dds::WriterId w) { return flow_.writer_alive(w); }),
-        sim_warnings_(static_cast<std::size_t>(count)) {}
+        sim_warnings_(static_cast<std::size_t>(count)),
+        phases_(static_cast<std::size_t>(count)) {}
 
   void run();
 
@@ -101,6 +103,8 @@ class ActorProcess : NodeBase {
   std::atomic<std::uint32_t> lag_{0};
   std::vector<std::atomic<std::int64_t>> sim_warnings_;  // per worker: its env's MuJoCo warnings
   std::int64_t sim_warnings_reported_ = 0;
+  std::vector<util::PhaseClock> phases_;  // per worker thread; printed at the end with train.profile
+  const Clock::time_point start_ = Clock::now();
   std::int64_t episodes_at_status_ = 0;
 };
 
@@ -170,14 +174,19 @@ void ActorProcess::worker(int id) {
     evaluator.emplace(c_, sched_, id, experiment::stream_seed(seed_of(id), 1), eval_sink, stop);
     sinks.round = [&](std::shared_ptr<const experiment::PolicyWeights> w) { evaluator->submit(std::move(w)); };
   }
+  util::PhaseClock& phases = phases_[static_cast<std::size_t>(id - first_id_)];
   while (!stopping(o_)) {
     const std::uint64_t seen = wake_generation();
     const bool paused = throttled_.load() || (evaluator && evaluator->pending() > 1);
-    if (!loop.step(newest_.get(), paused, sinks, stop)) {
-      if (sched_.lockstep)
-        std::this_thread::sleep_for(1ms);
-      else
-        wait_for_wake(seen, 50ms);
+    // An episode step, with its policy forward pass, and the publishing of an episode it ends.
+    if (!phases.time("episodes (env, policy, publishing)",
+                     [&] { return loop.step(newest_.get(), paused, sinks, stop); })) {
+      phases.time("waiting (weights, the rate limiter)", [&] {
+        if (sched_.lockstep)
+          std::this_thread::sleep_for(1ms);
+        else
+          wait_for_wake(seen, 50ms);
+      });
     }
     lag_ = loop.lag();
     sim_warnings_[static_cast<std::size_t>(id - first_id_)] = loop.worker().env().sim_warnings();
@@ -358,6 +367,8 @@ void ActorProcess::run() {
       said_waiting = true;
     }
   }
+  phases_.front().add("starting (until a replay matched)",
+                      std::chrono::duration<double>(Clock::now() - start_).count());
   std::vector<std::thread> threads;
   for (int i = 0; i < count_; ++i) threads.emplace_back([this, id = first_id_ + i] { worker(id); });
   if (o_.verbose) {
@@ -371,6 +382,15 @@ void ActorProcess::run() {
   }
   for (auto& t : threads) t.join();
   heartbeat_.stop([&](dds::NodeStatus& s, double dt) { fill_status(s, dt); });
+  if (c_.train.profile) {  // the workers' parts summed (one worker per actor process by default)
+    util::PhaseClock all;
+    for (const util::PhaseClock& p : phases_) all.merge(p);
+    const std::string who = count_ == 1 ? "actor-" + std::to_string(first_id_)
+                                        : "actors " + std::to_string(first_id_) + ".." +
+                                              std::to_string(first_id_ + count_ - 1) + " (summed over their threads)";
+    std::fprintf(stderr, "%s\n",
+                 all.summary(who, std::chrono::duration<double>(Clock::now() - start_).count()).c_str());
+  }
   if (o_.verbose) {
     std::fprintf(stderr, "actor: stopping; %lld episodes, %lld evals, %s\n",
                  static_cast<long long>(counters_.episodes.load()), static_cast<long long>(counters_.evals.load()),

@@ -12,6 +12,7 @@
 #include "tdaher/launch/supervisor.h"
 #include "tdaher/learner/policy.h"
 #include "tdaher/nodes/sender_binding.h"
+#include "tdaher/util/phase_clock.h"
 
 namespace tdaher::nodes {
 namespace {
@@ -83,6 +84,7 @@ class LearnerLoop : NodeBase {
   Clock::time_point last_training_batch_ = Clock::now();
   const Clock::time_point start_ = Clock::now();
   Clock::time_point budget_time_;
+  util::PhaseClock phases_;  // printed at the end with train.profile
   std::int64_t updates_at_status_ = 0, episodes_at_status_ = 0;
   console::ProgressLine bar_;  // when our stdout (the supervisor's) is a terminal
 };
@@ -143,7 +145,10 @@ void LearnerLoop::grant_credits() {
 // writer is bound only by a batch that passed them.
 void LearnerLoop::take_batch() {
   dds::WriterId from = 0;
-  if (!batches_.take(batch_, 20ms, from) || !ours(batch_, drops_, "a batch")) return;
+  if (!phases_.time("waiting for batches", [&] { return batches_.take(batch_, 20ms, from); }) ||
+      !ours(batch_, drops_, "a batch")) {
+    return;
+  }
   const bool replay_known = replay_batches_.bound().has_value();
   if (replay_known && !replay_batches_.admit(from, drops_.unexpected, "learner", "a batch", o_.verbose)) return;
   if (!batch_fits(batch_, batch_shape_)) {
@@ -165,7 +170,8 @@ void LearnerLoop::take_batch() {
   tb_.o2.swap(batch_.o2);
   tb_.r.swap(batch_.r);
   if (!training) {  // the fresh episodes' HER transitions, T per episode
-    service_.normalize(tb_, batch_.episodes, batch_.successes, service_.round_key());
+    phases_.time("normaliser",
+                 [&] { service_.normalize(tb_, batch_.episodes, batch_.successes, service_.round_key()); });
   } else if (!service_.budget_reached()) {
     learn();
   }
@@ -174,7 +180,7 @@ void LearnerLoop::take_batch() {
 void LearnerLoop::learn() {
   const experiment::LearnerService::BatchInfo info{batch_.epsilon, batch_.size, batch_.augmented, batch_.resampled,
                                                    batch_.rejected};
-  const auto learned = service_.learn(tb_, info, service_.round_key());
+  const auto learned = phases_.time("updates", [&] { return service_.learn(tb_, info, service_.round_key()); });
   if (learned == experiment::LearnerService::Learned::kSkipped) ++drops_.invalid;
   if (learned != experiment::LearnerService::Learned::kVersionDone) return;
   if (service_.budget_reached()) budget_reached();
@@ -193,17 +199,19 @@ void LearnerLoop::budget_reached() {
 
 // A policy gone NaN is never broadcast: the actors keep the last good one (and say so).
 void LearnerLoop::publish() {
-  service_.published();
-  dds::PolicyWeights w{{}, 0, service_.version(), service_.ddpg().policy_parameters()};
-  stamp(w);
-  if (const std::string problem = learner::policy_parameters_problem(service_.ddpg().config(), w.params);
-      !problem.empty()) {
-    std::fprintf(stderr, "learner: weights version %u not published (%lld so far): %s\n", w.version,
-                 static_cast<long long>(++unpublishable_), problem.c_str());
-  } else if (!weights_.write(w) && o_.verbose) {
-    std::fprintf(stderr, "learner: weights %u not written\n", w.version);
-  }
-  if (!run_dir_.empty()) service_.save_last_version(run_dir_);
+  phases_.time("weights out", [&] {
+    service_.published();
+    dds::PolicyWeights w{{}, 0, service_.version(), service_.ddpg().policy_parameters()};
+    stamp(w);
+    if (const std::string problem = learner::policy_parameters_problem(service_.ddpg().config(), w.params);
+        !problem.empty()) {
+      std::fprintf(stderr, "learner: weights version %u not published (%lld so far): %s\n", w.version,
+                   static_cast<long long>(++unpublishable_), problem.c_str());
+    } else if (!weights_.write(w) && o_.verbose) {
+      std::fprintf(stderr, "learner: weights %u not written\n", w.version);
+    }
+    if (!run_dir_.empty()) service_.save_last_version(run_dir_);
+  });
 }
 
 void LearnerLoop::write_rows(bool flush) {
@@ -270,10 +278,10 @@ int LearnerLoop::stop_after_bad_batches() {
 
 int LearnerLoop::run() {
   while (!stopping(o_)) {
-    grant_credits();
+    phases_.time("credits", [&] { grant_credits(); });
     take_batch();
     if (service_.diverged()) return stop_after_bad_batches();
-    write_rows(false);
+    phases_.time("rows, eval results, checkpoints", [&] { write_rows(false); });
     if (service_.finish_if_budget_spent()) {  // async: one more eval round, on the final policy
       budget_reached();
       publish();
@@ -284,9 +292,15 @@ int LearnerLoop::run() {
     }
     report();
   }
-  write_rows(true);
-  if (!run_dir_.empty()) service_.save(run_dir_, rows_written_);
+  phases_.time("rows, eval results, checkpoints", [&] {
+    write_rows(true);
+    if (!run_dir_.empty()) service_.save(run_dir_, rows_written_);
+  });
   heartbeat_.stop([&](dds::NodeStatus& s, double dt) { fill_status(s, dt); });
+  if (c_.train.profile) {
+    std::fprintf(stderr, "%s\n",
+                 phases_.summary("learner", std::chrono::duration<double>(Clock::now() - start_).count()).c_str());
+  }
   if (o_.verbose) {
     std::fprintf(stderr, "learner: done; %lld env steps, %lld updates, weights version %u; %s\n",
                  static_cast<long long>(service_.env_steps()), static_cast<long long>(service_.ddpg().num_updates()),

@@ -12,6 +12,7 @@
 #include "tdaher/experiment/schedule.h"
 #include "node_base.h"
 #include "tdaher/nodes/sender_binding.h"
+#include "tdaher/util/phase_clock.h"
 
 namespace tdaher::nodes {
 namespace {
@@ -85,6 +86,7 @@ class ReplayLoop : NodeBase {
   Clock::time_point start_ = Clock::now();
   bool all_seen_ = false;
   bool throttled_ = false;
+  util::PhaseClock phases_;  // printed at the end with train.profile
   Clock::time_point last_flow_ = Clock::now() - 10s;
   std::int64_t inserted_at_status_ = 0;
 };
@@ -234,13 +236,13 @@ void ReplayLoop::fill() {
 // The normaliser batch of the fresh episodes, before any training batch that may hold them.
 bool ReplayLoop::send_normalizer_batch() {
   if (!service_.has_fresh()) return false;
-  service_.normalizer_batch(made_);
+  phases_.time("sampling (normaliser batches)", [&] { service_.normalizer_batch(made_); });
   fill();
   batch_.kind = dds::BatchKind::kNormalizer;
   batch_.episodes = static_cast<std::uint32_t>(made_.episodes);
   batch_.successes = static_cast<std::uint32_t>(made_.successes);
   batch_.augmented = batch_.resampled = batch_.rejected = 0;
-  if (batches_.write(batch_)) {
+  if (phases_.time("batches out", [&] { return batches_.write(batch_); })) {
     service_.normalizer_batch_sent();
     counters_.norm_batches++;
   }
@@ -251,14 +253,14 @@ bool ReplayLoop::send_normalizer_batch() {
 bool ReplayLoop::send_training_batches() {
   bool any = false;
   while (service_.may_sample()) {
-    service_.next_batch(made_);
+    phases_.time("sampling (HER + TDA)", [&] { service_.next_batch(made_); });
     fill();
     batch_.kind = dds::BatchKind::kTraining;
     batch_.episodes = batch_.successes = 0;
     batch_.augmented = static_cast<std::uint32_t>(made_.augmented);
     batch_.resampled = static_cast<std::uint32_t>(made_.resampled);
     batch_.rejected = static_cast<std::uint32_t>(made_.rejected);
-    if (!batches_.write(batch_)) break;  // the learner stopped reading; credits stay
+    if (!phases_.time("batches out", [&] { return batches_.write(batch_); })) break;  // the learner stopped reading
     service_.batch_sent();
     counters_.batches++;
     any = true;
@@ -301,8 +303,8 @@ void ReplayLoop::checkpoint() const {
 
 void ReplayLoop::run() {
   while (!stopping(o_)) {
-    bool busy = take_episodes();
-    busy |= take_requests_and_evals();
+    bool busy = phases_.time("episodes in", [&] { return take_episodes(); });
+    busy |= phases_.time("requests", [&] { return take_requests_and_evals(); });
     const bool learner_matched = batches_.matched() > 0;
     if (learner_matched) {
       service_.start_cycle();  // lockstep: once the cycle's episodes are in
@@ -314,9 +316,15 @@ void ReplayLoop::run() {
     throttled_ = !service_.accepting_inserts();
     report(throttled_ != was_throttled);
     dds::WriterId from = 0;
-    if (!busy && episodes_.take(message_, 2ms, from)) accept(message_, from);  // wait for work without spinning
+    if (!busy && phases_.time("waiting", [&] { return episodes_.take(message_, 2ms, from); })) {
+      phases_.time("episodes in", [&] { accept(message_, from); });  // woken by work without spinning
+    }
   }
-  checkpoint();
+  phases_.time("checkpoint", [&] { checkpoint(); });
+  if (c_.train.profile) {
+    std::fprintf(stderr, "%s\n",
+                 phases_.summary("replay", std::chrono::duration<double>(Clock::now() - start_).count()).c_str());
+  }
   heartbeat_.stop([&](dds::NodeStatus& s, double dt) { fill_status(s, dt); });
   if (o_.verbose) {
     std::fprintf(stderr,

@@ -1,6 +1,7 @@
 // `tdaher train` distributed (replay, learner, 2 actor processes under the supervisor) on
 // FetchReach with the config's 10,000 env-step budget, domain 101: it learns, an actor killed
 // with SIGKILL mid-run is restarted (the supervisor says so), and the run still ends with exit 0.
+// With train.profile each node says where its wall time went.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -54,7 +55,8 @@ TEST(DistributedTrainTest, LearnsFetchReachAndSurvivesAKilledActor) {
     dup2(fd, 1);
     dup2(fd, 2);
     execl(TDAHER_BINARY, TDAHER_BINARY, "train", "--config", TDAHER_CONFIG_DIR "/fetch_reach.yaml", "--actors", "2",
-          "--run", run.c_str(), "--run-dir", dir.c_str(), "--set", "dds.domain_id=101", static_cast<char*>(nullptr));
+          "--run", run.c_str(), "--run-dir", dir.c_str(), "--set", "dds.domain_id=101", "--set", "train.profile=true",
+          static_cast<char*>(nullptr));
     _exit(127);
   }
   const auto start = std::chrono::steady_clock::now();
@@ -98,6 +100,16 @@ TEST(DistributedTrainTest, LearnsFetchReachAndSurvivesAKilledActor) {
   EXPECT_LE(env_steps, 12000);
   EXPECT_GE(recent_test_success(csv), 0.8) << output;
   EXPECT_TRUE(std::filesystem::exists(dir + "/checkpoints/learner.bin"));
+
+  // train.profile: the learner's line, then the replay's and each actor's from their logs (the
+  // killed actor's from its restarted process), each with its parts.
+  for (const char* line : {"profile: learner: ", "profile: replay: ", "profile: actor-0: ", "profile: actor-1: "}) {
+    EXPECT_NE(output.find(line), std::string::npos) << line << " is missing\n" << output;
+  }
+  for (const char* part : {" updates ", " waiting for batches ", " sampling (HER + TDA) ",
+                           " episodes (env, policy, publishing) ", " s CPU (this process): "}) {
+    EXPECT_NE(output.find(part), std::string::npos) << part << " is missing\n" << output;
+  }
 }
 
 }  // namespace

@@ -37,8 +37,8 @@ struct TrainConfig {
   // each worker with its own env and random stream; 0: one per core. The results are merged in
   // worker order, so progress.csv is the same for any count.
   int rollout_threads = 0;
-  // In-process trainer: print at the end where the run's wall time went (rollouts, replay,
-  // sampling, updates, test rounds, checkpoints).
+  // Print at the end where the wall time went: the in-process trainer its parts (rollouts, replay,
+  // sampling, updates, test rounds, checkpoints), each distributed node its parts and CPU seconds.
   bool profile = false;
 };
 
