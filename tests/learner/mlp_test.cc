@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
+#include <fstream>
 #include <stdexcept>
 #include <string>
 #include <tuple>
@@ -311,6 +313,30 @@ TEST(MlpBf16Test, WithoutBf16ProductsSettingItSaysWhatItNeeds) {
     EXPECT_NE(std::string(e.what()).find("AVX-512"), std::string::npos) << e.what();
   }
   EXPECT_EQ(net.precision(), Precision::kFp32);
+}
+
+// libxsmm's initialisation sets OMP_PROC_BIND=TRUE in the environment where it is unset, which
+// every process started from ours would inherit (a distributed run's nodes got their OpenMP
+// threads bound to one core). /proc/self/environ holds the environment as the process started.
+TEST(MlpBf16Test, TheMatrixProductsLeaveTheEnvironmentAsItStarted) {
+  std::ifstream start_env("/proc/self/environ");
+  std::string entry, at_start;
+  bool set_at_start = false;
+  while (std::getline(start_env, entry, '\0')) {
+    if (entry.rfind("OMP_PROC_BIND=", 0) == 0) set_at_start = true, at_start = entry.substr(14);
+  }
+  Mlp net(32, {64}, 4, OutputActivation::kTanh, 1);
+  const Eigen::MatrixXf x = uniform_matrix(32, 16, 1.0f, 2);
+  net.forward(x);
+  if (bf16_supported()) {
+    net.set_precision(Precision::kBf16);
+    net.forward(x);
+  }
+  const char* now = std::getenv("OMP_PROC_BIND");
+  EXPECT_EQ(now != nullptr, set_at_start) << (now ? now : "(unset)");
+  if (now != nullptr && set_at_start) {
+    EXPECT_EQ(std::string(now), at_start);
+  }
 }
 
 TEST(PrecisionTest, NamesRoundTripAndAnUnknownNameIsRefused) {
