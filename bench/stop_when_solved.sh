@@ -6,8 +6,8 @@
 # over 100 fresh test episodes (`tdaher eval --episodes 100`) while the run goes on. Only if that
 # score reaches THRESHOLD too does the run get SIGTERM (its rows stay in progress.csv, its last
 # checkpoint in checkpoints/); otherwise it trains on and the next candidate row is judged.
-# Checks every 5 s (rows of the fast configs come every 20-60 s) until every run dir given has a progress.csv and no training process (a queued
-# run is waited for).
+# Checks every 5 s (the fast configs write a row every 20-60 s) until every run dir given has a
+# progress.csv and no training process (a queued run is waited for).
 #   bench/stop_when_solved.sh [--threshold 0.8] [--rows 3] RUN_DIR...
 # e.g. beside bench/arms.sh:  bench/stop_when_solved.sh runs/push/relay/seed{0,1,2}
 set -euo pipefail
