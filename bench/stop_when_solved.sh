@@ -30,7 +30,7 @@ trap 'rm -rf "$scratch"' EXIT
 train_pid() {  # the `tdaher train` process writing run dir $1 (not an eval of it)
   pgrep -f -- "train .*--run-dir $1( |$)" || true
 }
-at_least() { awk -v a="$1" -v b="$2" 'BEGIN { exit !(a >= b) }'; }
+at_least() { awk -v a="$1" -v b="$2" 'BEGIN { exit !(a >= b - 1e-9) }'; }  # a mean of exactly 0.8 counts
 
 declare -A judged  # run dir -> the row count of its last judged candidate
 while true; do
@@ -42,7 +42,7 @@ while true; do
     n=$(($(wc -l < "$d/progress.csv") - 1))
     [[ ${judged[$d]:-} == "$n" ]] && continue
     mean=$(tail -n +2 "$d/progress.csv" | head -n "$n" | tail -n "$rows" |
-           awk -F, -v n="$rows" '{ s += $6; k++ } END { if (k == n) printf "%.3f", s / k }')
+           awk -F, -v n="$rows" '{ s += $6; k++ } END { if (k == n) printf "%.6f", s / k }')
     [[ -n $mean ]] && at_least "$mean" "$threshold" || continue
     judged[$d]=$n
     sleep 2  # the row is written just before its checkpoint

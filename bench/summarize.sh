@@ -27,7 +27,7 @@ for d in "$@"; do
       s = $col["test_success_rate"]; e = $col["env_steps"]
       n++; sum += s; if (s > best) best = s; last = e; lasts = s
       prev2 = prev1; prev1 = cur; cur = s
-      if (n >= 3 && (cur + prev1 + prev2) / 3 >= 0.8 && !s8) s8 = e
+      if (n >= 3 && (cur + prev1 + prev2) / 3 >= 0.8 - 1e-9 && !s8) s8 = e
       if (s >= 0.5 && !t5) t5 = e; if (s >= 0.9 && !t9) t9 = e
       if (!t8) { u8 = $col["updates"]; w8 = $col["wall_s"] }
       if (s >= 0.8 && !t8) t8 = e
