@@ -156,7 +156,7 @@ float* transposed(const ConstMatrixRef& a) {
 // Precision::kBf16: libxsmm's bf16 kernels take a in its VNNI layout (k's pairs side by side:
 // a(i, 2p) and a(i, 2p + 1) at 2 * (p * m + i) and the next value) and b as plain column-major
 // bf16, k even, and sum in fp32 into c. Both operands are rounded into this thread's buffers on
-// each call (about 5 % of the product's time at 256 x 256 x 128).
+// each call (perf: the conversions are about 9 % of a bf16 update).
 using Bf16 = libxsmm_bfloat16;
 
 // Round to nearest even, as vcvtneps2bf16 does, which also treats denormal inputs as zero and
