@@ -5,7 +5,6 @@
 #include <cstring>
 #include <stdexcept>
 #include <string>
-#include <utility>
 #include <vector>
 
 #if TDAHER_GEMM_LIBXSMM
@@ -24,10 +23,6 @@ void require(bool ok, const char* what) {
 }
 
 #if TDAHER_GEMM_LIBXSMM
-// libxsmm JIT-compiles one kernel per shape (m, n, k, leading dimensions, beta, transposes) on the
-// first call and finds it in its registry after that: 0.97-0.99 of a core's FMA peak on the
-// hidden layers' shapes against Eigen's 0.65-0.67 (learner_bench's BM_Gemm*). All column-major:
-// c (m x n) = a (m x k) * op(b) + beta * c.
 // libxsmm's initialisation (run by its first dispatch otherwise) puts OMP_PROC_BIND=TRUE into the
 // process's environment where it is unset. This process's OpenMP runtime read its settings
 // before, but every process it starts would inherit it: `tdaher train`'s own bf16 check then
@@ -41,34 +36,15 @@ void require(bool ok, const char* what) {
   return true;
 }();
 
-// libxsmm's dispatch looks a kernel up in its registry, and takes a mutex to do so for bf16: the
-// learner's threads then queue on it at every product, and where other processes share the cores
-// (a distributed run's actors) a holder descheduled stalls the others (bf16 updates there ran
-// 1.1x slower than fp32 ones, at 8,500 context switches a second). So each thread keeps the
-// kernels of the update's few shapes itself, in first-use order.
-struct KernelKey {
-  int m, n, k, lda, ldb, ldc;
-  float beta;
-  int flags;
-  bool operator==(const KernelKey&) const = default;
-};
-template <class Kernel, class Dispatch> Kernel cached_kernel(const KernelKey& key, Dispatch dispatch) {
-  thread_local std::vector<std::pair<KernelKey, Kernel>> kernels;
-  for (const auto& [k, kernel] : kernels) {
-    if (k == key) return kernel;
-  }
-  const Kernel kernel = dispatch();
-  if (kernel != nullptr) kernels.emplace_back(key, kernel);
-  return kernel;
-}
-
+// libxsmm JIT-compiles one kernel per shape (m, n, k, leading dimensions, beta, transposes) on the
+// first call and finds it in its registry after that: 0.97-0.99 of a core's FMA peak on the
+// hidden layers' shapes against Eigen's 0.65-0.67 (learner_bench's BM_Gemm*). All column-major:
+// c (m x n) = a (m x k) * op(b) + beta * c.
 void xsmm(const float* a, int lda, const float* b, int ldb, float* c, int ldc, int m, int n, int k, float beta,
           bool transpose_b) {
   const float alpha = 1.0f;
   const int flags = transpose_b ? LIBXSMM_GEMM_FLAG_TRANS_B : LIBXSMM_GEMM_FLAG_NONE;
-  const auto kernel = cached_kernel<libxsmm_smmfunction>({m, n, k, lda, ldb, ldc, beta, flags}, [&] {
-    return libxsmm_smmdispatch(m, n, k, &lda, &ldb, &ldc, &alpha, &beta, &flags, nullptr);
-  });
+  const libxsmm_smmfunction kernel = libxsmm_smmdispatch(m, n, k, &lda, &ldb, &ldc, &alpha, &beta, &flags, nullptr);
   if (kernel == nullptr) throw std::runtime_error("libxsmm: no kernel for this matrix product's shape");
   kernel(a, b, c);
 }
@@ -208,15 +184,10 @@ Bf16* grown(std::vector<Bf16>& buffer, std::size_t size) {
   return buffer.data();
 }
 
-libxsmm_bsmmfunction dispatch_bf16(int m, int n, int k, int ldc, float beta) {
+libxsmm_bsmmfunction bf16_kernel(int m, int n, int k, int ldc, float beta) {
   const float alpha = 1.0f;
   const int flags = LIBXSMM_GEMM_FLAG_VNNI_A, lda = m, ldb = k;
   return libxsmm_bsmmdispatch(m, n, k, &lda, &ldb, &ldc, &alpha, &beta, &flags, nullptr);
-}
-
-libxsmm_bsmmfunction bf16_kernel(int m, int n, int k, int ldc, float beta) {
-  return cached_kernel<libxsmm_bsmmfunction>({m, n, k, m, k, ldc, beta, LIBXSMM_GEMM_FLAG_VNNI_A},
-                                             [&] { return dispatch_bf16(m, n, k, ldc, beta); });
 }
 
 // The VNNI form of a^T (m x k) for a (k x m, lda), without an fp32 transpose first:
@@ -295,14 +266,12 @@ namespace tdaher::learner {
 
 bool bf16_supported() {
 #if TDAHER_GEMM_LIBXSMM
-  static const bool supported = detail::dispatch_bf16(32, 32, 32, 32, 0.0f) != nullptr;
+  static const bool supported = detail::bf16_kernel(32, 32, 32, 32, 0.0f) != nullptr;
   return supported;
 #else
   return false;
 #endif
 }
-
-std::string_view precision_name(Precision precision) { return precision == Precision::kBf16 ? "bf16" : "fp32"; }
 
 Precision precision_from_name(std::string_view name) {
   if (name == "fp32") return Precision::kFp32;

@@ -339,10 +339,9 @@ TEST(MlpBf16Test, TheMatrixProductsLeaveTheEnvironmentAsItStarted) {
   }
 }
 
-TEST(PrecisionTest, NamesRoundTripAndAnUnknownNameIsRefused) {
-  EXPECT_EQ(precision_from_name(precision_name(Precision::kFp32)), Precision::kFp32);
-  EXPECT_EQ(precision_from_name(precision_name(Precision::kBf16)), Precision::kBf16);
-  EXPECT_EQ(precision_name(Precision::kBf16), "bf16");
+TEST(PrecisionTest, TheConfigsNamesAreKnownAndAnUnknownNameIsRefused) {
+  EXPECT_EQ(precision_from_name("fp32"), Precision::kFp32);
+  EXPECT_EQ(precision_from_name("bf16"), Precision::kBf16);
   EXPECT_THROW(precision_from_name("fp16"), std::invalid_argument);
 }
 

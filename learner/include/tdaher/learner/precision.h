@@ -18,8 +18,7 @@ enum class Precision {
 // Whether this build and CPU run kBf16: the libxsmm build on an AVX-512 CPU.
 bool bf16_supported();
 
-// "fp32" / "bf16", and back; precision_from_name throws std::invalid_argument for another name.
-std::string_view precision_name(Precision precision);
+// "fp32" or "bf16" (ddpg.precision's values); throws std::invalid_argument for another name.
 Precision precision_from_name(std::string_view name);
 
 }  // namespace tdaher::learner

@@ -39,12 +39,6 @@ class PhaseClock {
   void merge(const PhaseClock& other) {
     for (const auto& [name, s] : other.parts_) add(name, s);
   }
-  double seconds(const char* part) const {
-    for (const auto& [name, s] : parts_) {
-      if (std::strcmp(name, part) == 0) return s;
-    }
-    return 0;
-  }
 
   // "profile: WHO: 12.3 s wall, 10.1 s CPU (this process): part 5.0 s (41%), ..., other 1.2 s (10%)",
   // shares of `wall` (the loop's seconds since it started); "other" is what no part covered.
