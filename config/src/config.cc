@@ -601,6 +601,11 @@ void check_gaps(const RunConfig& c, const std::string& source) {
                       ": choose one (twin critics are two critics whose actor follows the first; an ensemble's "
                       "actor follows the mean of ddpg.critics)");
   }
+  if (c.her.relay && c.ddpg.actor_every % 2 == 0) {
+    throw ConfigError(source + ": ddpg.actor_every " + std::to_string(c.ddpg.actor_every) +
+                      " with her.relay: the relay's updates alternate task and reach batches, so an even delay "
+                      "would step the actor on reach batches only; use an odd ddpg.actor_every");
+  }
   if (c.dds.max_message_size != 0 && c.dds.max_message_size < 1024) {
     throw ConfigError(source +
                       ": key 'dds.max_message_size' expects 0 (the profile's) or an integer in [1024, 65500], got " +

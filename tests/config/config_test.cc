@@ -245,6 +245,11 @@ TEST(ConfigTest, EnsembleCritics) {
   EXPECT_NE(error_of("task: FetchSlide\n", {"ddpg.twin_critics=true", "ddpg.critics=3"})
                 .find("ddpg.twin_critics with ddpg.critics 3 and ddpg.target_critics 0: choose one"),
             std::string::npos);
+  // The relay alternates task and reach updates: an even policy delay would never step on a task batch.
+  EXPECT_NE(error_of("task: FetchPush\n", {"her.relay=true", "ddpg.actor_every=2"})
+                .find("ddpg.actor_every 2 with her.relay: the relay's updates alternate task and reach batches"),
+            std::string::npos);
+  EXPECT_EQ(from_overrides({"task=FetchPush", "her.relay=true", "ddpg.actor_every=3"}).ddpg.actor_every, 3);
   EXPECT_NE(error_of("ddpg:\n  critics: 0\n").find("'ddpg.critics' expects an integer in [1, 16]"), std::string::npos);
 }
 
