@@ -11,7 +11,8 @@
 //    like mktemp's (a '.') runs on each vendor (domains 108, 109), a second run with a live run's name is refused (domains 118, 119), and a
 //    node that fails at every start ends the run and a broken DDS profile is refused before any
 //    node starts (domain 113);
-//  - RHER's relay in lockstep reproduces --inproc on FetchPush (domain 117);
+//  - RHER's relay in lockstep reproduces --inproc on FetchPush (domain 117), and so does REDQ's
+//    ensemble with a delayed actor on FetchReach with Cyclone DDS (domain 182);
 //  - a run stopped with Ctrl-C after 3 rows resumes with `train --resume` to its budget, on each
 //    vendor (domains 171, 172).
 #include <gtest/gtest.h>
@@ -124,6 +125,14 @@ TEST(LockstepOverDds, ReproducesTheInProcessRelayTrainerWithFastDds) {
       {"--set", "her.relay=true", "--set", "train.epochs=3", "--set", "train.cycles_per_epoch=4", "--set",
        "train.batches_per_cycle=4", "--set", "train.batch_size=64", "--set", "ddpg.hidden=32"},
       "fetch_push_fast.yaml");
+}
+
+// REDQ's ensemble with a delayed actor: the learner node draws each update's target critics from
+// the seed and the update's number, and steps the actor on every second update, as in-process.
+TEST(LockstepOverDds, ReproducesTheInProcessEnsembleTrainerWithCycloneDds) {
+  expect_lockstep_reproduces_inproc("cyclonedds", 182,
+                                    {"--set", "ddpg.critics=3", "--set", "ddpg.target_critics=2", "--set",
+                                     "ddpg.actor_every=2", "--set", "ddpg.layer_norm=true"});
 }
 
 // Replay and learner on Fast DDS, two actor workers on Cyclone DDS: every Episode, EvalResult and
