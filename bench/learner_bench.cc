@@ -105,7 +105,7 @@ void BM_DdpgUpdate(benchmark::State& state) {
 }
 BENCHMARK(BM_DdpgUpdate)
     ->ArgNames({"batch", "hidden", "layer_norm", "threads"})
-    ->ArgsProduct({{256, 2048}, {kHidden}, {0}, {1, 2}})
+    ->ArgsProduct({{256, 512, 1024, 2048}, {kHidden}, {0}, {1, 2}})
     ->Args({2048, kHidden, 1, 1})
     ->Args({2048, kHidden, 1, 2})
     ->Args({2048, 512, 0, 1})
@@ -137,7 +137,7 @@ void BM_DdpgUpdateBf16(benchmark::State& state) {
 }
 BENCHMARK(BM_DdpgUpdateBf16)
     ->ArgNames({"batch", "threads"})
-    ->ArgsProduct({{256, 2048}, {1, 2}})
+    ->ArgsProduct({{256, 512, 1024, 2048}, {1, 2}})
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <exception>
 #include <stdexcept>
 #include <string>
@@ -20,6 +21,11 @@ constexpr std::uint64_t kCritic2SeedOffset = 0xD1B54A32D192ED03ULL;
 constexpr std::uint64_t kTargetDrawSeedOffset = 0x8CB92BA72F3D8DD7ULL;
 constexpr int kMaxCritics = 16;
 constexpr int kMaxThreads = 256;
+// Ddpg::update on 2 threads, 3 x 256 nets, split by pass against by rows (learner_bench, one run):
+// bf16 1.07 against 1.16 ms at batch 256, 2.05 against 2.11 at 512, but 4.41 against 4.19 at
+// 1024 and 9.5 against 9.1 at 2048; fp32 the same at 256 and 512 (1.8, 3.5 ms), slower beyond
+// (7.6 against 6.9 at 1024). A slice of more rows than this is split by rows only.
+constexpr int kMaxPassSplitRows = 512;
 
 // SplitMix64's output function: a well-mixed 64-bit value of x.
 std::uint64_t mix(std::uint64_t x) {
@@ -67,6 +73,19 @@ std::pair<std::size_t, std::size_t> part_of(std::size_t n, int k, int parts) {
     return i == parts ? n : n * static_cast<std::size_t>(i) / static_cast<std::size_t>(parts) / 16 * 16;
   };
   return {cut(k), cut(k + 1)};
+}
+
+// Whether no value is an Inf or a NaN (all exponent bits set): one pass without an early exit,
+// which the compiler vectorises. Eigen's isFinite().all() tested a value at a time: 4 % of a bf16
+// update at batch 256.
+bool all_finite(const float* values, std::size_t n) {
+  std::uint32_t nonfinite = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    std::uint32_t bits;
+    std::memcpy(&bits, values + i, sizeof bits);
+    nonfinite |= static_cast<std::uint32_t>((bits & 0x7f800000u) == 0x7f800000u);
+  }
+  return nonfinite == 0;
 }
 
 void polyak_average(float polyak, std::span<const float> main, std::span<float> target) {
@@ -165,17 +184,21 @@ Ddpg::SliceNets Ddpg::own_nets() {
   return {actor_, critic_, target_actor_, target_critic_, extra_critics_, extra_targets_};
 }
 
-Ddpg::SliceSums Ddpg::slice_gradients(SliceNets nets, SliceBuffers& b, const TransitionBatch& batch, int begin, int end,
-                                      const std::vector<int>& targets, bool actor_due) const {
-  const int n = end - begin;
-  const int obs_goal = config_.obs_dim + config_.goal_dim;
-  const auto batch_size = static_cast<float>(batch.size);  // every row's loss is weighted by 1 / it
-  const auto actions = static_cast<float>(config_.action_dim);
+Ddpg::SliceRows Ddpg::slice_rows(const TransitionBatch& batch, int begin, int end) const {
   const auto obs_offset = static_cast<std::size_t>(begin) * static_cast<std::size_t>(config_.obs_dim);
-  const float* o = batch.o.data() + obs_offset;
-  const float* o2 = batch.o2.data() + obs_offset;
-  const float* g = batch.g.data() + static_cast<std::size_t>(begin) * static_cast<std::size_t>(config_.goal_dim);
-  const float* u = batch.u.data() + static_cast<std::size_t>(begin) * static_cast<std::size_t>(config_.action_dim);
+  return {end - begin,
+          batch.o.data() + obs_offset,
+          batch.o2.data() + obs_offset,
+          batch.g.data() + static_cast<std::size_t>(begin) * static_cast<std::size_t>(config_.goal_dim),
+          batch.u.data() + static_cast<std::size_t>(begin) * static_cast<std::size_t>(config_.action_dim),
+          batch.r.data() + begin,
+          static_cast<float>(batch.size)};
+}
+
+Ddpg::SliceSums Ddpg::critic_gradients(SliceNets nets, SliceBuffers& b, const SliceRows& rows,
+                                       const std::vector<int>& targets) const {
+  const int n = rows.n;
+  const int obs_goal = config_.obs_dim + config_.goal_dim;
   b.inputs.resize(obs_goal + config_.action_dim, n);
   auto observed = b.inputs.topRows(obs_goal);
   auto action_rows = b.inputs.bottomRows(config_.action_dim);
@@ -183,7 +206,7 @@ Ddpg::SliceSums Ddpg::slice_gradients(SliceNets nets, SliceBuffers& b, const Tra
   SliceSums sums;
 
   // TD targets from the target nets at o2 (the goal does not change within a transition).
-  detail::write_actor_input(config_, normalization, o2, g, n, b.inputs);
+  detail::write_actor_input(config_, normalization, rows.o2, rows.g, n, b.inputs);
   action_rows = nets.target_actor.forward(observed);  // tanh output = pi_targ / max_u
   const Eigen::MatrixXf& q_first = nets.target_at(targets.front()).forward(b.inputs);
   if (targets.size() > 1) {
@@ -192,46 +215,57 @@ Ddpg::SliceSums Ddpg::slice_gradients(SliceNets nets, SliceBuffers& b, const Tra
       b.q_min = b.q_min.cwiseMin(nets.target_at(targets[i]).forward(b.inputs));
   }
   const Eigen::MatrixXf& q_next = targets.size() > 1 ? b.q_min : q_first;
-  const Eigen::Map<const Eigen::RowVectorXf> rewards(batch.r.data() + begin, n);
+  const Eigen::Map<const Eigen::RowVectorXf> rewards(rows.r, n);
   b.targets = (rewards.array() + config_.gamma * q_next.array()).max(-config_.clip_return).min(0.0f).matrix();
 
-  // Actor gradient through the critic(s) as they are now. A critic sees pi / max_u, which is the
-  // actor net's tanh output itself, so d loss / d output needs no max_u factor. An ensemble's
-  // actor follows the mean of its critics' values; twin critics' follows the first.
-  detail::write_actor_input(config_, normalization, o, g, n, b.inputs);
-  if (actor_due) {
-    const Eigen::MatrixXf& pi = nets.actor.forward(observed);
-    action_rows = pi;
-    const int followed = config_.twin_critics ? 1 : 1 + static_cast<int>(nets.extra_critics.size());
-    const float weight = 1.0f / static_cast<float>(followed);
-    b.q_grad.setConstant(1, n, -weight / batch_size);
-    for (int k = 0; k < followed; ++k) {
-      Mlp& critic = nets.critic_at(k);
-      sums.q_pi += weight * critic.forward(b.inputs).sum();
-      critic.backward_input(b.q_grad, b.critic_input_grad);
-      if (k == 0) {
-        b.actor_output_grad = b.critic_input_grad.bottomRows(config_.action_dim) +
-                              (2.0f * config_.action_l2 / (batch_size * actions)) * pi;
-      } else {
-        b.actor_output_grad += b.critic_input_grad.bottomRows(config_.action_dim);
-      }
-    }
-    sums.pi_squared = pi.squaredNorm();
-    nets.actor.backward(b.actor_output_grad, nullptr, Mlp::Gradients::kReplace);
-  }
-
-  // Critic gradient on the stored actions.
-  action_rows = Eigen::Map<const Eigen::MatrixXf>(u, config_.action_dim, n) / config_.max_u;
+  // Every critic's gradient on the stored actions.
+  detail::write_actor_input(config_, normalization, rows.o, rows.g, n, b.inputs);
+  action_rows = Eigen::Map<const Eigen::MatrixXf>(rows.u, config_.action_dim, n) / config_.max_u;
   const Eigen::MatrixXf& q = nets.critic.forward(b.inputs);
   sums.q = q.sum();
   sums.squared_error = (q - b.targets).squaredNorm();
-  b.q_grad = (2.0f / batch_size) * (q - b.targets);
+  b.q_grad = (2.0f / rows.batch_size) * (q - b.targets);
   nets.critic.backward(b.q_grad, nullptr, Mlp::Gradients::kReplace);
   for (Mlp& critic : nets.extra_critics) {
     const Eigen::MatrixXf& qk = critic.forward(b.inputs);
-    b.q_grad = (2.0f / batch_size) * (qk - b.targets);
+    b.q_grad = (2.0f / rows.batch_size) * (qk - b.targets);
     critic.backward(b.q_grad, nullptr, Mlp::Gradients::kReplace);
   }
+  return sums;
+}
+
+Ddpg::SliceSums Ddpg::actor_gradients(SliceNets nets, SliceBuffers& b, const SliceRows& rows) const {
+  const int n = rows.n;
+  const int obs_goal = config_.obs_dim + config_.goal_dim;
+  const auto actions = static_cast<float>(config_.action_dim);
+  b.inputs.resize(obs_goal + config_.action_dim, n);
+  auto action_rows = b.inputs.bottomRows(config_.action_dim);
+  SliceSums sums;
+
+  // The gradient through the critic(s) as they are now. A critic sees pi / max_u, which is the
+  // actor net's tanh output itself, so d loss / d output needs no max_u factor. An ensemble's
+  // actor follows the mean of its critics' values; twin critics' follows the first. Only the
+  // critics' input gradients are taken: their parameters' gradients stay the critic pass's.
+  detail::write_actor_input(config_, input_normalization(obs_normalizer_, goal_normalizer_), rows.o, rows.g, n,
+                            b.inputs);
+  const Eigen::MatrixXf& pi = nets.actor.forward(b.inputs.topRows(obs_goal));
+  action_rows = pi;
+  const int followed = config_.twin_critics ? 1 : 1 + static_cast<int>(nets.extra_critics.size());
+  const float weight = 1.0f / static_cast<float>(followed);
+  b.q_grad.setConstant(1, n, -weight / rows.batch_size);
+  for (int k = 0; k < followed; ++k) {
+    Mlp& critic = nets.critic_at(k);
+    sums.q_pi += weight * critic.forward(b.inputs).sum();
+    critic.backward_input(b.q_grad, b.critic_input_grad);
+    if (k == 0) {
+      b.actor_output_grad = b.critic_input_grad.bottomRows(config_.action_dim) +
+                            (2.0f * config_.action_l2 / (rows.batch_size * actions)) * pi;
+    } else {
+      b.actor_output_grad += b.critic_input_grad.bottomRows(config_.action_dim);
+    }
+  }
+  sums.pi_squared = pi.squaredNorm();
+  nets.actor.backward(b.actor_output_grad, nullptr, Mlp::Gradients::kReplace);
   return sums;
 }
 
@@ -242,27 +276,38 @@ Ddpg::SliceNets Ddpg::replica_nets(Replica& r) {
 UpdateStats Ddpg::update(const TransitionBatch& batch) {
   check_batch(batch, config_);
   const int n = batch.size;
-  const int slices = std::min(config_.threads, n);
+  const bool actor_due = (num_updates_ + 1) % config_.actor_every == 0;
+  // An even thread count splits an update with the actor's pass by pass as well as by rows, while
+  // a slice has at most kMaxPassSplitRows rows: each slice's target + critic pass on one thread,
+  // its actor pass (forward and input gradients through the critics) on another. The two take
+  // about the same flops, for one critic or REDQ's ensemble, and each product runs on twice the
+  // rows; T = 2 thus computes the T = 1 update itself. Otherwise (an odd T, a critics-only
+  // update, larger slices) the rows alone are sliced, T ways.
+  const bool by_pass =
+      actor_due && config_.threads % 2 == 0 && n / std::max(config_.threads / 2, 1) <= kMaxPassSplitRows;
+  const int slices = std::min(by_pass ? config_.threads / 2 : config_.threads, n);
+  const int units = by_pass ? 2 * slices : slices;  // unit u < slices: slice u's critic pass
   const auto slice_begin = [&](int s) { return static_cast<int>(static_cast<std::int64_t>(n) * s / slices); };
   const SliceNets own = own_nets();
-  std::vector<SliceSums> sums(static_cast<std::size_t>(slices));
-  std::vector<std::exception_ptr> errors(static_cast<std::size_t>(slices));
-  std::vector<char> finite(static_cast<std::size_t>(slices), 1);
+  std::vector<SliceSums> sums(static_cast<std::size_t>(units));
+  std::vector<std::exception_ptr> errors(static_cast<std::size_t>(units));
+  std::vector<char> finite(static_cast<std::size_t>(units), 1);
   UpdateStats stats{};
   float actor_step = 0, critic_step = 0;
   std::vector<float> extra_steps(extra_adams_.size());
   bool target_due = false;
   const std::vector<int> targets = target_critics_of(num_updates_ + 1);
-  const bool actor_due = (num_updates_ + 1) % config_.actor_every == 0;
   stats.actor_stepped = actor_due;
 
   // Slice 0 of the batch runs through these nets, slice s through replica s - 1, on a team of
-  // OpenMP threads (one thread: no team). The parameter-wise work around the slices (the
-  // replicas' copies of the parameters, the gradients' sum in slice order, the finite check,
-  // Adam, the targets) is cut into a part per thread, so that no core waits for another's serial
-  // part: it was 0.34 ms of a 3.4 ms update on 2 threads. Each value gets the same operations in
-  // the same order whatever the number of parts.
-#pragma omp parallel num_threads(slices) if (slices > 1)
+  // OpenMP threads (one thread: no team). Split by pass, slice s's actor pass runs through that
+  // slice's actor and replica slices - 1 + s's critics (read only: their own parameter gradients
+  // are not taken). The parameter-wise work around the units (the replicas' copies of the
+  // parameters, the gradients' sum in slice order, the finite check, Adam, the targets) is cut
+  // into a part per thread, so that no core waits for another's serial part: it was 0.34 ms of a
+  // 3.4 ms update on 2 threads. Each value gets the same operations in the same order whatever
+  // the number of parts.
+#pragma omp parallel num_threads(units) if (units > 1)
   {
     const int t = omp_get_thread_num(), team = omp_get_num_threads();
     const auto part = [&](std::span<const float> v) { return part_of(v.size(), t, team); };
@@ -270,28 +315,42 @@ UpdateStats Ddpg::update(const TransitionBatch& batch) {
       const auto [b, e] = part(from.parameters());
       std::copy(from.parameters().begin() + b, from.parameters().begin() + e, to.parameters().begin() + b);
     };
-    // The replicas of this batch's slices (a batch smaller than the thread count has fewer).
-    const std::span<Replica> used(replicas_.data(), static_cast<std::size_t>(slices - 1));
-    for (Replica& r : used) {
-      const SliceNets copy = replica_nets(r);
-      copy_part(own.actor, copy.actor);
+    // The replicas this update uses: the slices' (all nets), then the actor passes' (critics).
+    const std::span<Replica> used(replicas_.data(), static_cast<std::size_t>(units - 1));
+    const std::span<Replica> slice_replicas = used.first(static_cast<std::size_t>(slices - 1));
+    for (std::size_t i = 0; i < used.size(); ++i) {
+      const SliceNets copy = replica_nets(used[i]);
       copy_part(own.critic, copy.critic);
+      for (std::size_t k = 0; k < own.extra_critics.size(); ++k) copy_part(own.extra_critics[k], copy.extra_critics[k]);
+      if (i >= slice_replicas.size()) continue;
+      copy_part(own.actor, copy.actor);
       copy_part(own.target_actor, copy.target_actor);
       copy_part(own.target_critic, copy.target_critic);
-      for (std::size_t k = 0; k < own.extra_critics.size(); ++k) {
-        copy_part(own.extra_critics[k], copy.extra_critics[k]);
-        copy_part(own.extra_targets[k], copy.extra_targets[k]);
-      }
+      for (std::size_t k = 0; k < own.extra_critics.size(); ++k) copy_part(own.extra_targets[k], copy.extra_targets[k]);
     }
 #pragma omp barrier
-    for (int s = t; s < slices; s += team) {
-      const auto i = static_cast<std::size_t>(s);
+    for (int u = t; u < units; u += team) {
+      const int s = u < slices ? u : u - slices;
+      const SliceRows rows = slice_rows(batch, slice_begin(s), slice_begin(s + 1));
+      const SliceNets slice = s == 0 ? own : replica_nets(replicas_[static_cast<std::size_t>(s - 1)]);
+      SliceBuffers& buffers = s == 0 ? buffers_ : replicas_[static_cast<std::size_t>(s - 1)].buffers;
       try {
-        sums[i] = s == 0 ? slice_gradients(own, buffers_, batch, 0, slice_begin(1), targets, actor_due)
-                         : slice_gradients(replica_nets(replicas_[i - 1]), replicas_[i - 1].buffers, batch,
-                                           slice_begin(s), slice_begin(s + 1), targets, actor_due);
+        if (u >= slices) {
+          Replica& reader = replicas_[static_cast<std::size_t>(slices - 1 + s)];
+          const SliceNets through{slice.actor,         reader.critic,        slice.target_actor,
+                                  slice.target_critic, reader.extra_critics, slice.extra_targets};
+          sums[static_cast<std::size_t>(u)] = actor_gradients(through, reader.buffers, rows);
+        } else {
+          SliceSums& out = sums[static_cast<std::size_t>(u)];
+          out = critic_gradients(slice, buffers, rows, targets);
+          if (actor_due && !by_pass) {
+            const SliceSums actor = actor_gradients(slice, buffers, rows);
+            out.q_pi = actor.q_pi;
+            out.pi_squared = actor.pi_squared;
+          }
+        }
       } catch (...) {
-        errors[i] = std::current_exception();
+        errors[static_cast<std::size_t>(u)] = std::current_exception();
       }
     }
 #pragma omp barrier
@@ -301,8 +360,8 @@ UpdateStats Ddpg::update(const TransitionBatch& batch) {
       const auto [b, e] = part(net.gradients());
       const auto len = static_cast<Eigen::Index>(e - b);
       Eigen::Map<Eigen::ArrayXf> g(net.gradients().data() + b, len);
-      for (Replica& r : used) g += Eigen::Map<const Eigen::ArrayXf>(replica_net(r).gradients().data() + b, len);
-      return g.isFinite().all();
+      for (Replica& r : slice_replicas) g += Eigen::Map<const Eigen::ArrayXf>(replica_net(r).gradients().data() + b, len);
+      return all_finite(g.data(), e - b);
     };
     if (!failed) {
       bool ok = !actor_due || add_and_check(own.actor, [](Replica& r) -> Mlp& { return r.actor; });

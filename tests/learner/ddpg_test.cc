@@ -351,10 +351,10 @@ TEST(DdpgTest, ANonFiniteStepIsSkippedAndChangesNothing) {
   EXPECT_EQ(checkpoint(ddpg), checkpoint(reference));
 }
 
-// With T threads an update cuts its batch into T slices and adds up their gradients: the same
-// step as one thread's up to float rounding (twin critics and layer norm included, and a batch
-// with fewer rows than threads), the same bits for the same T every time, and a checkpoint does
-// not depend on T.
+// With T threads an update cuts its batch into slices (an even T: T / 2, each split by pass) and
+// adds up their gradients: the same step as one thread's up to float rounding (twin critics and
+// layer norm included, and a batch with fewer rows than threads), the same bits for the same T
+// every time, and a checkpoint does not depend on T.
 TEST(DdpgTest, ThreadsSplitTheBatchIntoSlicesAndTakeTheWholeBatchsStep) {
   for (const bool twin : {false, true}) {
     DdpgConfig one = small_config();
@@ -362,7 +362,7 @@ TEST(DdpgTest, ThreadsSplitTheBatchIntoSlicesAndTakeTheWholeBatchsStep) {
     one.layer_norm = twin;
     Ddpg serial(one);
     feed_normalizers(serial);
-    for (const int threads : {2, 3, 7}) {
+    for (const int threads : {2, 3, 4, 6, 7}) {
       SCOPED_TRACE("twin critics and layer norm " + std::to_string(twin) + ", " + std::to_string(threads) + " threads");
       DdpgConfig many = one;
       many.threads = threads;
@@ -401,6 +401,74 @@ TEST(DdpgTest, ThreadsSplitTheBatchIntoSlicesAndTakeTheWholeBatchsStep) {
       loaded.load(in);
       EXPECT_EQ(checkpoint(loaded), checkpoint(split));
     }
+  }
+}
+
+// An even thread count splits an update that steps the actor by pass as well as by rows (the
+// targets and the critics' gradients on one thread, the actor's gradient through copies of the
+// critics on another), so two threads take one thread's step bit for bit: for one critic, twin
+// critics with layer norm, and an ensemble, a batch of one row included. A delayed actor's
+// critics-only updates are sliced by rows (two threads: close to one thread's, and the same bits
+// every time), and four and six threads (above) are two and three slices split by pass.
+TEST(DdpgTest, AnEvenThreadCountSplitsTheActorsUpdateByPass) {
+  struct Case {
+    const char* name;
+    bool twin, layer_norm;
+    int critics, target_critics, actor_every;
+  };
+  for (const Case& k : {Case{"one critic", false, false, 1, 0, 1}, Case{"twin critics, layer norm", true, true, 1, 0, 1},
+                        Case{"ensemble", false, false, 4, 2, 1}, Case{"ensemble, delayed actor", false, true, 3, 2, 2}}) {
+    SCOPED_TRACE(k.name);
+    DdpgConfig one = small_config();
+    one.twin_critics = k.twin;
+    one.layer_norm = k.layer_norm;
+    one.critics = k.critics;
+    one.target_critics = k.target_critics;
+    one.actor_every = k.actor_every;
+    Ddpg start(one);
+    feed_normalizers(start);
+    DdpgConfig two = one;
+    two.threads = 2;
+    const auto from_start = [&](const DdpgConfig& c) {
+      auto d = std::make_unique<Ddpg>(c);
+      std::istringstream in(checkpoint(start));
+      d->load(in);
+      return d;
+    };
+    auto serial = from_start(one), split = from_start(two), again = from_start(two);
+    for (int step = 0; step < 6; ++step) {
+      const TransitionBatch batch = random_batch(one, step == 5 ? 1 : 61, 300 + static_cast<std::uint64_t>(step));
+      const UpdateStats a = serial->update(batch), b = split->update(batch);
+      again->update(batch);
+      ASSERT_EQ(a.actor_stepped, b.actor_stepped);
+      if (k.actor_every == 1) {
+        EXPECT_EQ(b.critic_loss, a.critic_loss);
+        EXPECT_EQ(b.actor_loss, a.actor_loss);
+        EXPECT_EQ(b.q_mean, a.q_mean);
+        EXPECT_EQ(checkpoint(*split), checkpoint(*serial)) << "after update " << step + 1;
+      } else {
+        EXPECT_NEAR(b.critic_loss, a.critic_loss, 1e-4 * (1 + std::abs(a.critic_loss)));
+        EXPECT_NEAR(b.actor_loss, a.actor_loss, 1e-4 * (1 + std::abs(a.actor_loss)));
+      }
+    }
+    EXPECT_EQ(checkpoint(*split), checkpoint(*again));
+    if (k.actor_every > 1) {
+      EXPECT_NE(checkpoint(*split), checkpoint(*serial));  // the sliced critics' rounding
+    }
+    EXPECT_NE(params(split->actor()), params(start.actor()));
+  }
+
+  // Up to 512 rows per two threads: a larger batch is sliced by rows (learner_bench: faster so).
+  DdpgConfig one = small_config(), two = small_config();
+  two.threads = 2;
+  for (const int rows : {512, 513}) {
+    Ddpg serial(one), split(two);
+    feed_normalizers(serial);
+    feed_normalizers(split);
+    const TransitionBatch batch = random_batch(one, rows, 400);
+    serial.update(batch);
+    split.update(batch);
+    EXPECT_EQ(checkpoint(split) == checkpoint(serial), rows == 512) << rows << " rows";
   }
 }
 

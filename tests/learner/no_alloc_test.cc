@@ -76,13 +76,17 @@ TEST(LearnerNoAllocTest, DdpgUpdateWithThreeLearnerThreadsOnceWarm) {
   SUCCEED();
 }
 
-// An ensemble's updates (other targets drawn each time) and a delayed actor's critics-only and
-// actor updates, once each kind has run and every target net has been drawn (a target net's
-// first forward pass sizes its buffers).
-TEST(LearnerNoAllocTest, EnsembleWithADelayedActorOnceWarm) {
+// Two threads split the update by pass: the actor pass's copies of the critics are kept too.
+TEST(LearnerNoAllocTest, DdpgUpdateWithTwoLearnerThreadsOnceWarm) {
+  ddpg_update_and_policy_act_once_warm(2);
+  SUCCEED();
+}
+
+void ensemble_with_a_delayed_actor_once_warm(int threads) {
   DdpgConfig c;
   c.obs_dim = 10, c.goal_dim = 3, c.action_dim = 4, c.hidden = 32, c.layers = 3;
   c.critics = 4, c.target_critics = 2, c.actor_every = 2;
+  c.threads = threads;
   Ddpg ddpg(c);
   const TransitionBatch batch = testing::random_batch(c, 16, 3);
   ddpg.update_normalizers(batch.o.data(), batch.g.data(), batch.size);
@@ -96,6 +100,18 @@ TEST(LearnerNoAllocTest, EnsembleWithADelayedActorOnceWarm) {
   EXPECT_FALSE(ddpg.update(batch).actor_stepped);
   EXPECT_TRUE(ddpg.update(batch).actor_stepped);
   ddpg.update_target();
+}
+
+// An ensemble's updates (other targets drawn each time) and a delayed actor's critics-only and
+// actor updates, once each kind has run and every target net has been drawn (a target net's
+// first forward pass sizes its buffers). On one thread and on three: with an even thread count
+// the actor's updates take half as many slices as the critics-only ones (Ddpg::update), so the
+// slices' buffers are resized at each switch between the two kinds.
+TEST(LearnerNoAllocTest, EnsembleWithADelayedActorOnceWarm) {
+  for (const int threads : {1, 3}) {
+    SCOPED_TRACE(std::to_string(threads) + " threads");
+    ensemble_with_a_delayed_actor_once_warm(threads);
+  }
 }
 
 }  // namespace

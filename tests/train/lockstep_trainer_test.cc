@@ -177,9 +177,10 @@ TEST(LockstepTrainerTest, ProgressIsTheSameForAnyNumberOfRolloutThreads) {
   }
 }
 
-// ddpg.threads splits each update's batch across learner threads: a fixed count gives the same
-// progress.csv every time and for any number of rollout threads; another count another run (the
-// same up to float rounding, which the rows' digits show).
+// ddpg.threads splits each update across learner threads: a fixed count gives the same
+// progress.csv every time and for any number of rollout threads. Two threads split an update by
+// pass and compute one thread's update itself; three slice the batch, another run (the same up to
+// float rounding, which the rows' digits show).
 TEST(LockstepTrainerTest, AFixedLearnerThreadCountReproducesTheRun) {
   const auto overrides = small_push_run("4");
   const auto progress = [&](const std::string& learner_threads, const std::string& rollout_threads) {
@@ -196,7 +197,8 @@ TEST(LockstepTrainerTest, AFixedLearnerThreadCountReproducesTheRun) {
   EXPECT_EQ(std::count(two.begin(), two.end(), '\n'), 3) << two;
   EXPECT_EQ(progress("2", "1"), two);
   EXPECT_EQ(progress("2", "2"), two);
-  EXPECT_NE(progress("1", "1"), two);
+  EXPECT_EQ(progress("1", "1"), two);
+  EXPECT_NE(progress("3", "1"), two);
 }
 
 std::string file_bytes(const std::filesystem::path& path) {

@@ -1,7 +1,6 @@
 #include "tdaher/train/lockstep_trainer.h"
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <exception>
@@ -11,7 +10,6 @@
 #include <mutex>
 #include <stdexcept>
 #include <string>
-#include <thread>
 
 #include "tdaher/experiment/builders.h"
 #include "tdaher/experiment/schedule.h"
@@ -20,27 +18,23 @@ namespace tdaher::train {
 namespace {
 
 // Calls fn(i) once for each i in [0, n), on up to `threads` threads (this one among them). The
-// first exception thrown is rethrown here once every call has ended.
+// first exception thrown is rethrown here once every call has ended. The threads are OpenMP's
+// pool, the one the learner's updates run on: between updates its threads spin a while before
+// they sleep (libgomp's default wait), and a rollout on a thread of its own had to share a core
+// with that spin (2.9 against 2.1-2.2 s of rollouts per 10,000 FetchPush fast env steps).
 void parallel_for(int n, int threads, const std::function<void(int)>& fn) {
   threads = std::clamp(threads, 1, std::max(n, 1));
-  std::atomic<int> next{0};
   std::exception_ptr error;
   std::mutex error_mu;
-  const auto work = [&] {
-    for (int i = next++; i < n; i = next++) {
-      try {
-        fn(i);
-      } catch (...) {
-        const std::lock_guard<std::mutex> lock(error_mu);
-        if (!error) error = std::current_exception();
-      }
+#pragma omp parallel for num_threads(threads) schedule(dynamic, 1) if (threads > 1)
+  for (int i = 0; i < n; ++i) {
+    try {
+      fn(i);
+    } catch (...) {
+      const std::lock_guard<std::mutex> lock(error_mu);
+      if (!error) error = std::current_exception();
     }
-  };
-  {
-    std::vector<std::jthread> helpers;
-    for (int t = 1; t < threads; ++t) helpers.emplace_back(work);
-    work();
-  }  // joined
+  }
   if (error) std::rethrow_exception(error);
 }
 

@@ -66,12 +66,15 @@ class Ddpg {
   // Then, with config.target_update_every > 0, update_target() after every that-many steps.
   // A step whose losses or gradients are not finite (NaN, Inf) is not taken: the nets, the Adams
   // and num_updates() stay as they were, and the stats say `skipped`.
-  // With config.threads = T > 1 the batch's rows are cut into T contiguous slices; slice 0 runs
+  // With config.threads = T > 1 the batch's rows are cut into contiguous slices; slice 0 runs
   // through these nets on the calling thread and slice s > 0 through copies of them on a thread
-  // of its own, and the slices' gradients and loss sums are added in slice order. So the step is
-  // the full batch's up to float rounding, and the same T always gives the same bits; T = 1 is
-  // the one-thread computation itself. The threads are OpenMP's pool (kept between updates: a
-  // thread made per update cost more than it saved at batch 256).
+  // of its own, and the slices' gradients and loss sums are added in slice order. An update
+  // that steps the actor with an even T, on up to 512 rows per two threads, takes T / 2 slices,
+  // each split by pass on two threads (the targets and the critics' gradients on one, the
+  // actor's gradient through copies of the critics on the other); any other update takes T
+  // slices. So the step is the full batch's up to float rounding, the same T always gives the
+  // same bits, and T = 2 gives T = 1's bits on such updates. The threads are OpenMP's pool (kept
+  // between updates: a thread made per update cost more than it saved at batch 256).
   // Throws std::invalid_argument if the batch's arrays do not match its size and the config.
   UpdateStats update(const TransitionBatch& batch);
   // target = polyak * target + (1 - polyak) * main, for the actor and the critic(s).
@@ -132,19 +135,30 @@ class Ddpg {
   struct SliceSums {
     float q_pi = 0, pi_squared = 0, q = 0, squared_error = 0;
   };
-  // Copies of the nets and the buffers for slice s > 0 (replicas_[s - 1]).
+  // Copies of the nets and the buffers for slice s > 0 (replicas_[s - 1]), then for the actor
+  // passes of an update split by pass (Ddpg::update).
   struct Replica {
     Mlp actor, critic, target_actor, target_critic;
     std::vector<Mlp> extra_critics, extra_targets;
     SliceBuffers buffers;
   };
 
+  // Rows [begin, end) of a batch, and the batch's size, by which every row's loss is divided.
+  struct SliceRows {
+    int n;
+    const float *o, *o2, *g, *u, *r;
+    float batch_size;
+  };
+
   SliceNets own_nets();
-  // Sets the nets' gradients (zeroed first) to those of rows [begin, end) of batch, each row's
-  // loss weighted 1 / batch.size, with the target made by critics `targets` (the actor's only if
-  // actor_due); returns the slice's loss sums.
-  SliceSums slice_gradients(SliceNets nets, SliceBuffers& buffers, const TransitionBatch& batch, int begin, int end,
-                            const std::vector<int>& targets, bool actor_due) const;
+  SliceRows slice_rows(const TransitionBatch& batch, int begin, int end) const;
+  // Sets every critic's gradients (zeroed first) to those of the slice's rows, with the target
+  // made by critics `targets`; returns the slice's q and squared_error sums.
+  SliceSums critic_gradients(SliceNets nets, SliceBuffers& buffers, const SliceRows& rows,
+                             const std::vector<int>& targets) const;
+  // Sets the actor's gradients (zeroed first) to those of the slice's rows, through the critics'
+  // input gradients (their parameter gradients untouched); returns the q_pi and pi_squared sums.
+  SliceSums actor_gradients(SliceNets nets, SliceBuffers& buffers, const SliceRows& rows) const;
 
   // A replica's nets, as a slice runs through them.
   static SliceNets replica_nets(Replica& replica);
@@ -152,7 +166,7 @@ class Ddpg {
   void update_target_part(int part, int parts);
 
   SliceBuffers buffers_;           // slice 0's
-  std::vector<Replica> replicas_;  // config.threads - 1
+  std::vector<Replica> replicas_;  // config.threads - 1: slices' and actor passes'
   Eigen::MatrixXf act_inputs_;     // (obs + goal) x n, for act()
 };
 
