@@ -360,7 +360,8 @@ UpdateStats Ddpg::update(const TransitionBatch& batch) {
       const auto [b, e] = part(net.gradients());
       const auto len = static_cast<Eigen::Index>(e - b);
       Eigen::Map<Eigen::ArrayXf> g(net.gradients().data() + b, len);
-      for (Replica& r : slice_replicas) g += Eigen::Map<const Eigen::ArrayXf>(replica_net(r).gradients().data() + b, len);
+      for (Replica& r : slice_replicas)
+        g += Eigen::Map<const Eigen::ArrayXf>(replica_net(r).gradients().data() + b, len);
       return all_finite(g.data(), e - b);
     };
     if (!failed) {

@@ -416,8 +416,9 @@ TEST(DdpgTest, AnEvenThreadCountSplitsTheActorsUpdateByPass) {
     bool twin, layer_norm;
     int critics, target_critics, actor_every;
   };
-  for (const Case& k : {Case{"one critic", false, false, 1, 0, 1}, Case{"twin critics, layer norm", true, true, 1, 0, 1},
-                        Case{"ensemble", false, false, 4, 2, 1}, Case{"ensemble, delayed actor", false, true, 3, 2, 2}}) {
+  for (const Case& k :
+       {Case{"one critic", false, false, 1, 0, 1}, Case{"twin critics, layer norm", true, true, 1, 0, 1},
+        Case{"ensemble", false, false, 4, 2, 1}, Case{"ensemble, delayed actor", false, true, 3, 2, 2}}) {
     SCOPED_TRACE(k.name);
     DdpgConfig one = small_config();
     one.twin_critics = k.twin;
