@@ -85,8 +85,9 @@ void set_gflops(benchmark::State& state, double flops_per_iteration) {
 }
 
 // Args: batch size, hidden width, layer norm (0 or 1), learner threads (DdpgConfig::threads: the
-// batch is cut into that many slices, one per thread). The GFLOP counter counts the matrix
-// products only, so with layer norm it understates the work done.
+// batch is cut into that many slices, one per thread, or with 2 threads and up to 512 rows split
+// by pass: Ddpg::update; batches 512 and 1024 bracket that bound). The GFLOP counter counts the
+// matrix products only, so with layer norm it understates the work done.
 void BM_DdpgUpdate(benchmark::State& state) {
   const int batch_size = static_cast<int>(state.range(0));
   DdpgConfig c = kFetchPush;

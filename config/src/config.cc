@@ -94,7 +94,8 @@ std::vector<Field> fields(RunConfig& c) {
        0,
        256,
        {},
-       "learner threads: each update's batch is split across them (0: one per core; a fixed count reproduces a run)"},
+       "learner threads: each update is split across them, by pass and by rows (0: one per core; a fixed count "
+       "reproduces a run, and 2 threads give 1 thread's updates where the actor steps)"},
       {"ddpg.precision",
        &c.ddpg.precision,
        0,

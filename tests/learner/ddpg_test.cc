@@ -94,6 +94,14 @@ std::string checkpoint(const Ddpg& ddpg) {
   return out.str();
 }
 
+// A Ddpg of config c that starts from `start`'s checkpoint.
+std::unique_ptr<Ddpg> loaded_copy(const Ddpg& start, const DdpgConfig& c) {
+  auto d = std::make_unique<Ddpg>(c);
+  std::istringstream in(checkpoint(start));
+  d->load(in);
+  return d;
+}
+
 // The message load() throws for `bytes`, or "" if it does not throw.
 std::string load_error(Ddpg& ddpg, const std::string& bytes) {
   std::istringstream in(bytes);
@@ -430,12 +438,7 @@ TEST(DdpgTest, AnEvenThreadCountSplitsTheActorsUpdateByPass) {
     feed_normalizers(start);
     DdpgConfig two = one;
     two.threads = 2;
-    const auto from_start = [&](const DdpgConfig& c) {
-      auto d = std::make_unique<Ddpg>(c);
-      std::istringstream in(checkpoint(start));
-      d->load(in);
-      return d;
-    };
+    const auto from_start = [&](const DdpgConfig& c) { return loaded_copy(start, c); };
     auto serial = from_start(one), split = from_start(two), again = from_start(two);
     for (int step = 0; step < 6; ++step) {
       const TransitionBatch batch = random_batch(one, step == 5 ? 1 : 61, 300 + static_cast<std::uint64_t>(step));
@@ -484,12 +487,7 @@ TEST(DdpgTest, Bf16UpdatesRepeatBitForBitAndTrackTheFp32Update) {
   bf16.precision = Precision::kBf16;
   Ddpg start(fp32);
   feed_normalizers(start);
-  const auto from_start = [&](const DdpgConfig& c) {
-    auto d = std::make_unique<Ddpg>(c);
-    std::istringstream in(checkpoint(start));
-    d->load(in);
-    return d;
-  };
+  const auto from_start = [&](const DdpgConfig& c) { return loaded_copy(start, c); };
   auto reference = from_start(fp32), a = from_start(bf16), b = from_start(bf16);
   for (int step = 0; step < 5; ++step) {
     const TransitionBatch batch = random_batch(fp32, 64, 200 + static_cast<std::uint64_t>(step));
