@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <exception>
 #include <stdexcept>
 #include <string>
@@ -11,6 +10,7 @@
 #include <omp.h>
 
 #include "actor_io.h"
+#include "tdaher/util/finite.h"
 
 namespace tdaher::learner {
 namespace {
@@ -73,19 +73,6 @@ std::pair<std::size_t, std::size_t> part_of(std::size_t n, int k, int parts) {
     return i == parts ? n : n * static_cast<std::size_t>(i) / static_cast<std::size_t>(parts) / 16 * 16;
   };
   return {cut(k), cut(k + 1)};
-}
-
-// Whether no value is an Inf or a NaN (all exponent bits set): one pass without an early exit,
-// which the compiler vectorises. Eigen's isFinite().all() tested a value at a time: 4 % of a bf16
-// update at batch 256.
-bool all_finite(const float* values, std::size_t n) {
-  std::uint32_t nonfinite = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    std::uint32_t bits;
-    std::memcpy(&bits, values + i, sizeof bits);
-    nonfinite |= static_cast<std::uint32_t>((bits & 0x7f800000u) == 0x7f800000u);
-  }
-  return nonfinite == 0;
 }
 
 void polyak_average(float polyak, std::span<const float> main, std::span<float> target) {
@@ -283,8 +270,7 @@ UpdateStats Ddpg::update(const TransitionBatch& batch) {
   // about the same flops, for one critic or REDQ's ensemble, and each product runs on twice the
   // rows; T = 2 thus computes the T = 1 update itself. Otherwise (an odd T, a critics-only
   // update, larger slices) the rows alone are sliced, T ways.
-  const bool by_pass =
-      actor_due && config_.threads % 2 == 0 && n / std::max(config_.threads / 2, 1) <= kMaxPassSplitRows;
+  const bool by_pass = actor_due && config_.threads % 2 == 0 && n / (config_.threads / 2) <= kMaxPassSplitRows;
   const int slices = std::min(by_pass ? config_.threads / 2 : config_.threads, n);
   const int units = by_pass ? 2 * slices : slices;  // unit u < slices: slice u's critic pass
   const auto slice_begin = [&](int s) { return static_cast<int>(static_cast<std::int64_t>(n) * s / slices); };
@@ -362,7 +348,7 @@ UpdateStats Ddpg::update(const TransitionBatch& batch) {
       Eigen::Map<Eigen::ArrayXf> g(net.gradients().data() + b, len);
       for (Replica& r : slice_replicas)
         g += Eigen::Map<const Eigen::ArrayXf>(replica_net(r).gradients().data() + b, len);
-      return all_finite(g.data(), e - b);
+      return util::all_finite({g.data(), e - b});
     };
     if (!failed) {
       bool ok = !actor_due || add_and_check(own.actor, [](Replica& r) -> Mlp& { return r.actor; });

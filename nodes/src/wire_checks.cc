@@ -5,6 +5,8 @@
 #include <span>
 #include <stdexcept>
 
+#include "tdaher/util/finite.h"
+
 namespace tdaher::nodes {
 
 void Drops::fill(dds::NodeStatus& s) const {
@@ -81,12 +83,8 @@ bool batch_fits(const dds::Batch& b, const BatchShape& shape) {
   const bool size_ok = b.kind == dds::BatchKind::kNormalizer || b.size == static_cast<std::uint32_t>(shape.batch_size);
   return counts_ok && size_ok && n > 0 && b.obs_dim == obs && b.goal_dim == goal && b.action_dim == action &&
          b.o.size() == n * obs && b.g.size() == n * goal && b.u.size() == n * action && b.o2.size() == b.o.size() &&
-         b.r.size() == n && all_finite(b.o) && all_finite(b.g) && all_finite(b.u) && all_finite(b.o2) &&
-         all_finite(b.r) && std::isfinite(b.epsilon);
-}
-
-bool all_finite(const std::vector<float>& values) {
-  return std::all_of(values.begin(), values.end(), [](float x) { return std::isfinite(x); });
+         b.r.size() == n && util::all_finite(b.o) && util::all_finite(b.g) && util::all_finite(b.u) &&
+         util::all_finite(b.o2) && util::all_finite(b.r) && std::isfinite(b.epsilon);
 }
 
 }  // namespace tdaher::nodes

@@ -57,9 +57,6 @@ struct BatchShape {
 // is finite (a NaN would spread through every weight).
 bool batch_fits(const dds::Batch& batch, const BatchShape& shape);
 
-// Every value is finite (no NaN, no +-Inf).
-bool all_finite(const std::vector<float>& values);
-
 // An EvalResult as experiment::EvalRounds counts it (its run and run id checked by the caller).
 inline experiment::RoundResult round_result(const dds::EvalResult& r) {
   return {r.actor_id, r.policy_version, r.episodes, r.success_rate, r.mean_return};
