@@ -14,6 +14,7 @@
 #include "commands.h"
 #include "tdaher/config/config.h"
 #include "tdaher/dds/dds.h"
+#include "tdaher/experiment/actor_count.h"
 #include "tdaher/experiment/builders.h"
 #include "tdaher/experiment/run_folder.h"
 #include "tdaher/experiment/schedule.h"
@@ -153,8 +154,6 @@ std::string recorded_run_name(const std::string& run_dir, const config::RunConfi
 
 namespace {
 
-constexpr int kDefaultActorProcesses = 8;
-
 // --run, else (resuming a run dir) the name its config.yaml recorded, else dds.run, else the run
 // dir's name, else TASK-seedN; refused here, before any child starts, if DDS cannot carry it.
 std::string resolve_run_name(const DistributedTrain& opt, const config::RunConfig& cfg) {
@@ -232,14 +231,27 @@ int run_distributed_train(const DistributedTrain& opt) {
     throw CLI::ValidationError(e.what());
   }
   const experiment::NodeSchedule s = experiment::node_schedule(cfg);
-  // async: eight actor processes by default, the paper's scale (the epoch size still comes from
-  // the config); lockstep: the in-process trainer's train.n_actors workers, one process each
+  // async: --actors, else chosen from this host's rates (the epoch size still comes from the
+  // config); lockstep: the in-process trainer's train.n_actors workers, one process each
   if (s.lockstep && opt.actors > 0 && opt.actors != s.actors) {
     throw CLI::ValidationError("--actors", "dds.schedule lockstep runs train.n_actors = " + std::to_string(s.actors) +
                                                " actor workers; --actors " + std::to_string(opt.actors) +
                                                " differs (set train.n_actors instead)");
   }
-  const int actors = s.lockstep ? s.actors : opt.actors > 0 ? opt.actors : kDefaultActorProcesses;
+  // async without --actors: as many as this host's rates call for (issue 34 item 6)
+  int actors = s.lockstep ? s.actors : opt.actors;
+  std::string actors_chosen;
+  if (actors <= 0) {
+    const experiment::HostRates rates = experiment::measure_host_rates(cfg);
+    actors = experiment::auto_actor_count(s, cfg.train.batch_size, rates);
+    const double per_env_step = s.samples_per_insert / cfg.train.batch_size;
+    char line[320];
+    std::snprintf(line, sizeof line,
+                  "  actors chosen for this host's rates: the learner takes ~%.0f env steps a second (%.2f ms an "
+                  "update, %.2f updates per env step), an actor gives ~%.0f (--actors N to choose)\n",
+                  1.0 / (rates.update_s * per_env_step), 1e3 * rates.update_s, per_env_step, 1.0 / rates.env_step_s);
+    actors_chosen = line;
+  }
   if (s.lockstep && opt.resume) {
     throw CLI::ValidationError("--resume", "a lockstep run cannot resume: it reproduces --inproc from the start");
   }
@@ -305,7 +317,7 @@ int run_distributed_train(const DistributedTrain& opt) {
                         logs + "/actor-" + std::to_string(i) + ".log", true, false});
   }
 
-  // The nodes share the host's cores (8 actors, replay and a multi-threaded learner on 2 cores
+  // The nodes share the host's cores (actors, replay and a multi-threaded learner on 2 cores
   // here), and libgomp's default spin-waiting lets a learner thread that waits for its sibling
   // burn a core another process needs: PASSIVE made an async FetchReach run 16 % faster
   // (docs/results/scaling.md). A user's own OMP_WAIT_POLICY wins.
@@ -322,11 +334,12 @@ int run_distributed_train(const DistributedTrain& opt) {
         static_cast<long long>(s.epoch_env_steps), s.updates_per_version, cfg.train.batch_size, logs.c_str());
   } else {
     std::printf(
-        "  %d actor processes; budget %lld env steps; epoch = %lld env steps; %.4g samples per inserted "
+        "  %d actor process%s; budget %lld env steps; epoch = %lld env steps; %.4g samples per inserted "
         "transition; logs in %s\n",
-        actors, static_cast<long long>(s.budget_env_steps), static_cast<long long>(s.epoch_env_steps),
-        s.samples_per_insert, logs.c_str());
+        actors, actors == 1 ? "" : "es", static_cast<long long>(s.budget_env_steps),
+        static_cast<long long>(s.epoch_env_steps), s.samples_per_insert, logs.c_str());
   }
+  std::fputs(actors_chosen.c_str(), stdout);
   experiment::print_progress_header();
 
   launch::Supervisor::handle_signals();

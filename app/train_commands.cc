@@ -130,7 +130,10 @@ void add_train_commands(CLI::App& app) {
                     "folder that holds a run is left as it is and the run goes to the first free DIR-2, DIR-3, ...");
   train->add_flag("--inproc", opt->inproc, "Run the lockstep trainer in this one process (no DDS)");
   train->add_option("--run", opt->run, "Distributed: run name (DDS topic prefix; default the run dir's name)");
-  train->add_option("--actors", opt->actors, "Distributed: actor processes (default 8; lockstep: train.n_actors)")
+  train
+      ->add_option("--actors", opt->actors,
+                   "Distributed: actor processes (default: what this host's measured update and env step rates "
+                   "call for, at least train.n_actors, at most 8; lockstep: train.n_actors)")
       ->check(CLI::Range(1, 1024));
   train->add_flag(
       "--resume", opt->resume,

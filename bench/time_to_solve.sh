@@ -4,12 +4,14 @@
 # ends, then stops the run and prints, for the first round >= THRESHOLD and for the sustained one,
 # the env steps, updates and wall seconds.
 #   bench/time_to_solve.sh CONFIG THRESHOLD [--inproc | --distributed]...
-#                          [--bin PATH [--bin-set key=value]...]... [--seeds "S..."] [--set key=value ...]
+#                          [--bin PATH [--bin-set key=value]... [--bin-distributed-arg ARG]...]...
+#                          [--seeds "S..."] [--set key=value ...]
 # e.g. bench/time_to_solve.sh config/fetch_push.yaml 0.8 --inproc
 #      bench/time_to_solve.sh config/fetch_push_fast.yaml 0.8 --inproc --distributed \
 #        --bin /tmp/old/bin/tdaher --bin build/bin/tdaher --seeds "11 12 13"
 # --bin-set gives the --bin before it one more setting (a key an older binary lacks, e.g. the same
-# binary twice: --bin B --bin B --bin-set ddpg.precision=bf16).
+# binary twice: --bin B --bin B --bin-set ddpg.precision=bf16); --bin-distributed-arg one more
+# argument of its distributed runs (e.g. --bin B --bin B --bin-distributed-arg --actors=2).
 # Without a mode it runs both, in-process first. With several --bin (default build/bin/tdaher)
 # the binaries take turns run by run (seed by seed, mode by mode), so that the machine's load
 # drifts over all of them alike, and a summary gives each binary's median sustained wall seconds
@@ -18,12 +20,12 @@
 # row, start-up and DDS discovery included). Run dirs go under $TIME_TO_SOLVE_DIR (default a
 # temporary folder, removed at the end).
 set -euo pipefail
-usage() { sed -n '2,20p' "$0"; }
+usage() { sed -n '2,21p' "$0"; }
 [[ $# -ge 2 ]] || { usage >&2; exit 2; }
 config=$1 threshold=$2
 shift 2
 modes=() bins=() seeds=() sets=()
-declare -A bin_sets  # bin index -> its own --set arguments
+declare -A bin_sets bin_dist_args  # bin index -> its own --set arguments, its distributed runs' arguments
 while [[ $# -gt 0 ]]; do
   case $1 in
     --inproc | --distributed) modes+=("${1#--}"); shift ;;
@@ -31,6 +33,9 @@ while [[ $# -gt 0 ]]; do
     --bin-set)
       [[ ${#bins[@]} -gt 0 ]] || { echo "time_to_solve: --bin-set $2 before any --bin" >&2; exit 2; }
       bin_sets[$((${#bins[@]} - 1))]+=" --set $2"; shift 2 ;;
+    --bin-distributed-arg)
+      [[ ${#bins[@]} -gt 0 ]] || { echo "time_to_solve: --bin-distributed-arg $2 before any --bin" >&2; exit 2; }
+      bin_dist_args[$((${#bins[@]} - 1))]+=" $2"; shift 2 ;;
     --seeds) read -r -a seeds <<< "$2"; shift 2 ;;
     --set) sets+=(--set "$2"); shift 2 ;;
     -h | --help) usage; exit 0 ;;
@@ -73,6 +78,10 @@ for seed in "${seeds[@]}"; do
       args+=("${sets[@]}")
       read -r -a own <<< "${bin_sets[$i]:-}"
       args+=("${own[@]}")
+      if [[ "$mode" == distributed ]]; then
+        read -r -a own <<< "${bin_dist_args[$i]:-}"
+        args+=("${own[@]}")
+      fi
       start=$(date +%s.%N)
       "${bins[$i]}" "${args[@]}" > "$dir.log" 2>&1 &
       pid=$!
@@ -107,7 +116,9 @@ done
 
 if [[ ${#bins[@]} -gt 1 || ${#seeds[@]} -gt 1 ]]; then
   echo
-  for i in "${!bins[@]}"; do echo "bin $i: ${bins[$i]}${bin_sets[$i]:-}"; done
+  for i in "${!bins[@]}"; do
+    echo "bin $i: ${bins[$i]}${bin_sets[$i]:-}${bin_dist_args[$i]:+ (distributed:${bin_dist_args[$i]})}"
+  done
   printf "%-3s %-12s %8s %16s %s\n" bin mode runs median_sust_wall "ratio to bin 0"
   for mode in "${modes[@]}"; do
     base=""

@@ -226,10 +226,36 @@ void to_bf16_pairs_transposed(const float* a, Eigen::Index lda, int k, int m, Bf
   }
 }
 
-// c (m x n) = op(a) * b + beta * c, the operands rounded to bf16, all column-major: op(a) is a
-// (m x k, lda), or with a_transposed a^T for a (k x m, lda).
-void xsmm_bf16(const float* a, Eigen::Index lda, bool a_transposed, const float* b, Eigen::Index ldb, float* c, int ldc,
-               int m, int n, int k, float beta) {
+// out (column-major, k x n, column stride ldo) = bf16(b^T) for b (n x k, ldb), without an fp32
+// transpose first: 16 x 16 blocks transposed in registers, then each row of 16 converted.
+void to_bf16_transposed(const float* b, Eigen::Index ldb, int n, int k, Bf16* out, Eigen::Index ldo) {
+  int j = 0;
+#if defined(__AVX512BF16__)
+  for (; j + 16 <= n; j += 16) {
+    int p = 0;
+    for (; p + 16 <= k; p += 16) {
+      __m512 r[16];  // NOLINT: as in transpose16
+      for (int c = 0; c < 16; ++c) r[c] = _mm512_loadu_ps(b + (p + c) * ldb + j);
+      transpose16_registers(r);
+      for (int q = 0; q < 16; ++q) {
+        _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + (j + q) * ldo + p), (__m256i)_mm512_cvtneps_pbh(r[q]));
+      }
+    }
+    for (; p < k; ++p) {
+      for (int q = j; q < j + 16; ++q) out[q * ldo + p] = to_bf16(b[p * ldb + q]);
+    }
+  }
+#endif
+  for (; j < n; ++j) {
+    for (int p = 0; p < k; ++p) out[j * ldo + p] = to_bf16(b[p * ldb + j]);
+  }
+}
+
+// c (m x n) = op(a) * op(b) + beta * c, the operands rounded to bf16, all column-major: op(a) is a
+// (m x k, lda), or with a_transposed a^T for a (k x m, lda); op(b) is b (k x n, ldb), or with
+// b_transposed b^T for b (n x k, ldb).
+void xsmm_bf16(const float* a, Eigen::Index lda, bool a_transposed, const float* b, Eigen::Index ldb, bool b_transposed,
+               float* c, int ldc, int m, int n, int k, float beta) {
   thread_local std::vector<Bf16> a_buffer, b_buffer;
   const int k2 = k + (k & 1);  // an odd k gets a zero pair partner
   Bf16* a16 = grown(a_buffer, static_cast<std::size_t>(m) * k2);
@@ -241,9 +267,13 @@ void xsmm_bf16(const float* a, Eigen::Index lda, bool a_transposed, const float*
       to_bf16_pairs(a + 2 * p * lda, 2 * p + 1 < k ? a + (2 * p + 1) * lda : nullptr, m, a16 + 2 * p * m);
     }
   }
-  for (int j = 0; j < n; ++j) {
-    to_bf16(b + j * ldb, k, b16 + static_cast<std::ptrdiff_t>(j) * k2);
-    if (k2 != k) b16[static_cast<std::ptrdiff_t>(j) * k2 + k] = 0;
+  if (b_transposed) {
+    to_bf16_transposed(b, ldb, n, k, b16, k2);
+  } else {
+    for (int j = 0; j < n; ++j) to_bf16(b + j * ldb, k, b16 + static_cast<std::ptrdiff_t>(j) * k2);
+  }
+  if (k2 != k) {
+    for (int j = 0; j < n; ++j) b16[static_cast<std::ptrdiff_t>(j) * k2 + k] = 0;
   }
   const libxsmm_bsmmfunction kernel = bf16_kernel(m, n, k2, ldc, beta);
   if (kernel == nullptr) {
@@ -290,7 +320,7 @@ void multiply(const ConstMatrixRef& a, const ConstMatrixRef& b, Eigen::MatrixXf&
   if (!use_eigen(a.rows(), b.cols(), a.cols())) {
     out.resize(a.rows(), b.cols());
     if (precision == Precision::kBf16) {
-      xsmm_bf16(a.data(), stride(a), false, b.data(), stride(b), out.data(), static_cast<int>(out.rows()),
+      xsmm_bf16(a.data(), stride(a), false, b.data(), stride(b), false, out.data(), static_cast<int>(out.rows()),
                 static_cast<int>(a.rows()), static_cast<int>(b.cols()), static_cast<int>(a.cols()), 0.0f);
       return;
     }
@@ -310,7 +340,7 @@ void multiply_transposed(const ConstMatrixRef& a, const ConstMatrixRef& b, Eigen
     out.resize(a.cols(), b.cols());
     const auto m = static_cast<int>(a.cols());
     if (precision == Precision::kBf16) {
-      xsmm_bf16(a.data(), stride(a), true, b.data(), stride(b), out.data(), m, m, static_cast<int>(b.cols()),
+      xsmm_bf16(a.data(), stride(a), true, b.data(), stride(b), false, out.data(), m, m, static_cast<int>(b.cols()),
                 static_cast<int>(a.rows()), 0.0f);
       return;
     }
@@ -329,10 +359,9 @@ void product_with_transposed(const ConstMatrixRef& a, const ConstMatrixRef& b, E
   require_precision(precision);
 #if TDAHER_GEMM_LIBXSMM
   if (!use_eigen(a.rows(), b.rows(), a.cols())) {
-    if (precision == Precision::kBf16) {  // libxsmm's bf16 kernels take no transposed b
-      const auto k = static_cast<int>(a.cols());
-      xsmm_bf16(a.data(), stride(a), false, transposed(b), k, out.data(), static_cast<int>(out.outerStride()),
-                static_cast<int>(a.rows()), static_cast<int>(b.rows()), k, add ? 1.0f : 0.0f);
+    if (precision == Precision::kBf16) {  // libxsmm's bf16 kernels take no transposed b: rounded transposed
+      xsmm_bf16(a.data(), stride(a), false, b.data(), stride(b), true, out.data(), static_cast<int>(out.outerStride()),
+                static_cast<int>(a.rows()), static_cast<int>(b.rows()), static_cast<int>(a.cols()), add ? 1.0f : 0.0f);
       return;
     }
     xsmm(a.data(), stride(a), b.data(), stride(b), out.data(), static_cast<int>(out.outerStride()),

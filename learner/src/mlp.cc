@@ -2,6 +2,7 @@
 
 #include "gemm.h"
 
+#include <algorithm>
 #include <cmath>
 #include <optional>
 #include <random>
@@ -36,6 +37,15 @@ void zero_where_inactive(const Eigen::MatrixXf& activation, Eigen::MatrixXf& del
   const float* a = activation.data();
   float* d = delta.data();
   for (Eigen::Index i = 0, n = delta.size(); i < n; ++i) d[i] = a[i] > 0.0f ? d[i] : 0.0f;
+}
+
+// z = max(z + bias, 0), column by column: one pass where Eigen's broadcast add and max took two.
+void add_bias_and_relu(const Eigen::Ref<const Eigen::VectorXf>& bias, Eigen::MatrixXf& z) {
+  const float* b = bias.data();
+  for (Eigen::Index j = 0; j < z.cols(); ++j) {
+    float* col = z.col(j).data();
+    for (Eigen::Index i = 0, n = z.rows(); i < n; ++i) col[i] = std::max(col[i] + b[i], 0.0f);
+  }
 }
 
 // out += value (Gradients::kAdd) or out = value (kReplace): a gradient's part, by backward()'s mode.
@@ -126,6 +136,10 @@ const Eigen::MatrixXf& Mlp::forward(const Eigen::Ref<const Eigen::MatrixXf>& x) 
   for (std::size_t l = 0; l <= last; ++l) {
     Eigen::MatrixXf& z = activations_[l + 1];
     detail::multiply(weights(parameters_, layers_[l]), activations_[l], z, precision_);
+    if (l < last && !layers_[l].normed) {
+      add_bias_and_relu(bias(parameters_, layers_[l]), z);
+      continue;
+    }
     z.colwise() += bias(parameters_, layers_[l]);
     if (layers_[l].normed) {
       Eigen::MatrixXf& zhat = normalized_[l];
