@@ -238,20 +238,6 @@ int run_distributed_train(const DistributedTrain& opt) {
                                                " actor workers; --actors " + std::to_string(opt.actors) +
                                                " differs (set train.n_actors instead)");
   }
-  // async without --actors: as many as this host's rates call for (issue 34 item 6)
-  int actors = s.lockstep ? s.actors : opt.actors;
-  std::string actors_chosen;
-  if (actors <= 0) {
-    const experiment::HostRates rates = experiment::measure_host_rates(cfg);
-    actors = experiment::auto_actor_count(s, cfg.train.batch_size, rates);
-    const double per_env_step = s.samples_per_insert / cfg.train.batch_size;
-    char line[320];
-    std::snprintf(line, sizeof line,
-                  "  actors chosen for this host's rates: the learner takes ~%.0f env steps a second (%.2f ms an "
-                  "update, %.2f updates per env step), an actor gives ~%.0f (--actors N to choose)\n",
-                  1.0 / (rates.update_s * per_env_step), 1e3 * rates.update_s, per_env_step, 1.0 / rates.env_step_s);
-    actors_chosen = line;
-  }
   if (s.lockstep && opt.resume) {
     throw CLI::ValidationError("--resume", "a lockstep run cannot resume: it reproduces --inproc from the start");
   }
@@ -267,6 +253,16 @@ int run_distributed_train(const DistributedTrain& opt) {
   if (opt.resume && !std::filesystem::exists(std::filesystem::path(run_dir) / "config.yaml")) {
     throw CLI::ValidationError("--resume", "no run to resume in '" + run_dir + "' (" + run_dir +
                                                "/config.yaml is missing); start it without --resume");
+  }
+  // async without --actors: as many as this host's rates call for (issue 34 item 6), measured
+  // once the cheaper checks above have passed
+  int actors = s.lockstep ? s.actors : opt.actors;
+  std::string actors_chosen;
+  if (actors <= 0) {
+    const experiment::ActorCount count =
+        experiment::auto_actor_count(s, cfg.train.batch_size, experiment::measure_host_rates(cfg));
+    actors = count.actors;
+    actors_chosen = "  " + count.reason() + "\n";
   }
   if (cfg.dds.security.enabled) {  // every node's identity, before any starts
     try {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <stdexcept>
 
@@ -55,16 +56,27 @@ HostRates measure_host_rates(const config::RunConfig& config) {
   return rates;
 }
 
-int auto_actor_count(const NodeSchedule& schedule, int batch_size, const HostRates& rates) {
+ActorCount auto_actor_count(const NodeSchedule& schedule, int batch_size, const HostRates& rates) {
   if (!(rates.update_s > 0) || !(rates.env_step_s > 0) || batch_size <= 0 || !(schedule.samples_per_insert > 0)) {
     throw std::invalid_argument("auto_actor_count: the rates, the batch size and samples per insert must be positive");
   }
-  const double updates_per_env_step = schedule.samples_per_insert / batch_size;
-  const double demand = 1.0 / (rates.update_s * updates_per_env_step);  // env steps per second
-  const double supply = 1.0 / rates.env_step_s;                         // per actor
-  const double wanted = std::ceil(2.0 * demand / supply);
-  const int floor = std::max(schedule.actors, 1);
-  return std::max(floor, static_cast<int>(std::min<double>(wanted, kMaxAutoActors)));
+  ActorCount count;
+  count.updates_per_env_step = schedule.samples_per_insert / batch_size;
+  count.learner_env_steps_per_s = 1.0 / (rates.update_s * count.updates_per_env_step);
+  count.actor_env_steps_per_s = 1.0 / rates.env_step_s;
+  const double wanted = std::ceil(2.0 * count.learner_env_steps_per_s / count.actor_env_steps_per_s);
+  count.actors = std::max(std::max(schedule.actors, 1), static_cast<int>(std::min<double>(wanted, kMaxAutoActors)));
+  return count;
+}
+
+std::string ActorCount::reason() const {
+  char line[320];
+  std::snprintf(line, sizeof line,
+                "actors chosen for this host's rates: the learner takes ~%.0f env steps a second (%.2f ms an update, "
+                "%.2f updates per env step), an actor gives ~%.0f (--actors N to choose)",
+                learner_env_steps_per_s, 1e3 / (learner_env_steps_per_s * updates_per_env_step), updates_per_env_step,
+                actor_env_steps_per_s);
+  return line;
 }
 
 }  // namespace tdaher::experiment

@@ -17,19 +17,19 @@ NodeSchedule push_fast() {
 
 TEST(AutoActorCountTest, ALearnerBoundRunGetsTheWorkersThatRunItsTestRounds) {
   // This 2-core host: 1.2 ms an update wants 520 env steps a second; an actor gives 2,700.
-  EXPECT_EQ(auto_actor_count(push_fast(), 256, {0.0012, 0.00037}), 2);
+  EXPECT_EQ(auto_actor_count(push_fast(), 256, {0.0012, 0.00037}).actors, 2);
 }
 
 TEST(AutoActorCountTest, AFastLearnerGetsTheActorsItsDemandNeedsUpToEight) {
   // 0.05 ms an update: 12,500 env steps a second, 2 x 12,500 / 2,700 = 9.25 -> capped at 8.
-  EXPECT_EQ(auto_actor_count(push_fast(), 256, {0.00005, 0.00037}), kMaxAutoActors);
+  EXPECT_EQ(auto_actor_count(push_fast(), 256, {0.00005, 0.00037}).actors, kMaxAutoActors);
   // 0.2 ms: 3,125 a second, 2 x 3,125 x 0.37 ms = 2.3 -> 3.
-  EXPECT_EQ(auto_actor_count(push_fast(), 256, {0.0002, 0.00037}), 3);
+  EXPECT_EQ(auto_actor_count(push_fast(), 256, {0.0002, 0.00037}).actors, 3);
 }
 
 TEST(AutoActorCountTest, TheTestRoundWorkersAreTheFloorEvenAboveEight) {
   const NodeSchedule ten = node_schedule(config::from_overrides({"train.n_actors=10"}));
-  EXPECT_EQ(auto_actor_count(ten, 256, {0.01, 0.00037}), 10);
+  EXPECT_EQ(auto_actor_count(ten, 256, {0.01, 0.00037}).actors, 10);
 }
 
 TEST(AutoActorCountTest, RatesThatAreNotPositiveAreRefused) {
@@ -47,7 +47,7 @@ TEST(AutoActorCountTest, MeasuresTheUpdateAndTheEnvStepOnThisHost) {
   EXPECT_LT(rates.update_s, 1.0);
   EXPECT_GT(rates.env_step_s, 1e-6);  // 20 MuJoCo steps: about 0.2 ms here
   EXPECT_LT(rates.env_step_s, 1.0);
-  const int n = auto_actor_count(node_schedule(c), c.train.batch_size, rates);
+  const int n = auto_actor_count(node_schedule(c), c.train.batch_size, rates).actors;
   EXPECT_GE(n, 1);
   EXPECT_LE(n, kMaxAutoActors);
 }

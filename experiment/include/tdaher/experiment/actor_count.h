@@ -5,6 +5,8 @@
 // copy of every weights broadcast) and adds policy lag (episodes in flight).
 #pragma once
 
+#include <string>
+
 #include "tdaher/config/config.h"
 #include "tdaher/experiment/schedule.h"
 
@@ -23,10 +25,20 @@ struct HostRates {
 // exploring episode of a worker with that learner's policy: about 0.1-0.5 s.
 HostRates measure_host_rates(const config::RunConfig& config);
 
+// The count and the rates it came from.
+struct ActorCount {
+  int actors = 0;
+  double updates_per_env_step = 0;  // samples_per_insert / batch_size
+  double learner_env_steps_per_s = 0;
+  double actor_env_steps_per_s = 0;
+  // "actors chosen for this host's rates: the learner takes ~504 env steps a second (...)"
+  std::string reason() const;
+};
+
 // The actors that feed the learner's demand twice over: it takes 1 / (update_s x U) env steps a
 // second (U = samples_per_insert / batch_size updates per env step), an actor gives
 // 1 / env_step_s. At least schedule.actors (train.n_actors: the actors that run the test rounds),
 // at most kMaxAutoActors. Throws std::invalid_argument for rates that are not positive.
-int auto_actor_count(const NodeSchedule& schedule, int batch_size, const HostRates& rates);
+ActorCount auto_actor_count(const NodeSchedule& schedule, int batch_size, const HostRates& rates);
 
 }  // namespace tdaher::experiment
