@@ -110,7 +110,7 @@ void run_train(const TrainOptions& opt) {
                                   {"other", other}}) {
       std::printf(" %s %.1f s (%.0f%%)", name, s, total > 0 ? 100.0 * s / total : 0.0);
     }
-    std::printf("\n");
+    std::printf("; and beside the updates, on their idle thread: sampling %.1f s\n", p.sampling_beside);
   }
   std::printf("done: %s/progress.csv, checkpoint %s/checkpoints/learner.bin\n", run_dir.c_str(), run_dir.c_str());
 }

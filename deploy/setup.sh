@@ -15,8 +15,10 @@ packages=(
   libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
   # checksums of checkpoints (crc32)
   zlib1g-dev
-  # the learner's matrix products (JIT GEMM kernels); oneDNN for learner_bench's comparison
-  libxsmm-dev libdnnl-dev
+  # the learner's matrix products (JIT GEMM kernels); oneDNN for learner_bench's comparison, whose
+  # CMake package looks for OpenCL (a Recommends of libdnnl-dev, which --no-install-recommends skips:
+  # without it configuring fails on a fresh machine)
+  libxsmm-dev libdnnl-dev ocl-icd-opencl-dev
   # tests and benchmarks
   googletest libgtest-dev libgmock-dev libbenchmark-dev
   # the learner benchmark's BLAS comparison (learner_bench_openblas, learner_bench_blis)

@@ -93,8 +93,9 @@ void LearnerService::normalize(const learner::TransitionBatch& batch, std::int64
   st.train_successes += successes;
 }
 
-LearnerService::Learned LearnerService::learn(const learner::TransitionBatch& batch, const BatchInfo& info, int key) {
-  const learner::UpdateStats s = ddpg_.update(batch);  // updates the targets at their interval
+LearnerService::Learned LearnerService::learn(const learner::TransitionBatch& batch, const BatchInfo& info, int key,
+                                              const std::function<void()>& beside) {
+  const learner::UpdateStats s = ddpg_.update(batch, beside);  // updates the targets at their interval
   if (s.skipped) {
     ++bad_in_a_row_;
     return Learned::kSkipped;

@@ -1,6 +1,7 @@
 #include "tdaher/learner/ddpg.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <exception>
 #include <stdexcept>
@@ -74,6 +75,10 @@ std::pair<std::size_t, std::size_t> part_of(std::size_t n, int k, int parts) {
   };
   return {cut(k), cut(k + 1)};
 }
+
+// The parameter-wise step's unit of work: 64 KiB of each array, a multiple of 16 values.
+constexpr std::size_t kStepChunk = 16384;
+int chunks_of(std::size_t values) { return static_cast<int>((values + kStepChunk - 1) / kStepChunk); }
 
 void polyak_average(float polyak, std::span<const float> main, std::span<float> target) {
   const auto n = static_cast<Eigen::Index>(target.size());
@@ -260,7 +265,7 @@ Ddpg::SliceNets Ddpg::replica_nets(Replica& r) {
   return {r.actor, r.critic, r.target_actor, r.target_critic, r.extra_critics, r.extra_targets};
 }
 
-UpdateStats Ddpg::update(const TransitionBatch& batch) {
+UpdateStats Ddpg::update(const TransitionBatch& batch, const std::function<void()>& beside) {
   check_batch(batch, config_);
   const int n = batch.size;
   const bool actor_due = (num_updates_ + 1) % config_.actor_every == 0;
@@ -278,6 +283,20 @@ UpdateStats Ddpg::update(const TransitionBatch& batch) {
   std::vector<SliceSums> sums(static_cast<std::size_t>(units));
   std::vector<std::exception_ptr> errors(static_cast<std::size_t>(units));
   std::vector<char> finite(static_cast<std::size_t>(units), 1);
+  std::atomic<bool> beside_taken{!beside};
+  std::exception_ptr beside_error;
+  // The parameter-wise step's work, decided in the single below: per net, its Adam step (none for
+  // an actor not due) and its target's average (when due).
+  struct ParameterStep {
+    Mlp* net;
+    Adam* adam;
+    float step_size;
+    Mlp* target;
+  };
+  std::vector<ParameterStep> steps;
+  steps.reserve(static_cast<std::size_t>(2 + extra_adams_.size()));
+  int step_chunks = 0;
+  std::atomic<int> next_chunk{0};
   UpdateStats stats{};
   float actor_step = 0, critic_step = 0;
   std::vector<float> extra_steps(extra_adams_.size());
@@ -384,37 +403,56 @@ UpdateStats Ddpg::update(const TransitionBatch& batch) {
           for (std::size_t k = 0; k < extra_adams_.size(); ++k) extra_steps[k] = extra_adams_[k].advance();
           ++num_updates_;
           target_due = config_.target_update_every > 0 && num_updates_ % config_.target_update_every == 0;
+          const auto add_step = [&](Mlp& net, Adam* adam, float step_size, Mlp& target) {
+            if (adam != nullptr || target_due) steps.push_back({&net, adam, step_size, target_due ? &target : nullptr});
+          };
+          add_step(actor_, actor_due ? &actor_adam_ : nullptr, actor_step, target_actor_);
+          add_step(critic_, &critic_adam_, critic_step, target_critic_);
+          for (std::size_t k = 0; k < extra_adams_.size(); ++k)
+            add_step(extra_critics_[k], &extra_adams_[k], extra_steps[k], extra_targets_[k]);
+          for (const ParameterStep& step : steps) step_chunks += chunks_of(step.net->parameters().size());
         }
       }
     }  // the single's barrier: every thread sees its results
-    if (!failed && !stats.skipped) {
-      const auto step_part = [&](Mlp& net, Adam& adam, float step_size) {
-        const auto [b, e] = part(net.parameters());
-        adam.apply(net.parameters(), net.gradients(), b, e, step_size);
-      };
-      if (actor_due) step_part(own.actor, actor_adam_, actor_step);
-      step_part(own.critic, critic_adam_, critic_step);
-      for (std::size_t k = 0; k < extra_adams_.size(); ++k)
-        step_part(extra_critics_[k], extra_adams_[k], extra_steps[k]);
-      if (target_due) update_target_part(t, team);
+    // The first thread here makes the caller's next batch (`beside`) while the others take the
+    // parameter-wise step (Adam, then the targets' average, of each chunk), chunk by chunk as
+    // each thread comes free, the beside thread too once it is done: the step (about 70 us of an
+    // update at 3 x 256) balances the batch (about as long). Chunks start at multiples of 16
+    // values, so each value gets the same operations whichever thread takes it.
+    if (!beside_taken.exchange(true)) {
+      try {
+        beside();
+      } catch (...) {
+        beside_error = std::current_exception();
+      }
+    }
+    for (int c = next_chunk++; c < step_chunks; c = next_chunk++) {
+      int first = 0;
+      std::size_t i = 0;
+      while (c >= first + chunks_of(steps[i].net->parameters().size()))
+        first += chunks_of(steps[i++].net->parameters().size());
+      const ParameterStep& step = steps[i];
+      const std::size_t size = step.net->parameters().size();
+      const std::size_t b = static_cast<std::size_t>(c - first) * kStepChunk, e = std::min(size, b + kStepChunk);
+      if (step.adam != nullptr) step.adam->apply(step.net->parameters(), step.net->gradients(), b, e, step.step_size);
+      if (step.target != nullptr) {
+        polyak_average(config_.polyak, step.net->parameters().subspan(b, e - b),
+                       step.target->parameters().subspan(b, e - b));
+      }
     }
   }
   for (const std::exception_ptr& error : errors) {
     if (error) std::rethrow_exception(error);
   }
+  if (beside_error) std::rethrow_exception(beside_error);
   return stats;
 }
 
-void Ddpg::update_target() { update_target_part(0, 1); }
-
-void Ddpg::update_target_part(int part, int parts) {
-  const auto average = [&](const Mlp& net, Mlp& target) {
-    const auto [b, e] = part_of(net.parameters().size(), part, parts);
-    polyak_average(config_.polyak, net.parameters().subspan(b, e - b), target.parameters().subspan(b, e - b));
-  };
-  average(actor_, target_actor_);
-  average(critic_, target_critic_);
-  for (std::size_t k = 0; k < extra_critics_.size(); ++k) average(extra_critics_[k], extra_targets_[k]);
+void Ddpg::update_target() {
+  polyak_average(config_.polyak, actor_.parameters(), target_actor_.parameters());
+  polyak_average(config_.polyak, critic_.parameters(), target_critic_.parameters());
+  for (std::size_t k = 0; k < extra_critics_.size(); ++k)
+    polyak_average(config_.polyak, extra_critics_[k].parameters(), extra_targets_[k].parameters());
 }
 
 std::vector<float> Ddpg::policy_parameters() const {

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <sstream>
 #include <stdexcept>
@@ -473,6 +474,42 @@ TEST(DdpgTest, AnEvenThreadCountSplitsTheActorsUpdateByPass) {
     serial.update(batch);
     split.update(batch);
     EXPECT_EQ(checkpoint(split) == checkpoint(serial), rows == 512) << rows << " rows";
+  }
+}
+
+// `beside` (the in-process trainer's next batch) runs once per update, on one of its threads, and
+// leaves the update's bits alone: with 1, 2 or 3 threads, through updates that step the targets
+// and one the finite check skips; what it throws comes out once the update is complete.
+TEST(DdpgTest, WorkBesideAnUpdateRunsOnceAndLeavesItsBitsAlone) {
+  for (const int threads : {1, 2, 3}) {
+    SCOPED_TRACE(std::to_string(threads) + " threads");
+    DdpgConfig c = small_config();
+    c.threads = threads;
+    c.target_update_every = 2;
+    Ddpg plain(c), with(c);
+    feed_normalizers(plain);
+    feed_normalizers(with);
+    int calls = 0;
+    for (int step = 0; step < 5; ++step) {
+      TransitionBatch batch = random_batch(c, 64, 500 + static_cast<std::uint64_t>(step));
+      if (step == 3) batch.u[3] = std::numeric_limits<float>::quiet_NaN();  // skipped
+      const UpdateStats a = plain.update(batch);
+      const UpdateStats b = with.update(batch, [&] { ++calls; });
+      EXPECT_EQ(calls, step + 1);
+      EXPECT_EQ(a.skipped, step == 3);
+      EXPECT_EQ(b.skipped, a.skipped);
+      if (!a.skipped) {
+        EXPECT_EQ(b.critic_loss, a.critic_loss);
+      }
+      EXPECT_EQ(checkpoint(with), checkpoint(plain)) << "after update " << step + 1;
+    }
+    EXPECT_EQ(with.num_updates(), 4);
+    EXPECT_NE(params(with.target_critic()), params(Ddpg(c).target_critic()));
+
+    const TransitionBatch batch = random_batch(c, 64, 600);
+    plain.update(batch);
+    EXPECT_THROW(with.update(batch, [] { throw std::runtime_error("the next batch failed"); }), std::runtime_error);
+    EXPECT_EQ(checkpoint(with), checkpoint(plain)) << "the update completed before the throw came out";
   }
 }
 

@@ -141,10 +141,12 @@ TEST(LockstepTrainerTest, ThePhaseTimesCoverTheRunsParts) {
   trainer.run();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const auto& p = trainer.phase_seconds();
-  for (const double part : {p.rollouts, p.replay, p.normalize, p.sampling, p.updates, p.test, p.checkpoints}) {
+  for (const double part :
+       {p.rollouts, p.replay, p.normalize, p.sampling, p.updates, p.test, p.checkpoints, p.sampling_beside}) {
     EXPECT_GT(part, 0.0);
   }
   EXPECT_LE(p.sum(), wall);
+  EXPECT_LT(p.sampling_beside, p.updates);  // the batches after a cycle's first are made inside the updates
   std::filesystem::remove_all(dir);
 }
 

@@ -137,19 +137,29 @@ void LockstepTrainer::run_cycle() {
   timed(phases_.normalize, [&] { learner_.normalize(fresh.transitions, fresh.episodes, fresh.successes, row); });
   replay_.normalizer_batch_sent();
 
+  // Each batch after the cycle's first is made while the update before it runs, on its idle
+  // thread. The store and the sampler's streams are the same then as they would be after that
+  // update, which reads neither, so the batches are the ones made one after the other.
   replay_.grant(config_.train.batches_per_cycle * experiment::updates_per_batch(config_));
-  while (replay_.may_sample()) {
-    experiment::ReplayBatch& b = batch_;
-    timed(phases_.sampling, [&] { replay_.next_batch(b); });
+  experiment::ReplayBatch* current = &batch_;
+  experiment::ReplayBatch* next = &next_batch_;
+  bool have = replay_.may_sample();
+  if (have) timed(phases_.sampling, [&] { replay_.next_batch(*current); });
+  while (have) {
+    replay_.batch_sent();
+    have = replay_.may_sample();
+    const auto make_next = [&] { timed(phases_.sampling_beside, [&] { replay_.next_batch(*next); }); };
+    const experiment::ReplayBatch& b = *current;
     timed(phases_.updates, [&] {
-      learner_.learn(b.transitions, {b.epsilon, b.offered, b.augmented, b.resampled, b.rejected}, row);
+      learner_.learn(b.transitions, {b.epsilon, b.offered, b.augmented, b.resampled, b.rejected}, row,
+                     have ? std::function<void()>(make_next) : std::function<void()>());
     });
     if (learner_.diverged()) {
       throw std::runtime_error(std::to_string(learner_.bad_in_a_row()) +
                                " updates in a row had non-finite losses or gradients: the learner diverged; "
                                "stopping (the last checkpoint written is the last good one)");
     }
-    replay_.batch_sent();
+    std::swap(current, next);
   }
 }
 

@@ -12,6 +12,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <optional>
 #include <string>
@@ -52,8 +53,10 @@ class LearnerService {
     kVersionDone,  // and it completed a weights version: publish version()
   };
   // One update on `batch`, summed into row `key`. Lockstep: the version that reaches the budget
-  // is moved on to the next round's (the final eval) and budget_reached() turns true.
-  Learned learn(const learner::TransitionBatch& batch, const BatchInfo& info, int key);
+  // is moved on to the next round's (the final eval) and budget_reached() turns true. `beside`
+  // runs on the update's first idle thread (Ddpg::update).
+  Learned learn(const learner::TransitionBatch& batch, const BatchInfo& info, int key,
+                const std::function<void()>& beside = {});
   // A batch that could not be used (malformed): it counts toward diverged() like a skipped update.
   void reject_batch() { ++bad_in_a_row_; }
   // kMaxBadUpdatesInARow batches in a row rejected or skipped: stop rather than wait.

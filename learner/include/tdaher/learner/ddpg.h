@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <istream>
 #include <ostream>
 #include <span>
@@ -76,7 +77,12 @@ class Ddpg {
   // same bits, and T = 2 gives T = 1's bits on such updates. The threads are OpenMP's pool (kept
   // between updates: a thread made per update cost more than it saved at batch 256).
   // Throws std::invalid_argument if the batch's arrays do not match its size and the config.
-  UpdateStats update(const TransitionBatch& batch);
+  // `beside`, if given, runs once during the update (unless the batch is refused), on one of its
+  // threads while the others take the parameter-wise step (Adam, the targets), after the passes:
+  // the caller's next batch is made there (the in-process trainer's), in about the time the step
+  // takes. It must not touch this Ddpg or `batch`; what it throws is rethrown once the update
+  // has ended (the update itself is complete then).
+  UpdateStats update(const TransitionBatch& batch, const std::function<void()>& beside = {});
   // target = polyak * target + (1 - polyak) * main, for the actor and the critic(s).
   void update_target();
   std::int64_t num_updates() const { return num_updates_; }
@@ -162,9 +168,6 @@ class Ddpg {
 
   // A replica's nets, as a slice runs through them.
   static SliceNets replica_nets(Replica& replica);
-  // update_target() on part `part` of `parts` of each net's parameters (Ddpg::update's threads).
-  void update_target_part(int part, int parts);
-
   SliceBuffers buffers_;           // slice 0's
   std::vector<Replica> replicas_;  // config.threads - 1: slices' and actor passes'
   Eigen::MatrixXf act_inputs_;     // (obs + goal) x n, for act()

@@ -58,10 +58,13 @@ class LockstepTrainer {
     double rollouts = 0;     // the workers' exploring episodes (train.rollout_threads at once)
     double replay = 0;       // episodes into the store, the cycle start, the normaliser batch made
     double normalize = 0;    // the normaliser batch into the learner's normalisers
-    double sampling = 0;     // HER (+ TDA) training batches (ReplayService::next_batch)
+    double sampling = 0;     // HER (+ TDA) training batches (ReplayService::next_batch): a cycle's first
     double updates = 0;      // gradient steps (LearnerService::learn)
     double test = 0;         // test rounds
     double checkpoints = 0;  // learner.bin and trainer.bin
+    // The cycle's other batches, each made beside the update before it on that update's idle
+    // thread (Ddpg::update's `beside`): inside `updates`, so not in sum().
+    double sampling_beside = 0;
     double sum() const { return rollouts + replay + normalize + sampling + updates + test + checkpoints; }
   };
   const PhaseSeconds& phase_seconds() const { return phases_; }
@@ -109,7 +112,8 @@ class LockstepTrainer {
   experiment::ReplayService replay_;
   experiment::LearnerService learner_;
   std::vector<std::unique_ptr<experiment::ActorLoop>> actors_;  // worker i: the lockstep schedule's actor i
-  experiment::ReplayBatch batch_;  // the cycle's batches, one at a time (its buffers are reused)
+  // The cycle's batches: the one an update takes and the next, made beside it (their buffers are reused).
+  experiment::ReplayBatch batch_, next_batch_;
   std::vector<experiment::EpochRow> rows_;
   int rollout_threads_ = 1;
   std::int64_t sim_warnings_reported_ = 0;  // MuJoCo warnings of the workers' envs already reported
