@@ -286,12 +286,13 @@ UpdateStats Ddpg::update(const TransitionBatch& batch, const std::function<void(
   std::atomic<bool> beside_taken{!beside};
   std::exception_ptr beside_error;
   // The parameter-wise step's work, decided in the single below: per net, its Adam step (none for
-  // an actor not due) and its target's average (when due).
+  // an actor not due) and its target's average (when due), as chunks first_chunk, first_chunk + 1, ...
   struct ParameterStep {
     Mlp* net;
     Adam* adam;
     float step_size;
     Mlp* target;
+    int first_chunk;
   };
   std::vector<ParameterStep> steps;
   steps.reserve(static_cast<std::size_t>(2 + extra_adams_.size()));
@@ -308,10 +309,10 @@ UpdateStats Ddpg::update(const TransitionBatch& batch, const std::function<void(
   // OpenMP threads (one thread: no team). Split by pass, slice s's actor pass runs through that
   // slice's actor and replica slices - 1 + s's critics (read only: their own parameter gradients
   // are not taken). The parameter-wise work around the units (the replicas' copies of the
-  // parameters, the gradients' sum in slice order, the finite check, Adam, the targets) is cut
-  // into a part per thread, so that no core waits for another's serial part: it was 0.34 ms of a
-  // 3.4 ms update on 2 threads. Each value gets the same operations in the same order whatever
-  // the number of parts.
+  // parameters, the gradients' sum in slice order and the finite check before them; Adam and the
+  // targets after, in chunks, below) is shared by the threads, so that no core waits for
+  // another's serial part: it was 0.34 ms of a 3.4 ms update on 2 threads. Each value gets the
+  // same operations in the same order however the work is cut.
 #pragma omp parallel num_threads(units) if (units > 1)
   {
     const int t = omp_get_thread_num(), team = omp_get_num_threads();
@@ -404,13 +405,14 @@ UpdateStats Ddpg::update(const TransitionBatch& batch, const std::function<void(
           ++num_updates_;
           target_due = config_.target_update_every > 0 && num_updates_ % config_.target_update_every == 0;
           const auto add_step = [&](Mlp& net, Adam* adam, float step_size, Mlp& target) {
-            if (adam != nullptr || target_due) steps.push_back({&net, adam, step_size, target_due ? &target : nullptr});
+            if (adam == nullptr && !target_due) return;
+            steps.push_back({&net, adam, step_size, target_due ? &target : nullptr, step_chunks});
+            step_chunks += chunks_of(net.parameters().size());
           };
           add_step(actor_, actor_due ? &actor_adam_ : nullptr, actor_step, target_actor_);
           add_step(critic_, &critic_adam_, critic_step, target_critic_);
           for (std::size_t k = 0; k < extra_adams_.size(); ++k)
             add_step(extra_critics_[k], &extra_adams_[k], extra_steps[k], extra_targets_[k]);
-          for (const ParameterStep& step : steps) step_chunks += chunks_of(step.net->parameters().size());
         }
       }
     }  // the single's barrier: every thread sees its results
@@ -427,13 +429,12 @@ UpdateStats Ddpg::update(const TransitionBatch& batch, const std::function<void(
       }
     }
     for (int c = next_chunk++; c < step_chunks; c = next_chunk++) {
-      int first = 0;
       std::size_t i = 0;
-      while (c >= first + chunks_of(steps[i].net->parameters().size()))
-        first += chunks_of(steps[i++].net->parameters().size());
+      while (i + 1 < steps.size() && steps[i + 1].first_chunk <= c) ++i;
       const ParameterStep& step = steps[i];
       const std::size_t size = step.net->parameters().size();
-      const std::size_t b = static_cast<std::size_t>(c - first) * kStepChunk, e = std::min(size, b + kStepChunk);
+      const std::size_t b = static_cast<std::size_t>(c - step.first_chunk) * kStepChunk;
+      const std::size_t e = std::min(size, b + kStepChunk);
       if (step.adam != nullptr) step.adam->apply(step.net->parameters(), step.net->gradients(), b, e, step.step_size);
       if (step.target != nullptr) {
         polyak_average(config_.polyak, step.net->parameters().subspan(b, e - b),
