@@ -210,8 +210,11 @@ TEST(Restarts, AKilledLearnerAndAKilledReplayResumeFromTheirCheckpoints) {
   }
   const double to_next_row = std::chrono::duration<double>(std::chrono::steady_clock::now() - killed).count();
   std::printf("learner killed: the next row %.1f s later\n", to_next_row);
+  // On a failure the nodes' logs say why (it failed once in 10 clean-clone CI runs, session 30, with
+  // no logs kept: the actors' lines on the weights they refused or kept aside are the evidence).
   EXPECT_LT(to_next_row, 15.0) << "the actors did not follow the restarted learner soon after its writer's 2 s lease "
-                                  "(before it, they waited 20 s)";
+                                  "(before it, they waited 20 s)\n"
+                               << read_file(scratch.dir / "train.out") << node_logs(run_dir);
   ASSERT_TRUE(kill_when(" replay ", rows_at_kill + 2)) << read_file(scratch.dir / "train.out");
   const int code = train.wait(300s);
   const std::string out = read_file(scratch.dir / "train.out");
