@@ -143,16 +143,17 @@ void LockstepTrainer::run_cycle() {
   replay_.grant(config_.train.batches_per_cycle * experiment::updates_per_batch(config_));
   experiment::ReplayBatch* current = &batch_;
   experiment::ReplayBatch* next = &next_batch_;
+  const std::function<void()> make_next = [&] { timed(phases_.sampling_beside, [&] { replay_.next_batch(*next); }); };
+  const std::function<void()> last_of_cycle;  // nothing to make beside the cycle's last update
   bool have = replay_.may_sample();
   if (have) timed(phases_.sampling, [&] { replay_.next_batch(*current); });
   while (have) {
     replay_.batch_sent();
     have = replay_.may_sample();
-    const auto make_next = [&] { timed(phases_.sampling_beside, [&] { replay_.next_batch(*next); }); };
     const experiment::ReplayBatch& b = *current;
     timed(phases_.updates, [&] {
       learner_.learn(b.transitions, {b.epsilon, b.offered, b.augmented, b.resampled, b.rejected}, row,
-                     have ? std::function<void()>(make_next) : std::function<void()>());
+                     have ? make_next : last_of_cycle);
     });
     if (learner_.diverged()) {
       throw std::runtime_error(std::to_string(learner_.bad_in_a_row()) +
