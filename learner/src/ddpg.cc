@@ -297,7 +297,11 @@ UpdateStats Ddpg::update(const TransitionBatch& batch, const std::function<void(
   std::vector<ParameterStep> steps;
   steps.reserve(static_cast<std::size_t>(2 + extra_adams_.size()));
   int step_chunks = 0;
-  std::atomic<int> next_chunk{0};
+  // Chunks are claimed from both ends of that list (claimed counts both): the critics' steps
+  // first, taken from the front by the critic passes' threads, the actor's last, taken from the
+  // back by the actor passes' threads, so that each thread steps the parameters whose gradients
+  // it has just written (in its own core's cache) until the two meet.
+  std::atomic<int> claimed{0}, from_front{0}, from_back{0};
   UpdateStats stats{};
   float actor_step = 0, critic_step = 0;
   std::vector<float> extra_steps(extra_adams_.size());
@@ -321,10 +325,17 @@ UpdateStats Ddpg::update(const TransitionBatch& batch, const std::function<void(
       const auto [b, e] = part(from.parameters());
       std::copy(from.parameters().begin() + b, from.parameters().begin() + e, to.parameters().begin() + b);
     };
+    // Split by pass with a thread per unit (thread t runs unit t), a thread keeps to the nets of
+    // its side: an actor pass's thread copies the critics it reads itself, and sums, checks and
+    // steps the actor; a critic pass's thread does so for the critic (see add_and_check and the
+    // step). Each then finds what it reads next in its own core's cache.
+    const bool sided = by_pass && team == units;
+    const bool actor_side = sided && t >= slices;
     // The replicas this update uses: the slices' (all nets), then the actor passes' (critics).
     const std::span<Replica> used(replicas_.data(), static_cast<std::size_t>(units - 1));
     const std::span<Replica> slice_replicas = used.first(static_cast<std::size_t>(slices - 1));
     for (std::size_t i = 0; i < used.size(); ++i) {
+      if (sided && i >= slice_replicas.size()) break;  // copied by its actor pass's thread, below
       const SliceNets copy = replica_nets(used[i]);
       copy_part(own.critic, copy.critic);
       for (std::size_t k = 0; k < own.extra_critics.size(); ++k) copy_part(own.extra_critics[k], copy.extra_critics[k]);
@@ -334,7 +345,9 @@ UpdateStats Ddpg::update(const TransitionBatch& batch, const std::function<void(
       copy_part(own.target_critic, copy.target_critic);
       for (std::size_t k = 0; k < own.extra_critics.size(); ++k) copy_part(own.extra_targets[k], copy.extra_targets[k]);
     }
+    if (!slice_replicas.empty() || !sided) {
 #pragma omp barrier
+    }
     for (int u = t; u < units; u += team) {
       const int s = u < slices ? u : u - slices;
       const SliceRows rows = slice_rows(batch, slice_begin(s), slice_begin(s + 1));
@@ -343,6 +356,11 @@ UpdateStats Ddpg::update(const TransitionBatch& batch, const std::function<void(
       try {
         if (u >= slices) {
           Replica& reader = replicas_[static_cast<std::size_t>(slices - 1 + s)];
+          if (sided) {  // the passes only read the critics' parameters
+            reader.critic.set_parameters(own.critic.parameters());
+            for (std::size_t k = 0; k < own.extra_critics.size(); ++k)
+              reader.extra_critics[k].set_parameters(own.extra_critics[k].parameters());
+          }
           const SliceNets through{slice.actor,         reader.critic,        slice.target_actor,
                                   slice.target_critic, reader.extra_critics, slice.extra_targets};
           sums[static_cast<std::size_t>(u)] = actor_gradients(through, reader.buffers, rows);
@@ -361,9 +379,15 @@ UpdateStats Ddpg::update(const TransitionBatch& batch, const std::function<void(
     }
 #pragma omp barrier
     const bool failed = std::any_of(errors.begin(), errors.end(), [](const auto& e) { return e != nullptr; });
-    // The slices' gradients added in slice order, and checked.
-    const auto add_and_check = [&](Mlp& net, auto replica_net) {
-      const auto [b, e] = part(net.gradients());
+    // The slices' gradients added in slice order, and checked. Split by pass, the actor's by the
+    // actor passes' threads and the first critic's by the critic passes', which have just written
+    // them (the rest by all).
+    enum class Side { kAll, kCritic, kActor };
+    const auto add_and_check = [&](Mlp& net, auto replica_net, Side side) {
+      const auto [b, e] = side == Side::kAll || !sided ? part(net.gradients())
+                          : (side == Side::kActor) != actor_side
+                              ? std::pair<std::size_t, std::size_t>{0, 0}
+                              : part_of(net.gradients().size(), actor_side ? t - slices : t, slices);
       const auto len = static_cast<Eigen::Index>(e - b);
       Eigen::Map<Eigen::ArrayXf> g(net.gradients().data() + b, len);
       for (Replica& r : slice_replicas)
@@ -371,10 +395,15 @@ UpdateStats Ddpg::update(const TransitionBatch& batch, const std::function<void(
       return util::all_finite({g.data(), e - b});
     };
     if (!failed) {
-      bool ok = !actor_due || add_and_check(own.actor, [](Replica& r) -> Mlp& { return r.actor; });
-      ok = add_and_check(own.critic, [](Replica& r) -> Mlp& { return r.critic; }) && ok;
+      bool ok = !actor_due || add_and_check(
+                                  own.actor, [](Replica& r) -> Mlp& { return r.actor; }, Side::kActor);
+      ok = add_and_check(
+               own.critic, [](Replica& r) -> Mlp& { return r.critic; }, Side::kCritic) &&
+           ok;
       for (std::size_t k = 0; k < own.extra_critics.size(); ++k) {
-        ok = add_and_check(own.extra_critics[k], [k](Replica& r) -> Mlp& { return r.extra_critics[k]; }) && ok;
+        ok = add_and_check(
+                 own.extra_critics[k], [k](Replica& r) -> Mlp& { return r.extra_critics[k]; }, Side::kAll) &&
+             ok;
       }
       finite[static_cast<std::size_t>(t)] = ok ? 1 : 0;
     }
@@ -409,18 +438,19 @@ UpdateStats Ddpg::update(const TransitionBatch& batch, const std::function<void(
             steps.push_back({&net, adam, step_size, target_due ? &target : nullptr, step_chunks});
             step_chunks += chunks_of(net.parameters().size());
           };
-          add_step(actor_, actor_due ? &actor_adam_ : nullptr, actor_step, target_actor_);
           add_step(critic_, &critic_adam_, critic_step, target_critic_);
           for (std::size_t k = 0; k < extra_adams_.size(); ++k)
             add_step(extra_critics_[k], &extra_adams_[k], extra_steps[k], extra_targets_[k]);
+          add_step(actor_, actor_due ? &actor_adam_ : nullptr, actor_step, target_actor_);
         }
       }
     }  // the single's barrier: every thread sees its results
     // The first thread here makes the caller's next batch (`beside`) while the others take the
     // parameter-wise step (Adam, then the targets' average, of each chunk), chunk by chunk as
-    // each thread comes free, the beside thread too once it is done: the step (about 70 us of an
-    // update at 3 x 256) balances the batch (about as long). Chunks start at multiples of 16
-    // values, so each value gets the same operations whichever thread takes it.
+    // each thread comes free (from its side's end of the list, split by pass), the beside thread
+    // too once it is done: the step (about 70 us of an update at 3 x 256) balances the batch
+    // (about as long). Chunks start at multiples of 16 values, so each value gets the same
+    // operations whichever thread takes it.
     if (!beside_taken.exchange(true)) {
       try {
         beside();
@@ -428,7 +458,8 @@ UpdateStats Ddpg::update(const TransitionBatch& batch, const std::function<void(
         beside_error = std::current_exception();
       }
     }
-    for (int c = next_chunk++; c < step_chunks; c = next_chunk++) {
+    while (claimed.fetch_add(1) < step_chunks) {
+      const int c = actor_side ? step_chunks - 1 - from_back++ : from_front++;
       std::size_t i = 0;
       while (i + 1 < steps.size() && steps[i + 1].first_chunk <= c) ++i;
       const ParameterStep& step = steps[i];
