@@ -383,11 +383,13 @@ UpdateStats Ddpg::update(const TransitionBatch& batch, const std::function<void(
     // actor passes' threads and the first critic's by the critic passes', which have just written
     // them (the rest by all).
     enum class Side { kAll, kCritic, kActor };
-    const auto add_and_check = [&](Mlp& net, auto replica_net, Side side) {
-      const auto [b, e] = side == Side::kAll || !sided ? part(net.gradients())
-                          : (side == Side::kActor) != actor_side
-                              ? std::pair<std::size_t, std::size_t>{0, 0}
-                              : part_of(net.gradients().size(), actor_side ? t - slices : t, slices);
+    const auto part_on = [&](Side side, std::span<const float> v) -> std::pair<std::size_t, std::size_t> {
+      if (side == Side::kAll || !sided) return part(v);
+      if ((side == Side::kActor) != actor_side) return {0, 0};  // the other side's
+      return part_of(v.size(), actor_side ? t - slices : t, slices);
+    };
+    const auto add_and_check = [&](Side side, Mlp& net, auto replica_net) {
+      const auto [b, e] = part_on(side, net.gradients());
       const auto len = static_cast<Eigen::Index>(e - b);
       Eigen::Map<Eigen::ArrayXf> g(net.gradients().data() + b, len);
       for (Replica& r : slice_replicas)
@@ -395,14 +397,10 @@ UpdateStats Ddpg::update(const TransitionBatch& batch, const std::function<void(
       return util::all_finite({g.data(), e - b});
     };
     if (!failed) {
-      bool ok = !actor_due || add_and_check(
-                                  own.actor, [](Replica& r) -> Mlp& { return r.actor; }, Side::kActor);
-      ok = add_and_check(
-               own.critic, [](Replica& r) -> Mlp& { return r.critic; }, Side::kCritic) &&
-           ok;
+      bool ok = !actor_due || add_and_check(Side::kActor, own.actor, [](Replica& r) -> Mlp& { return r.actor; });
+      ok = add_and_check(Side::kCritic, own.critic, [](Replica& r) -> Mlp& { return r.critic; }) && ok;
       for (std::size_t k = 0; k < own.extra_critics.size(); ++k) {
-        ok = add_and_check(
-                 own.extra_critics[k], [k](Replica& r) -> Mlp& { return r.extra_critics[k]; }, Side::kAll) &&
+        ok = add_and_check(Side::kAll, own.extra_critics[k], [k](Replica& r) -> Mlp& { return r.extra_critics[k]; }) &&
              ok;
       }
       finite[static_cast<std::size_t>(t)] = ok ? 1 : 0;
