@@ -60,6 +60,7 @@ class ActorProcess : NodeBase {
   void take_weights();
   void adopt_waiting_weights();
   void exit_if_weights_reader_is_stuck();
+  void log_a_long_silence();
   void take_flow_control();
   // A paused worker sleeps until this thread sees what it waits for change (the replay's flow
   // control, new weights) or `timeout` passes, instead of polling: on a host whose cores the
@@ -93,6 +94,7 @@ class ActorProcess : NodeBase {
   std::optional<Waiting> waiting_;
   int refused_successors_ = 0;
   Clock::time_point last_weights_sample_ = Clock::now();  // any sample the weights reader took
+  bool silence_logged_ = false;                           // log_a_long_silence() spoke since that sample
   // Async: paused until the replay's first FlowControl lets episodes in. Actors that ran before
   // it spoke flooded a resumed run (whose restored limiter wants samples first) with episodes
   // the learner counted toward its budget without a single update (issue 35).
@@ -209,6 +211,7 @@ void ActorProcess::take_weights() {
   dds::WriterId from = 0;
   if (!weights_.take(w, 50ms, from)) return;
   last_weights_sample_ = Clock::now();
+  silence_logged_ = false;
   if (!ours(w, counters_.drops, "weights")) return;
   const auto newest = newest_.get();
   std::string problem = learner::policy_parameters_problem(dc_, w.params);
@@ -289,6 +292,23 @@ void ActorProcess::exit_if_weights_reader_is_stuck() {
                quiet.count(), matched, kExitWeightsReaderStuck);
   std::fflush(stderr);
   ::_exit(kExitWeightsReaderStuck);  // not exit(): the stuck reader's deletion would never return
+}
+
+// A learner publishes weights every cycle: a bound learner's writer silent for kLongSilence is
+// worth one line in the log, saying what this reader sees then (is that writer alive, how many
+// writers are matched, weights kept aside), so that a run whose actors stop following their
+// learner (a restart the Restarts test saw go unfollowed, session 32) says why.
+void ActorProcess::log_a_long_silence() {
+  constexpr std::chrono::seconds kLongSilence{10};
+  if (silence_logged_ || !o_.verbose || !learner_.bound() || Clock::now() - last_weights_sample_ < kLongSilence) return;
+  silence_logged_ = true;
+  std::fprintf(stderr,
+               "actor: no weights sample for %.0f s; the learner's writer is %s to this reader, %zu weights writer(s) "
+               "matched, %s\n",
+               std::chrono::duration<double>(Clock::now() - last_weights_sample_).count(),
+               weights_.writer_alive(*learner_.bound()) ? "alive" : "not alive", weights_.matched(),
+               waiting_ ? ("weights version " + std::to_string(waiting_->weights.version) + " kept aside").c_str()
+                        : "none kept aside");
 }
 
 void ActorProcess::take_flow_control() {
@@ -377,6 +397,7 @@ void ActorProcess::run() {
   }
   while (!stopping(o_)) {
     take_weights();
+    log_a_long_silence();
     exit_if_weights_reader_is_stuck();
     report();
   }
