@@ -237,8 +237,9 @@ std::vector<Field> fields(RunConfig& c) {
        0,
        86400,
        {},
-       "async actors: seconds without any weights once the learner's writer is gone while another is matched, before "
-       "the actor exits to be restarted (0: never)"},
+       "async actors: seconds without any weights once the learner's writer is gone while another is matched (or "
+       "while a second one is matched beside it), or without the actor's DDS loop coming round, before the actor "
+       "exits to be restarted (0: never)"},
       {"dds.eval",
        &c.dds.eval,
        0,

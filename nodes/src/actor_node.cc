@@ -20,6 +20,7 @@
 #include "tdaher/experiment/schedule.h"
 #include "node_base.h"
 #include "tdaher/learner/policy.h"
+#include "tdaher/nodes/loop_watchdog.h"
 #include "tdaher/nodes/sender_binding.h"
 #include "tdaher/util/phase_clock.h"
 
@@ -278,18 +279,27 @@ void ActorProcess::adopt_waiting_weights() {
 // came for dds.weights_timeout, this process ends without cleaning up, and a new one, whose new
 // reader takes the successor's weights, is started in its place. No writer matched: nothing to
 // wait for but the successor, so no restart.
+//
+// A second matched writer while the bound one still looks alive: a restarted learner's, whose
+// first weights would be taken (and kept aside) at once; so nothing at all for
+// dds.weights_timeout is a stuck reader too, one that may go on seeing the dead learner's writer
+// alive (the Restarts test's actors stayed silent for 120 s after the learner's kill, session 32).
 void ActorProcess::exit_if_weights_reader_is_stuck() {
   if (sched_.lockstep || c_.dds.weights_timeout <= 0 || !learner_.bound()) return;
-  const std::chrono::duration<double> quiet =
-      Clock::now() - std::max(learner_.bound_seen_alive(), last_weights_sample_);
-  if (quiet.count() < c_.dds.weights_timeout) return;
+  const Clock::time_point now = Clock::now();
+  if (std::chrono::duration<double>(now - last_weights_sample_).count() < c_.dds.weights_timeout) return;
   const std::size_t matched = weights_.matched();
   if (matched == 0) return;
+  const Clock::time_point since =
+      matched > 1 ? last_weights_sample_ : std::max(learner_.bound_seen_alive(), last_weights_sample_);
+  const std::chrono::duration<double> quiet = now - since;
+  if (quiet.count() < c_.dds.weights_timeout) return;
   std::fprintf(stderr,
-               "actor: the weights reader took nothing for %.0f s since the learner's writer was last alive, "
-               "while %zu weights writer(s) are matched: it is stuck (Fast DDS data-sharing, docs/distributed.md); "
-               "exiting (code %d) to be restarted\n",
-               quiet.count(), matched, kExitWeightsReaderStuck);
+               "actor: the weights reader took nothing for %.0f s since %s, while %zu weights writer(s) are "
+               "matched: it is stuck (Fast DDS data-sharing, docs/distributed.md); exiting (code %d) to be "
+               "restarted\n",
+               quiet.count(), matched > 1 ? "its last sample" : "the learner's writer was last alive", matched,
+               kExitWeightsReaderStuck);
   std::fflush(stderr);
   ::_exit(kExitWeightsReaderStuck);  // not exit(): the stuck reader's deletion would never return
 }
@@ -395,12 +405,29 @@ void ActorProcess::run() {
     std::fprintf(stderr, "actor: run %s, %d workers (ids %d..%d)\n", o_.run.c_str(), count_, first_id_,
                  first_id_ + count_ - 1);
   }
+  // A DDS call of this loop that never returns (a reader stuck inside the vendor, which then
+  // holds take() or the calls that ask after writers) stops everything above; this thread ends
+  // the process then, as exit_if_weights_reader_is_stuck() would, so that a fresh one is started.
+  std::optional<LoopWatchdog> watchdog;
+  if (!sched_.lockstep && c_.dds.weights_timeout > 0) {
+    watchdog.emplace(std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(c_.dds.weights_timeout)),
+                     [](double still) {
+                       std::fprintf(stderr,
+                                    "actor: this process's DDS loop has not come round for %.0f s (a vendor call "
+                                    "that does not return); exiting (code %d) to be restarted\n",
+                                    still, kExitWeightsReaderStuck);
+                       std::fflush(stderr);
+                       ::_exit(kExitWeightsReaderStuck);  // the hung call's thread would never let exit() end
+                     });
+  }
   while (!stopping(o_)) {
+    if (watchdog) watchdog->beat();
     take_weights();
     log_a_long_silence();
     exit_if_weights_reader_is_stuck();
     report();
   }
+  watchdog.reset();
   for (auto& t : threads) t.join();
   heartbeat_.stop([&](dds::NodeStatus& s, double dt) { fill_status(s, dt); });
   if (c_.train.profile) {  // the workers' parts summed (one worker per actor process by default)

@@ -3,7 +3,7 @@
 # `tdaher train` end to end with an actor killed mid-run (domain 101), and the monitor in one
 # process and on running trains (domains 110-112). The Fast DDS /dev/shm cleanup helper is the
 # DDS tests' own.
-tdaher_add_test(nodes_test FAST_DDS SOURCES sender_binding_test.cc replay_node_test.cc actor_node_test.cc distributed_train_test.cc monitor_test.cc
+tdaher_add_test(nodes_test FAST_DDS SOURCES sender_binding_test.cc loop_watchdog_test.cc replay_node_test.cc actor_node_test.cc distributed_train_test.cc monitor_test.cc
   LIBS tdaher::nodes nlohmann_json::nlohmann_json)
 target_include_directories(nodes_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../dds)
 add_dependencies(nodes_test tdaher)

@@ -1,14 +1,14 @@
 // The actor node refuses weights it must not act on (a NaN, a zero normaliser stddev), whoever
 // sent them: each is dropped and counted, and the workers go on with the policy they had, as the
 // version their episodes carry shows (domain 116). An actor process whose weights stop coming
-// once the learner's writer is gone, while another writer is matched, exits to be restarted
-// (domains 160 and 161).
+// once the learner's writer is gone, while another writer is matched, or while a second writer is
+// matched beside it, exits to be restarted (domains 160, 161, 223 and 224).
 #include <gtest/gtest.h>
 
 #include <atomic>
 #include <chrono>
 #include <cmath>
-#include <optional>
+#include <memory>
 #include <thread>
 
 #include "dds_test_util.h"
@@ -94,7 +94,11 @@ TEST(ActorNodeTest, RefusesNonFiniteWeightsAndKeepsItsPolicy) {
 // with what it looks like from the actor: the learner's writer gone, another writer matched, and no
 // weights from anyone. A quiet but live learner and a dead learner without a successor are not
 // reasons to exit; a matched writer that sends nothing for dds.weights_timeout is.
-void expect_an_actor_without_weights_to_exit(const std::string& vendor, int domain) {
+// beside_a_live_learner: the silent successor is matched while the learner's writer still lives
+// (a reader stuck on a dead learner's writer may go on seeing it alive): with two writers matched
+// and nothing taken for the timeout, the actor exits as well.
+void expect_an_actor_without_weights_to_exit(const std::string& vendor, int domain,
+                                             bool beside_a_live_learner = false) {
   constexpr auto kTimeout = 3s;
   test::Scratch scratch("weights_timeout_" + vendor, domain);
   const std::string run = dds::test::unique_run("weights_timeout");
@@ -103,7 +107,7 @@ void expect_an_actor_without_weights_to_exit(const std::string& vendor, int doma
                                          "dds.vendor=" + vendor};
   const config::RunConfig c = config::load(TDAHER_CONFIG_DIR "/fetch_reach.yaml", sets);
   dds::Participant learner(participant_options(c, run));
-  std::optional<dds::Writer<dds::PolicyWeights>> weights(learner.writer<dds::PolicyWeights>());
+  auto weights = std::make_unique<dds::Writer<dds::PolicyWeights>>(learner.writer<dds::PolicyWeights>());
   auto episodes = learner.reader<dds::Episode>();  // the actor publishes once a replay is matched
   auto flow = learner.writer<dds::FlowControl>();  // and steps once the replay lets it (transient-local)
   ASSERT_TRUE(flow.write({run, default_run_id(run), true, 0, 0}));
@@ -125,10 +129,12 @@ void expect_an_actor_without_weights_to_exit(const std::string& vendor, int doma
   // A live learner that writes nothing for twice the timeout (a long epoch, a stall): no exit.
   std::this_thread::sleep_for(2 * kTimeout);
   ASSERT_TRUE(actor.running()) << test::read_file(log.string());
-  // The learner's writer gone and none other there: nothing but a successor to wait for.
-  weights.reset();
-  std::this_thread::sleep_for(2 * kTimeout);
-  ASSERT_TRUE(actor.running()) << test::read_file(log.string());
+  if (!beside_a_live_learner) {
+    // The learner's writer gone and none other there: nothing but a successor to wait for.
+    weights.reset();
+    std::this_thread::sleep_for(2 * kTimeout);
+    ASSERT_TRUE(actor.running()) << test::read_file(log.string());
+  }
 
   // A successor's writer is matched, but no weights come through: the reader is as good as stuck.
   dds::Participant successor(participant_options(c, run));
@@ -141,6 +147,10 @@ void expect_an_actor_without_weights_to_exit(const std::string& vendor, int doma
   EXPECT_EQ(code, kExitWeightsReaderStuck) << text;
   EXPECT_NE(text.find("the weights reader took nothing for"), std::string::npos) << text;
   EXPECT_NE(text.find("exiting (code 75) to be restarted"), std::string::npos) << text;
+  EXPECT_NE(text.find(beside_a_live_learner ? "since its last sample, while 2 weights writer(s) are matched"
+                                            : "since the learner's writer was last alive"),
+            std::string::npos)
+      << text;
   std::printf("%s: the actor exited %.1f s after a silent successor's writer was created (code %d)\n", vendor.c_str(),
               after, code);
 }
@@ -151,6 +161,14 @@ TEST(ActorNodeTest, AnActorWhoseWeightsStopWhileAWriterIsMatchedExitsToBeRestart
 
 TEST(ActorNodeTest, AnActorWhoseWeightsStopWhileAWriterIsMatchedExitsToBeRestartedWithCycloneDds) {
   expect_an_actor_without_weights_to_exit("cyclonedds", 161);
+}
+
+TEST(ActorNodeTest, AnActorWhoseWeightsStopWhileASecondWriterIsMatchedExitsToBeRestartedWithFastDds) {
+  expect_an_actor_without_weights_to_exit("fastdds", 223, /*beside_a_live_learner=*/true);
+}
+
+TEST(ActorNodeTest, AnActorWhoseWeightsStopWhileASecondWriterIsMatchedExitsToBeRestartedWithCycloneDds) {
+  expect_an_actor_without_weights_to_exit("cyclonedds", 224, /*beside_a_live_learner=*/true);
 }
 
 }  // namespace
