@@ -254,12 +254,14 @@ void to_bf16_transposed(const float* b, Eigen::Index ldb, int n, int k, Bf16* ou
 // c (m x n) = op(a) * op(b) + beta * c, the operands rounded to bf16, all column-major: op(a) is a
 // (m x k, lda), or with a_transposed a^T for a (k x m, lda); op(b) is b (k x n, ldb), or with
 // b_transposed b^T for b (n x k, ldb).
+// b_rounded: b (not transposed) already rounded so (round_bf16_column's layout): used as it is.
 void xsmm_bf16(const float* a, Eigen::Index lda, bool a_transposed, const float* b, Eigen::Index ldb, bool b_transposed,
-               float* c, int ldc, int m, int n, int k, float beta) {
+               float* c, int ldc, int m, int n, int k, float beta, const Bf16* b_rounded = nullptr) {
   thread_local std::vector<Bf16> a_buffer, b_buffer;
   const int k2 = k + (k & 1);  // an odd k gets a zero pair partner
   Bf16* a16 = grown(a_buffer, static_cast<std::size_t>(m) * k2);
-  Bf16* b16 = grown(b_buffer, static_cast<std::size_t>(k2) * n);
+  const bool b_given = b_rounded != nullptr && !b_transposed;
+  Bf16* b16 = b_given ? nullptr : grown(b_buffer, static_cast<std::size_t>(k2) * n);
   if (a_transposed) {
     to_bf16_pairs_transposed(a, lda, k, m, a16);
   } else {
@@ -269,17 +271,17 @@ void xsmm_bf16(const float* a, Eigen::Index lda, bool a_transposed, const float*
   }
   if (b_transposed) {
     to_bf16_transposed(b, ldb, n, k, b16, k2);
-  } else {
+  } else if (!b_given) {
     for (int j = 0; j < n; ++j) to_bf16(b + j * ldb, k, b16 + static_cast<std::ptrdiff_t>(j) * k2);
   }
-  if (k2 != k) {
+  if (k2 != k && !b_given) {
     for (int j = 0; j < n; ++j) b16[static_cast<std::ptrdiff_t>(j) * k2 + k] = 0;
   }
   const libxsmm_bsmmfunction kernel = bf16_kernel(m, n, k2, ldc, beta);
   if (kernel == nullptr) {
     throw std::logic_error("libxsmm: no bf16 kernel for this product on this CPU (ddpg.precision bf16 needs AVX-512)");
   }
-  kernel(a16, b16, c);
+  kernel(a16, b_given ? b_rounded : b16, c);
 }
 #endif
 
@@ -313,7 +315,27 @@ Precision precision_from_name(std::string_view name) {
 
 namespace tdaher::learner::detail {
 
-void multiply(const ConstMatrixRef& a, const ConstMatrixRef& b, Eigen::MatrixXf& out, Precision precision) {
+bool bf16_takes_rounded(Eigen::Index m, Eigen::Index n, Eigen::Index k) {
+#if TDAHER_GEMM_LIBXSMM
+  return !use_eigen(m, n, k);
+#else
+  (void)m, (void)n, (void)k;
+  return false;
+#endif
+}
+
+void round_bf16_column(const float* in, Eigen::Index k, std::uint16_t* out) {
+#if TDAHER_GEMM_LIBXSMM
+  to_bf16(in, k, out);
+  if (k & 1) out[k] = 0;
+#else
+  (void)in, (void)k, (void)out;
+  throw std::logic_error("round_bf16_column: a build without libxsmm has no bf16 products");
+#endif
+}
+
+void multiply(const ConstMatrixRef& a, const ConstMatrixRef& b, Eigen::MatrixXf& out, Precision precision,
+              const std::uint16_t* b_rounded) {
   require(a.cols() == b.rows(), "multiply: a.cols() != b.rows()");
   require_precision(precision);
 #if TDAHER_GEMM_LIBXSMM
@@ -321,7 +343,7 @@ void multiply(const ConstMatrixRef& a, const ConstMatrixRef& b, Eigen::MatrixXf&
     out.resize(a.rows(), b.cols());
     if (precision == Precision::kBf16) {
       xsmm_bf16(a.data(), stride(a), false, b.data(), stride(b), false, out.data(), static_cast<int>(out.rows()),
-                static_cast<int>(a.rows()), static_cast<int>(b.cols()), static_cast<int>(a.cols()), 0.0f);
+                static_cast<int>(a.rows()), static_cast<int>(b.cols()), static_cast<int>(a.cols()), 0.0f, b_rounded);
       return;
     }
     xsmm(a.data(), stride(a), b.data(), stride(b), out.data(), static_cast<int>(out.rows()), static_cast<int>(a.rows()),
@@ -329,10 +351,12 @@ void multiply(const ConstMatrixRef& a, const ConstMatrixRef& b, Eigen::MatrixXf&
     return;
   }
 #endif
+  (void)b_rounded;  // the fp32 products below take b as it is
   out.noalias() = a * b;
 }
 
-void multiply_transposed(const ConstMatrixRef& a, const ConstMatrixRef& b, Eigen::MatrixXf& out, Precision precision) {
+void multiply_transposed(const ConstMatrixRef& a, const ConstMatrixRef& b, Eigen::MatrixXf& out, Precision precision,
+                         const std::uint16_t* b_rounded) {
   require(a.rows() == b.rows(), "multiply_transposed: a.rows() != b.rows()");
   require_precision(precision);
 #if TDAHER_GEMM_LIBXSMM
@@ -341,7 +365,7 @@ void multiply_transposed(const ConstMatrixRef& a, const ConstMatrixRef& b, Eigen
     const auto m = static_cast<int>(a.cols());
     if (precision == Precision::kBf16) {
       xsmm_bf16(a.data(), stride(a), true, b.data(), stride(b), false, out.data(), m, m, static_cast<int>(b.cols()),
-                static_cast<int>(a.rows()), 0.0f);
+                static_cast<int>(a.rows()), 0.0f, b_rounded);
       return;
     }
     xsmm(transposed(a), m, b.data(), stride(b), out.data(), m, m, static_cast<int>(b.cols()),
@@ -349,6 +373,7 @@ void multiply_transposed(const ConstMatrixRef& a, const ConstMatrixRef& b, Eigen
     return;
   }
 #endif
+  (void)b_rounded;
   out.noalias() = a.transpose() * b;
 }
 

@@ -5,6 +5,8 @@
 // training tests cannot end). The callers, and every access of ours, stay instrumented.
 #pragma once
 
+#include <cstdint>
+
 #include <Eigen/Core>
 
 #include "tdaher/learner/precision.h"
@@ -14,12 +16,24 @@ namespace tdaher::learner::detail {
 using ConstMatrixRef = Eigen::Ref<const Eigen::MatrixXf>;
 
 // With Precision::kBf16 each throws std::logic_error where bf16_supported() is false.
+// b_rounded: b already rounded as the bf16 products take a right operand that is not transposed
+// (round_bf16_column, column j of b at j * bf16_column_stride(b.rows())), which spares the product
+// that pass over b (the nets round a layer's output column by column as they write it, while it
+// is in L1); it must hold b's values. Used only where bf16_takes_rounded(...) says so, else ignored.
 // out = a * b
 void multiply(const ConstMatrixRef& a, const ConstMatrixRef& b, Eigen::MatrixXf& out,
-              Precision precision = Precision::kFp32);
+              Precision precision = Precision::kFp32, const std::uint16_t* b_rounded = nullptr);
 // out = a^T * b
 void multiply_transposed(const ConstMatrixRef& a, const ConstMatrixRef& b, Eigen::MatrixXf& out,
-                         Precision precision = Precision::kFp32);
+                         Precision precision = Precision::kFp32, const std::uint16_t* b_rounded = nullptr);
+// Whether a bf16 product of m x k by k x n rounds its operands (else it runs in fp32: a dimension
+// of 1, or no libxsmm), i.e. whether a b_rounded would be taken.
+bool bf16_takes_rounded(Eigen::Index m, Eigen::Index n, Eigen::Index k);
+// A rounded right operand's column stride for k rows: k, or k + 1 for an odd k (a zero pair partner).
+inline Eigen::Index bf16_column_stride(Eigen::Index k) { return k + (k & 1); }
+// out[0, bf16_column_stride(k)) = one column of k values rounded to bf16 as the products round
+// them (nearest even), then a zero for an odd k. Throws std::logic_error without libxsmm.
+void round_bf16_column(const float* in, Eigen::Index k, std::uint16_t* out);
 // out = a * b^T, or out += a * b^T if add; out already a.rows() x b.rows()
 void product_with_transposed(const ConstMatrixRef& a, const ConstMatrixRef& b, Eigen::Ref<Eigen::MatrixXf> out,
                              bool add, Precision precision = Precision::kFp32);

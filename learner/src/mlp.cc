@@ -33,19 +33,34 @@ template <class F> std::size_t for_each_layer(int in, const std::vector<int>& hi
 // ReLU'(z) is 1 exactly where the layer's output a = max(z, 0) is positive, so the gradient
 // passes there and is 0 elsewhere. A select in a plain loop, which the compiler vectorises (Eigen's
 // multiply by the comparison cast to float ran one value at a time: 8 % of an update).
-void zero_where_inactive(const Eigen::MatrixXf& activation, Eigen::MatrixXf& delta) {
-  const float* a = activation.data();
-  float* d = delta.data();
-  for (Eigen::Index i = 0, n = delta.size(); i < n; ++i) d[i] = a[i] > 0.0f ? d[i] : 0.0f;
+// With `rounded`, each column is also rounded to bf16 as the next product takes it (gemm.h's
+// round_bf16_column) right after it is written, while it is in L1: the product's own pass over
+// the fp32 matrix from L2 was about a tenth of a bf16 update (learner_bench, session 33).
+void zero_where_inactive(const Eigen::MatrixXf& activation, Eigen::MatrixXf& delta, std::uint16_t* rounded) {
+  const Eigen::Index rows = delta.rows(), stride = detail::bf16_column_stride(rows);
+  for (Eigen::Index j = 0; j < delta.cols(); ++j) {
+    const float* a = activation.col(j).data();
+    float* d = delta.col(j).data();
+    for (Eigen::Index i = 0; i < rows; ++i) d[i] = a[i] > 0.0f ? d[i] : 0.0f;
+    if (rounded != nullptr) detail::round_bf16_column(d, rows, rounded + j * stride);
+  }
 }
 
 // z = max(z + bias, 0), column by column: one pass where Eigen's broadcast add and max took two.
-void add_bias_and_relu(const Eigen::Ref<const Eigen::VectorXf>& bias, Eigen::MatrixXf& z) {
+// `rounded`: as in zero_where_inactive.
+void add_bias_and_relu(const Eigen::Ref<const Eigen::VectorXf>& bias, Eigen::MatrixXf& z, std::uint16_t* rounded) {
   const float* b = bias.data();
+  const Eigen::Index rows = z.rows(), stride = detail::bf16_column_stride(rows);
   for (Eigen::Index j = 0; j < z.cols(); ++j) {
     float* col = z.col(j).data();
-    for (Eigen::Index i = 0, n = z.rows(); i < n; ++i) col[i] = std::max(col[i] + b[i], 0.0f);
+    for (Eigen::Index i = 0; i < rows; ++i) col[i] = std::max(col[i] + b[i], 0.0f);
+    if (rounded != nullptr) detail::round_bf16_column(col, rows, rounded + j * stride);
   }
+}
+
+void round_columns(const Eigen::MatrixXf& m, std::uint16_t* rounded) {
+  const Eigen::Index stride = detail::bf16_column_stride(m.rows());
+  for (Eigen::Index j = 0; j < m.cols(); ++j) detail::round_bf16_column(m.col(j).data(), m.rows(), rounded + j * stride);
 }
 
 // out += value (Gradients::kAdd) or out = value (kReplace): a gradient's part, by backward()'s mode.
@@ -72,6 +87,8 @@ Mlp::Mlp(int in, std::vector<int> hidden, int out, OutputActivation activation, 
   gradients_ = Eigen::VectorXf::Zero(static_cast<Eigen::Index>(size));
   activations_.resize(layers_.size() + 1);
   deltas_.resize(layers_.size());
+  rounded_activations_.resize(layers_.size() + 1);
+  rounded_deltas_.resize(layers_.size());
   normalized_.resize(layers_.size());
   inv_std_.resize(layers_.size());
 
@@ -133,11 +150,18 @@ const Eigen::MatrixXf& Mlp::forward(const Eigen::Ref<const Eigen::MatrixXf>& x) 
   }
   activations_[0] = x;  // kept for the first layer's weight gradient
   const std::size_t last = layers_.size() - 1;
+  const std::uint16_t* rounded_input = nullptr;  // activations_[l] rounded for layer l's product, if it takes that
   for (std::size_t l = 0; l <= last; ++l) {
     Eigen::MatrixXf& z = activations_[l + 1];
-    detail::multiply(weights(parameters_, layers_[l]), activations_[l], z, precision_);
+    detail::multiply(weights(parameters_, layers_[l]), activations_[l], z, precision_, rounded_input);
+    std::uint16_t* rounded_output = nullptr;
+    if (l < last) {
+      const Layer& next = layers_[l + 1];  // its product: out x in times in x batch
+      rounded_output = rounded_buffer(rounded_activations_[l + 1], next.out, z.cols(), next.in);
+    }
+    rounded_input = rounded_output;
     if (l < last && !layers_[l].normed) {
-      add_bias_and_relu(bias(parameters_, layers_[l]), z);
+      add_bias_and_relu(bias(parameters_, layers_[l]), z, rounded_output);
       continue;
     }
     z.colwise() += bias(parameters_, layers_[l]);
@@ -153,6 +177,7 @@ const Eigen::MatrixXf& Mlp::forward(const Eigen::Ref<const Eigen::MatrixXf>& x) 
     }
     if (l < last) {
       z.array() = z.array().max(0.0f);
+      if (rounded_output != nullptr) round_columns(z, rounded_output);
     } else if (activation_ == OutputActivation::kTanh) {
       z.array() = z.array().tanh();
     }
@@ -181,6 +206,7 @@ void Mlp::backpropagate(const Eigen::Ref<const Eigen::MatrixXf>& grad_out, Eigen
   } else {
     deltas_[last] = grad_out;
   }
+  const std::uint16_t* rounded_delta = nullptr;  // deltas_[l] rounded for layer l's input product, if it takes that
   for (std::size_t l = last + 1; l-- > 0;) {
     const Layer& layer = layers_[l];
     const Eigen::MatrixXf& delta = deltas_[l];
@@ -190,11 +216,20 @@ void Mlp::backpropagate(const Eigen::Ref<const Eigen::MatrixXf>& grad_out, Eigen
       store_gradient(bias(gradients_, layer), delta.rowwise().sum(), *parameter_gradients);
     }
     if (l > 0) {
-      detail::multiply_transposed(weights(parameters_, layer), delta, deltas_[l - 1], precision_);
-      zero_where_inactive(activations_[l], deltas_[l - 1]);
-      if (layers_[l - 1].normed) layer_norm_backward(l - 1, deltas_[l - 1], parameter_gradients);
+      detail::multiply_transposed(weights(parameters_, layer), delta, deltas_[l - 1], precision_, rounded_delta);
+      // Layer l - 1's input product (W^T: in x out times out x batch) runs below l - 1 = 0 only for grad_in.
+      const Layer& below = layers_[l - 1];
+      std::uint16_t* rounded = l - 1 > 0 || grad_in != nullptr
+                                   ? rounded_buffer(rounded_deltas_[l - 1], below.in, delta.cols(), below.out)
+                                   : nullptr;
+      zero_where_inactive(activations_[l], deltas_[l - 1], below.normed ? nullptr : rounded);
+      if (below.normed) {
+        layer_norm_backward(l - 1, deltas_[l - 1], parameter_gradients);
+        if (rounded != nullptr) round_columns(deltas_[l - 1], rounded);
+      }
+      rounded_delta = rounded;
     } else if (grad_in != nullptr) {
-      detail::multiply_transposed(weights(parameters_, layer), delta, *grad_in, precision_);
+      detail::multiply_transposed(weights(parameters_, layer), delta, *grad_in, precision_, rounded_delta);
     }
   }
 }
@@ -216,6 +251,14 @@ void Mlp::layer_norm_backward(std::size_t l, Eigen::MatrixXf& delta, std::option
       (delta.array() * zhat.array()).colwise().mean();  // mean(dzhat * zhat): centring dzhat does not change it
   delta.array() -= zhat.array().rowwise() * row_.array();
   delta.array().rowwise() *= inv_std_[l].array();
+}
+
+std::uint16_t* Mlp::rounded_buffer(std::vector<std::uint16_t>& buffer, Eigen::Index m, Eigen::Index n,
+                                    Eigen::Index k) const {
+  if (precision_ != Precision::kBf16 || !detail::bf16_takes_rounded(m, n, k)) return nullptr;
+  const auto size = static_cast<std::size_t>(detail::bf16_column_stride(k) * n);
+  if (buffer.size() < size) buffer.resize(size);  // grows only: no allocation once warm
+  return buffer.data();
 }
 
 void Mlp::set_parameters(std::span<const float> values) {

@@ -100,6 +100,10 @@ class Mlp {
   void layer_norm_backward(std::size_t l, Eigen::MatrixXf& delta, std::optional<Gradients> parameter_gradients);
   void backpropagate(const Eigen::Ref<const Eigen::MatrixXf>& grad_out, Eigen::MatrixXf* grad_in,
                      std::optional<Gradients> parameter_gradients);
+  // `buffer`, grown to hold the rounded right operand (k x n) of a bf16 product m x k times k x n,
+  // if this net's products are bf16 and that one rounds its operands; else nullptr.
+  std::uint16_t* rounded_buffer(std::vector<std::uint16_t>& buffer, Eigen::Index m, Eigen::Index n,
+                                Eigen::Index k) const;
 
   std::vector<Layer> layers_;
   OutputActivation activation_;
@@ -110,6 +114,9 @@ class Mlp {
   Eigen::VectorXf gradients_;
   std::vector<Eigen::MatrixXf> activations_;  // [0] the input, [l + 1] layer l's output
   std::vector<Eigen::MatrixXf> deltas_;       // [l] d loss / d pre-activation of layer l
+  // With kBf16: activations_[l] and deltas_[l] rounded to bf16 as they are written, for the
+  // products that take them next (the next layer's, the input gradient's; gemm.h's b_rounded).
+  std::vector<std::vector<std::uint16_t>> rounded_activations_, rounded_deltas_;
   // Layer norm caches, for normed layers only: the normalised pre-activation and 1 / stddev
   // per sample; row_ is scratch for the per-sample means of the backward pass.
   std::vector<Eigen::MatrixXf> normalized_;
