@@ -142,15 +142,17 @@ BENCHMARK(BM_DdpgUpdateBf16)
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 
-// Ensembles of critics at batch 256 on one thread (Args: critics, drawn targets, bf16 0 or 1,
-// actor_every): 1 critic is BM_DdpgUpdate's update; REDQ's 5 or 10 with 2 drawn cost ~N critics'
+// Ensembles of critics at batch 256 (Args: critics, drawn targets, bf16 0 or 1, actor_every,
+// threads): 1 critic is BM_DdpgUpdate's update; REDQ's 5 or 10 with 2 drawn cost ~N critics'
 // passes, the actor's loss going through every critic, less with a delayed actor. The GFLOP
-// counter counts every update as one with the actor's step.
+// counter counts every update as one with the actor's step. On 2 threads an update with the
+// actor's step is split by pass, the actor pass's thread copying every critic it reads.
 void BM_DdpgUpdateEnsemble(benchmark::State& state) {
   DdpgConfig c = kFetchPush;
   c.critics = static_cast<int>(state.range(0));
   c.target_critics = static_cast<int>(state.range(1));
   c.actor_every = static_cast<int>(state.range(3));
+  c.threads = static_cast<int>(state.range(4));
   if (state.range(2) != 0) {
     if (!tdaher::learner::bf16_supported()) {
       state.SkipWithError("no bf16 products on this build or CPU (bf16_supported() is false)");
@@ -169,9 +171,10 @@ void BM_DdpgUpdateEnsemble(benchmark::State& state) {
   set_gflops(state, update_flops(c, 256));
 }
 BENCHMARK(BM_DdpgUpdateEnsemble)
-    ->ArgNames({"critics", "targets", "bf16", "actor_every"})
-    ->ArgsProduct({{1}, {0}, {0, 1}, {1}})
-    ->ArgsProduct({{5, 10}, {2}, {0, 1}, {1, 4}})
+    ->ArgNames({"critics", "targets", "bf16", "actor_every", "threads"})
+    ->ArgsProduct({{1}, {0}, {0, 1}, {1}, {1}})
+    ->ArgsProduct({{5, 10}, {2}, {0, 1}, {1, 4}, {1}})
+    ->ArgsProduct({{5, 10}, {2}, {1}, {1, 4}, {2}})
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 
