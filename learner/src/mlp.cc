@@ -60,7 +60,8 @@ void add_bias_and_relu(const Eigen::Ref<const Eigen::VectorXf>& bias, Eigen::Mat
 
 void round_columns(const Eigen::MatrixXf& m, std::uint16_t* rounded) {
   const Eigen::Index stride = detail::bf16_column_stride(m.rows());
-  for (Eigen::Index j = 0; j < m.cols(); ++j) detail::round_bf16_column(m.col(j).data(), m.rows(), rounded + j * stride);
+  for (Eigen::Index j = 0; j < m.cols(); ++j)
+    detail::round_bf16_column(m.col(j).data(), m.rows(), rounded + j * stride);
 }
 
 // out += value (Gradients::kAdd) or out = value (kReplace): a gradient's part, by backward()'s mode.
@@ -254,7 +255,7 @@ void Mlp::layer_norm_backward(std::size_t l, Eigen::MatrixXf& delta, std::option
 }
 
 std::uint16_t* Mlp::rounded_buffer(std::vector<std::uint16_t>& buffer, Eigen::Index m, Eigen::Index n,
-                                    Eigen::Index k) const {
+                                   Eigen::Index k) const {
   if (precision_ != Precision::kBf16 || !detail::bf16_takes_rounded(m, n, k)) return nullptr;
   const auto size = static_cast<std::size_t>(detail::bf16_column_stride(k) * n);
   if (buffer.size() < size) buffer.resize(size);  // grows only: no allocation once warm
