@@ -271,11 +271,11 @@ void xsmm_bf16(const float* a, Eigen::Index lda, bool a_transposed, const float*
   }
   if (b_transposed) {
     to_bf16_transposed(b, ldb, n, k, b16, k2);
-  } else if (!b_given) {
-    for (int j = 0; j < n; ++j) to_bf16(b + j * ldb, k, b16 + static_cast<std::ptrdiff_t>(j) * k2);
-  }
-  if (k2 != k && !b_given) {
-    for (int j = 0; j < n; ++j) b16[static_cast<std::ptrdiff_t>(j) * k2 + k] = 0;
+    if (k2 != k) {
+      for (int j = 0; j < n; ++j) b16[static_cast<std::ptrdiff_t>(j) * k2 + k] = 0;
+    }
+  } else if (!b_given) {  // as the nets round it when they hand it over (b_rounded)
+    for (int j = 0; j < n; ++j) round_bf16_column(b + j * ldb, k, b16 + static_cast<std::ptrdiff_t>(j) * k2);
   }
   const libxsmm_bsmmfunction kernel = bf16_kernel(m, n, k2, ldc, beta);
   if (kernel == nullptr) {

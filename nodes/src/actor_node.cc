@@ -30,6 +30,15 @@ namespace {
 using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
 
+// Ends an actor whose weights can no longer come (a stuck reader, a hung vendor call), saying why,
+// with kExitWeightsReaderStuck so that a fresh one is started. _exit(), not exit(): the stuck
+// reader's deletion, or the hung call's thread, would never let it end.
+[[noreturn]] void exit_to_be_restarted(const char* why) {
+  std::fprintf(stderr, "actor: %s; exiting (code %d) to be restarted\n", why, kExitWeightsReaderStuck);
+  std::fflush(stderr);
+  ::_exit(kExitWeightsReaderStuck);
+}
+
 // One actor process: its worker threads each run an experiment::ActorLoop; this thread takes the
 // weights (checked, then offered to the workers) and the replay's flow control from DDS.
 class ActorProcess : NodeBase {
@@ -294,14 +303,12 @@ void ActorProcess::exit_if_weights_reader_is_stuck() {
       matched > 1 ? last_weights_sample_ : std::max(learner_.bound_seen_alive(), last_weights_sample_);
   const std::chrono::duration<double> quiet = now - since;
   if (quiet.count() < c_.dds.weights_timeout) return;
-  std::fprintf(stderr,
-               "actor: the weights reader took nothing for %.0f s since %s, while %zu weights writer(s) are "
-               "matched: it is stuck (Fast DDS data-sharing, docs/distributed.md); exiting (code %d) to be "
-               "restarted\n",
-               quiet.count(), matched > 1 ? "its last sample" : "the learner's writer was last alive", matched,
-               kExitWeightsReaderStuck);
-  std::fflush(stderr);
-  ::_exit(kExitWeightsReaderStuck);  // not exit(): the stuck reader's deletion would never return
+  char why[256];
+  std::snprintf(why, sizeof why,
+                "the weights reader took nothing for %.0f s since %s, while %zu weights writer(s) are matched: it is "
+                "stuck (Fast DDS data-sharing, docs/distributed.md)",
+                quiet.count(), matched > 1 ? "its last sample" : "the learner's writer was last alive", matched);
+  exit_to_be_restarted(why);
 }
 
 // A learner publishes weights every cycle: a bound learner's writer silent for kLongSilence is
@@ -412,12 +419,12 @@ void ActorProcess::run() {
   if (!sched_.lockstep && c_.dds.weights_timeout > 0) {
     watchdog.emplace(std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(c_.dds.weights_timeout)),
                      [](double still) {
-                       std::fprintf(stderr,
-                                    "actor: this process's DDS loop has not come round for %.0f s (a vendor call "
-                                    "that does not return); exiting (code %d) to be restarted\n",
-                                    still, kExitWeightsReaderStuck);
-                       std::fflush(stderr);
-                       ::_exit(kExitWeightsReaderStuck);  // the hung call's thread would never let exit() end
+                       char why[128];
+                       std::snprintf(why, sizeof why,
+                                     "this process's DDS loop has not come round for %.0f s (a vendor call that "
+                                     "does not return)",
+                                     still);
+                       exit_to_be_restarted(why);
                      });
   }
   while (!stopping(o_)) {
