@@ -131,6 +131,12 @@ Ddpg::Ddpg(const DdpgConfig& config)
   for (Mlp* net : {&actor_, &critic_, &target_actor_, &target_critic_}) net->set_precision(config.precision);
   for (Mlp& net : extra_critics_) net.set_precision(config.precision);
   for (Mlp& net : extra_targets_) net.set_precision(config.precision);
+  // A target net changes only every target_update_every updates (or by update_target()), and its
+  // parameters are written only between updates: in bf16 its rounded weights are kept until then
+  // (the actor and critics change every update, and each of their layouts is taken once an update).
+  target_actor_.keep_rounded_weights(true);
+  target_critic_.keep_rounded_weights(true);
+  for (Mlp& net : extra_targets_) net.keep_rounded_weights(true);
   if (config.threads > 1) Eigen::initParallel();  // the replicas below copy the nets' precision
   for (int s = 1; s < config.threads; ++s) {
     replicas_.push_back(Replica{actor_, critic_, target_actor_, target_critic_, extra_critics_, extra_targets_, {}});
@@ -226,7 +232,8 @@ Ddpg::SliceSums Ddpg::critic_gradients(SliceNets nets, SliceBuffers& b, const Sl
   return sums;
 }
 
-Ddpg::SliceSums Ddpg::actor_gradients(SliceNets nets, SliceBuffers& b, const SliceRows& rows) const {
+Ddpg::SliceSums Ddpg::actor_gradients(SliceNets nets, SliceBuffers& b, const SliceRows& rows,
+                                      const SliceNets* critics_of) const {
   const int n = rows.n;
   const int obs_goal = config_.obs_dim + config_.goal_dim;
   const auto actions = static_cast<float>(config_.action_dim);
@@ -247,8 +254,9 @@ Ddpg::SliceSums Ddpg::actor_gradients(SliceNets nets, SliceBuffers& b, const Sli
   b.q_grad.setConstant(1, n, -weight / rows.batch_size);
   for (int k = 0; k < followed; ++k) {
     Mlp& critic = nets.critic_at(k);
-    sums.q_pi += weight * critic.forward(b.inputs).sum();
-    critic.backward_input(b.q_grad, b.critic_input_grad);
+    const Mlp& parameters = critics_of != nullptr ? critics_of->critic_at(k) : critic;
+    sums.q_pi += weight * critic.forward_through(parameters, b.inputs).sum();
+    critic.backward_input_through(parameters, b.q_grad, b.critic_input_grad);
     if (k == 0) {
       b.actor_output_grad = b.critic_input_grad.bottomRows(config_.action_dim) +
                             (2.0f * config_.action_l2 / (rows.batch_size * actions)) * pi;
@@ -311,8 +319,9 @@ UpdateStats Ddpg::update(const TransitionBatch& batch, const std::function<void(
 
   // Slice 0 of the batch runs through these nets, slice s through replica s - 1, on a team of
   // OpenMP threads (one thread: no team). Split by pass, slice s's actor pass runs through that
-  // slice's actor and replica slices - 1 + s's critics (read only: their own parameter gradients
-  // are not taken). The parameter-wise work around the units (the replicas' copies of the
+  // slice's actor and replica slices - 1 + s's critics (their buffers; with a thread per unit the
+  // parameters of this Ddpg's critics, read only, else the replica's copies; their own parameter
+  // gradients are not taken). The parameter-wise work around the units (the replicas' copies of the
   // parameters, the gradients' sum in slice order and the finite check before them; Adam and the
   // targets after, in chunks, below) is shared by the threads, so that no core waits for
   // another's serial part: it was 0.34 ms of a 3.4 ms update on 2 threads. Each value gets the
@@ -326,16 +335,16 @@ UpdateStats Ddpg::update(const TransitionBatch& batch, const std::function<void(
       std::copy(from.parameters().begin() + b, from.parameters().begin() + e, to.parameters().begin() + b);
     };
     // Split by pass with a thread per unit (thread t runs unit t), a thread keeps to the nets of
-    // its side: an actor pass's thread copies the critics it reads itself, and sums, checks and
-    // steps the actor; a critic pass's thread does so for the critic (see add_and_check and the
-    // step). Each then finds what it reads next in its own core's cache.
+    // its side: an actor pass's thread computes through the critics (no copy of them), and sums,
+    // checks and steps the actor; a critic pass's thread does so for the critic (see add_and_check
+    // and the step). Each then finds what it reads next in its own core's cache.
     const bool sided = by_pass && team == units;
     const bool actor_side = sided && t >= slices;
     // The replicas this update uses: the slices' (all nets), then the actor passes' (critics).
     const std::span<Replica> used(replicas_.data(), static_cast<std::size_t>(units - 1));
     const std::span<Replica> slice_replicas = used.first(static_cast<std::size_t>(slices - 1));
     for (std::size_t i = 0; i < used.size(); ++i) {
-      if (sided && i >= slice_replicas.size()) break;  // copied by its actor pass's thread, below
+      if (sided && i >= slice_replicas.size()) break;  // the actor passes read the critics themselves
       const SliceNets copy = replica_nets(used[i]);
       copy_part(own.critic, copy.critic);
       for (std::size_t k = 0; k < own.extra_critics.size(); ++k) copy_part(own.extra_critics[k], copy.extra_critics[k]);
@@ -356,14 +365,9 @@ UpdateStats Ddpg::update(const TransitionBatch& batch, const std::function<void(
       try {
         if (u >= slices) {
           Replica& reader = replicas_[static_cast<std::size_t>(slices - 1 + s)];
-          if (sided) {  // the passes only read the critics' parameters
-            reader.critic.set_parameters(own.critic.parameters());
-            for (std::size_t k = 0; k < own.extra_critics.size(); ++k)
-              reader.extra_critics[k].set_parameters(own.extra_critics[k].parameters());
-          }
           const SliceNets through{slice.actor,         reader.critic,        slice.target_actor,
                                   slice.target_critic, reader.extra_critics, slice.extra_targets};
-          sums[static_cast<std::size_t>(u)] = actor_gradients(through, reader.buffers, rows);
+          sums[static_cast<std::size_t>(u)] = actor_gradients(through, reader.buffers, rows, sided ? &own : nullptr);
         } else {
           SliceSums& out = sums[static_cast<std::size_t>(u)];
           out = critic_gradients(slice, buffers, rows, targets);

@@ -132,7 +132,8 @@ float* transposed(const ConstMatrixRef& a) {
 // Precision::kBf16: libxsmm's bf16 kernels take a in its VNNI layout (k's pairs side by side:
 // a(i, 2p) and a(i, 2p + 1) at 2 * (p * m + i) and the next value) and b as plain column-major
 // bf16, k even, and sum in fp32 into c. Both operands are rounded into this thread's buffers on
-// each call (perf: the conversions are about 9 % of a bf16 update).
+// each call (perf: the conversions are about 9 % of a bf16 update), unless the caller hands one
+// over rounded already (the nets' weights, kept between parameter changes; a layer's output).
 using Bf16 = libxsmm_bfloat16;
 
 // Round to nearest even, as vcvtneps2bf16 does, which also treats denormal inputs as zero and
@@ -254,21 +255,32 @@ void to_bf16_transposed(const float* b, Eigen::Index ldb, int n, int k, Bf16* ou
 // c (m x n) = op(a) * op(b) + beta * c, the operands rounded to bf16, all column-major: op(a) is a
 // (m x k, lda), or with a_transposed a^T for a (k x m, lda); op(b) is b (k x n, ldb), or with
 // b_transposed b^T for b (n x k, ldb).
-// b_rounded: b (not transposed) already rounded so (round_bf16_column's layout): used as it is.
+// out = op(a) (m x k) in the VNNI layout the kernels take: see xsmm_bf16.
+void to_bf16_vnni(const float* a, Eigen::Index lda, bool a_transposed, int m, int k, Bf16* out) {
+  if (a_transposed) {
+    to_bf16_pairs_transposed(a, lda, k, m, out);
+    return;
+  }
+  for (int p = 0; 2 * p < k; ++p) {
+    to_bf16_pairs(a + 2 * p * lda, 2 * p + 1 < k ? a + (2 * p + 1) * lda : nullptr, m, out + 2 * p * m);
+  }
+}
+
+// b_rounded: b (not transposed) already rounded so (round_bf16_column's layout): used as it is;
+// a_rounded: op(a) already in the VNNI layout (to_bf16_vnni's): used as it is.
 void xsmm_bf16(const float* a, Eigen::Index lda, bool a_transposed, const float* b, Eigen::Index ldb, bool b_transposed,
-               float* c, int ldc, int m, int n, int k, float beta, const Bf16* b_rounded = nullptr) {
+               float* c, int ldc, int m, int n, int k, float beta, const Bf16* b_rounded = nullptr,
+               const Bf16* a_rounded = nullptr) {
   thread_local std::vector<Bf16> a_buffer, b_buffer;
   const int k2 = k + (k & 1);  // an odd k gets a zero pair partner
-  Bf16* a16 = grown(a_buffer, static_cast<std::size_t>(m) * k2);
+  const Bf16* a16 = a_rounded;
+  if (a16 == nullptr) {
+    Bf16* rounded = grown(a_buffer, static_cast<std::size_t>(m) * k2);
+    to_bf16_vnni(a, lda, a_transposed, m, k, rounded);
+    a16 = rounded;
+  }
   const bool b_given = b_rounded != nullptr && !b_transposed;
   Bf16* b16 = b_given ? nullptr : grown(b_buffer, static_cast<std::size_t>(k2) * n);
-  if (a_transposed) {
-    to_bf16_pairs_transposed(a, lda, k, m, a16);
-  } else {
-    for (int p = 0; 2 * p < k; ++p) {
-      to_bf16_pairs(a + 2 * p * lda, 2 * p + 1 < k ? a + (2 * p + 1) * lda : nullptr, m, a16 + 2 * p * m);
-    }
-  }
   if (b_transposed) {
     to_bf16_transposed(b, ldb, n, k, b16, k2);
     if (k2 != k) {
@@ -324,6 +336,17 @@ bool bf16_takes_rounded(Eigen::Index m, Eigen::Index n, Eigen::Index k) {
 #endif
 }
 
+void round_bf16_left(const ConstMatrixRef& a, bool transposed, std::uint16_t* out) {
+#if TDAHER_GEMM_LIBXSMM
+  const auto m = static_cast<int>(transposed ? a.cols() : a.rows()),
+             k = static_cast<int>(transposed ? a.rows() : a.cols());
+  to_bf16_vnni(a.data(), stride(a), transposed, m, k, out);
+#else
+  (void)a, (void)transposed, (void)out;
+  throw std::logic_error("round_bf16_left: a build without libxsmm has no bf16 products");
+#endif
+}
+
 void round_bf16_column(const float* in, Eigen::Index k, std::uint16_t* out) {
 #if TDAHER_GEMM_LIBXSMM
   to_bf16(in, k, out);
@@ -335,7 +358,7 @@ void round_bf16_column(const float* in, Eigen::Index k, std::uint16_t* out) {
 }
 
 void multiply(const ConstMatrixRef& a, const ConstMatrixRef& b, Eigen::MatrixXf& out, Precision precision,
-              const std::uint16_t* b_rounded) {
+              const std::uint16_t* b_rounded, const std::uint16_t* a_rounded) {
   require(a.cols() == b.rows(), "multiply: a.cols() != b.rows()");
   require_precision(precision);
 #if TDAHER_GEMM_LIBXSMM
@@ -343,7 +366,8 @@ void multiply(const ConstMatrixRef& a, const ConstMatrixRef& b, Eigen::MatrixXf&
     out.resize(a.rows(), b.cols());
     if (precision == Precision::kBf16) {
       xsmm_bf16(a.data(), stride(a), false, b.data(), stride(b), false, out.data(), static_cast<int>(out.rows()),
-                static_cast<int>(a.rows()), static_cast<int>(b.cols()), static_cast<int>(a.cols()), 0.0f, b_rounded);
+                static_cast<int>(a.rows()), static_cast<int>(b.cols()), static_cast<int>(a.cols()), 0.0f, b_rounded,
+                a_rounded);
       return;
     }
     xsmm(a.data(), stride(a), b.data(), stride(b), out.data(), static_cast<int>(out.rows()), static_cast<int>(a.rows()),
@@ -351,12 +375,12 @@ void multiply(const ConstMatrixRef& a, const ConstMatrixRef& b, Eigen::MatrixXf&
     return;
   }
 #endif
-  (void)b_rounded;  // the fp32 products below take b as it is
+  (void)b_rounded, (void)a_rounded;  // the fp32 products below take a and b as they are
   out.noalias() = a * b;
 }
 
 void multiply_transposed(const ConstMatrixRef& a, const ConstMatrixRef& b, Eigen::MatrixXf& out, Precision precision,
-                         const std::uint16_t* b_rounded) {
+                         const std::uint16_t* b_rounded, const std::uint16_t* a_rounded) {
   require(a.rows() == b.rows(), "multiply_transposed: a.rows() != b.rows()");
   require_precision(precision);
 #if TDAHER_GEMM_LIBXSMM
@@ -365,7 +389,7 @@ void multiply_transposed(const ConstMatrixRef& a, const ConstMatrixRef& b, Eigen
     const auto m = static_cast<int>(a.cols());
     if (precision == Precision::kBf16) {
       xsmm_bf16(a.data(), stride(a), true, b.data(), stride(b), false, out.data(), m, m, static_cast<int>(b.cols()),
-                static_cast<int>(a.rows()), 0.0f, b_rounded);
+                static_cast<int>(a.rows()), 0.0f, b_rounded, a_rounded);
       return;
     }
     xsmm(transposed(a), m, b.data(), stride(b), out.data(), m, m, static_cast<int>(b.cols()),
@@ -373,7 +397,7 @@ void multiply_transposed(const ConstMatrixRef& a, const ConstMatrixRef& b, Eigen
     return;
   }
 #endif
-  (void)b_rounded;
+  (void)b_rounded, (void)a_rounded;
   out.noalias() = a.transpose() * b;
 }
 

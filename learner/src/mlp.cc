@@ -90,6 +90,7 @@ Mlp::Mlp(int in, std::vector<int> hidden, int out, OutputActivation activation, 
   deltas_.resize(layers_.size());
   rounded_activations_.resize(layers_.size() + 1);
   rounded_deltas_.resize(layers_.size());
+  rounded_weights_.resize(layers_.size());
   normalized_.resize(layers_.size());
   inv_std_.resize(layers_.size());
 
@@ -119,6 +120,30 @@ Mlp::VectorMap Mlp::norm_offset(Eigen::VectorXf& flat, const Layer& layer) {
   return {flat.data() + layer.offset + static_cast<std::size_t>((layer.in + 2) * layer.out), layer.out};
 }
 
+Mlp::ConstMatrixMap Mlp::weights(const Eigen::VectorXf& flat, const Layer& layer) {
+  return {flat.data() + layer.offset, layer.out, layer.in};
+}
+
+Mlp::ConstVectorMap Mlp::bias(const Eigen::VectorXf& flat, const Layer& layer) {
+  return {flat.data() + layer.offset + static_cast<std::size_t>(layer.in * layer.out), layer.out};
+}
+
+Mlp::ConstVectorMap Mlp::norm_gain(const Eigen::VectorXf& flat, const Layer& layer) {
+  return {flat.data() + layer.offset + static_cast<std::size_t>((layer.in + 1) * layer.out), layer.out};
+}
+
+Mlp::ConstVectorMap Mlp::norm_offset(const Eigen::VectorXf& flat, const Layer& layer) {
+  return {flat.data() + layer.offset + static_cast<std::size_t>((layer.in + 2) * layer.out), layer.out};
+}
+
+void Mlp::require_same_layers(const Mlp& source, const char* caller) const {
+  const bool same =
+      source.activation_ == activation_ &&
+      std::equal(layers_.begin(), layers_.end(), source.layers_.begin(), source.layers_.end(),
+                 [](const Layer& a, const Layer& b) { return a.in == b.in && a.out == b.out && a.normed == b.normed; });
+  if (!same) throw std::invalid_argument(std::string(caller) + ": the source net's layers are not this net's");
+}
+
 std::vector<Mlp::LayerParameters> Mlp::layer_parameters() const {
   std::vector<LayerParameters> out;
   for (const Layer& l : layers_) {
@@ -144,7 +169,11 @@ void Mlp::set_precision(Precision precision) {
   precision_ = precision;
 }
 
-const Eigen::MatrixXf& Mlp::forward(const Eigen::Ref<const Eigen::MatrixXf>& x) {
+const Eigen::MatrixXf& Mlp::forward(const Eigen::Ref<const Eigen::MatrixXf>& x) { return forward_through(*this, x); }
+
+const Eigen::MatrixXf& Mlp::forward_through(const Mlp& source, const Eigen::Ref<const Eigen::MatrixXf>& x) {
+  if (&source != this) require_same_layers(source, "Mlp::forward_through");
+  const Eigen::VectorXf& parameters = source.parameters_;
   if (x.rows() != input_dim()) {
     throw std::invalid_argument("Mlp::forward: input has " + std::to_string(x.rows()) + " rows, the net takes " +
                                 std::to_string(input_dim()));
@@ -154,7 +183,8 @@ const Eigen::MatrixXf& Mlp::forward(const Eigen::Ref<const Eigen::MatrixXf>& x) 
   const std::uint16_t* rounded_input = nullptr;  // activations_[l] rounded for layer l's product, if it takes that
   for (std::size_t l = 0; l <= last; ++l) {
     Eigen::MatrixXf& z = activations_[l + 1];
-    detail::multiply(weights(parameters_, layers_[l]), activations_[l], z, precision_, rounded_input);
+    detail::multiply(weights(parameters, layers_[l]), activations_[l], z, precision_, rounded_input,
+                     rounded_weights(source, l, false, x.cols()));
     std::uint16_t* rounded_output = nullptr;
     if (l < last) {
       const Layer& next = layers_[l + 1];  // its product: out x in times in x batch
@@ -162,10 +192,10 @@ const Eigen::MatrixXf& Mlp::forward(const Eigen::Ref<const Eigen::MatrixXf>& x) 
     }
     rounded_input = rounded_output;
     if (l < last && !layers_[l].normed) {
-      add_bias_and_relu(bias(parameters_, layers_[l]), z, rounded_output);
+      add_bias_and_relu(bias(parameters, layers_[l]), z, rounded_output);
       continue;
     }
-    z.colwise() += bias(parameters_, layers_[l]);
+    z.colwise() += bias(parameters, layers_[l]);
     if (layers_[l].normed) {
       Eigen::MatrixXf& zhat = normalized_[l];
       Eigen::RowVectorXf& inv_std = inv_std_[l];
@@ -173,8 +203,8 @@ const Eigen::MatrixXf& Mlp::forward(const Eigen::Ref<const Eigen::MatrixXf>& x) 
       zhat.noalias() = z.rowwise() - inv_std;
       inv_std.array() = (zhat.array().square().colwise().mean() + kLayerNormEps).rsqrt();
       zhat.array().rowwise() *= inv_std.array();
-      z.noalias() = norm_gain(parameters_, layers_[l]).asDiagonal() * zhat;
-      z.colwise() += norm_offset(parameters_, layers_[l]);
+      z.noalias() = norm_gain(parameters, layers_[l]).asDiagonal() * zhat;
+      z.colwise() += norm_offset(parameters, layers_[l]);
     }
     if (l < last) {
       z.array() = z.array().max(0.0f);
@@ -187,15 +217,22 @@ const Eigen::MatrixXf& Mlp::forward(const Eigen::Ref<const Eigen::MatrixXf>& x) 
 }
 
 void Mlp::backward(const Eigen::Ref<const Eigen::MatrixXf>& grad_out, Eigen::MatrixXf* grad_in, Gradients gradients) {
-  backpropagate(grad_out, grad_in, gradients);
+  backpropagate(*this, grad_out, grad_in, gradients);
 }
 
 void Mlp::backward_input(const Eigen::Ref<const Eigen::MatrixXf>& grad_out, Eigen::MatrixXf& grad_in) {
-  backpropagate(grad_out, &grad_in, std::nullopt);
+  backpropagate(*this, grad_out, &grad_in, std::nullopt);
 }
 
-void Mlp::backpropagate(const Eigen::Ref<const Eigen::MatrixXf>& grad_out, Eigen::MatrixXf* grad_in,
+void Mlp::backward_input_through(const Mlp& source, const Eigen::Ref<const Eigen::MatrixXf>& grad_out,
+                                 Eigen::MatrixXf& grad_in) {
+  if (&source != this) require_same_layers(source, "Mlp::backward_input_through");
+  backpropagate(source, grad_out, &grad_in, std::nullopt);
+}
+
+void Mlp::backpropagate(const Mlp& source, const Eigen::Ref<const Eigen::MatrixXf>& grad_out, Eigen::MatrixXf* grad_in,
                         std::optional<Gradients> parameter_gradients) {
+  const Eigen::VectorXf& parameters = source.parameters_;
   const Eigen::MatrixXf& output = activations_.back();
   if (grad_out.rows() != output.rows() || grad_out.cols() != output.cols()) {
     throw std::invalid_argument("Mlp::backward: grad_out must match the last forward's output (" +
@@ -217,7 +254,8 @@ void Mlp::backpropagate(const Eigen::Ref<const Eigen::MatrixXf>& grad_out, Eigen
       store_gradient(bias(gradients_, layer), delta.rowwise().sum(), *parameter_gradients);
     }
     if (l > 0) {
-      detail::multiply_transposed(weights(parameters_, layer), delta, deltas_[l - 1], precision_, rounded_delta);
+      detail::multiply_transposed(weights(parameters, layer), delta, deltas_[l - 1], precision_, rounded_delta,
+                                  rounded_weights(source, l, true, delta.cols()));
       // Layer l - 1's input product (W^T: in x out times out x batch) runs below l - 1 = 0 only for grad_in.
       const Layer& below = layers_[l - 1];
       std::uint16_t* rounded = l - 1 > 0 || grad_in != nullptr
@@ -225,19 +263,21 @@ void Mlp::backpropagate(const Eigen::Ref<const Eigen::MatrixXf>& grad_out, Eigen
                                    : nullptr;
       zero_where_inactive(activations_[l], deltas_[l - 1], below.normed ? nullptr : rounded);
       if (below.normed) {
-        layer_norm_backward(l - 1, deltas_[l - 1], parameter_gradients);
+        layer_norm_backward(source, l - 1, deltas_[l - 1], parameter_gradients);
         if (rounded != nullptr) round_columns(deltas_[l - 1], rounded);
       }
       rounded_delta = rounded;
     } else if (grad_in != nullptr) {
-      detail::multiply_transposed(weights(parameters_, layer), delta, *grad_in, precision_, rounded_delta);
+      detail::multiply_transposed(weights(parameters, layer), delta, *grad_in, precision_, rounded_delta,
+                                  rounded_weights(source, l, true, delta.cols()));
     }
   }
 }
 
 // y = gain * zhat + offset with zhat = (z - mean(z)) / std(z) over the layer's units, per sample:
 // dz = (dzhat - mean(dzhat) - zhat * mean(dzhat * zhat)) / std, where dzhat = gain * dy.
-void Mlp::layer_norm_backward(std::size_t l, Eigen::MatrixXf& delta, std::optional<Gradients> parameter_gradients) {
+void Mlp::layer_norm_backward(const Mlp& source, std::size_t l, Eigen::MatrixXf& delta,
+                              std::optional<Gradients> parameter_gradients) {
   const Layer& layer = layers_[l];
   const Eigen::MatrixXf& zhat = normalized_[l];
   if (parameter_gradients) {
@@ -245,7 +285,7 @@ void Mlp::layer_norm_backward(std::size_t l, Eigen::MatrixXf& delta, std::option
                    *parameter_gradients);
     store_gradient(norm_offset(gradients_, layer), delta.rowwise().sum(), *parameter_gradients);
   }
-  delta = norm_gain(parameters_, layer).asDiagonal() * delta;  // dzhat; a diagonal product aliases safely
+  delta = norm_gain(source.parameters_, layer).asDiagonal() * delta;  // dzhat; a diagonal product aliases safely
   row_.noalias() = delta.colwise().mean();
   delta.rowwise() -= row_;
   row_.array() =
@@ -262,7 +302,30 @@ std::uint16_t* Mlp::rounded_buffer(std::vector<std::uint16_t>& buffer, Eigen::In
   return buffer.data();
 }
 
+const std::uint16_t* Mlp::rounded_weights(const Mlp& source, std::size_t l, bool transposed, Eigen::Index n) {
+  const Layer& layer = layers_[l];
+  const Eigen::Index m = transposed ? layer.in : layer.out, k = transposed ? layer.out : layer.in;
+  // Another net's kept weights are not taken: made on the thread that trains that net, they cost a
+  // reader on another core more than rounding them itself (learner_bench: 1.20 against 1.14 ms).
+  if (&source != this || precision_ != Precision::kBf16 || !keep_rounded_weights_ ||
+      !detail::bf16_takes_rounded(m, n, k)) {
+    return nullptr;
+  }
+  if (parameters_changed_.is_set()) {
+    for (auto& both : rounded_weights_) both[0].current = both[1].current = false;
+    parameters_changed_.clear();
+  }
+  RoundedWeights& kept = rounded_weights_[l][transposed ? 1 : 0];
+  if (!kept.current) {
+    kept.values.resize(detail::bf16_left_size(layer.out, layer.in, transposed));  // once: no allocation after
+    detail::round_bf16_left(weights(parameters_, layer), transposed, kept.values.data());
+    kept.current = true;
+  }
+  return kept.values.data();
+}
+
 void Mlp::set_parameters(std::span<const float> values) {
+  parameters_changed_.set();
   if (values.size() != size()) {
     throw std::invalid_argument("Mlp::set_parameters: got " + std::to_string(values.size()) + " values, the net has " +
                                 std::to_string(parameters_.size()));

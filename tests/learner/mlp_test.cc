@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstdlib>
 #include <fstream>
 #include <stdexcept>
@@ -301,6 +303,67 @@ TEST(MlpBf16Test, ADeepNetStaysCloseToItsFp32Self) {
   EXPECT_LT((g16 - g32).norm() / g32.norm(), 0.08);
   EXPECT_EQ(bf16.precision(), Precision::kBf16);
   EXPECT_EQ(Mlp(bf16).precision(), Precision::kBf16);  // a copy keeps it
+}
+
+// Everything a forward and a full backward of `net` give, for exact comparisons.
+struct Passes {
+  Eigen::MatrixXf output, grad_in;
+  std::vector<float> gradients;
+};
+Passes passes(Mlp& net, const Eigen::MatrixXf& x, const Eigen::MatrixXf& grad_out) {
+  Passes p;
+  p.output = net.forward(x);
+  net.backward(grad_out, &p.grad_in, Mlp::Gradients::kReplace);
+  p.gradients.assign(net.gradients().begin(), net.gradients().end());
+  return p;
+}
+void expect_same_bits(const Passes& a, const Passes& b, const char* what) {
+  EXPECT_TRUE(a.output.cwiseEqual(b.output).all()) << what << ": output";
+  EXPECT_TRUE(a.grad_in.cwiseEqual(b.grad_in).all()) << what << ": input gradient";
+  EXPECT_EQ(a.gradients, b.gradients) << what << ": parameter gradients";
+}
+
+// Kept rounded weights (Ddpg's target nets) are the products' own roundings of the weights as
+// they are: when first used, on later uses, and after a change through parameters() (rounded again
+// at the next use). Odd widths give pair partners and the scalar tails, 64 and 96 the vector loops.
+TEST(MlpBf16Test, KeptRoundedWeightsGiveTheBitsOfWeightsRoundedByEachProduct) {
+  if (!bf16_supported()) GTEST_SKIP() << "no bf16 products here (libxsmm build on an AVX-512 CPU)";
+  Mlp plain(27, {64, 33, 96}, 5, OutputActivation::kTanh, 3);
+  plain.set_precision(Precision::kBf16);
+  Mlp kept = plain;
+  kept.keep_rounded_weights(true);
+  const Eigen::MatrixXf x = uniform_matrix(27, 40, 1.0f, 5), grad_out = uniform_matrix(5, 40, 1.0f, 6);
+  expect_same_bits(passes(kept, x, grad_out), passes(plain, x, grad_out), "as built");
+  expect_same_bits(passes(kept, x, grad_out), passes(plain, x, grad_out), "used again");
+
+  for (float& v : kept.parameters()) v *= 0.5f;
+  for (float& v : plain.parameters()) v *= 0.5f;
+  expect_same_bits(passes(kept, x, grad_out), passes(plain, x, grad_out), "changed through parameters()");
+}
+
+// forward_through computes with another net's parameters in this net's buffers: the other net's
+// own results, bit for bit, and that net left as it was.
+TEST(MlpTest, ANetComputesThroughAnotherNetsParametersAsThatNetDoes) {
+  for (const bool bf16 : {false, true}) {
+    if (bf16 && !bf16_supported()) continue;
+    Mlp source(27, {64, 33}, 1, OutputActivation::kIdentity, 3, HiddenNorm::kLayerNorm);
+    source.set_parameters(uniform(static_cast<std::size_t>(source.num_parameters()), -0.5f, 0.5f, 4));
+    Mlp worker(27, {64, 33}, 1, OutputActivation::kIdentity, 9, HiddenNorm::kLayerNorm);
+    if (bf16) source.set_precision(Precision::kBf16), worker.set_precision(Precision::kBf16);
+    const std::vector<float> before(source.parameters().begin(), source.parameters().end());
+    const Eigen::MatrixXf x = uniform_matrix(27, 40, 1.0f, 5), grad_out = uniform_matrix(1, 40, 1.0f, 6);
+    const Eigen::MatrixXf through = worker.forward_through(source, x);
+    Eigen::MatrixXf through_in;
+    worker.backward_input_through(source, grad_out, through_in);
+    Eigen::MatrixXf own_in;
+    EXPECT_TRUE(source.forward(x).cwiseEqual(through).all()) << "bf16 " << bf16;
+    source.backward_input(grad_out, own_in);
+    EXPECT_TRUE(own_in.cwiseEqual(through_in).all()) << "bf16 " << bf16;
+    EXPECT_EQ(std::vector<float>(source.parameters().begin(), source.parameters().end()), before);
+  }
+  Mlp worker(27, {64, 33}, 1, OutputActivation::kIdentity, 9);
+  const Mlp other(27, {64, 32}, 1, OutputActivation::kIdentity, 9);
+  EXPECT_THROW(worker.forward_through(other, Eigen::MatrixXf::Zero(27, 4)), std::invalid_argument);
 }
 
 TEST(MlpBf16Test, WithoutBf16ProductsSettingItSaysWhatItNeeds) {

@@ -164,7 +164,10 @@ class Ddpg {
                              const std::vector<int>& targets) const;
   // Sets the actor's gradients (zeroed first) to those of the slice's rows, through the critics'
   // input gradients (their parameter gradients untouched); returns the q_pi and pi_squared sums.
-  SliceSums actor_gradients(SliceNets nets, SliceBuffers& buffers, const SliceRows& rows) const;
+  // critics_of: the nets whose critics' parameters nets' critics compute with (Mlp::forward_through),
+  // or nullptr for their own.
+  SliceSums actor_gradients(SliceNets nets, SliceBuffers& buffers, const SliceRows& rows,
+                            const SliceNets* critics_of = nullptr) const;
 
   // A replica's nets, as a slice runs through them.
   static SliceNets replica_nets(Replica& replica);

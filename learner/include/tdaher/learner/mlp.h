@@ -2,6 +2,8 @@
 // Batches hold one sample per column (dims x batch), so a layer is one GEMM: W * X.
 #pragma once
 
+#include <array>
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <optional>
@@ -57,9 +59,27 @@ class Mlp {
   // As backward() but leaves gradients() untouched, for differentiating through a net that
   // this loss does not train (the critic inside the actor loss); skips the weight GEMMs.
   void backward_input(const Eigen::Ref<const Eigen::MatrixXf>& grad_out, Eigen::MatrixXf& grad_in);
+  // forward() and backward_input() through `source`'s parameters, read only, in this net's buffers:
+  // for a thread that differentiates through a net another thread trains, without a copy of it.
+  // source: a net of this one's layers (else std::invalid_argument), the same for both calls.
+  const Eigen::MatrixXf& forward_through(const Mlp& source, const Eigen::Ref<const Eigen::MatrixXf>& x);
+  void backward_input_through(const Mlp& source, const Eigen::Ref<const Eigen::MatrixXf>& grad_out,
+                              Eigen::MatrixXf& grad_in);
   void zero_grad() { gradients_.setZero(); }
 
-  std::span<float> parameters() { return {parameters_.data(), size()}; }
+  // With kBf16, keep each layer's weights rounded as its products take them (the forward's pairs,
+  // the input gradient's transposed pairs) from one parameter change to the next, instead of
+  // rounding them in every product: made by the first product that takes them, dropped by any call
+  // of the mutable parameters() or of set_parameters(). For a net used more often than it changes
+  // (a target net). Off by default: only for a net whose parameters are written through spans
+  // taken after its last forward or backward (Ddpg's), since a write through an older one would go
+  // unseen.
+  void keep_rounded_weights(bool keep) { keep_rounded_weights_ = keep; }
+
+  std::span<float> parameters() {
+    parameters_changed_.set();
+    return {parameters_.data(), size()};
+  }
   std::span<const float> parameters() const { return {parameters_.data(), size()}; }
   std::span<const float> gradients() const { return {gradients_.data(), size()}; }
   std::span<float> gradients() { return {gradients_.data(), size()}; }
@@ -89,16 +109,51 @@ class Mlp {
   };
   using MatrixMap = Eigen::Map<Eigen::MatrixXf>;
   using VectorMap = Eigen::Map<Eigen::VectorXf>;
+  using ConstMatrixMap = Eigen::Map<const Eigen::MatrixXf>;
+  using ConstVectorMap = Eigen::Map<const Eigen::VectorXf>;
+  // Whether the parameters may have been written since the kept rounded weights were made: set by
+  // the mutable parameters(), which the threads of an update call at once (hence an atomic; the
+  // update's barriers order it against the next products).
+  class ChangeFlag {
+   public:
+    ChangeFlag() = default;
+    ChangeFlag(const ChangeFlag& other) : set_(other.is_set()) {}
+    ChangeFlag& operator=(const ChangeFlag& other) {
+      set_.store(other.is_set(), std::memory_order_relaxed);
+      return *this;
+    }
+    void set() { set_.store(true, std::memory_order_relaxed); }
+    bool is_set() const { return set_.load(std::memory_order_relaxed); }
+    void clear() { set_.store(false, std::memory_order_relaxed); }
+
+   private:
+    std::atomic<bool> set_{true};
+  };
+  struct RoundedWeights {
+    std::vector<std::uint16_t> values;  // gemm.h's round_bf16_left layout
+    bool current = false;               // made from the parameters as they are
+  };
 
   std::size_t size() const { return static_cast<std::size_t>(parameters_.size()); }
   static MatrixMap weights(Eigen::VectorXf& flat, const Layer& layer);
   static VectorMap bias(Eigen::VectorXf& flat, const Layer& layer);
   static VectorMap norm_gain(Eigen::VectorXf& flat, const Layer& layer);
   static VectorMap norm_offset(Eigen::VectorXf& flat, const Layer& layer);
+  static ConstMatrixMap weights(const Eigen::VectorXf& flat, const Layer& layer);
+  static ConstVectorMap bias(const Eigen::VectorXf& flat, const Layer& layer);
+  static ConstVectorMap norm_gain(const Eigen::VectorXf& flat, const Layer& layer);
+  static ConstVectorMap norm_offset(const Eigen::VectorXf& flat, const Layer& layer);
+  // Throws std::invalid_argument unless `source` has this net's layers and output activation.
+  void require_same_layers(const Mlp& source, const char* caller) const;
+  // Layer l's kept weights rounded for its forward product (or, transposed, its input gradient's)
+  // at batch n, made now if not current; nullptr (the product rounds them) unless that product
+  // takes its left operand rounded and this net keeps them, and for another source.
+  const std::uint16_t* rounded_weights(const Mlp& source, std::size_t l, bool transposed, Eigen::Index n);
   // On entry delta holds d loss / d (layer norm output); on exit d loss / d pre-activation.
   // parameter_gradients: empty for backward_input (gradients() left alone), else what to do with them.
-  void layer_norm_backward(std::size_t l, Eigen::MatrixXf& delta, std::optional<Gradients> parameter_gradients);
-  void backpropagate(const Eigen::Ref<const Eigen::MatrixXf>& grad_out, Eigen::MatrixXf* grad_in,
+  void layer_norm_backward(const Mlp& source, std::size_t l, Eigen::MatrixXf& delta,
+                           std::optional<Gradients> parameter_gradients);
+  void backpropagate(const Mlp& source, const Eigen::Ref<const Eigen::MatrixXf>& grad_out, Eigen::MatrixXf* grad_in,
                      std::optional<Gradients> parameter_gradients);
   // `buffer`, grown to hold the rounded right operand (k x n) of a bf16 product m x k times k x n,
   // if this net's products are bf16 and that one rounds its operands; else nullptr.
@@ -117,6 +172,10 @@ class Mlp {
   // With kBf16: activations_[l] and deltas_[l] rounded to bf16 as they are written, for the
   // products that take them next (the next layer's, the input gradient's; gemm.h's b_rounded).
   std::vector<std::vector<std::uint16_t>> rounded_activations_, rounded_deltas_;
+  // The kept rounded weights ([l][0] forward, [l][1] transposed), with keep_rounded_weights.
+  std::vector<std::array<RoundedWeights, 2>> rounded_weights_;
+  bool keep_rounded_weights_ = false;
+  ChangeFlag parameters_changed_;
   // Layer norm caches, for normed layers only: the normalised pre-activation and 1 / stddev
   // per sample; row_ is scratch for the per-sample means of the backward pass.
   std::vector<Eigen::MatrixXf> normalized_;
