@@ -72,7 +72,7 @@ class Ddpg {
   // of its own, and the slices' gradients and loss sums are added in slice order. An update
   // that steps the actor with an even T, on up to 512 rows per two threads, takes T / 2 slices,
   // each split by pass on two threads (the targets and the critics' gradients on one, the
-  // actor's gradient through copies of the critics on the other); any other update takes T
+  // actor's gradient through the critics, read only, on the other); any other update takes T
   // slices. So the step is the full batch's up to float rounding, the same T always gives the
   // same bits, and T = 2 gives T = 1's bits on such updates. The threads are OpenMP's pool (kept
   // between updates: a thread made per update cost more than it saved at batch 256).
