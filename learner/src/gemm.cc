@@ -133,7 +133,7 @@ float* transposed(const ConstMatrixRef& a) {
 // a(i, 2p) and a(i, 2p + 1) at 2 * (p * m + i) and the next value) and b as plain column-major
 // bf16, k even, and sum in fp32 into c. Both operands are rounded into this thread's buffers on
 // each call (perf: the conversions are about 9 % of a bf16 update), unless the caller hands one
-// over rounded already (the nets' weights, kept between parameter changes; a layer's output).
+// over rounded already (a target net's weights, kept between its changes; a layer's output).
 using Bf16 = libxsmm_bfloat16;
 
 // Round to nearest even, as vcvtneps2bf16 does, which also treats denormal inputs as zero and
@@ -252,10 +252,7 @@ void to_bf16_transposed(const float* b, Eigen::Index ldb, int n, int k, Bf16* ou
   }
 }
 
-// c (m x n) = op(a) * op(b) + beta * c, the operands rounded to bf16, all column-major: op(a) is a
-// (m x k, lda), or with a_transposed a^T for a (k x m, lda); op(b) is b (k x n, ldb), or with
-// b_transposed b^T for b (n x k, ldb).
-// out = op(a) (m x k) in the VNNI layout the kernels take: see xsmm_bf16.
+// out = op(a) (m x k; a, or with a_transposed a^T for a k x m) in the VNNI layout the kernels take.
 void to_bf16_vnni(const float* a, Eigen::Index lda, bool a_transposed, int m, int k, Bf16* out) {
   if (a_transposed) {
     to_bf16_pairs_transposed(a, lda, k, m, out);
@@ -266,6 +263,9 @@ void to_bf16_vnni(const float* a, Eigen::Index lda, bool a_transposed, int m, in
   }
 }
 
+// c (m x n) = op(a) * op(b) + beta * c, the operands rounded to bf16, all column-major: op(a) is a
+// (m x k, lda), or with a_transposed a^T for a (k x m, lda); op(b) is b (k x n, ldb), or with
+// b_transposed b^T for b (n x k, ldb).
 // b_rounded: b (not transposed) already rounded so (round_bf16_column's layout): used as it is;
 // a_rounded: op(a) already in the VNNI layout (to_bf16_vnni's): used as it is.
 void xsmm_bf16(const float* a, Eigen::Index lda, bool a_transposed, const float* b, Eigen::Index ldb, bool b_transposed,
