@@ -17,7 +17,7 @@ for f in "$@"; do
   awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) col[$i] = i; next }
            { s = $col["test_success_rate"]; e = $col["env_steps"]; n++; sum += s; if (s > best) best = s; last = e
              if (s >= 0.8 && !t8) t8 = e
-             p2 = p1; p1 = c; c = s; if (n >= 3 && (c + p1 + p2) / 3 >= 0.8 && !s8) s8 = e }
+             p2 = p1; p1 = c; c = s; if (n >= 3 && (c + p1 + p2) / 3 >= 0.8 - 1e-9 && !s8) s8 = e }
            END { printf "%d %.6f %.6f %d %d\n", t8, sum / n, best, last, s8 }' "$f"
 done | awk -v label="$label" -v epoch="$epoch" '
   { n++; if ($1 > 0) { t += $1; k++ } if ($5 > 0) { st += $5; sk++ } avg += $2; best += $3

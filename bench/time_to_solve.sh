@@ -54,13 +54,15 @@ results="$root/results.txt"
 : > "$results"
 
 # progress.csv threshold -> "first: steps updates wall success | sustained: steps updates wall mean"
-# ("-" where not reached): the sustained row is the first whose trailing mean of 3 rounds reaches it.
+# ("-" where not reached): the sustained row is the first whose trailing mean of 3 rounds reaches it
+# (a mean of exactly the threshold counts, as in summarize.sh: 0.74, 0.82, 0.84 sum to 0.7999... in
+# floating point).
 rows_at() {
   awk -F, -v th="$1" 'NR == 1 { for (i = 1; i <= NF; i++) col[$i] = i; next }
     { s = $col["test_success_rate"]; r[++n] = s
       if (first == "" && s >= th) first = $col["env_steps"] " " $col["updates"] " " $col["wall_s"] " " s
       if (n >= 3 && sustained == "") { m = (r[n] + r[n - 1] + r[n - 2]) / 3
-        if (m >= th) sustained = $col["env_steps"] " " $col["updates"] " " $col["wall_s"] " " sprintf("%.3f", m) } }
+        if (m >= th - 1e-9) sustained = $col["env_steps"] " " $col["updates"] " " $col["wall_s"] " " sprintf("%.3f", m) } }
     END { if (first == "") first = "- - - -"; if (sustained == "") sustained = "- - - -"; print first " " sustained }' "$2"
 }
 
