@@ -22,7 +22,7 @@ using ConstMatrixRef = Eigen::Ref<const Eigen::MatrixXf>;
 // that pass over b (the nets round a layer's output column by column as they write it, while it
 // is in L1); it must hold b's values. Used only where bf16_takes_rounded(...) says so, else ignored.
 // a_rounded: a already rounded as that product takes its left operand (round_bf16_left), which
-// spares the product its pass over a (the nets keep their weights so between parameter changes);
+// spares the product its pass over a (a target net keeps its weights so between its changes);
 // it must hold a's values. Used, like b_rounded, only where bf16_takes_rounded(...) says so.
 // out = a * b
 void multiply(const ConstMatrixRef& a, const ConstMatrixRef& b, Eigen::MatrixXf& out,

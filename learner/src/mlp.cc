@@ -98,42 +98,10 @@ Mlp::Mlp(int in, std::vector<int> hidden, int out, OutputActivation activation, 
   for (const Layer& layer : layers_) {
     const auto limit = static_cast<float>(std::sqrt(6.0 / (layer.in + layer.out)));
     std::uniform_real_distribution<float> glorot(-limit, limit);
-    MatrixMap w = weights(parameters_, layer);
+    auto w = weights(parameters_, layer);
     for (Eigen::Index i = 0; i < w.size(); ++i) w(i) = glorot(rng);
     if (layer.normed) norm_gain(parameters_, layer).setOnes();
   }
-}
-
-Mlp::MatrixMap Mlp::weights(Eigen::VectorXf& flat, const Layer& layer) {
-  return {flat.data() + layer.offset, layer.out, layer.in};
-}
-
-Mlp::VectorMap Mlp::bias(Eigen::VectorXf& flat, const Layer& layer) {
-  return {flat.data() + layer.offset + static_cast<std::size_t>(layer.in * layer.out), layer.out};
-}
-
-Mlp::VectorMap Mlp::norm_gain(Eigen::VectorXf& flat, const Layer& layer) {
-  return {flat.data() + layer.offset + static_cast<std::size_t>((layer.in + 1) * layer.out), layer.out};
-}
-
-Mlp::VectorMap Mlp::norm_offset(Eigen::VectorXf& flat, const Layer& layer) {
-  return {flat.data() + layer.offset + static_cast<std::size_t>((layer.in + 2) * layer.out), layer.out};
-}
-
-Mlp::ConstMatrixMap Mlp::weights(const Eigen::VectorXf& flat, const Layer& layer) {
-  return {flat.data() + layer.offset, layer.out, layer.in};
-}
-
-Mlp::ConstVectorMap Mlp::bias(const Eigen::VectorXf& flat, const Layer& layer) {
-  return {flat.data() + layer.offset + static_cast<std::size_t>(layer.in * layer.out), layer.out};
-}
-
-Mlp::ConstVectorMap Mlp::norm_gain(const Eigen::VectorXf& flat, const Layer& layer) {
-  return {flat.data() + layer.offset + static_cast<std::size_t>((layer.in + 1) * layer.out), layer.out};
-}
-
-Mlp::ConstVectorMap Mlp::norm_offset(const Eigen::VectorXf& flat, const Layer& layer) {
-  return {flat.data() + layer.offset + static_cast<std::size_t>((layer.in + 2) * layer.out), layer.out};
 }
 
 void Mlp::require_same_layers(const Mlp& source, const char* caller) const {

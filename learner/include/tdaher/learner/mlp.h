@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <optional>
 #include <span>
+#include <type_traits>
 #include <vector>
 
 #include <Eigen/Core>
@@ -107,10 +108,9 @@ class Mlp {
     std::size_t offset;  // of W in the flat vector; b follows W
     bool normed;         // layer norm on this (hidden) layer: gains and offsets follow b
   };
-  using MatrixMap = Eigen::Map<Eigen::MatrixXf>;
-  using VectorMap = Eigen::Map<Eigen::VectorXf>;
-  using ConstMatrixMap = Eigen::Map<const Eigen::MatrixXf>;
-  using ConstVectorMap = Eigen::Map<const Eigen::VectorXf>;
+  // A view of part of a flat vector (parameters or gradients), read only if that vector is const.
+  template <class Flat, class Part>
+  using MapOf = Eigen::Map<std::conditional_t<std::is_const_v<Flat>, const Part, Part>>;
   // Whether the parameters may have been written since the kept rounded weights were made: set by
   // the mutable parameters(), which the threads of an update call at once (hence an atomic; the
   // update's barriers order it against the next products).
@@ -135,14 +135,26 @@ class Mlp {
   };
 
   std::size_t size() const { return static_cast<std::size_t>(parameters_.size()); }
-  static MatrixMap weights(Eigen::VectorXf& flat, const Layer& layer);
-  static VectorMap bias(Eigen::VectorXf& flat, const Layer& layer);
-  static VectorMap norm_gain(Eigen::VectorXf& flat, const Layer& layer);
-  static VectorMap norm_offset(Eigen::VectorXf& flat, const Layer& layer);
-  static ConstMatrixMap weights(const Eigen::VectorXf& flat, const Layer& layer);
-  static ConstVectorMap bias(const Eigen::VectorXf& flat, const Layer& layer);
-  static ConstVectorMap norm_gain(const Eigen::VectorXf& flat, const Layer& layer);
-  static ConstVectorMap norm_offset(const Eigen::VectorXf& flat, const Layer& layer);
+  // Layer `layer`'s parts in a flat vector (Flat: Eigen::VectorXf, const or not): W, then b, then
+  // a normed layer's gains and offsets.
+  template <class Flat> static MapOf<Flat, Eigen::MatrixXf> weights(Flat& flat, const Layer& layer) {
+    return {flat.data() + layer.offset, layer.out, layer.in};
+  }
+  template <class Flat> static MapOf<Flat, Eigen::VectorXf> bias(Flat& flat, const Layer& layer) {
+    return vector_part(flat, layer, 0);
+  }
+  template <class Flat> static MapOf<Flat, Eigen::VectorXf> norm_gain(Flat& flat, const Layer& layer) {
+    return vector_part(flat, layer, 1);
+  }
+  template <class Flat> static MapOf<Flat, Eigen::VectorXf> norm_offset(Flat& flat, const Layer& layer) {
+    return vector_part(flat, layer, 2);
+  }
+  // The layer's out values after W and `after` vectors of out values (0: b).
+  template <class Flat>
+  static MapOf<Flat, Eigen::VectorXf> vector_part(Flat& flat, const Layer& layer, std::size_t after) {
+    const auto out = static_cast<std::size_t>(layer.out);
+    return {flat.data() + layer.offset + (static_cast<std::size_t>(layer.in) + after) * out, layer.out};
+  }
   // Throws std::invalid_argument unless `source` has this net's layers and output activation.
   void require_same_layers(const Mlp& source, const char* caller) const;
   // Layer l's kept weights rounded for its forward product (or, transposed, its input gradient's)
